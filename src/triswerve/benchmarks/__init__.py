@@ -1,0 +1,1 @@
+"""Benchmarks: commands that time the hot paths and write JSON (never asserted in tests)."""

@@ -1,0 +1,1 @@
+"""Trackers: LTV-MPC, dynamic-horizon MPC, QP backends and the horizon law."""

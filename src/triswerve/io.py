@@ -1,0 +1,86 @@
+"""Output helpers that never leave a half-written file: write to a temporary name in
+the same folder, then rename over the target (atomic on POSIX)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import tempfile
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+
+@contextmanager
+def atomic_path(target: str | Path, suffix: str = "") -> Iterator[Path]:
+    """Yield a temporary path beside ``target``; on success rename it to ``target``.
+
+    ``suffix`` keeps the file extension on the temporary name for writers that look at
+    it (matplotlib, video encoders).  On an exception the temporary file is removed and
+    ``target`` is left as it was.
+    """
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix or target.suffix,
+                               dir=target.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, target)
+    finally:
+        if tmp_path.exists():
+            tmp_path.unlink()
+
+
+@contextmanager
+def atomic_open(target: str | Path, mode: str = "w", **kw: Any) -> Iterator[IO[Any]]:
+    """Open a temporary file for writing that replaces ``target`` when closed cleanly."""
+    with atomic_path(target) as tmp, open(tmp, mode, **kw) as f:
+        yield f
+
+
+def write_json(target: str | Path, data: Any) -> None:
+    """Write ``data`` as indented JSON (numpy scalars and arrays converted)."""
+
+    def default(o: Any) -> Any:
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        if isinstance(o, np.generic):
+            return o.item()
+        raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+    with atomic_open(target) as f:
+        json.dump(data, f, indent=2, default=default, allow_nan=False)
+        f.write("\n")
+
+
+def write_csv(target: str | Path, header: Sequence[str], rows: Any, fmt: str = "%.9g") -> None:
+    """Write a numeric table (2-D array-like) with a header row."""
+    arr = np.asarray(rows, dtype=float)
+    with atomic_open(target, newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        for r in arr:
+            w.writerow([fmt % v for v in r])
+
+
+def save_figure(fig: Any, target: str | Path, **kw: Any) -> None:
+    """``fig.savefig`` through a temporary file, then close the figure."""
+    import matplotlib.pyplot as plt
+
+    with atomic_path(target) as tmp:
+        fig.savefig(tmp, **kw)
+    plt.close(fig)
+
+
+ProgressFn = Callable[[int, int, str], None]
+"""Progress callback ``(done, total, label)``; library code reports, the CLI prints."""
+
+
+def no_progress(done: int, total: int, label: str) -> None:
+    """A progress callback that ignores everything."""

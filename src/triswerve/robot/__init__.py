@@ -1,0 +1,1 @@
+"""Robot model: parameters, kinematics and module command logic."""

@@ -1,0 +1,1 @@
+"""Plants (kinematic, actuated, MuJoCo), sensors and the closed-loop runner."""

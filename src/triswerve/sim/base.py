@@ -1,0 +1,60 @@
+"""The plant contract, in the Gymnasium spirit: ``reset(*, seed, initial_state)`` then
+``step(command)`` once per control period.
+
+Ground truth and what the controller may see are kept apart: the controller consumes
+``PlantStep.observation``; metrics use ``PlantStep.true_pose``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the robot's sensors report after a control period."""
+
+    time: float
+    """Time of the measurement [s]."""
+    pose: Pose | None
+    """Measured pose in {W}; None when the pose update was lost (dropout)."""
+    yaw_rate: float
+    """Measured yaw rate, like an IMU gyro [rad/s]."""
+    modules: ModuleStates
+    """Module encoder readings (wheel ground speed [m/s], steering angle [rad])."""
+
+
+@dataclass(frozen=True)
+class PlantStep:
+    """The result of one ``reset`` or ``step``."""
+
+    observation: Observation
+    """What the controller is allowed to see."""
+    true_pose: Pose
+    """Ground-truth pose in {W}."""
+    true_twist: BodyTwist
+    """Ground-truth body twist."""
+    true_modules: ModuleStates
+    """Ground-truth module states."""
+    terminated: bool = False
+    """The plant cannot continue (e.g. the robot left the simulated world)."""
+    info: dict[str, float] = field(default_factory=dict)
+    """Plant-specific diagnostics (slip, fault flags, ...)."""
+
+
+class Plant(Protocol):
+    """A simulated robot stepped at the control period ``dt``."""
+
+    dt: float
+    """Control period [s]."""
+
+    def reset(self, *, seed: int | None = None, initial_state: Pose | None = None) -> PlantStep:
+        """Restart the plant; all randomness comes from one generator seeded here."""
+        ...
+
+    def step(self, command: ControlCommand) -> PlantStep:
+        """Apply ``command`` for one control period."""
+        ...

@@ -1,0 +1,117 @@
+"""Small frozen value types passed between triswerve's modules.
+
+Frames follow ROS REP-103: world frame {W}; body frame {B} with x forward, y left;
+yaw counter-clockwise.  All quantities are SI.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A planar pose of the robot's centre in {W}."""
+
+    x: float
+    """Position along world x [m]."""
+    y: float
+    """Position along world y [m]."""
+    theta: float
+    """Yaw, counter-clockwise from world x [rad]."""
+
+    def as_array(self) -> FloatArray:
+        """The pose as ``[x, y, theta]``."""
+        return np.array([self.x, self.y, self.theta], dtype=float)
+
+    @classmethod
+    def from_array(cls, a: FloatArray | list[float] | tuple[float, ...]) -> Pose:
+        """Build a pose from ``[x, y, theta]``."""
+        return cls(float(a[0]), float(a[1]), float(a[2]))
+
+
+@dataclass(frozen=True)
+class BodyTwist:
+    """The robot's velocity expressed in its body frame {B}."""
+
+    vx: float
+    """Forward velocity [m/s] in {B}."""
+    vy: float
+    """Leftward velocity [m/s] in {B}."""
+    omega: float
+    """Yaw rate [rad/s], counter-clockwise."""
+
+    def as_array(self) -> FloatArray:
+        """The twist as ``[vx, vy, omega]``."""
+        return np.array([self.vx, self.vy, self.omega], dtype=float)
+
+    @classmethod
+    def from_array(cls, a: FloatArray | list[float] | tuple[float, ...]) -> BodyTwist:
+        """Build a twist from ``[vx, vy, omega]``."""
+        return cls(float(a[0]), float(a[1]), float(a[2]))
+
+
+@dataclass(frozen=True)
+class ModuleStates:
+    """Wheel-module states (or setpoints) of an N-module robot, in {B}."""
+
+    speeds: FloatArray
+    """Signed wheel ground speed of each module [m/s], shape (N,)."""
+    angles: FloatArray
+    """Steering angle of each module from body x [rad], shape (N,)."""
+
+    def __post_init__(self) -> None:
+        speeds = np.asarray(self.speeds, dtype=float).reshape(-1)
+        angles = np.asarray(self.angles, dtype=float).reshape(-1)
+        if speeds.shape != angles.shape:
+            raise ValueError(
+                f"ModuleStates: speeds has shape {speeds.shape}, angles {angles.shape}; "
+                "expected equal shapes (N,)"
+            )
+        object.__setattr__(self, "speeds", speeds)
+        object.__setattr__(self, "angles", angles)
+
+    @property
+    def n(self) -> int:
+        """Number of modules."""
+        return int(self.speeds.shape[0])
+
+
+@dataclass(frozen=True)
+class ControlCommand:
+    """What a controller sends to the plant for one control period."""
+
+    twist: BodyTwist
+    """Commanded body twist (after module-level limiting, i.e. what the wheels realise)."""
+    modules: ModuleStates
+    """Module setpoints (speed [m/s], steering angle [rad]) that realise ``twist``."""
+
+
+@dataclass(frozen=True)
+class SolveInfo:
+    """Diagnostics of one controller step; solver trouble is reported here, not raised."""
+
+    status: str
+    """``"optimal"``, or the fallback applied: ``"fallback_shifted"``, ``"fallback_stop"``."""
+    horizon: int
+    """Prediction horizon Np used this step [steps]."""
+    control_horizon: int
+    """Control horizon Nc used this step [steps]."""
+    compute_time_s: float
+    """Wall time of linearise + build + solve for this step [s]."""
+    solver: str = ""
+    """Name of the QP backend that produced the answer."""
+    iterations: int = 0
+    """Solver iterations (active-set changes or interior-point steps)."""
+    extra: dict[str, float] = field(default_factory=dict)
+    """Backend-specific numbers (e.g. slack value)."""
+
+    @property
+    def success(self) -> bool:
+        """True when the QP was solved and its first increment applied."""
+        return self.status == "optimal"
