@@ -1,0 +1,45 @@
+"""``triswerve benchmark``: time the hot paths, print a table, write JSON."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+
+from triswerve.cli.common import progress_printer
+from triswerve.errors import ConfigError
+from triswerve.io import write_json
+
+COMMAND = "benchmark"
+HELP = "time controllers, planners or the physics loop; print a table and write JSON"
+ORDER = 90
+
+# Each benchmark module defines run_benchmark(*, quick, progress) -> dict and
+# format_table(result) -> str.
+BENCHMARKS = {
+    "control": "triswerve.benchmarks.control",
+    "planning": "triswerve.benchmarks.planning",
+    "mujoco": "triswerve.benchmarks.mujoco",
+}
+
+
+def register(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("name", choices=sorted(BENCHMARKS), help="what to time")
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
+    parser.add_argument("--out", type=Path, default=None, metavar="FILE.json",
+                        help="where to write the results (default: benchmark-NAME.json)")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        mod = importlib.import_module(BENCHMARKS[args.name])
+    except ModuleNotFoundError as e:
+        raise ConfigError(f"benchmark '{args.name}' is not available: {e}") from None
+    result = mod.run_benchmark(quick=args.quick, progress=progress_printer(args.name))
+    print(mod.format_table(result))
+    out = args.out or Path(f"benchmark-{args.name}.json")
+    write_json(out, result)
+    print(f"wrote {out}", file=sys.stderr)
+    return 0
