@@ -87,9 +87,12 @@ class ControlCommand:
     """What a controller sends to the plant for one control period."""
 
     twist: BodyTwist
-    """Commanded body twist (after module-level limiting, i.e. what the wheels realise)."""
+    """Commanded body twist in {B}, after desaturation to the wheel-speed limit.  Plants
+    that act on the body (``kinematic``) apply this."""
     modules: ModuleStates
-    """Module setpoints (speed [m/s], steering angle [rad]) that realise ``twist``."""
+    """Module setpoints (signed speed [m/s], continuous steering angle [rad]) after the
+    module logic (flip optimisation, hold at rest, steering-rate limit).  Plants that act
+    on the modules (``actuated``, ``mujoco``) apply these."""
 
 
 @dataclass(frozen=True)

@@ -40,7 +40,9 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every sub-command registered."""
     parser = _Parser(
         prog="triswerve",
-        description="Plan, track (MPC / DMPC) and simulate swerve robots; reproduce Xu et al. 2025.",
+        description=(
+            "Plan, track (MPC / DMPC) and simulate swerve robots; reproduce Xu et al. 2025."
+        ),
     )
     parser.add_argument("--version", action="version", version=f"triswerve {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)

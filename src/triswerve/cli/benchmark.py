@@ -27,8 +27,13 @@ BENCHMARKS = {
 def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", choices=sorted(BENCHMARKS), help="what to time")
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run)")
-    parser.add_argument("--out", type=Path, default=None, metavar="FILE.json",
-                        help="where to write the results (default: benchmark-NAME.json)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="FILE.json",
+        help="where to write the results (default: benchmark-NAME.json)",
+    )
     parser.set_defaults(func=run)
 
 

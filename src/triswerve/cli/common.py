@@ -16,7 +16,10 @@ def add_robot_argument(parser: argparse.ArgumentParser) -> None:
         "--robot",
         default="paper",
         metavar="NAME|FILE.toml",
-        help=f"robot: a built-in ({', '.join(BUILTIN_ROBOTS)}) or a robot TOML file (default: paper)",
+        help=(
+            f"robot: a built-in ({', '.join(BUILTIN_ROBOTS)}) or a robot TOML file "
+            "(default: paper)"
+        ),
     )
 
 
@@ -27,8 +30,13 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
 
 def add_out_argument(parser: argparse.ArgumentParser, required: bool = True) -> None:
     """``--out DIR``: where the command writes its files."""
-    parser.add_argument("--out", type=Path, required=required, metavar="DIR",
-                        help="output folder (created if missing)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        required=required,
+        metavar="DIR",
+        help="output folder (created if missing)",
+    )
 
 
 def parse_floats(text: str, count: int, name: str) -> tuple[float, ...]:

@@ -35,7 +35,9 @@ def module_velocities(params: RobotParams, twists: ArrayLike) -> FloatArray:
     return w.reshape(*u.shape[:-1], params.n_modules, 2)
 
 
-def inverse_kinematics_many(params: RobotParams, twists: ArrayLike) -> tuple[FloatArray, FloatArray]:
+def inverse_kinematics_many(
+    params: RobotParams, twists: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
     """Vectorised inverse kinematics.
 
     Parameters

@@ -87,7 +87,9 @@ def _as_points(value: Any, name: str, min_count: int) -> FloatArray:
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ConfigError(f"{name}: expected a list of [x, y] pairs of numbers, got {value!r}")
+        raise ConfigError(
+            f"{name}: expected a list of [x, y] pairs of numbers, got {value!r}"
+        ) from None
     if a.ndim != 2 or a.shape[1] != 2:
         raise ConfigError(f"{name}: expected a list of [x, y] pairs, got shape {a.shape}")
     if a.shape[0] < min_count:
@@ -101,7 +103,9 @@ def _convex_ccw(poly: FloatArray, name: str) -> FloatArray:
     """Return the polygon counter-clockwise; reject non-convex or degenerate ones."""
     d = np.roll(poly, -1, axis=0) - poly
     cross = d[:, 0] * np.roll(d, -1, axis=0)[:, 1] - d[:, 1] * np.roll(d, -1, axis=0)[:, 0]
-    area2 = float(np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1]))
+    area2 = float(
+        np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
+    )
     if abs(area2) < 1e-12:
         raise ConfigError(f"{name}: polygon has zero area")
     if area2 < 0:
@@ -141,7 +145,12 @@ class RobotParams:
                 "expected distinct positions"
             )
         wr = self.wheel_radius
-        if not isinstance(wr, (int, float)) or isinstance(wr, bool) or not math.isfinite(wr) or wr <= 0:
+        if (
+            not isinstance(wr, (int, float))
+            or isinstance(wr, bool)
+            or not math.isfinite(wr)
+            or wr <= 0
+        ):
             raise ConfigError(f"wheel_radius: expected a positive number [m], got {wr!r}")
         fp = _convex_ccw(_as_points(self.footprint, "footprint", 3), "footprint")
         pos.setflags(write=False)
@@ -174,7 +183,7 @@ class RobotParams:
     @cached_property
     def module_pinv(self) -> FloatArray:
         """P (3, 2N): the least-squares forward kinematics, twist = P @ module velocities."""
-        p = np.linalg.pinv(self.module_matrix)
+        p = np.asarray(np.linalg.pinv(self.module_matrix), dtype=float)
         p.setflags(write=False)
         return p
 

@@ -1,0 +1,129 @@
+"""Module command logic: from a body twist to per-module setpoints a real swerve accepts.
+
+What swerve users expect (WPILib's SwerveModuleState being the reference): each module
+takes the nearer of delta and delta + pi (with the speed negated), so no module turns more
+than 90 degrees; a module at rest keeps its angle instead of spinning to atan2(0, 0);
+steering is rate limited; when any wheel would exceed its speed limit all wheel speeds are
+scaled together, which scales the twist and keeps its direction; optionally each wheel's
+speed is scaled by the cosine of its steering error while it turns, so a module pointing
+the wrong way does not push the robot sideways.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from triswerve.errors import ConfigError
+from triswerve.geometry import wrap_angle
+from triswerve.robot.kinematics import inverse_kinematics_many
+from triswerve.robot.params import RobotParams
+from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates
+
+
+def optimize_modules(
+    speeds: ArrayLike, angles: ArrayLike, current_angles: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """Pick delta or delta + pi (speed negated), whichever is nearer the current angle.
+
+    Returns speeds and *continuous* angles: each output angle is within pi/2 of the
+    corresponding current angle (no wrap jump), and the module's ground velocity
+    ``speed * (cos, sin)(angle)`` is unchanged.
+    """
+    v = np.asarray(speeds, dtype=float)
+    cur = np.asarray(current_angles, dtype=float)
+    d = wrap_angle(np.asarray(angles, dtype=float) - cur)
+    flip = np.abs(d) > np.pi / 2
+    d = np.where(flip, d - np.copysign(np.pi, d), d)
+    return np.where(flip, -v, v), cur + d
+
+
+def desaturate_speeds(speeds: ArrayLike, max_speed: float) -> tuple[FloatArray, float]:
+    """Scale all wheel speeds by one factor so that none exceeds ``max_speed`` [m/s].
+
+    Returns the scaled speeds and the factor (1.0 when nothing was saturated).  Because
+    inverse kinematics is linear in the twist, this scales the twist by the same factor.
+    """
+    v = np.asarray(speeds, dtype=float)
+    peak = float(np.max(np.abs(v))) if v.size else 0.0
+    factor = max_speed / peak if peak > max_speed else 1.0
+    return v * factor, factor
+
+
+def desaturate_twists(params: RobotParams, twists: ArrayLike) -> FloatArray:
+    """Vectorised: scale each twist (..., 3) so that every wheel speed <= max_wheel_speed."""
+    u = np.asarray(twists, dtype=float)
+    speeds, _ = inverse_kinematics_many(params, u)
+    peak = np.max(speeds, axis=-1, keepdims=True)
+    lim = params.limits.max_wheel_speed
+    return u * np.where(peak > lim, lim / np.maximum(peak, 1e-300), 1.0)
+
+
+def rate_limit_angles(
+    target: ArrayLike, current: ArrayLike, max_rate: float, dt: float
+) -> FloatArray:
+    """Move each steering angle toward its target by at most ``max_rate * dt`` [rad]."""
+    cur = np.asarray(current, dtype=float)
+    step = max_rate * dt
+    return cur + np.clip(np.asarray(target, dtype=float) - cur, -step, step)
+
+
+@dataclass(frozen=True)
+class ModuleCommandConfig:
+    """Switches and thresholds of the module logic."""
+
+    rest_speed: float = 1e-3
+    """Wheel speed below which a module holds its current steering angle [m/s]."""
+    rate_limit: bool = True
+    """Limit steering to ``limits.max_steer_rate``."""
+    cosine_scaling: bool = False
+    """Scale each wheel speed by cos(steering error) while it turns (WPILib's option);
+    off by default because it makes the realised twist differ from the MPC's model."""
+
+    def __post_init__(self) -> None:
+        if not (self.rest_speed >= 0.0 and np.isfinite(self.rest_speed)):
+            raise ConfigError(
+                f"modules.rest_speed: expected a finite number >= 0, got {self.rest_speed!r}"
+            )
+
+
+class ModuleCommander:
+    """Stateful module logic: remembers the last steering setpoints between periods."""
+
+    def __init__(
+        self, params: RobotParams, config: ModuleCommandConfig | None = None, dt: float = 0.01
+    ) -> None:
+        self.params = params
+        self.config = config or ModuleCommandConfig()
+        self.dt = float(dt)
+        self._angles = np.zeros(params.n_modules)
+
+    @property
+    def angles(self) -> FloatArray:
+        """Steering setpoints of the last command [rad], continuous."""
+        return self._angles.copy()
+
+    def reset(self, angles: ArrayLike | None = None) -> None:
+        """Forget history; start from ``angles`` (default: all modules at 0 rad)."""
+        n = self.params.n_modules
+        self._angles = np.zeros(n) if angles is None else np.asarray(angles, dtype=float).copy()
+        if self._angles.shape != (n,):
+            raise ValueError(f"angles: expected shape ({n},), got {self._angles.shape}")
+
+    def command(self, twist: BodyTwist | ArrayLike) -> ControlCommand:
+        """Module setpoints for ``twist`` (body frame); updates the remembered angles."""
+        u = twist.as_array() if isinstance(twist, BodyTwist) else np.asarray(twist, dtype=float)
+        u = desaturate_twists(self.params, u)
+        speeds, raw = inverse_kinematics_many(self.params, u)
+        cur = self._angles
+        speeds, angles = optimize_modules(speeds, raw, cur)
+        at_rest = np.abs(speeds) < self.config.rest_speed
+        angles = np.where(at_rest, cur, angles)
+        if self.config.cosine_scaling:
+            speeds = speeds * np.cos(angles - cur)
+        if self.config.rate_limit:
+            angles = rate_limit_angles(angles, cur, self.params.limits.max_steer_rate, self.dt)
+        self._angles = angles
+        return ControlCommand(twist=BodyTwist.from_array(u), modules=ModuleStates(speeds, angles))
