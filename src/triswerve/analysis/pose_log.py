@@ -108,7 +108,7 @@ def load_pose_log(path: str | Path, *, sort: bool = False, gap_factor: float = 3
         data, lines_arr, reordered = data[order], lines_arr[order], True
     same = np.diff(data[:, 0]) == 0
     keep = np.ones(len(data), dtype=bool)
-    for i in np.flatnonzero(same):
+    for i in (int(j) for j in np.flatnonzero(same)):
         if np.array_equal(data[i, 1:], data[i + 1, 1:]):
             keep[i + 1] = False
         else:
