@@ -1,0 +1,342 @@
+"""The MuJoCo model of an N-module swerve robot, generated from :class:`RobotParams`.
+
+One chassis body on a free joint carries, per module, a steering body on an unlimited
+vertical hinge and a wheel body on a horizontal hinge.  Settings follow SPEC §6 (measured
+to work with mujoco 4.0.1):
+
+- the wheel collider is a sphere of the wheel radius centred on the steering axis, with
+  ``condim=3``: its contact point lies on the steering axis, so steering in place meets
+  no scrub torque (a cylinder collider scrubs and chatters; torsional friction cost 7-9 %
+  of the yaw rate);
+- stiff contacts (``solref="0.005 1"``, ``solimp="0.95 0.99 0.001"``), elliptic friction
+  cone with ``impratio=10``, implicitfast integrator at ``timestep`` (1-2 ms);
+- only the wheels collide, and only with the floor (contype / conaffinity bits);
+- steering actuator: an *integrator* whose control is the steering rate [rad/s], so the
+  servo target is rate limited inside the model (the plant sets the rate that reaches the
+  commanded angle within one control period, clipped to ``max_steer_rate``); the servo
+  ``kp (target - q) - kv q'`` is overdamped with ``kv / kp = steer_time_constant``, which
+  makes the angle follow the target as a first-order lag of that time constant;
+- drive actuator: a velocity servo on the wheel hinge whose set point passes through an
+  exact first-order filter of ``drive_time_constant`` (``dyntype="filterexact"``); its
+  gain makes the wheel follow the filtered set point ten times faster than that filter.
+
+The free joint's angular velocity (``qvel[3:6]``) is expressed in the *body* frame, its
+linear velocity (``qvel[0:3]``) in the world frame: :class:`RobotModel` converts both.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from triswerve.errors import ConfigError
+from triswerve.robot.params import RobotParams
+from triswerve.types import FloatArray
+
+CHASSIS_THICKNESS = 0.03
+"""Height of the chassis prism [m]."""
+CLEARANCE = 0.005
+"""Gap between the wheel tops and the chassis underside [m]."""
+WHEEL_MASS_FRACTION = 0.3
+"""Share of ``physical.module_mass`` in the wheel; the rest is the steering housing."""
+SERVO_SPEEDUP = 10.0
+"""How much faster than its lag the inner servo loop settles (sets kv / inertia)."""
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Choices of the generated model that are not robot parameters."""
+
+    timestep: float = 0.002
+    """Physics time step [s]; SPEC §6: 1-2 ms with implicitfast."""
+    payload_mass: float = 0.0
+    """Extra mass rigidly fixed to the chassis [kg] (the ``payload`` fault)."""
+    payload_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Position of the payload's centre of mass in {B}, above the chassis top [m]."""
+    floor_half_size: float = 60.0
+    """Half side of the square floor [m]."""
+    reference_path: FloatArray | None = field(default=None, compare=False)
+    """Optional (K, 2) world path drawn on the floor as small visual-only sites [m]."""
+
+    def __post_init__(self) -> None:
+        ts = self.timestep
+        if not (isinstance(ts, (int, float)) and math.isfinite(ts) and 1e-4 <= ts <= 0.005):
+            raise ConfigError(
+                f"mujoco.timestep: expected a number in [0.0001, 0.005] s, got {ts!r}"
+            )
+        if not (math.isfinite(self.payload_mass) and self.payload_mass >= 0.0):
+            raise ConfigError(
+                f"payload.mass: expected a finite number >= 0 [kg], got {self.payload_mass!r}"
+            )
+        if len(self.payload_offset) != 3 or not all(math.isfinite(v) for v in self.payload_offset):
+            raise ConfigError(
+                f"payload.offset: expected 3 finite numbers [m], got {self.payload_offset!r}"
+            )
+
+
+def _fmt(values: FloatArray | list[float] | tuple[float, ...]) -> str:
+    return " ".join(f"{float(v):.9g}" for v in np.asarray(values, dtype=float).ravel())
+
+
+def polygon_inertia(poly: FloatArray) -> tuple[float, FloatArray, FloatArray]:
+    """Area, centroid and second moments of a simple polygon (counter-clockwise).
+
+    Returns
+    -------
+    area : float
+        [m^2].
+    centroid : array (2,)
+        [m].
+    moments : array (3,)
+        ``[Ixx, Iyy, Ixy] = [∫y^2, ∫x^2, ∫xy] dA`` about the centroid [m^4].
+    """
+    p = np.asarray(poly, dtype=float)
+    x0, y0 = p[:, 0], p[:, 1]
+    x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
+    cr = x0 * y1 - x1 * y0
+    area = 0.5 * float(np.sum(cr))
+    cx = float(np.sum((x0 + x1) * cr)) / (6.0 * area)
+    cy = float(np.sum((y0 + y1) * cr)) / (6.0 * area)
+    iyy = float(np.sum(cr * (x0**2 + x0 * x1 + x1**2))) / 12.0  # ∫x^2 about the origin
+    ixx = float(np.sum(cr * (y0**2 + y0 * y1 + y1**2))) / 12.0  # ∫y^2
+    ixy = float(np.sum(cr * (x0 * y1 + 2 * x0 * y0 + 2 * x1 * y1 + x1 * y0))) / 24.0
+    # Parallel-axis theorem: move the moments to the centroid.
+    moments = np.array([ixx - area * cy**2, iyy - area * cx**2, ixy - area * cx * cy])
+    return area, np.array([cx, cy]), moments
+
+
+@dataclass(frozen=True)
+class ServoGains:
+    """Gains of one module's servos, derived from the inertias they move."""
+
+    steer_kp: float
+    """Steering stiffness [N m / rad]."""
+    steer_kv: float
+    """Steering damping [N m s / rad]."""
+    drive_kv: float
+    """Wheel velocity gain [N m s / rad]."""
+
+
+def servo_gains(params: RobotParams) -> ServoGains:
+    """Servo gains that realise the lags of ``params.physical`` (see module docstring)."""
+    ph = params.physical
+    r = params.wheel_radius
+    m_w = WHEEL_MASS_FRACTION * ph.module_mass
+    m_h = ph.module_mass - m_w
+    housing_r = 1.2 * r
+    steer_inertia = 0.5 * m_h * housing_r**2 + m_w * (3 * r**2 + ph.wheel_width**2) / 12.0
+    total = ph.body_mass + params.n_modules * ph.module_mass
+    # A wheel on the ground drags its share of the whole robot.
+    drive_inertia = total / params.n_modules * r**2 + 0.5 * m_w * r**2
+    steer_kv = SERVO_SPEEDUP * steer_inertia / ph.steer_time_constant
+    return ServoGains(
+        steer_kp=steer_kv / ph.steer_time_constant,
+        steer_kv=steer_kv,
+        drive_kv=SERVO_SPEEDUP * drive_inertia / ph.drive_time_constant,
+    )
+
+
+def build_mjcf(params: RobotParams, options: ModelOptions | None = None) -> str:
+    """The MJCF text of the robot on a flat floor.
+
+    Names: body ``chassis`` (free joint ``root``), per module i bodies ``steer{i}`` /
+    ``wheel{i}``, joints ``steer{i}`` / ``drive{i}``, actuators ``steer{i}`` / ``drive{i}``,
+    wheel collider geom ``wheel{i}``, floor geom ``floor``.
+    """
+    opt = options or ModelOptions()
+    ph = params.physical
+    r = params.wheel_radius
+    n = params.n_modules
+    gains = servo_gains(params)
+    m_w = WHEEL_MASS_FRACTION * ph.module_mass
+    m_h = ph.module_mass - m_w
+    w = ph.wheel_width
+    # Chassis frame origin: the robot centre at the chassis underside, above the wheels.
+    z0 = 2 * r + CLEARANCE
+    fp = params.footprint
+    verts = np.concatenate(
+        [np.column_stack([fp, np.zeros(len(fp))]),
+         np.column_stack([fp, np.full(len(fp), CHASSIS_THICKNESS)])]
+    )
+    area, cen, mom = polygon_inertia(fp)
+    mass = ph.body_mass
+    t = CHASSIS_THICKNESS
+    ixx = mass * mom[0] / area + mass * t**2 / 12.0
+    iyy = mass * mom[1] / area + mass * t**2 / 12.0
+    izz = mass * (mom[0] + mom[1]) / area
+    ixy = -mass * mom[2] / area
+    contact = 'condim="3" solref="0.005 1" solimp="0.95 0.99 0.001"'
+    hs = opt.floor_half_size
+
+    mods = []
+    for i, (rx, ry) in enumerate(params.module_positions):
+        housing_r = 1.2 * r
+        hub_len = CLEARANCE + r * 0.5
+        i_hz = 0.5 * m_h * housing_r**2
+        i_hx = m_h * (3 * housing_r**2 + hub_len**2) / 12.0
+        i_wa = 0.5 * m_w * r**2
+        i_wd = m_w * (3 * r**2 + w**2) / 12.0
+        mods.append(f"""
+      <body name="steer{i}" pos="{_fmt([rx, ry, -(r + CLEARANCE)])}">
+        <joint name="steer{i}" type="hinge" axis="0 0 1" limited="false" damping="0"/>
+        <inertial pos="0 0 {r + CLEARANCE - hub_len / 2:.9g}" mass="{m_h:.9g}"
+                  diaginertia="{_fmt([i_hx, i_hx, i_hz])}"/>
+        <geom type="box" size="{_fmt([0.6 * r, 0.15 * r, hub_len / 2])}"
+              pos="0 {w / 2 + 0.2 * r:.9g} {r + CLEARANCE - hub_len / 2:.9g}"
+              contype="0" conaffinity="0" group="1" rgba="0.3 0.3 0.35 1"/>
+        <body name="wheel{i}">
+          <joint name="drive{i}" type="hinge" axis="0 1 0" limited="false" damping="0"/>
+          <inertial pos="0 0 0" mass="{m_w:.9g}" diaginertia="{_fmt([i_wd, i_wa, i_wd])}"/>
+          <geom name="wheel{i}" type="sphere" size="{r:.9g}" {contact}
+                friction="{ph.friction:.9g} 0 0" priority="1"
+                contype="1" conaffinity="0" group="3" rgba="0.1 0.1 0.1 0.3"/>
+          <geom type="cylinder" size="{_fmt([r, w / 2])}" zaxis="0 1 0"
+                contype="0" conaffinity="0" group="1" rgba="0.08 0.08 0.08 1"/>
+          <geom type="box" size="{_fmt([0.7 * r, w / 2 + 0.001, 0.12 * r])}"
+                contype="0" conaffinity="0" group="1" rgba="0.9 0.6 0.1 1"/>
+        </body>
+      </body>""")
+
+    payload = ""
+    if opt.payload_mass > 0:
+        px, py, pz = opt.payload_offset
+        pzz = t + max(pz, 0.0) + 0.02
+        payload = f"""
+      <body name="payload" pos="{_fmt([px, py, pzz])}">
+        <inertial pos="0 0 0" mass="{opt.payload_mass:.9g}"
+                  diaginertia="{_fmt([opt.payload_mass * 1e-3] * 3)}"/>
+        <geom type="box" size="0.04 0.04 0.02" contype="0" conaffinity="0" group="1"
+              rgba="0.6 0.2 0.8 1"/>
+      </body>"""
+
+    path_sites = ""
+    if opt.reference_path is not None:
+        pts = np.asarray(opt.reference_path, dtype=float).reshape(-1, 2)
+        path_sites = "\n".join(
+            f'    <site pos="{_fmt([px, py, 0.001])}" size="0.01" rgba="0.1 0.5 1 0.8" group="0"/>'
+            for px, py in pts
+        )
+
+    acts = []
+    for i in range(n):
+        acts.append(
+            f'    <general name="steer{i}" joint="steer{i}" dyntype="integrator" '
+            f'gaintype="fixed" gainprm="{gains.steer_kp:.9g}" biastype="affine" '
+            f'biasprm="0 {-gains.steer_kp:.9g} {-gains.steer_kv:.9g}" ctrllimited="false"/>'
+        )
+        acts.append(
+            f'    <general name="drive{i}" joint="drive{i}" dyntype="filterexact" '
+            f'dynprm="{ph.drive_time_constant:.9g}" gaintype="fixed" '
+            f'gainprm="{gains.drive_kv:.9g}" biastype="affine" '
+            f'biasprm="0 0 {-gains.drive_kv:.9g}" ctrllimited="false"/>'
+        )
+
+    return f"""<mujoco model="triswerve-{params.name}">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{opt.timestep:.9g}" integrator="implicitfast" cone="elliptic"
+          impratio="10" gravity="0 0 -9.81"/>
+  <visual>
+    <global offwidth="1920" offheight="1080"/>
+    <quality shadowsize="2048"/>
+  </visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" width="512" height="512"
+             rgb1="0.82 0.82 0.8" rgb2="0.74 0.74 0.72"/>
+    <material name="grid" texture="grid" texrepeat="1 1" texuniform="true"/>
+    <mesh name="footprint" vertex="{_fmt(verts)}"/>
+  </asset>
+  <worldbody>
+    <light pos="0 0 8" dir="0 0 -1" directional="true" diffuse="0.7 0.7 0.7"/>
+    <geom name="floor" type="plane" size="{hs:.9g} {hs:.9g} 0.1" material="grid"
+          friction="{ph.friction:.9g} 0 0" priority="0" {contact}
+          contype="0" conaffinity="1"/>
+{path_sites}
+    <body name="chassis" pos="0 0 {z0:.9g}">
+      <freejoint name="root"/>
+      <inertial pos="{_fmt([cen[0], cen[1], t / 2])}" mass="{mass:.9g}"
+                fullinertia="{_fmt([ixx, iyy, izz, ixy, 0.0, 0.0])}"/>
+      <geom type="mesh" mesh="footprint" contype="0" conaffinity="0" group="1"
+            rgba="0.2 0.45 0.8 0.85"/>
+      <geom type="box" size="{_fmt([0.35 * params.circumradius, 0.01, 0.002])}"
+            pos="{_fmt([0.35 * params.circumradius, 0, t + 0.002])}"
+            contype="0" conaffinity="0" group="1" rgba="0.95 0.95 0.95 1"/>{payload}
+{"".join(mods)}
+    </body>
+  </worldbody>
+  <actuator>
+{chr(10).join(acts)}
+  </actuator>
+</mujoco>
+"""
+
+
+@dataclass(frozen=True)
+class RobotModel:
+    """A compiled robot model and the addresses the plant reads and writes."""
+
+    model: Any
+    """The ``mujoco.MjModel``."""
+    params: RobotParams
+    """The robot it was generated from."""
+    steer_qpos: np.ndarray
+    """qpos addresses of the steering hinges, shape (N,)."""
+    steer_qvel: np.ndarray
+    """qvel addresses of the steering hinges, shape (N,)."""
+    drive_qvel: np.ndarray
+    """qvel addresses of the wheel hinges, shape (N,)."""
+    steer_act: np.ndarray
+    """Actuator ids of the steering integrators (their act is the servo target), (N,)."""
+    drive_act: np.ndarray
+    """Actuator ids of the drive velocity servos, shape (N,)."""
+    steer_actadr: np.ndarray
+    """``data.act`` addresses of the steering targets, shape (N,)."""
+    drive_actadr: np.ndarray
+    """``data.act`` addresses of the filtered drive set points, shape (N,)."""
+    wheel_geoms: np.ndarray
+    """Geom ids of the wheel colliders, shape (N,)."""
+    wheel_bodies: np.ndarray
+    """Body ids of the wheels, shape (N,)."""
+    chassis_body: int
+    """Body id of the chassis."""
+    floor_geom: int
+    """Geom id of the floor."""
+    ride_height: float
+    """Chassis origin height above the floor when the wheels just touch it [m]."""
+
+
+def compile_model(params: RobotParams, options: ModelOptions | None = None) -> RobotModel:
+    """Generate, compile and index the robot's MuJoCo model."""
+    import mujoco
+
+    xml = build_mjcf(params, options)
+    model = mujoco.MjModel.from_xml_string(xml)
+
+    def ids(kind: mujoco.mjtObj, prefix: str) -> np.ndarray:
+        return np.array(
+            [mujoco.mj_name2id(model, kind, f"{prefix}{i}") for i in range(params.n_modules)],
+            dtype=int,
+        )
+
+    steer_j = ids(mujoco.mjtObj.mjOBJ_JOINT, "steer")
+    drive_j = ids(mujoco.mjtObj.mjOBJ_JOINT, "drive")
+    steer_a = ids(mujoco.mjtObj.mjOBJ_ACTUATOR, "steer")
+    drive_a = ids(mujoco.mjtObj.mjOBJ_ACTUATOR, "drive")
+    return RobotModel(
+        model=model,
+        params=params,
+        steer_qpos=model.jnt_qposadr[steer_j].copy(),
+        steer_qvel=model.jnt_dofadr[steer_j].copy(),
+        drive_qvel=model.jnt_dofadr[drive_j].copy(),
+        steer_act=steer_a,
+        drive_act=drive_a,
+        steer_actadr=model.actuator_actadr[steer_a].copy(),
+        drive_actadr=model.actuator_actadr[drive_a].copy(),
+        wheel_geoms=ids(mujoco.mjtObj.mjOBJ_GEOM, "wheel"),
+        wheel_bodies=ids(mujoco.mjtObj.mjOBJ_BODY, "wheel"),
+        chassis_body=int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "chassis")),
+        floor_geom=int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")),
+        ride_height=2 * params.wheel_radius + CLEARANCE,
+    )

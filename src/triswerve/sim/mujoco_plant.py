@@ -1,0 +1,281 @@
+"""The physics plant: the robot simulated by MuJoCo, stepped at the control period.
+
+The model comes from :func:`triswerve.sim.mujoco_model.build_mjcf` (settings of SPEC
+§6).  Each control period the plant takes the module set points of the command, applies
+the steering-rate and wheel-acceleration limits to them, and advances MuJoCo
+``dt / timestep`` steps.  Ground truth (pose, body twist, module states) is read from the
+simulation; the controller sees only what :class:`~triswerve.sim.sensors.SensorSuite`
+makes of it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import replace
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from triswerve.errors import ConfigError
+from triswerve.robot.params import RobotParams
+from triswerve.sim.base import PlantStep
+from triswerve.sim.config import PlantConfig
+from triswerve.sim.mujoco_model import ModelOptions, RobotModel, compile_model
+from triswerve.sim.sensors import SensorSuite
+from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose
+
+SETTLE_TIME = 0.1
+"""Time the robot is left to settle on its wheels at reset [s] (then re-placed)."""
+TIP_LIMIT = 0.6
+"""Roll or pitch beyond which the run is ``terminated`` (the robot fell over) [rad]."""
+
+
+def yaw_of_quaternion(q: ArrayLike) -> float:
+    """Yaw [rad] of a MuJoCo quaternion ``[w, x, y, z]`` (z-y-x Euler convention)."""
+    w, x, y, z = (float(v) for v in np.asarray(q, dtype=float)[:4])
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+class MujocoPlant:
+    """Swerve robot simulated by MuJoCo (SPEC §6, ``mujoco``).
+
+    Parameters
+    ----------
+    params : RobotParams
+        The robot: geometry, masses, friction, servo lags, limits.
+    config : PlantConfig, optional
+        ``latency_steps``, the actuator overrides (``steer_time_constant``,
+        ``drive_time_constant``, ``max_steer_rate``, ``max_wheel_accel``) and
+        ``sensors`` (default: the noisy :class:`~triswerve.sim.config.SensorConfig`).
+        ``substep`` and the slip fields belong to the ``actuated`` plant and are ignored:
+        here slip is physics.
+    dt : float
+        Control period [s]; a whole multiple of ``options.timestep``.
+    options : ModelOptions, optional
+        Physics time step (default 2 ms) and model extras (payload).
+
+    Notes
+    -----
+    - Steering: the set point is unwrapped next to the current servo target (the short
+      way; choosing delta or delta + pi is the module logic's job), then approached at a
+      constant rate that reaches it by the end of the period, clipped to
+      ``max_steer_rate``; the hinge follows that target with the servo's first-order lag.
+      Reported steering angles are the hinge angles, continuous (not wrapped).
+    - Drive: the wheel-speed set point moves at most ``max_wheel_accel * dt`` per period,
+      then passes through the drive filter (``drive_time_constant``).
+    - ``true_modules.speeds`` is the wheel rim speed (angular rate times radius), what a
+      perfect motor encoder reads; ``info["slip_max"]`` is the largest difference
+      between a wheel's rim velocity and the ground velocity of its module [m/s].
+    - Time constants of 0 (PlantConfig: "no lag") are raised to two physics steps: a
+      physical servo needs some bandwidth limit to stay stable.
+    """
+
+    name = "mujoco"
+
+    def __init__(self, params: RobotParams, config: PlantConfig | None = None, *,
+                 dt: float = 0.01, options: ModelOptions | None = None) -> None:
+        cfg = config or PlantConfig()
+        opt = options or ModelOptions()
+        self.config = cfg
+        self.options = opt
+        self.dt = float(dt)
+        n_sub = max(1, round(self.dt / opt.timestep))
+        if abs(n_sub * opt.timestep - self.dt) > 1e-9 * self.dt:
+            raise ConfigError(
+                f"mujoco.timestep: the control period {self.dt:g} s is not a whole multiple of "
+                f"{opt.timestep:g} s"
+            )
+        self.n_substeps = n_sub
+        ph = params.physical
+        floor_tau = 2.0 * opt.timestep
+        steer_tau = (ph.steer_time_constant if cfg.steer_time_constant is None
+                     else cfg.steer_time_constant)
+        drive_tau = (ph.drive_time_constant if cfg.drive_time_constant is None
+                     else cfg.drive_time_constant)
+        # The model's servos are generated from params.physical: fold the overrides in.
+        self.params = replace(params, physical=replace(
+            ph, steer_time_constant=max(steer_tau, floor_tau),
+            drive_time_constant=max(drive_tau, floor_tau)))
+        self.max_steer_rate = (params.limits.max_steer_rate
+                               if cfg.max_steer_rate is None else cfg.max_steer_rate)
+        self.max_wheel_accel = (params.limits.max_wheel_accel
+                                if cfg.max_wheel_accel is None else cfg.max_wheel_accel)
+        self.robot: RobotModel = compile_model(self.params, opt)
+        import mujoco
+
+        self._mj = mujoco
+        self.model = self.robot.model
+        self.data = mujoco.MjData(self.model)
+        n = params.n_modules
+        self.sensors = SensorSuite(cfg.sensors_for(self.name), n)
+        self._rng: np.random.Generator | None = None
+        self._base_friction = self.model.geom_friction[self.robot.wheel_geoms, 0].copy()
+        self._pending: deque[tuple[FloatArray, FloatArray]] = deque()
+        self._speed_set = np.zeros(n)
+        self._steps = 0
+        self._theta = 0.0
+        self._last: PlantStep | None = None
+        self._diverged = False
+        self._module_matrix = np.array(params.module_matrix)
+        self._module_pinv = np.array(params.module_pinv)
+
+    # -- hooks used by faults ------------------------------------------------------
+    @property
+    def wheel_friction(self) -> FloatArray:
+        """Current wheel-floor friction coefficient of each wheel [-], shape (N,)."""
+        return self.model.geom_friction[self.robot.wheel_geoms, 0].copy()
+
+    def set_wheel_friction(self, mu: ArrayLike) -> None:
+        """Set each wheel's floor friction [-] (scalar or (N,)); effective next step.
+
+        The wheel geoms have contact priority over the floor, so their friction is the
+        contact's.
+        """
+        m = np.broadcast_to(np.asarray(mu, dtype=float), (self.params.n_modules,))
+        if not np.all(np.isfinite(m)) or np.any(m < 0):
+            raise ConfigError(f"wheel friction: expected finite numbers >= 0, got {m.tolist()}")
+        self.model.geom_friction[self.robot.wheel_geoms, 0] = m
+
+    def module_world_positions(self) -> FloatArray:
+        """World (x, y) of each wheel's centre [m], shape (N, 2)."""
+        return self.data.xpos[self.robot.wheel_bodies, :2].copy()
+
+    # -- Plant contract ------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, initial_state: Pose | None = None) -> PlantStep:
+        """Restart at ``initial_state`` (default the origin), at rest, modules at angle 0.
+
+        The robot is first left to settle on its wheels for ``SETTLE_TIME``, then put back
+        exactly at ``initial_state`` at rest, so the run starts on compressed contacts.
+        """
+        mj = self._mj
+        if seed is not None or self._rng is None:
+            self._rng = np.random.default_rng(seed)
+        self.sensors.reset(self._rng)
+        n = self.params.n_modules
+        start = initial_state or Pose(0.0, 0.0, 0.0)
+        m, d = self.model, self.data
+        m.geom_friction[self.robot.wheel_geoms, 0] = self._base_friction
+        mj.mj_resetData(m, d)
+        self._place(start)
+        d.ctrl[:] = 0.0
+        mj.mj_step(m, d, nstep=max(1, round(SETTLE_TIME / m.opt.timestep)))
+        z, quat = float(d.qpos[2]), d.qpos[3:7].copy()
+        # Keep the settled height and tilt; restore the commanded planar pose exactly.
+        tilt = _quat_mul(_yaw_quat(-yaw_of_quaternion(quat)), quat)
+        mj.mj_resetData(m, d)
+        d.qpos[0:2] = start.x, start.y
+        d.qpos[2] = z
+        d.qpos[3:7] = _quat_mul(_yaw_quat(start.theta), tilt)
+        mj.mj_forward(m, d)
+        self._theta = float(start.theta)
+        self._pending = deque(
+            (np.zeros(n), np.zeros(n)) for _ in range(self.config.latency_steps)
+        )
+        self._speed_set = np.zeros(n)
+        self._steps = 0
+        self._diverged = False
+        self._last = None
+        return self._result()
+
+    def step(self, command: ControlCommand) -> PlantStep:
+        """Send ``command``; advance one period with the set point due now."""
+        n = self.params.n_modules
+        if command.modules.n != n:
+            raise ValueError(f"command has {command.modules.n} modules; the robot has {n}")
+        if self._last is not None and self._last.terminated:
+            return self._last
+        m, d, rb = self.model, self.data, self.robot
+        self._pending.append((command.modules.speeds.copy(), command.modules.angles.copy()))
+        set_speed, set_angle = self._pending.popleft()
+        set_speed = np.where(np.isfinite(set_speed), set_speed, 0.0)
+        target_now = d.act[rb.steer_actadr]
+        set_angle = np.where(np.isfinite(set_angle), set_angle, target_now)
+        # Unwrap next to the current target: the servo turns the short way.
+        target = target_now + ((set_angle - target_now + np.pi) % (2.0 * np.pi) - np.pi)
+        d.ctrl[rb.steer_act] = np.clip((target - target_now) / self.dt,
+                                       -self.max_steer_rate, self.max_steer_rate)
+        dv = self.max_wheel_accel * self.dt
+        self._speed_set = self._speed_set + np.clip(set_speed - self._speed_set, -dv, dv)
+        d.ctrl[rb.drive_act] = self._speed_set / self.params.wheel_radius
+        self._mj.mj_step(m, d, nstep=self.n_substeps)
+        self._steps += 1
+        return self._result()
+
+    # -- internals -----------------------------------------------------------------
+    def _place(self, pose: Pose) -> None:
+        d = self.data
+        d.qpos[0:3] = pose.x, pose.y, self.robot.ride_height
+        d.qpos[3:7] = _yaw_quat(pose.theta)
+        d.qvel[:] = 0.0
+
+    def _result(self) -> PlantStep:
+        d, rb, p = self.data, self.robot, self.params
+        state_ok = bool(np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel)))
+        if not state_ok and self._last is not None:
+            # Keep the last good truth and stop: the controller must not see NaN.
+            self._diverged = True
+            last = self._last
+            self._last = PlantStep(last.observation, last.true_pose, last.true_twist,
+                                   last.true_modules, terminated=True,
+                                   info={**last.info, "diverged": 1.0})
+            return self._last
+        qw, qx, qy, qz = (float(v) for v in d.qpos[3:7])
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        # Continuous heading: unwrap the yaw next to the previous one.
+        self._theta += (yaw - self._theta + math.pi) % (2.0 * math.pi) - math.pi
+        pose = Pose(float(d.qpos[0]), float(d.qpos[1]), self._theta)
+        # MuJoCo's semi-implicit step computed qvel from the forces at the configuration
+        # of the substep's start, whose orientation d.xmat still holds: expressing the
+        # velocity in that frame is what the wheels produced (the end-of-step heading is
+        # omega * timestep further on and would tilt the twist by that angle).
+        rot = d.xmat[rb.chassis_body]  # row-major 3x3
+        c, s = float(rot[0]), float(rot[3])
+        norm = math.hypot(c, s)
+        c, s = c / norm, s / norm
+        vwx, vwy = float(d.qvel[0]), float(d.qvel[1])
+        # Free-joint angular velocity is in the body frame: the world yaw rate is the
+        # third row of R times it.
+        wb = d.qvel[3:6]
+        omega = float(rot[6] * wb[0] + rot[7] * wb[1] + rot[8] * wb[2])
+        twist = BodyTwist(c * vwx + s * vwy, -s * vwx + c * vwy, omega)
+        speeds = d.qvel[rb.drive_qvel] * p.wheel_radius
+        angles = d.qpos[rb.steer_qpos].copy()
+        # Slip: rim velocity of each wheel vs. the ground velocity of its module point.
+        rim = np.empty(2 * p.n_modules)
+        rim[0::2] = speeds * np.cos(angles)
+        rim[1::2] = speeds * np.sin(angles)
+        ground = self._module_matrix @ np.array([twist.vx, twist.vy, omega])
+        diff = (rim - ground).reshape(-1, 2)
+        slip = np.sqrt(diff[:, 0] ** 2 + diff[:, 1] ** 2)
+        misfit = rim - self._module_matrix @ (self._module_pinv @ rim)
+        resid = math.sqrt(float(misfit @ misfit) / misfit.shape[0])
+        # The chassis z axis's world z component is cos(tilt).
+        tilt = math.acos(max(-1.0, min(1.0, float(rot[8]))))
+        terminated = tilt > TIP_LIMIT
+        obs = self.sensors.measure(self._steps * self.dt, pose,
+                                   BodyTwist(twist.vx, twist.vy, twist.omega),
+                                   ModuleStates(speeds.copy(), angles.copy()))
+        self._last = PlantStep(
+            observation=obs, true_pose=pose, true_twist=twist,
+            true_modules=ModuleStates(speeds, angles), terminated=terminated,
+            info={"fk_residual": resid, "slip_max": float(slip.max()),
+                  "slip_mean": float(slip.mean()), "tilt": tilt,
+                  "contacts": float(d.ncon)},
+        )
+        return self._last
+
+
+def _yaw_quat(theta: float) -> FloatArray:
+    return np.array([math.cos(theta / 2), 0.0, 0.0, math.sin(theta / 2)])
+
+
+def _quat_mul(a: ArrayLike, b: ArrayLike) -> FloatArray:
+    w1, x1, y1, z1 = np.asarray(a, dtype=float)
+    w2, x2, y2, z2 = np.asarray(b, dtype=float)
+    return np.array([
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+    ])
