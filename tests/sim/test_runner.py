@@ -1,0 +1,87 @@
+"""The closed-loop runner: one row per step, exact CSV round trip, offsets, dropout."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from triswerve.errors import ConfigError
+from triswerve.sim.actuated import ActuatedPlant
+from triswerve.sim.config import PlantConfig, SensorConfig
+from triswerve.sim.kinematic import KinematicPlant
+from triswerve.sim.runlog import RunLog
+from triswerve.sim.runner import initial_pose, run_closed_loop
+
+
+def test_one_row_per_step_and_perfect_model_tracks_exactly(paper, make_tracker, circle):
+    traj = circle(radius=1.0, speed=0.5, turns=0.5)
+    calls = []
+    log = run_closed_loop(KinematicPlant(paper), make_tracker(paper), traj, seed=0,
+                          progress=lambda d, t, w: calls.append((d, t)))
+    assert len(log) == len(traj)
+    np.testing.assert_array_equal(log.t, traj.t)
+    # Feedforward of exact controls on the exact model: no error at all (float noise only).
+    assert np.max(np.abs(log.true_pose - traj.states)) < 1e-9
+    assert calls[-1] == (len(traj), len(traj)) and len(calls) <= 101
+    assert log.solver_failures == 0 and log.n_modules == 3
+
+
+def test_csv_round_trip_is_exact(tmp_path, paper, make_tracker, figure_eight):
+    traj = figure_eight(period=3.0)
+    log = run_closed_loop(ActuatedPlant(paper, PlantConfig()), make_tracker(paper), traj,
+                          seed=5, initial_offset=(0.02, -0.01, 0.05))
+    path = tmp_path / "log.csv"
+    log.to_csv(path)
+    back = RunLog.from_csv(path)
+    assert len(back) == len(log)
+    for name in log.__dataclass_fields__:
+        a, b = getattr(log, name), getattr(back, name)
+        if name == "status":
+            assert a == b
+        else:
+            assert np.array_equal(a, b), name
+    header = path.read_text().splitlines()[0].split(",")
+    assert header[:4] == ["t", "x", "y", "theta"] and header[-1] == "status"
+    assert {"v_set_3", "delta_set_1", "v_act_2", "delta_act_3", "np", "nc"} <= set(header)
+
+
+def test_initial_offset_frames(paper, from_states):
+    st = np.array([[1.0, 2.0, math.pi / 2], [1.0, 2.01, math.pi / 2]])
+    traj = from_states(st)
+    p = initial_pose(traj, (0.1, 0.2, 0.3), "reference")
+    assert (p.x, p.y, p.theta) == pytest.approx((1.0 - 0.2, 2.0 + 0.1, math.pi / 2 + 0.3))
+    p = initial_pose(traj, (0.1, 0.2, 0.3), "world")
+    assert (p.x, p.y, p.theta) == pytest.approx((1.1, 2.2, math.pi / 2 + 0.3))
+    with pytest.raises(ConfigError, match="initial offset"):
+        initial_pose(traj, (0.1, math.nan, 0.0))
+    with pytest.raises(ConfigError, match="frame"):
+        initial_pose(traj, (0, 0, 0), "robot")  # type: ignore[arg-type]
+
+
+def test_offset_start_converges_under_feedback(paper, make_tracker, circle):
+    traj = circle(radius=1.0, speed=0.5, turns=0.5)
+    log = run_closed_loop(ActuatedPlant(paper, PlantConfig()), make_tracker(paper), traj,
+                          seed=1, initial_offset=(0.0, 0.05, 0.0))
+    np.testing.assert_allclose(log.true_pose[0], traj.states[0] + [0.0, 0.05, 0.0], atol=1e-12)
+    err = np.hypot(*(log.true_pose[-50:, :2] - traj.states[-50:, :2]).T)
+    assert err.max() < 0.02
+
+
+def test_dropout_is_dead_reckoned_from_odometry(paper, make_tracker, circle):
+    traj = circle(radius=1.0, speed=0.5, turns=0.5)
+    sensors = SensorConfig(pose_rate_hz=10.0)  # a pose only every 10th period
+    log = run_closed_loop(ActuatedPlant(paper, PlantConfig(sensors=sensors)),
+                          make_tracker(paper), traj, seed=2)
+    assert log.pose_valid.sum() == pytest.approx(len(log) / 10, abs=1)
+    # Between updates the estimate follows encoders + gyro: it stays near the truth.
+    gap = np.hypot(*(log.meas_pose[:, :2] - log.true_pose[:, :2]).T)
+    assert gap.max() < 0.01
+    assert np.max(np.hypot(*(log.true_pose[:, :2] - traj.states[:, :2]).T)) < 0.05
+
+
+def test_dt_mismatch_is_rejected(paper, make_tracker, circle):
+    traj = circle(dt=0.02, turns=0.1)
+    with pytest.raises(ConfigError, match="control period"):
+        run_closed_loop(KinematicPlant(paper), make_tracker(paper), traj)
