@@ -67,7 +67,7 @@ def test_heading_error_wraps():
     pose = np.array([[*ref.states[10, :2], -math.pi + 0.01]])
     assert path_errors(ref.t[10:11], pose, ref).heading[0] == pytest.approx(0.02, abs=1e-12)
     # Continuous (unwrapped) headings many turns apart are the same heading.
-    ref2 = traj_from_states(ref.states + [0.0, 0.0, 4 * math.pi])
+    ref2 = traj_from_states(ref.states + np.array([0.0, 0.0, 4 * math.pi]))
     pose2 = np.array([[*ref.states[10, :2], math.pi - 0.01]])
     assert path_errors(ref.t[10:11], pose2, ref2).heading[0] == pytest.approx(0.0, abs=1e-12)
 
