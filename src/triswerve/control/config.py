@@ -1,0 +1,299 @@
+"""Tracker settings: the ``[tracker]`` table of a run TOML and its sub-tables.
+
+Layout of the TOML (every key optional; defaults below)::
+
+    [tracker]
+    model = "body"                 # "body" (vx, vy, omega) or "module" (v_i, delta_i)
+    prediction_horizon = 10        # Np of the fixed-horizon MPC [steps]
+    control_horizon = 5            # Nc [steps], or "np" for Nc = Np
+    increments = "total"           # "total" |u(k) - u(k-1)| <= limit*T, or "error" (paper)
+    linearisation = "reference"    # "reference" (along the horizon) or "frozen" (paper)
+    solver = "daqp"                # "daqp" or "piqp"
+    slack_weight = 1e6             # rho
+
+    [tracker.body]                 # weights of the body-twist model
+    q = [1000.0, 1000.0, 100.0]    # on x, y, theta errors
+    r = [1.0, 1.0, 0.01]           # on increments of vx, vy, omega
+
+    [tracker.module]               # weights of the module-level model
+    q = [1000.0, 1000.0, 100.0]
+    r = [1.0, 0.01]                # on increments of each wheel speed, each steering angle
+    compatibility = 1e4            # stiff penalty on the linearised rigid-body condition
+
+    [tracker.dmpc]                 # dynamic horizon (SPEC §5)
+    b0 = ...; b1 = ...; np_min = 5; np_max = 15; kappa_max = 4.0
+    lookahead = 15                 # steps of reference scanned for max |kappa|
+    control_horizon = 5            # or "np"
+
+Why the default weights: see :class:`BodyWeights`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from triswerve.errors import ConfigError
+
+MODELS = ("body", "module")
+INCREMENTS = ("total", "error")
+LINEARISATIONS = ("reference", "frozen")
+SOLVER_NAMES = ("daqp", "piqp")
+
+
+def _number(value: Any, where: str, *, positive: bool = False) -> float:
+    """A finite, non-negative (or positive) float, or a ConfigError naming ``where``."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        raise ConfigError(f"{where}: expected a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+    if v < 0 or (positive and v == 0):
+        raise ConfigError(f"{where}: expected a number {'>' if positive else '>='} 0, got {value!r}")
+    return v
+
+
+def _vector(value: Any, n: int, where: str, *, positive: bool = False) -> tuple[float, ...]:
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise ConfigError(f"{where}: expected a list of {n} numbers, got {value!r}")
+    return tuple(_number(v, f"{where}[{i}]", positive=positive) for i, v in enumerate(value))
+
+
+def _integer(value: Any, where: str, *, minimum: int = 1) -> int:
+    if not isinstance(value, int) or isinstance(value, bool):
+        raise ConfigError(f"{where}: expected an integer, got {value!r}")
+    if value < minimum:
+        raise ConfigError(f"{where}: expected an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _choice(value: Any, options: tuple[str, ...], where: str) -> str:
+    if not isinstance(value, str) or value not in options:
+        raise ConfigError(f"{where}: expected one of {list(options)}, got {value!r}")
+    return value
+
+
+def _control_horizon(value: Any, where: str) -> int | None:
+    """An integer >= 1, or ``"np"`` / None meaning Nc = Np."""
+    if value is None or value == "np":
+        return None
+    if isinstance(value, str):
+        raise ConfigError(f"{where}: expected an integer >= 1 or \"np\", got {value!r}")
+    return _integer(value, where)
+
+
+def _table(d: Any, cls: type, where: str) -> dict[str, Any]:
+    if not isinstance(d, dict):
+        raise ConfigError(f"{where}: expected a table, got {d!r}")
+    known = sorted(f.name for f in fields(cls))
+    for key in d:
+        if key not in known:
+            raise ConfigError(f"{where}.{key}: unknown field; expected one of {known}")
+    return d
+
+
+@dataclass(frozen=True)
+class BodyWeights:
+    """Cost weights of the body-twist model, J = Σ eᵀ Q e + Σ Δuᵀ R Δu.
+
+    Chosen by measurement (``triswerve benchmark control`` reports the closed loop;
+    the sweep is in the task report): Q/R around 1e3 on position keeps Np = 5 stable
+    under lag and noise and lets every horizon converge from a 0.1 m offset in about a
+    second; a heavy R (Q/R = 10, the SPEC's warning) makes short horizons sluggish and
+    near-unstable, which flatters long ones.  Yaw rate increments are cheap (R_omega
+    small) because a heading error needs omega to correct it and omega has its own
+    hard increment bound.
+    """
+
+    q: tuple[float, float, float] = (1000.0, 1000.0, 100.0)
+    """Weights on the x, y [1/m^2] and theta [1/rad^2] errors, every predicted step."""
+    r: tuple[float, float, float] = (1.0, 1.0, 0.01)
+    """Weights on the increments of vx, vy [s^2/m^2] and omega [s^2/rad^2] per step."""
+
+    @classmethod
+    def from_dict(cls, d: Any, where: str = "tracker.body") -> BodyWeights:
+        """Validate a ``[tracker.body]`` table."""
+        d = _table(d, cls, where)
+        kw: dict[str, Any] = {}
+        if "q" in d:
+            kw["q"] = _vector(d["q"], 3, f"{where}.q")
+        if "r" in d:
+            kw["r"] = _vector(d["r"], 3, f"{where}.r", positive=True)
+        return cls(**kw)
+
+
+@dataclass(frozen=True)
+class ModuleWeights:
+    """Cost weights of the module-level model (controls [v_1..v_N, delta_1..delta_N])."""
+
+    q: tuple[float, float, float] = (1000.0, 1000.0, 100.0)
+    """Weights on the x, y [1/m^2] and theta [1/rad^2] errors."""
+    r: tuple[float, float] = (1.0, 0.01)
+    """Weights on the increment of every wheel speed [s^2/m^2] and every steering
+    angle [1/rad^2] per step."""
+    compatibility: float = 1e4
+    """Weight of the stiff penalty on the linearised rigid-body compatibility residual
+    C·dw/d(v, delta)·u_e [1/(m/s)^2]; a penalty (not an equality) because the 2N - 3
+    independent conditions are rank-deficient rows that active-set solvers dislike."""
+
+    @classmethod
+    def from_dict(cls, d: Any, where: str = "tracker.module") -> ModuleWeights:
+        """Validate a ``[tracker.module]`` table."""
+        d = _table(d, cls, where)
+        kw: dict[str, Any] = {}
+        if "q" in d:
+            kw["q"] = _vector(d["q"], 3, f"{where}.q")
+        if "r" in d:
+            kw["r"] = _vector(d["r"], 2, f"{where}.r", positive=True)
+        if "compatibility" in d:
+            kw["compatibility"] = _number(d["compatibility"], f"{where}.compatibility")
+        return cls(**kw)
+
+
+@dataclass(frozen=True)
+class DmpcConfig:
+    """The curvature-to-horizon law of DMPC (see :mod:`triswerve.control.horizon`).
+
+    The default b0, b1 are the least-squares fit of the law to the paper's Table 1
+    (``triswerve fit-horizon``), with the paper's Np_min = 5, Np_max = 15,
+    kappa_max = 4 1/m.
+    """
+
+    b0: float = 1.0090
+    """Fraction of (Np_max - Np_min) reached at kappa_max (dimensionless)."""
+    b1: float = 0.3980
+    """Saturation rate of the exponential (dimensionless; 0 = linear law)."""
+    np_min: int = 5
+    """Horizon on straight reference [steps]."""
+    np_max: int = 15
+    """Largest horizon [steps]."""
+    kappa_max: float = 4.0
+    """Curvature at which the law reaches about Np_max [1/m]."""
+    lookahead: int | None = None
+    """Steps of reference (from the current one) scanned for max |kappa|; None means
+    ``np_max``: the horizon grows as soon as the longest horizon could see the bend,
+    so the controller has the whole bend in view by the time it must start turning."""
+    control_horizon: int | None = 5
+    """Nc = min(this, Np) [steps]; None means Nc = Np.  Default 5: beyond that extra free
+    increments buy almost nothing (SPEC §5) and the QP keeps one shape, so DAQP's warm
+    start survives horizon changes."""
+
+    def __post_init__(self) -> None:
+        if self.np_max < self.np_min:
+            raise ConfigError(
+                f"tracker.dmpc.np_max: expected >= np_min ({self.np_min}), got {self.np_max}"
+            )
+
+    @property
+    def lookahead_steps(self) -> int:
+        """The resolved look-ahead window [steps]."""
+        return self.np_max if self.lookahead is None else self.lookahead
+
+    @classmethod
+    def from_dict(cls, d: Any, where: str = "tracker.dmpc") -> DmpcConfig:
+        """Validate a ``[tracker.dmpc]`` table."""
+        d = _table(d, cls, where)
+        kw: dict[str, Any] = {}
+        if "b0" in d:
+            kw["b0"] = _number(d["b0"], f"{where}.b0", positive=True)
+        if "b1" in d:
+            v = d["b1"]
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+                raise ConfigError(f"{where}.b1: expected a finite number, got {v!r}")
+            kw["b1"] = float(v)
+        for key in ("np_min", "np_max"):
+            if key in d:
+                kw[key] = _integer(d[key], f"{where}.{key}")
+        if "kappa_max" in d:
+            kw["kappa_max"] = _number(d["kappa_max"], f"{where}.kappa_max", positive=True)
+        if "lookahead" in d:
+            kw["lookahead"] = _integer(d["lookahead"], f"{where}.lookahead")
+        if "control_horizon" in d:
+            kw["control_horizon"] = _control_horizon(d["control_horizon"], f"{where}.control_horizon")
+        np_min = kw.get("np_min", cls.np_min)
+        np_max = kw.get("np_max", cls.np_max)
+        if np_max < np_min:
+            raise ConfigError(f"{where}.np_max: expected >= np_min ({np_min}), got {np_max}")
+        return cls(**kw)
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Settings of the LTV-MPC / DMPC trackers (SPEC §4–§5)."""
+
+    model: str = "body"
+    """Control model: ``"body"`` (u = [vx, vy, omega]) or ``"module"`` (u = [v_i, delta_i],
+    the paper's Eq. 20)."""
+    prediction_horizon: int = 10
+    """Np of the fixed-horizon MPC [steps of T]."""
+    control_horizon: int | None = 5
+    """Nc <= Np [steps]; None means Nc = Np."""
+    increments: str = "total"
+    """Increment-bound semantics: ``"total"`` bounds |u(k) - u(k-1)| by the robot's
+    acceleration / steering-rate limits times T (physical; default), ``"error"`` bounds
+    |Δu_e| by the same numbers (the paper's; the feedforward then passes unbounded)."""
+    linearisation: str = "reference"
+    """``"reference"``: A_k, B_k at every reference point of the horizon (default: same
+    cost, more accurate, and it is what lets a longer horizon start a turn early);
+    ``"frozen"``: A, B of the current reference point over the whole horizon (paper)."""
+    solver: str = "daqp"
+    """QP backend: ``"daqp"`` (default) or ``"piqp"``."""
+    slack_weight: float = 1e6
+    """rho, weight of the squared slack that softens the total-control bounds."""
+    body: BodyWeights = field(default_factory=BodyWeights)
+    """Weights of the body model."""
+    module: ModuleWeights = field(default_factory=ModuleWeights)
+    """Weights of the module model."""
+    dmpc: DmpcConfig = field(default_factory=DmpcConfig)
+    """Horizon law of DMPC."""
+
+    def __post_init__(self) -> None:
+        nc = self.control_horizon
+        if nc is not None and nc > self.prediction_horizon:
+            raise ConfigError(
+                f"tracker.control_horizon: expected <= prediction_horizon "
+                f"({self.prediction_horizon}), got {nc}"
+            )
+
+    def resolved_nc(self, np_: int) -> int:
+        """Nc for a fixed horizon ``np_``."""
+        return np_ if self.control_horizon is None else min(self.control_horizon, np_)
+
+    @classmethod
+    def from_dict(cls, d: Any, where: str = "tracker") -> TrackerConfig:
+        """Validate a ``[tracker]`` table (unknown fields rejected, errors name
+        ``tracker.<field>``, the value and what was expected)."""
+        d = _table(d, cls, where)
+        kw: dict[str, Any] = {}
+        if "model" in d:
+            kw["model"] = _choice(d["model"], MODELS, f"{where}.model")
+        if "prediction_horizon" in d:
+            kw["prediction_horizon"] = _integer(d["prediction_horizon"],
+                                                f"{where}.prediction_horizon")
+        if "control_horizon" in d:
+            kw["control_horizon"] = _control_horizon(d["control_horizon"],
+                                                     f"{where}.control_horizon")
+        if "increments" in d:
+            kw["increments"] = _choice(d["increments"], INCREMENTS, f"{where}.increments")
+        if "linearisation" in d:
+            kw["linearisation"] = _choice(d["linearisation"], LINEARISATIONS,
+                                          f"{where}.linearisation")
+        if "solver" in d:
+            kw["solver"] = _choice(d["solver"], SOLVER_NAMES, f"{where}.solver")
+        if "slack_weight" in d:
+            kw["slack_weight"] = _number(d["slack_weight"], f"{where}.slack_weight",
+                                         positive=True)
+        if "body" in d:
+            kw["body"] = BodyWeights.from_dict(d["body"], f"{where}.body")
+        if "module" in d:
+            kw["module"] = ModuleWeights.from_dict(d["module"], f"{where}.module")
+        if "dmpc" in d:
+            kw["dmpc"] = DmpcConfig.from_dict(d["dmpc"], f"{where}.dmpc")
+        np_ = kw.get("prediction_horizon", cls.prediction_horizon)
+        nc = kw["control_horizon"] if "control_horizon" in kw else cls.control_horizon
+        if nc is not None and nc > np_:
+            raise ConfigError(
+                f"{where}.control_horizon: expected <= prediction_horizon ({np_}), got {nc}"
+            )
+        return cls(**kw)

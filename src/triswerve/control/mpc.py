@@ -1,0 +1,332 @@
+"""Linear time-varying MPC on the error model around the reference (SPEC §4).
+
+Each control period k:
+
+1. X_e = X - X_r(k) (heading wrapped), u_e(k-1) = u(k-1) - u_r(k-1).
+2. Condense the Δu-augmented model over Np steps with Nc free increments
+   (:mod:`triswerve.control.condensing`); A_j, B_j come from a linearisation of the
+   whole reference done once at :meth:`LtvMpc.reset`, so a step only slices it.
+3. Solve the QP over z = [ΔU; ε]::
+
+       min ½ zᵀ H z + gᵀ z,  H = 2 blkdiag(Θᵀ Q Θ + R (+ compatibility), ρ),
+                             g = [2 Θᵀ Q Ψ ξ (+ compatibility); 0]
+       increments (hard):   ΔU bounds, see below
+       total controls (soft): U_min - ε <= u_r(k+j) + u_e(k-1) + Σ_{i<=j} Δu(i) <= U_max + ε,
+                              j = 0..Nc-1,   ε >= 0
+
+   The slack ε softens only the total-control (state-like) bounds, which a large
+   error or an out-of-limit reference could make infeasible; the increment bounds stay
+   hard: they are a box that always contains a point, so the QP is always feasible.
+   Increment semantics:
+   ``"total"`` (default): |u(k+j) - u(k+j-1)| <= rate·T, i.e. the box
+   -rate·T - Δu_r(k+j) <= Δu_e(k+j) <= rate·T - Δu_r(k+j) (the robot's acceleration and
+   steering-rate limits; Δu_r is the reference's own increment);
+   ``"error"`` (paper): |Δu_e(k+j)| <= rate·T, which lets the feedforward jump freely.
+4. Apply the first increment u(k) = u_r(k) + u_e(k-1) + Δu*(0), after a final guard
+   that clips it into the bounds (never active in the normal case; it keeps the command
+   inside the limits whatever the solver returned).
+
+Fallback on a solver failure (or a non-finite pose): the next increment of the last
+optimal plan (``"fallback_shifted"``); when the plan is used up, a controlled stop that
+decelerates within the increment bounds (``"fallback_stop"``).  Neither emits NaN or
+leaves the limits.  The next period tries the QP again.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from triswerve.control.condensing import HorizonShape, predict
+from triswerve.control.config import TrackerConfig
+from triswerve.control.horizon import FixedHorizon, HorizonPolicy
+from triswerve.control.models import (
+    LinearisedReference,
+    ModuleModel,
+    linearise,
+    make_model,
+)
+from triswerve.control.qp import QpSolver, make_solver
+from triswerve.reference.trajectory import Trajectory
+from triswerve.robot.modules import ModuleCommander
+from triswerve.robot.params import RobotParams
+from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose, SolveInfo
+
+
+class _QpShape:
+    """Constants of the QP that depend only on (Np, Nc), the model and the config."""
+
+    def __init__(self, np_: int, nc: int, m: int, q: FloatArray, r: FloatArray,
+                 finite: np.ndarray) -> None:
+        self.cond = HorizonShape(np_, nc, m)
+        self.np, self.nc, self.m = np_, nc, m
+        self.nu = nu = m * nc
+        self.nz = nu + 1
+        self.qd = np.tile(q, np_)
+        self.rd = np.tile(r, nc)
+        self.diag = np.diag_indices(nu)
+        self.sel = np.tile(finite, nc)
+        lower_tri = np.kron(np.tril(np.ones((nc, nc))), np.eye(m))[self.sel]
+        self.ntot = nt = lower_tri.shape[0]
+        a = np.zeros((2 * nt, self.nz))
+        a[:nt, :nu] = lower_tri
+        a[:nt, nu] = -1.0  # u - ε <= U_max
+        a[nt:, :nu] = lower_tri
+        a[nt:, nu] = 1.0  # u + ε >= U_min
+        self.A = a
+        self.max_idx = np.maximum.outer(np.arange(nc), np.arange(nc))
+
+
+class LtvMpc:
+    """LTV-MPC tracker (fixed horizon by default; DMPC passes a curvature policy).
+
+    Parameters
+    ----------
+    params : RobotParams
+        The robot (limits become QP bounds).
+    config : TrackerConfig
+        Weights, semantics, linearisation, solver.
+    policy : HorizonPolicy, optional
+        (Np, Nc) per step; default ``FixedHorizon(config.prediction_horizon, Nc)``.
+    model : str, optional
+        ``"body"`` or ``"module"``; default ``config.model``.
+    solver : QpSolver, optional
+        QP backend; default the one named by ``config.solver``.
+    """
+
+    def __init__(self, params: RobotParams, config: TrackerConfig | None = None, *,
+                 policy: HorizonPolicy | None = None, model: str | None = None,
+                 solver: QpSolver | None = None) -> None:
+        self.params = params
+        self.config = cfg = config or TrackerConfig()
+        self.model = make_model(model or cfg.model, params)
+        np_ = cfg.prediction_horizon
+        self.policy = policy or FixedHorizon(np_, cfg.resolved_nc(np_))
+        self.solver = solver if solver is not None else make_solver(cfg.solver)
+        if isinstance(self.model, ModuleModel):
+            w = cfg.module
+            n = self.model.n
+            self._q = np.asarray(w.q, dtype=float)
+            self._r = np.concatenate([np.full(n, w.r[0]), np.full(n, w.r[1])])
+            self._wc = float(w.compatibility)
+        else:
+            self._q = np.asarray(cfg.body.q, dtype=float)
+            self._r = np.asarray(cfg.body.r, dtype=float)
+            self._wc = 0.0
+        self._rho = float(cfg.slack_weight)
+        self._frozen = cfg.linearisation == "frozen"
+        self._total = cfg.increments == "total"
+        self._finite = np.isfinite(self.model.lower) & np.isfinite(self.model.upper)
+        self._shapes: dict[tuple[int, int], _QpShape] = {}
+        self._ref: LinearisedReference | None = None
+        self._commander: ModuleCommander | None = None
+        self.dt = 0.01
+        self._bound = self.model.rate * self.dt
+        self._u_prev = np.zeros(self.model.m)
+        self._ur_prev = np.zeros(self.model.m)
+        self._plan: FloatArray | None = None
+        self._plan_k = -1
+        self.np_table = np.zeros(0, dtype=int)
+        self.nc_table = np.zeros(0, dtype=int)
+
+    # -- state ------------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        """Short controller label."""
+        return "mpc"
+
+    @property
+    def last_control(self) -> FloatArray:
+        """The control applied last period, in the model's coordinates (m,)."""
+        return self._u_prev.copy()
+
+    @property
+    def reference(self) -> LinearisedReference:
+        """The linearised reference of the current run."""
+        if self._ref is None:
+            raise RuntimeError("reset() must be called before the reference exists")
+        return self._ref
+
+    def increment_bounds(self) -> FloatArray:
+        """Per-period bound on |u(k) - u(k-1)| (total) or |Δu_e| (error), shape (m,)."""
+        return self._bound.copy()
+
+    def shape(self, np_: int, nc: int) -> _QpShape:
+        """The cached constants for (Np, Nc) (built on first use)."""
+        key = (np_, nc)
+        sh = self._shapes.get(key)
+        if sh is None:
+            sh = _QpShape(np_, nc, self.model.m, self._q, self._r, self._finite)
+            self._shapes[key] = sh
+        return sh
+
+    def reset(self, trajectory: Trajectory, initial_pose: Pose, *,
+              initial_twist: BodyTwist | None = None,
+              initial_modules: ModuleStates | None = None) -> None:
+        """Start tracking ``trajectory``.
+
+        The robot is assumed at rest with its modules at angle 0 (as the plants start)
+        unless ``initial_twist`` / ``initial_modules`` say otherwise.
+        """
+        self.dt = float(trajectory.dt)
+        self._bound = self.model.rate * self.dt
+        self.np_table, self.nc_table = self.policy.tables(trajectory)
+        angles = None if initial_modules is None else np.asarray(initial_modules.angles, float)
+        self._ref = linearise(self.model, trajectory, self.policy.np_max + 1, angles)
+        if isinstance(self.model, ModuleModel):
+            if initial_modules is not None:
+                u0 = np.concatenate([initial_modules.speeds, initial_modules.angles])
+            else:
+                u0 = np.zeros(self.model.m)
+        else:
+            u0 = np.zeros(3) if initial_twist is None else initial_twist.as_array()
+            self._commander = ModuleCommander(self.params, dt=self.dt)
+            self._commander.reset(angles)
+        self._u_prev = np.asarray(u0, dtype=float).copy()
+        self._ur_prev = self._ref.controls[0].copy()
+        self._plan, self._plan_k = None, -1
+        self.solver.reset()
+        for np_, nc in set(zip(self.np_table.tolist(), self.nc_table.tolist(), strict=True)):
+            self.shape(np_, nc)  # build every shape this run needs up front
+
+    # -- one control period -----------------------------------------------------
+    def compute(self, k: int, pose: Pose) -> tuple[ControlCommand, SolveInfo]:
+        """The command for period k from the measured ``pose``."""
+        t0 = time.perf_counter()
+        ref = self.reference
+        kk = min(max(int(k), 0), ref.length - 1)
+        np_, nc = int(self.np_table[kk]), int(self.nc_table[kk])
+        sh = self.shape(np_, nc)
+        m = self.model.m
+        ur = ref.controls
+        ue_prev = self._u_prev - self._ur_prev
+        x = np.array((pose.x, pose.y, pose.theta))
+        xe0 = x - ref.states[kk]
+        xe0[2] = (xe0[2] + np.pi) % (2.0 * np.pi) - np.pi
+        status, iters, slack, solver_time, qp_status = "optimal", 0, 0.0, 0.0, "optimal"
+        du0: FloatArray | None = None
+        if np.all(np.isfinite(xe0)):
+            if self._frozen:
+                a = np.broadcast_to(ref.a_theta[kk], (np_, 2))
+                b = np.broadcast_to(ref.b[kk], (np_, 3, m))
+            else:
+                a = ref.a_theta[kk : kk + np_]
+                b = ref.b[kk : kk + np_]
+            pred = predict(a, b, xe0, ue_prev, sh.cond)
+            H, g, lower, upper = self._qp(kk, sh, pred.theta, pred.free, ue_prev)
+            t_build = time.perf_counter()
+            res = self.solver.solve(H, g, sh.A, lower, upper)
+            solver_time = time.perf_counter() - t_build
+            iters, qp_status = res.iterations, res.status
+            if res.success and res.x is not None:
+                plan = res.x[: sh.nu].reshape(nc, m)
+                slack = float(res.x[sh.nu])
+                self._plan, self._plan_k = plan, kk
+                du0 = plan[0]
+        else:
+            t_build = time.perf_counter()
+            qp_status = "bad_pose"
+        if du0 is None:
+            s = kk - self._plan_k
+            if self._plan is not None and 1 <= s < self._plan.shape[0]:
+                du0, status = self._plan[s], "fallback_shifted"
+            else:
+                status = "fallback_stop"
+        t_end = time.perf_counter()
+        u = self._stop() if du0 is None else self._guard(ur[kk] + ue_prev + du0, du0)
+        self._u_prev, self._ur_prev = u, ur[kk].copy()
+        cmd, extra = self._command(u)
+        extra.update(slack=slack, build_time_s=t_build - t0, solve_time_s=solver_time)
+        if qp_status != "optimal":
+            extra["qp_failed"] = 1.0
+        info = SolveInfo(status=status, horizon=np_, control_horizon=nc,
+                         compute_time_s=t_end - t0, solver=self.solver.name,
+                         iterations=iters, extra=extra)
+        return cmd, info
+
+    def _qp(self, kk: int, sh: _QpShape, theta: FloatArray, free: FloatArray,
+            ue_prev: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """H, g and the bound vectors (DAQP layout) of this period's QP."""
+        ref = self.reference
+        nu, nc, m = sh.nu, sh.nc, sh.m
+        qt = sh.qd[:, None] * theta
+        H = np.zeros((sh.nz, sh.nz))
+        hu = H[:nu, :nu]
+        np.matmul(theta.T, qt, out=hu)
+        hu[sh.diag] += sh.rd
+        g = np.zeros(sh.nz)
+        g[:nu] = qt.T @ free
+        if self._wc > 0.0 and ref.compat is not None:
+            w = ref.compat[kk : kk + sh.np] if not self._frozen else \
+                np.broadcast_to(ref.compat[kk], (sh.np, m, m))
+            wc = w[:nc].copy()
+            wc[nc - 1] = w[nc - 1 :].sum(axis=0)  # Δu = 0 after Nc: the tail shares u_e
+            sw = np.cumsum(wc[::-1], axis=0)[::-1]
+            hu += self._wc * sw[sh.max_idx].transpose(0, 2, 1, 3).reshape(nu, nu)
+            g[:nu] += self._wc * (sw @ ue_prev).reshape(-1)
+        H *= 2.0
+        g *= 2.0
+        H[nu, nu] = 2.0 * self._rho
+        # Bounds: [ΔU box (hard); ε >= 0; u - ε <= U_max rows; u + ε >= U_min rows].
+        bound = np.tile(self._bound, nc)
+        lower = np.empty(sh.nz + 2 * sh.ntot)
+        upper = np.empty_like(lower)
+        if self._total:
+            dref = np.empty((nc, m))
+            dref[0] = ref.controls[kk] - self._ur_prev
+            dref[1:] = ref.increments[kk + 1 : kk + nc]
+            shift = dref.reshape(-1)
+            lower[:nu] = -bound - shift
+            upper[:nu] = bound - shift
+        else:
+            lower[:nu] = -bound
+            upper[:nu] = bound
+        lower[nu], upper[nu] = 0.0, np.inf
+        base = (ref.controls[kk : kk + nc] + ue_prev).reshape(-1)[sh.sel]
+        nt = sh.ntot
+        lo_u = np.tile(self.model.lower, nc)[sh.sel]
+        up_u = np.tile(self.model.upper, nc)[sh.sel]
+        o = sh.nz
+        lower[o : o + nt] = -np.inf
+        upper[o : o + nt] = up_u - base
+        lower[o + nt :] = lo_u - base
+        upper[o + nt :] = np.inf
+        return H, g, lower, upper
+
+    def _guard(self, u: FloatArray, du_e: FloatArray) -> FloatArray:
+        """Clip into the increment box, then into the total bounds (see module doc)."""
+        lo, hi = self.model.lower, self.model.upper
+        if self._total:
+            u = np.clip(u, self._u_prev - self._bound, self._u_prev + self._bound)
+        else:
+            u = u - du_e + np.clip(du_e, -self._bound, self._bound)
+        u = np.clip(u, lo, hi)
+        if not np.all(np.isfinite(u)):
+            return self._stop()
+        return u
+
+    def _stop(self) -> FloatArray:
+        """One period of a controlled stop from the last control, within the bounds."""
+        u = self._u_prev.copy()
+        if isinstance(self.model, ModuleModel):
+            n = self.model.n
+            u[:n] -= np.clip(u[:n], -self._bound[:n], self._bound[:n])  # angles held
+        else:
+            # Shrink the translation along its direction so the twist keeps its heading.
+            speed = float(np.hypot(u[0], u[1]))
+            if speed > 0.0:
+                u[:2] *= max(0.0, 1.0 - self._bound[0] / speed)
+            u[2] -= np.clip(u[2], -self._bound[2], self._bound[2])
+        return np.clip(u, self.model.lower, self.model.upper)
+
+    def _command(self, u: FloatArray) -> tuple[ControlCommand, dict[str, float]]:
+        if isinstance(self.model, ModuleModel):
+            n = self.model.n
+            tw = self.model.twists(u)
+            modules = ModuleStates(u[:n].copy(), u[n:].copy())
+            return ControlCommand(BodyTwist.from_array(tw), modules), {}
+        assert self._commander is not None
+        cmd = self._commander.command(u)
+        scale = float(np.linalg.norm(cmd.twist.as_array()) / max(np.linalg.norm(u), 1e-300))
+        return cmd, {"desaturation": min(scale, 1.0)}

@@ -1,0 +1,244 @@
+"""Dense QP backends behind one small interface.
+
+Every backend solves
+
+    minimise    ½ xᵀ H x + gᵀ x
+    subject to  lower[:nb]  <=   x[:nb]  <= upper[:nb]      (simple bounds)
+                lower[nb:]  <=   A x     <= upper[nb:]      (general rows)
+
+with ``nb = len(lower) - A.shape[0]`` (DAQP's own convention: the first entries of the
+bound vectors are simple bounds on the first variables).  Infinite bounds are written
+as ``±inf``.  A failure is a :class:`QpResult` status, never an exception.
+
+Backends
+--------
+``daqp``  DAQP, dual active set (MIT).  One ``daqp.Model`` per problem shape is kept,
+          so consecutive solves of the same shape start from the previous working set
+          (warm start); a failed warm solve is retried cold before it is reported.
+``piqp``  PIQP dense interior point (BSD), a fallback of a different kind; tolerances
+          are tightened to 1e-10 so that it agrees with DAQP.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from triswerve.errors import ConfigError
+from triswerve.types import FloatArray
+
+# DAQP treats magnitudes >= 1e30 as "no bound"; keep infinities out of its C code.
+_DAQP_INF = 1e30
+
+
+@dataclass(frozen=True)
+class QpResult:
+    """The answer of one QP solve."""
+
+    x: FloatArray | None
+    """Primal solution, shape (n,); None unless ``status == "optimal"``."""
+    status: str
+    """``"optimal"``, ``"infeasible"``, ``"max_iterations"``, ``"numerical"`` or
+    ``"failed"`` (anything else the backend reported)."""
+    iterations: int = 0
+    """Active-set changes (DAQP) or interior-point steps (PIQP)."""
+    solve_time_s: float = 0.0
+    """Wall time of the backend call [s]."""
+    objective: float = math.nan
+    """½ xᵀ H x + gᵀ x at the solution."""
+    extra: dict[str, float] = field(default_factory=dict)
+    """Backend-specific numbers (e.g. ``warm_start`` 1/0, ``exitflag``)."""
+
+    @property
+    def success(self) -> bool:
+        """True when ``x`` is an optimal solution."""
+        return self.status == "optimal"
+
+
+class QpSolver(Protocol):
+    """A dense QP backend (see the module docstring for the problem form)."""
+
+    name: str
+    """Short backend name (``"daqp"``, ``"piqp"``, ...)."""
+
+    def solve(
+        self, H: FloatArray, g: FloatArray, A: FloatArray, lower: FloatArray, upper: FloatArray
+    ) -> QpResult:
+        """Solve one QP; never raises for solver trouble."""
+        ...
+
+    def reset(self) -> None:
+        """Forget warm-start information (a new trajectory starts)."""
+        ...
+
+
+_DAQP_STATUS = {-1: "infeasible", -2: "failed", -3: "failed", -4: "max_iterations",
+                -5: "failed", -6: "numerical"}
+
+
+class DaqpSolver:
+    """DAQP with per-shape warm-started workspaces.
+
+    Parameters
+    ----------
+    warm_start : bool
+        Reuse the previous working set of a problem of the same shape (default True).
+    """
+
+    name = "daqp"
+
+    def __init__(self, warm_start: bool = True) -> None:
+        import daqp
+
+        self._daqp = daqp
+        self.warm_start = warm_start
+        self._models: dict[tuple[int, int], object] = {}
+
+    def reset(self) -> None:
+        self._models.clear()
+
+    def solve(
+        self, H: FloatArray, g: FloatArray, A: FloatArray, lower: FloatArray, upper: FloatArray
+    ) -> QpResult:
+        t0 = time.perf_counter()
+        bu = np.minimum(upper, _DAQP_INF)
+        bl = np.maximum(lower, -_DAQP_INF)
+        x: FloatArray | None = None
+        flag, iters, warm = -2, 0, 0.0
+        try:
+            if self.warm_start:
+                x, flag, iters, warm = self._solve_model(H, g, A, bu, bl)
+            if flag < 0:
+                # Cold solve: the reference answer when a warm start went wrong.
+                xs, _, flag, info = self._daqp.solve(H, g, A, bu, bl)
+                x, iters, warm = np.asarray(xs, dtype=float), int(info["iterations"]), 0.0
+        except (ValueError, TypeError, RuntimeError, MemoryError):
+            flag = -2
+        dt = time.perf_counter() - t0
+        extra = {"exitflag": float(flag), "warm_start": warm}
+        if flag < 0 or x is None or not np.all(np.isfinite(x)):
+            return QpResult(None, _DAQP_STATUS.get(int(flag), "failed"), iters, dt, extra=extra)
+        obj = float(0.5 * x @ H @ x + g @ x)
+        return QpResult(x, "optimal", iters, dt, obj, extra)
+
+    def _solve_model(self, H: FloatArray, g: FloatArray, A: FloatArray, bu: FloatArray,
+                     bl: FloatArray) -> tuple[FloatArray | None, int, int, float]:
+        key = (H.shape[0], bu.shape[0])
+        model = self._models.get(key)
+        warm = 1.0
+        if model is None:
+            model = self._daqp.Model()
+            flag, _ = model.setup(H, g, A, bu, bl)  # type: ignore[attr-defined]
+            if flag < 0:
+                return None, int(flag), 0, 0.0
+            self._models[key] = model
+            warm = 0.0
+        else:
+            flag = model.update(H=H, f=g, A=A, bupper=bu, blower=bl)  # type: ignore[attr-defined]
+            if flag < 0:
+                del self._models[key]
+                return None, int(flag), 0, 0.0
+        xs, _, flag, info = model.solve()  # type: ignore[attr-defined]
+        if flag < 0:
+            # Do not keep a workspace whose working set led to a failure.
+            del self._models[key]
+        return np.asarray(xs, dtype=float), int(flag), int(info["iterations"]), warm
+
+
+class PiqpSolver:
+    """PIQP's dense interior-point solver (no warm start across shapes)."""
+
+    name = "piqp"
+
+    def __init__(self, eps: float = 1e-10, max_iter: int = 250) -> None:
+        import piqp
+
+        self._piqp = piqp
+        self.eps = eps
+        self.max_iter = max_iter
+
+    def reset(self) -> None:
+        """Nothing to forget: every solve sets the problem up afresh."""
+
+    def solve(
+        self, H: FloatArray, g: FloatArray, A: FloatArray, lower: FloatArray, upper: FloatArray
+    ) -> QpResult:
+        piqp = self._piqp
+        t0 = time.perf_counter()
+        n, nrow = H.shape[0], A.shape[0]
+        nb = lower.shape[0] - nrow
+        xl = np.full(n, -np.inf)
+        xu = np.full(n, np.inf)
+        xl[:nb], xu[:nb] = lower[:nb], upper[:nb]
+        try:
+            s = piqp.DenseSolver()
+            s.settings.eps_abs = self.eps
+            s.settings.eps_rel = self.eps
+            s.settings.eps_duality_gap_abs = self.eps
+            s.settings.eps_duality_gap_rel = self.eps
+            s.settings.max_iter = self.max_iter
+            s.setup(np.asfortranarray(H), g, None, None, np.asfortranarray(A),
+                    lower[nb:], upper[nb:], xl, xu)
+            status = s.solve()
+        except (ValueError, TypeError, RuntimeError, MemoryError):
+            return QpResult(None, "failed", 0, time.perf_counter() - t0)
+        dt = time.perf_counter() - t0
+        iters = int(s.result.info.iter)
+        if status != piqp.PIQP_SOLVED:
+            named = {piqp.PIQP_PRIMAL_INFEASIBLE: "infeasible",
+                     piqp.PIQP_MAX_ITER_REACHED: "max_iterations",
+                     piqp.PIQP_NUMERICS: "numerical"}
+            return QpResult(None, named.get(status, "failed"), iters, dt)
+        x = np.array(s.result.x, dtype=float)
+        if not np.all(np.isfinite(x)):
+            return QpResult(None, "numerical", iters, dt)
+        return QpResult(x, "optimal", iters, dt, float(0.5 * x @ H @ x + g @ x))
+
+
+class FailingSolver:
+    """A wrapper that reports a failure on chosen calls: fault injection for tests and
+    for checking a controller's fallback.
+
+    Parameters
+    ----------
+    inner : QpSolver
+        The backend that answers the calls that do not fail.
+    fail_on : set of int
+        0-based indices of the ``solve`` calls (counted since construction or
+        :meth:`reset`) that return ``status="failed"`` without calling ``inner``.
+    """
+
+    def __init__(self, inner: QpSolver, fail_on: set[int] | frozenset[int]) -> None:
+        self.inner = inner
+        self.fail_on = frozenset(fail_on)
+        self.name = f"failing({inner.name})"
+        self.calls = 0
+
+    def reset(self) -> None:
+        self.calls = 0
+        self.inner.reset()
+
+    def solve(
+        self, H: FloatArray, g: FloatArray, A: FloatArray, lower: FloatArray, upper: FloatArray
+    ) -> QpResult:
+        i = self.calls
+        self.calls += 1
+        if i in self.fail_on:
+            return QpResult(None, "failed", 0, 0.0, extra={"injected": 1.0})
+        return self.inner.solve(H, g, A, lower, upper)
+
+
+SOLVERS = ("daqp", "piqp")
+
+
+def make_solver(name: str) -> QpSolver:
+    """A backend by name: ``"daqp"`` (default) or ``"piqp"``."""
+    if name == "daqp":
+        return DaqpSolver()
+    if name == "piqp":
+        return PiqpSolver()
+    raise ConfigError(f"tracker.solver: expected one of {list(SOLVERS)}, got {name!r}")
