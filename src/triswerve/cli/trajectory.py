@@ -1,0 +1,65 @@
+"""``triswerve trajectory``: build a reference trajectory, write its CSV and a figure."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from triswerve.cli.common import add_out_argument, add_robot_argument, robot_from_args
+from triswerve.errors import TrajectoryError
+
+COMMAND = "trajectory"
+HELP = "build a reference trajectory (built-in or CSV) within the robot's limits; write CSV + PNG"
+ORDER = 10
+
+
+def register(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "spec", metavar="NAME|FILE.csv",
+        help="a built-in (straight, circle, figure-eight, complex) or a CSV file with "
+             "columns t,x,y,theta (time-stamped) or x,y[,theta] (a path)",
+    )
+    parser.add_argument("--speed", type=float, default=None, metavar="V",
+                        help="cap on the body speed [m/s] (paths only)")
+    parser.add_argument("--dt", type=float, default=0.01, metavar="S",
+                        help="sample period [s] (default 0.01)")
+    parser.add_argument("--smooth", type=float, default=0.0, metavar="M",
+                        help="local-fit window [m] for noisy CSV points (default 0: as given)")
+    add_robot_argument(parser)
+    add_out_argument(parser)
+    parser.set_defaults(func=run)
+
+
+def _positive(value: float | None, name: str, allow_zero: bool = False) -> None:
+    if value is None:
+        return
+    ok = value == value and abs(value) != float("inf") and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        raise TrajectoryError(f"{name}: expected a {'non-negative' if allow_zero else 'positive'}"
+                              f" number, got {value}")
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from triswerve.io import save_figure
+    from triswerve.reference import load_trajectory, write_trajectory_csv
+    from triswerve.reference.plot import plot_trajectory
+
+    _positive(args.speed, "--speed")
+    _positive(args.dt, "--dt")
+    _positive(args.smooth, "--smooth", allow_zero=True)
+    params = robot_from_args(args)
+    traj = load_trajectory(args.spec, params, speed=args.speed, dt=args.dt,
+                           smoothing=args.smooth)
+    out = args.out
+    write_trajectory_csv(out / "trajectory.csv", traj)
+    save_figure(plot_trajectory(traj, params), out / "trajectory.png", dpi=120)
+    print(
+        f"{traj.name}: duration {traj.duration:.2f} s, length {traj.s[-1]:.3f} m, "
+        f"max speed {float(np.max(traj.speed)):.3f} m/s, "
+        f"max |kappa| {float(np.max(np.abs(traj.kappa))):.3f} 1/m "
+        f"({len(traj)} samples at dt {traj.dt:g} s)"
+    )
+    print(f"wrote {out / 'trajectory.csv'} and {out / 'trajectory.png'}", file=sys.stderr)
+    return 0

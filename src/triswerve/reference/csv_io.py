@@ -1,0 +1,207 @@
+"""Reading and writing trajectories as CSV.
+
+Accepted input (a header row first; blank lines and lines starting with ``#`` are
+skipped; extra columns are ignored, so a written ``trajectory.csv`` loads back):
+
+* ``t,x,y,theta``: a time-stamped trajectory [s, m, m, rad].  Resampled every ``dt``
+  from its first time (a cubic interpolating spline of x, y and the unwrapped heading),
+  controls taken as the exact SE(2) twists between samples; samples past the last time
+  are not extrapolated.
+* ``x,y`` or ``x,y,theta``: a path [m, m, rad], time-parametrised within the robot's
+  limits (:func:`~triswerve.reference.parametrise.trajectory_from_path`); ``theta``
+  becomes the user-given heading.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import make_interp_spline
+
+from triswerve.errors import TrajectoryError
+from triswerve.geometry import se2_log_step, world_to_body
+from triswerve.io import write_csv
+from triswerve.reference.parametrise import check_dt, trajectory_from_path
+from triswerve.reference.path import arc_length, curvature
+from triswerve.reference.trajectory import Trajectory
+from triswerve.robot.params import RobotParams
+from triswerve.types import FloatArray
+
+TRAJECTORY_COLUMNS = ("t", "x", "y", "theta", "vx", "vy", "omega", "kappa")
+"""Columns of a written trajectory: time [s], pose in {W} [m, m, rad], body twist in {B}
+[m/s, m/s, rad/s], path curvature [1/m]."""
+
+_EXPECTED = "a header 't,x,y,theta' (time-stamped) or 'x,y[,theta]' (a path)"
+
+
+def write_trajectory_csv(path: str | Path, traj: Trajectory) -> None:
+    """Write ``traj`` as CSV with :data:`TRAJECTORY_COLUMNS` (atomically)."""
+    rows = np.column_stack([traj.t, traj.states, traj.controls, traj.kappa])
+    write_csv(path, TRAJECTORY_COLUMNS, rows, fmt="%.12g")
+
+
+def read_table(path: str | Path) -> tuple[list[str], FloatArray, list[int]]:
+    """Parse a numeric CSV with a header.
+
+    Returns
+    -------
+    columns : list of str
+        Lower-cased, stripped header names.
+    data : array (R, C)
+        Finite values.
+    lines : list of int
+        1-based line number of each data row.
+
+    Raises
+    ------
+    TrajectoryError
+        Naming the file, the line and what was expected.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise TrajectoryError(f"{p}: no such file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise TrajectoryError(f"{p}: cannot read: {e}") from None
+    header: list[str] | None = None
+    header_line = 0
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    for lineno, fields in enumerate(csv.reader(text.splitlines()), start=1):
+        if not fields or not "".join(fields).strip() or fields[0].lstrip().startswith("#"):
+            continue
+        if header is None:
+            header = [f.strip().lower() for f in fields]
+            header_line = lineno
+            continue
+        if len(fields) != len(header):
+            raise TrajectoryError(
+                f"{p}:{lineno}: expected {len(header)} values ({','.join(header)}), "
+                f"got {len(fields)}"
+            )
+        row = []
+        for name, field in zip(header, fields, strict=True):
+            try:
+                v = float(field)
+            except ValueError:
+                raise TrajectoryError(
+                    f"{p}:{lineno}: column '{name}': expected a number, got '{field.strip()}'"
+                ) from None
+            if not math.isfinite(v):
+                raise TrajectoryError(
+                    f"{p}:{lineno}: column '{name}': expected a finite number, "
+                    f"got '{field.strip()}'"
+                )
+            row.append(v)
+        rows.append(row)
+        lines.append(lineno)
+    if header is None:
+        raise TrajectoryError(f"{p}: empty file: expected {_EXPECTED} and data rows")
+    if not rows:
+        raise TrajectoryError(
+            f"{p}: no data rows after the header on line {header_line}: expected at least 2"
+        )
+    return header, np.array(rows, dtype=float), lines
+
+
+def _column(columns: list[str], name: str) -> int:
+    return columns.index(name)
+
+
+def trajectory_from_samples(
+    t: FloatArray, poses: FloatArray, *, dt: float = 0.01, name: str = "samples",
+    curvature_window: float = 0.0,
+) -> Trajectory:
+    """Resample time-stamped poses every ``dt`` into a :class:`Trajectory`.
+
+    Parameters
+    ----------
+    t : array (R,)
+        Strictly increasing times [s].
+    poses : array (R, 3)
+        Poses [x, y, theta] in {W} [m, m, rad]; headings may be wrapped.
+    dt : float
+        Sample period [s].
+    curvature_window : float
+        Window [m] of :func:`~triswerve.reference.path.curvature` for ``kappa``.
+    """
+    dt = check_dt(dt)
+    q = np.array(poses, dtype=float)
+    q[:, 2] = np.unwrap(q[:, 2])
+    k = min(3, len(t) - 1)
+    spline = make_interp_spline(t - t[0], q, k=k, axis=0)
+    n = int(np.floor((t[-1] - t[0]) / dt + 1e-9))
+    if n < 1:
+        raise TrajectoryError(
+            f"{name}: lasts {t[-1] - t[0]:.6g} s, expected at least one period dt = {dt} s"
+        )
+    ts = np.arange(n + 1, dtype=np.float64) * dt
+    states = np.asarray(spline(ts), dtype=float)
+    controls = np.empty_like(states)
+    controls[:-1] = se2_log_step(states[:-1], states[1:], dt)
+    controls[-1] = world_to_body(states[-1, 2], np.asarray(spline(ts[-1], 1)))
+    kappa = curvature(states[:, :2], window=curvature_window) if np.ptp(
+        states[:, :2], axis=0).max() > 0 else np.zeros(len(ts))
+    return Trajectory(t=ts, states=states, controls=controls, kappa=kappa,
+                      s=arc_length(states[:, :2]), dt=dt, name=name)
+
+
+def load_trajectory_csv(
+    path: str | Path, params: RobotParams, *, speed: float | None = None, dt: float = 0.01,
+    smoothing: float = 0.0,
+) -> Trajectory:
+    """Load a CSV trajectory or path (see the module docstring).
+
+    ``speed`` caps a path's speed profile; for a time-stamped file, whose times fix the
+    speed, it is an error.  ``smoothing`` [m] is the local-fit window for noisy points.
+    """
+    p = Path(path)
+    columns, data, lines = read_table(p)
+    if len(set(columns)) != len(columns):
+        dup = next(c for c in columns if columns.count(c) > 1)
+        raise TrajectoryError(f"{p}: column '{dup}' appears twice in the header")
+    timed = all(c in columns for c in ("t", "x", "y", "theta"))
+    if not timed and not ("x" in columns and "y" in columns):
+        missing = [c for c in ("x", "y") if c not in columns]
+        raise TrajectoryError(
+            f"{p}: missing column{'s' if len(missing) > 1 else ''} {','.join(missing)}: "
+            f"expected {_EXPECTED}, got '{','.join(columns)}'"
+        )
+    xy = data[:, [_column(columns, "x"), _column(columns, "y")]]
+    if timed:
+        if speed is not None:
+            raise TrajectoryError(
+                f"{p}: a time-stamped trajectory's times fix its speed; --speed applies only "
+                "to paths (x,y[,theta])"
+            )
+        t = data[:, _column(columns, "t")]
+        steps = np.diff(t)
+        if np.any(steps <= 0):
+            i = int(np.argmax(steps <= 0)) + 1
+            raise TrajectoryError(
+                f"{p}:{lines[i]}: column 't': expected increasing time, got {t[i]:g} after "
+                f"{t[i - 1]:g} (line {lines[i - 1]})"
+            )
+        poses = np.column_stack([xy, data[:, _column(columns, "theta")]])
+        distinct = np.unique(poses, axis=0).shape[0]
+        if distinct < 2:
+            raise TrajectoryError(
+                f"{p}: expected at least 2 distinct poses (x, y, theta), got {distinct}"
+            )
+        return trajectory_from_samples(t, poses, dt=dt, name=str(p),
+                                       curvature_window=smoothing)
+    distinct = np.unique(xy, axis=0).shape[0]
+    if distinct < 2:
+        raise TrajectoryError(f"{p}: expected at least 2 distinct points (x, y), got {distinct}")
+    heading: str | FloatArray = "tangent"
+    if "theta" in columns:
+        heading = data[:, _column(columns, "theta")]
+    try:
+        return trajectory_from_path(params, xy, heading=heading, speed=speed, dt=dt,
+                                    name=str(p), smoothing=smoothing)
+    except TrajectoryError as e:
+        raise TrajectoryError(f"{p}: {e}") from None

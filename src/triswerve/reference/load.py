@@ -1,0 +1,48 @@
+"""The one entry point other commands use: a built-in name or a CSV file -> Trajectory."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from triswerve.errors import TrajectoryError
+from triswerve.reference.builtin import BUILTIN_TRAJECTORIES, builtin_trajectory
+from triswerve.reference.csv_io import load_trajectory_csv
+from triswerve.reference.trajectory import Trajectory
+from triswerve.robot.params import RobotParams
+
+
+def load_trajectory(
+    spec: str, params: RobotParams, *, speed: float | None = None, dt: float = 0.01,
+    smoothing: float = 0.0,
+) -> Trajectory:
+    """A reference trajectory from a built-in name or a CSV file.
+
+    Parameters
+    ----------
+    spec : str
+        One of :data:`~triswerve.reference.builtin.BUILTIN_TRAJECTORIES` or a path to a
+        CSV file (``t,x,y,theta`` or ``x,y[,theta]``, see
+        :mod:`triswerve.reference.csv_io`).
+    params : RobotParams
+        The robot whose limits the speed profile respects.
+    speed : float, optional
+        Cap on the body speed [m/s].
+    dt : float
+        Sample period [s].
+    smoothing : float
+        Local-fit window [m] for noisy CSV points (0: use them as given).
+
+    Raises
+    ------
+    TrajectoryError
+        Unknown name (listing the built-ins), missing or malformed file.
+    """
+    if spec in BUILTIN_TRAJECTORIES:
+        return builtin_trajectory(spec, params, speed=speed, dt=dt)
+    path = Path(spec)
+    if path.suffix.lower() == ".csv" or path.is_file():
+        return load_trajectory_csv(path, params, speed=speed, dt=dt, smoothing=smoothing)
+    raise TrajectoryError(
+        f"unknown trajectory '{spec}': expected a built-in ({', '.join(BUILTIN_TRAJECTORIES)}) "
+        "or a CSV file"
+    )

@@ -1,0 +1,152 @@
+"""From a path to a time-stamped :class:`Trajectory` the discrete model reproduces exactly.
+
+Pipeline: fit the path (:func:`~triswerve.reference.path.fit_path`), sample it every
+``spacing`` metres, choose the heading and the speed profile on that grid, integrate
+time along it (speed is piecewise linear in time between grid nodes: constant
+acceleration in ``v^2``), sample every ``dt``, and take each control as the exact SE(2)
+twist from one sampled pose to the next (:func:`~triswerve.geometry.se2_log_step`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from triswerve.errors import TrajectoryError
+from triswerve.geometry import se2_log_step, world_to_body
+from triswerve.reference.heading import HeadingProfile, resolve_heading
+from triswerve.reference.path import PathGeometry, fit_path
+from triswerve.reference.speed_profile import SpeedProfile, speed_profile
+from triswerve.reference.trajectory import Trajectory
+from triswerve.robot.params import RobotParams
+from triswerve.types import FloatArray
+
+DEFAULT_SPACING = 0.005
+"""Arc-length grid of the speed profile [m]: three nodes per 10 ms step at 1.5 m/s."""
+
+
+def check_dt(dt: float) -> float:
+    """Validate a sample period [s]."""
+    if not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0):
+        raise TrajectoryError(f"dt: expected a positive number [s], got {dt!r}")
+    return float(dt)
+
+
+def time_samples(profile: SpeedProfile, dt: float) -> tuple[FloatArray, float]:
+    """Arc length at every ``dt`` along a speed profile, ending exactly at the end.
+
+    Time runs along the profile with constant acceleration between grid nodes.  The
+    whole profile is slowed uniformly by the factor returned (<= 1, so no limit is
+    exceeded: speeds scale by it, accelerations by its square) so that the duration is
+    a whole number of periods.
+
+    Returns
+    -------
+    s : array (K,)
+        Arc length at t = 0, dt, 2 dt, ... [m].
+    scale : float
+        Speed factor applied to the profile [1].
+    """
+    s_n, v = profile.s, profile.v
+    ds = np.diff(s_n)
+    vsum = v[:-1] + v[1:]
+    if np.any(vsum <= 0):
+        i = int(np.argmax(vsum <= 0))
+        raise TrajectoryError(f"speed profile is zero around s = {s_n[i]:.3f} m: the limits "
+                              "leave no speed to move")
+    seg_t = 2.0 * ds / vsum
+    t_n = np.concatenate([[0.0], np.cumsum(seg_t)])
+    total = float(t_n[-1])
+    n = max(int(np.ceil(total / dt - 1e-9)), 1)
+    scale = total / (n * dt)
+    tau = np.arange(n + 1) * dt * scale
+    idx = np.clip(np.searchsorted(t_n, tau, side="right") - 1, 0, len(s_n) - 2)
+    acc = (v[idx + 1] ** 2 - v[idx] ** 2) / (2.0 * ds[idx])
+    dtau = tau - t_n[idx]
+    s = s_n[idx] + v[idx] * dtau + 0.5 * acc * dtau**2
+    s = np.clip(s, s_n[idx], s_n[idx + 1])
+    s[-1] = s_n[-1]
+    return np.maximum.accumulate(s), scale
+
+
+def trajectory_from_profile(
+    geometry: PathGeometry,
+    heading: HeadingProfile,
+    profile: SpeedProfile,
+    dt: float,
+    name: str,
+) -> Trajectory:
+    """Sample a path, heading and speed profile every ``dt`` into a :class:`Trajectory`."""
+    dt = check_dt(dt)
+    s, scale = time_samples(profile, dt)
+    xy = geometry.position(s)
+    th = heading.at(geometry, s)
+    states = np.column_stack([xy, th])
+    controls = np.empty_like(states)
+    controls[:-1] = se2_log_step(states[:-1], states[1:], dt)
+    # The last control is the twist at the end of the path (zero when ending at rest).
+    v_end = float(profile.v[-1]) * scale
+    phi_end = float(geometry.tangent_angle(s[-1:])[0])
+    h = min(1e-4, geometry.length / 4)
+    dth_end = float(np.diff(heading.at(geometry, np.array([s[-1] - h, s[-1]])))[0] / h)
+    world = np.array([v_end * np.cos(phi_end), v_end * np.sin(phi_end), v_end * dth_end])
+    controls[-1] = world_to_body(th[-1], world)
+    t = np.arange(len(s), dtype=np.float64) * dt
+    return Trajectory(t=t, states=states, controls=controls, kappa=geometry.curvature(s),
+                      s=s, dt=dt, name=name)
+
+
+def trajectory_from_path(
+    params: RobotParams,
+    xy: ArrayLike,
+    *,
+    heading: HeadingProfile | str | float | ArrayLike = "tangent",
+    speed: float | None = None,
+    dt: float = 0.01,
+    name: str = "path",
+    smoothing: float = 0.0,
+    spacing: float = DEFAULT_SPACING,
+    v_start: float = 0.0,
+    v_end: float = 0.0,
+) -> Trajectory:
+    """Time-parametrise a path into a reference trajectory within the robot's limits.
+
+    Parameters
+    ----------
+    params : RobotParams
+        The robot: its limits bound speed, accelerations, yaw rate and wheel speeds.
+    xy : array (M, 2)
+        Path points in {W} [m], in travel order (uneven spacing is fine).
+    heading : "tangent" | float | array (M,) | HeadingProfile
+        ``"tangent"`` (default: body x along the direction of travel), a fixed heading
+        [rad], or one heading per point [rad] (e.g. a planner's poses), kept as given.
+    speed : float, optional
+        Cap on the body speed [m/s] below ``limits.max_body_speed``.
+    dt : float
+        Sample period [s].
+    name : str
+        Stored as ``Trajectory.name``.
+    smoothing : float
+        Arc-length window [m] of the local circle-fit smoother applied to noisy points
+        before fitting (:func:`~triswerve.reference.path.smooth_points`); 0 keeps them.
+    spacing : float
+        Arc-length grid of the speed profile [m].
+    v_start, v_end : float
+        Speed at the start and the end [m/s] (default: at rest).
+
+    Raises
+    ------
+    TrajectoryError
+        Malformed points or headings, fewer than 2 distinct points, bad ``speed``/``dt``.
+    """
+    dt = check_dt(dt)
+    n_points = int(np.shape(xy)[0]) if np.ndim(xy) >= 1 else 0
+    profile_h, per_point = resolve_heading(heading, n_points)
+    geometry = fit_path(xy, per_point, smoothing=smoothing)
+    n = max(int(np.ceil(geometry.length / spacing - 1e-9)), 2)
+    s = np.linspace(0.0, geometry.length, n + 1)
+    prof = speed_profile(
+        params, s, geometry.tangent_angle(s), profile_h.at(geometry, s), geometry.curvature(s),
+        speed=speed, v_start=v_start, v_end=v_end,
+    )
+    return trajectory_from_profile(geometry, profile_h, prof, dt, name)

@@ -1,0 +1,301 @@
+"""Planar path geometry: arc length, robust signed curvature, smoothing, resampling.
+
+Two curvature estimates live here, each for its own job:
+
+* :func:`curvature` estimates the curvature of *raw points* (noisy, unevenly spaced) by a
+  **local circle fit in arc length**: around each point, every point within ``window``
+  metres of arc length (and at least its two neighbours) is fitted by least squares with
+  a circle written in the point's local frame as ``w = A (u^2 + w^2) + B u + D``.  That
+  form is exact for circles of any radius and for straight lines (A = 0), so sampled
+  circles give 1/r whatever their sampling density; a larger window averages noise out
+  (curvature noise falls like ``sigma / window^2``) at the price of blurring changes of
+  curvature shorter than the window.  :func:`smooth_points` projects each point onto its
+  fitted circle (a local-regression smoother with the same window).
+* :class:`PathGeometry` is the curve a trajectory follows: an interpolating cubic spline
+  in chord length through the (optionally smoothed) points, re-parametrised by its own
+  arc length.  Its curvature is computed analytically from the spline's derivatives, so
+  it is exactly the curvature of the path the reference moves along.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.interpolate import BSpline, PchipInterpolator, make_interp_spline
+
+from triswerve.errors import TrajectoryError
+from triswerve.geometry import wrap_angle
+from triswerve.types import FloatArray
+
+_DUPLICATE_TOL = 1e-9
+"""Points closer than this to their predecessor [m] are treated as the same point."""
+
+
+def as_points(xy: ArrayLike, what: str = "path") -> FloatArray:
+    """Validate an (M, 2) array of finite [x, y] points [m]."""
+    try:
+        a = np.asarray(xy, dtype=float)
+    except (TypeError, ValueError):
+        raise TrajectoryError(f"{what}: expected an (M, 2) array of numbers") from None
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise TrajectoryError(f"{what}: expected an (M, 2) array of [x, y], got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        bad = int(np.argwhere(~np.isfinite(a))[0, 0])
+        raise TrajectoryError(f"{what}: point {bad} is not finite: {a[bad].tolist()}")
+    return a
+
+
+def distinct_mask(xy: FloatArray, tol: float = _DUPLICATE_TOL) -> np.ndarray:
+    """Boolean mask (M,) keeping each point that differs from the last kept one."""
+    keep = np.ones(len(xy), dtype=bool)
+    last = xy[0]
+    for i in range(1, len(xy)):
+        if np.hypot(*(xy[i] - last)) <= tol:
+            keep[i] = False
+        else:
+            last = xy[i]
+    return keep
+
+
+def arc_length(xy: ArrayLike) -> FloatArray:
+    """Cumulative chord length along the points [m], shape (M,), starting at 0."""
+    a = np.asarray(xy, dtype=float)
+    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(a, axis=0).T))])
+
+
+def _local_circles(xy: FloatArray, window: float) -> tuple[FloatArray, FloatArray]:
+    """Fit a circle around each point; return (signed curvature (M,), smoothed xy (M, 2))."""
+    m = len(xy)
+    if m < 3:
+        return np.zeros(m), xy.copy()
+    s = arc_length(xy)
+    i = np.arange(m)
+    lo = np.searchsorted(s, s - window, side="left")
+    hi = np.searchsorted(s, s + window, side="right") - 1
+    # At least the two neighbours (three points define a circle); one-sided at the ends.
+    lo = np.clip(np.minimum(lo, i - 1), 0, m - 1)
+    hi = np.clip(np.maximum(hi, i + 1), 0, m - 1)
+    hi = np.where(lo == 0, np.maximum(hi, 2), hi)
+    lo = np.where(hi == m - 1, np.minimum(lo, m - 3), lo)
+    width = int(np.max(hi - lo)) + 1
+    idx = lo[:, None] + np.arange(width)[None, :]
+    mask = (idx <= hi[:, None]).astype(float)
+    idx = np.minimum(idx, m - 1)
+
+    # Local frame at each point: u along the window's chord (the travel direction).
+    chord = xy[hi] - xy[lo]
+    d = chord / np.linalg.norm(chord, axis=1, keepdims=True)
+    n = np.stack([-d[:, 1], d[:, 0]], axis=1)
+    rel = xy[idx] - xy[:, None, :]
+    u = np.einsum("mwk,mk->mw", rel, d)
+    w = np.einsum("mwk,mk->mw", rel, n)
+    # Scale each window to unit size so the normal equations stay well conditioned.
+    ell = np.max(np.abs(u) * mask + np.abs(w) * mask, axis=1)
+    ell = np.where(ell > 0, ell, 1.0)
+    uh, wh = u / ell[:, None], w / ell[:, None]
+    z = np.stack([uh**2 + wh**2, uh, np.ones_like(uh)], axis=-1) * mask[..., None]
+    normal = np.einsum("mwi,mwj->mij", z, z)
+    rhs = np.einsum("mwi,mw->mi", z, wh)
+    coef = np.linalg.solve(normal + 1e-14 * np.eye(3), rhs[..., None])[..., 0]
+    a = coef[:, 0] / ell
+    b = coef[:, 1]
+    c0 = coef[:, 2] * ell
+    # Circle A(u^2 + w^2) + B u - w + D = 0: centre (-B/2A, 1/2A); kappa = 1/R, positive
+    # when the centre lies to the left of the travel direction (A > 0).
+    radicand = np.maximum(b * b + 1.0 - 4.0 * a * c0, 1e-300)
+    kappa = 2.0 * a / np.sqrt(radicand)
+
+    # Project each point (the local origin) onto its circle: Newton steps along the gradient.
+    pu, pw = np.zeros(m), np.zeros(m)
+    for _ in range(4):
+        f = a * (pu**2 + pw**2) + b * pu - pw + c0
+        gu, gw = 2.0 * a * pu + b, 2.0 * a * pw - 1.0
+        g2 = gu * gu + gw * gw
+        pu, pw = pu - f * gu / g2, pw - f * gw / g2
+    smoothed = xy + pu[:, None] * d + pw[:, None] * n
+    return kappa, smoothed
+
+
+def curvature(xy: ArrayLike, *, window: float = 0.0) -> FloatArray:
+    """Signed curvature of raw path points by a local circle fit in arc length.
+
+    Parameters
+    ----------
+    xy : array (M, 2)
+        Path points [m] in travel order; spacing may be uneven.  Repeated points are
+        given the curvature of the previous distinct point.
+    window : float
+        Half-width of the fitting window in arc length [m].  0 (default) fits the circle
+        through each point and its two neighbours (exact for circles and lines, fine
+        for clean points); for noisy points choose a window a few times the noise's
+        correlation length; the curvature's noise then falls like ``sigma / window^2``.
+
+    Returns
+    -------
+    array (M,)
+        Signed curvature [1/m]; positive for left (counter-clockwise) turns.
+    """
+    a = as_points(xy)
+    keep = distinct_mask(a)
+    k, _ = _local_circles(a[keep], float(window))
+    return k[np.cumsum(keep) - 1]
+
+
+def smooth_points(xy: ArrayLike, window: float) -> FloatArray:
+    """Project each point onto its local least-squares circle (see :func:`curvature`).
+
+    A local-regression smoother: exact (no change) on circles and lines, noise reduced
+    by averaging over ``window`` metres of arc length either side.  Repeated points are
+    dropped.
+    """
+    a = as_points(xy)
+    a = a[distinct_mask(a)]
+    if window <= 0.0:
+        return a
+    return _local_circles(a, float(window))[1]
+
+
+@dataclass(frozen=True)
+class PathGeometry:
+    """A smooth planar curve parametrised by arc length (plus optional headings along it).
+
+    Built by :func:`fit_path`.  The curve is an interpolating cubic spline ``r(u)`` in
+    chord length ``u``; ``_s_table`` / ``_u_table`` map arc length ``s`` to ``u``.
+    """
+
+    spline: BSpline
+    """Position spline r(u) -> [x, y] in {W} [m]."""
+    length: float
+    """Total arc length [m]."""
+    _u_table: FloatArray
+    """Spline parameter at the table nodes [m of chord length]."""
+    _s_table: FloatArray
+    """Arc length at the table nodes [m]."""
+    _phi_table: FloatArray
+    """Unwrapped tangent angle at the table nodes [rad] (continuity reference)."""
+    given_heading: PchipInterpolator | None = None
+    """User headings as a function of u [rad] (unwrapped), or None."""
+
+    def _u(self, s: ArrayLike) -> FloatArray:
+        return np.interp(np.asarray(s, dtype=float), self._s_table, self._u_table)
+
+    def position(self, s: ArrayLike) -> FloatArray:
+        """Points at arc lengths ``s`` [m], shape (..., 2) in {W}."""
+        return np.asarray(self.spline(self._u(s)), dtype=float)
+
+    def tangent_angle(self, s: ArrayLike) -> FloatArray:
+        """Direction of travel at ``s`` [rad], unwrapped continuously along the path."""
+        d1 = np.asarray(self.spline(self._u(s), 1))
+        raw = np.arctan2(d1[..., 1], d1[..., 0])
+        ref = np.interp(np.asarray(s, dtype=float), self._s_table, self._phi_table)
+        return ref + wrap_angle(raw - ref)
+
+    def curvature(self, s: ArrayLike) -> FloatArray:
+        """Signed curvature at ``s`` [1/m] from the spline's first and second derivatives."""
+        u = self._u(s)
+        d1 = np.asarray(self.spline(u, 1))
+        d2 = np.asarray(self.spline(u, 2))
+        cross = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
+        return cross / np.hypot(d1[..., 0], d1[..., 1]) ** 3
+
+    def heading(self, s: ArrayLike) -> FloatArray:
+        """User-given heading at ``s`` [rad] (continuous); needs ``given_heading``."""
+        if self.given_heading is None:
+            raise ValueError("this path has no user-given headings")
+        return np.asarray(self.given_heading(self._u(s)), dtype=float)
+
+
+def fit_path(
+    xy: ArrayLike, headings: ArrayLike | None = None, *, smoothing: float = 0.0
+) -> PathGeometry:
+    """Fit the smooth curve a trajectory follows through path points.
+
+    Parameters
+    ----------
+    xy : array (M, 2)
+        Path points in {W} [m], in travel order, at least two distinct.
+    headings : array (M,), optional
+        A heading per point [rad] (wrapped or not; unwrapped here).  Interpolated with a
+        shape-preserving cubic (PCHIP), which never overshoots the given headings: a
+        planner's headings are collision-checked, a ringing spline's would not be.
+    smoothing : float
+        Window [m] of :func:`smooth_points` applied first; 0 interpolates the points.
+
+    Raises
+    ------
+    TrajectoryError
+        Fewer than two distinct points, or non-finite values.
+    """
+    a = as_points(xy)
+    th = None
+    if headings is not None:
+        th = np.asarray(headings, dtype=float).reshape(-1)
+        if th.shape[0] != a.shape[0]:
+            raise TrajectoryError(
+                f"path: expected one heading per point ({a.shape[0]}), got {th.shape[0]}"
+            )
+        if not np.all(np.isfinite(th)):
+            bad = int(np.argwhere(~np.isfinite(th))[0, 0])
+            raise TrajectoryError(f"path: heading {bad} is not finite: {th[bad]}")
+        th = np.unwrap(th)
+    keep = distinct_mask(a)
+    if int(np.sum(keep)) < 2:
+        raise TrajectoryError(
+            f"path: expected at least 2 distinct points, got {int(np.sum(keep))}"
+        )
+    pts = a[keep]
+    if smoothing > 0.0:
+        pts = _local_circles(pts, float(smoothing))[1]
+    u = arc_length(pts)
+    k = min(3, len(pts) - 1)
+    spline = make_interp_spline(u, pts, k=k, axis=0)
+    # Arc length by Simpson integration of |r'(u)| on a fine grid (~1 mm or 8 per knot).
+    n_fine = int(max(8 * len(u), u[-1] / 1e-3, 64))
+    uf = np.linspace(0.0, u[-1], 2 * (min(n_fine, 400_000) // 2) + 1)
+    d1 = spline(uf, 1)
+    speed = np.hypot(d1[:, 0], d1[:, 1])
+    h = uf[1] - uf[0]
+    seg = h / 3.0 * (speed[:-2:2] + 4.0 * speed[1:-1:2] + speed[2::2])
+    s_nodes = np.concatenate([[0.0], np.cumsum(seg)])
+    u_nodes = uf[::2]
+    phi = np.unwrap(np.arctan2(d1[::2, 1], d1[::2, 0]))
+    given = None
+    if th is not None:
+        # A repeated point keeps the heading of its last occurrence (the pose it ends in).
+        given = PchipInterpolator(u, _run_end_headings(th, keep))
+    return PathGeometry(
+        spline=spline,
+        length=float(s_nodes[-1]),
+        _u_table=u_nodes,
+        _s_table=s_nodes,
+        _phi_table=phi,
+        given_heading=given,
+    )
+
+
+def _run_end_headings(th: FloatArray, keep: np.ndarray) -> FloatArray:
+    """For each distinct point, the heading of the last repeat of that point."""
+    group = np.cumsum(keep) - 1
+    out = np.empty(int(group[-1]) + 1)
+    out[group] = th  # later repeats overwrite earlier ones
+    return out
+
+
+def resample_uniform(geometry: PathGeometry, spacing: float) -> tuple[FloatArray, FloatArray]:
+    """Points every ``spacing`` metres of arc length (the last one at the end).
+
+    Returns
+    -------
+    s : array (K,)
+        Arc lengths [m], uniform; the spacing is reduced (at most to ``spacing``) so
+        that ``length`` is a whole number of steps.
+    xy : array (K, 2)
+        Points in {W} [m].
+    """
+    if not spacing > 0:
+        raise ValueError(f"spacing must be positive, got {spacing}")
+    n = max(int(np.ceil(geometry.length / spacing - 1e-9)), 1)
+    s = np.linspace(0.0, geometry.length, n + 1)
+    return s, geometry.position(s)

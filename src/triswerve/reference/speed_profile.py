@@ -1,0 +1,162 @@
+"""Speed along a path that the robot can actually follow.
+
+The robot moves along the path at speed ``v(s)`` [m/s] with heading ``theta(s)``.  In
+{B}, module i then moves at ``v * c_i(s)`` with ``c_i = t_B + theta'(s) z x r_i``
+(``t_B`` the path tangent in {B}): every velocity-type quantity is linear in ``v``, so
+each limit is a closed-form cap per sample:
+
+* body speed ``v <= max_body_speed`` (and the user's ``speed``),
+* lateral acceleration ``v^2 |kappa| <= max_lateral_accel``,
+* yaw rate ``v |theta'| <= max_yaw_rate``,
+* wheel speed ``v |c_i| <= max_wheel_speed`` for every module.
+
+Acceleration-type limits are linear in ``(a, x)`` with ``a = dv/dt`` and ``x = v^2``
+(``dx/ds = 2a``): longitudinal ``|a| <= max_body_accel``, yaw acceleration
+``|theta' a + theta'' x| <= max_yaw_accel``, and each wheel's speed change
+``| |c_i| a + |c_i|' x | <= max_wheel_accel``.  A forward pass (accelerate as hard as
+allowed) and a backward pass (brake as late as allowed) on ``x`` give the fastest
+profile within all of them; the acceleration limits are evaluated at the start of each
+grid step (explicit scheme), so on a fine grid they hold to first order in the spacing.
+Caps are taken as the minimum over each sample and its neighbours so that they also
+hold between samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from triswerve.errors import TrajectoryError
+from triswerve.robot.params import RobotParams
+from triswerve.types import FloatArray
+
+_FREE = 1e-9
+"""|g| below this: the constraint does not involve the acceleration (only v^2)."""
+
+
+@dataclass(frozen=True)
+class SpeedProfile:
+    """Speed along a path, sampled on an arc-length grid."""
+
+    s: FloatArray
+    """Arc length of each grid node [m], shape (K,)."""
+    v: FloatArray
+    """Speed along the path at each node [m/s], shape (K,)."""
+    cap: FloatArray
+    """Velocity-type cap at each node (min of all speed limits) [m/s], shape (K,)."""
+
+
+def module_directions(
+    params: RobotParams, tangent_angle: ArrayLike, heading: ArrayLike, dheading_ds: ArrayLike
+) -> FloatArray:
+    """Module velocities per unit path speed, ``c_i(s)`` in {B} [1], shape (K, N, 2)."""
+    rel = np.asarray(tangent_angle, dtype=float) - np.asarray(heading, dtype=float)
+    dth = np.asarray(dheading_ds, dtype=float)
+    r = params.module_positions
+    cx = np.cos(rel)[:, None] - dth[:, None] * r[None, :, 1]
+    cy = np.sin(rel)[:, None] + dth[:, None] * r[None, :, 0]
+    return np.stack([cx, cy], axis=-1)
+
+
+def _neighbour_min(a: FloatArray) -> FloatArray:
+    out = a.copy()
+    out[1:] = np.minimum(out[1:], a[:-1])
+    out[:-1] = np.minimum(out[:-1], a[1:])
+    return out
+
+
+def speed_profile(
+    params: RobotParams,
+    s: ArrayLike,
+    tangent_angle: ArrayLike,
+    heading: ArrayLike,
+    kappa: ArrayLike,
+    *,
+    speed: float | None = None,
+    v_start: float = 0.0,
+    v_end: float = 0.0,
+) -> SpeedProfile:
+    """The fastest speed along a path within the robot's limits.
+
+    Parameters
+    ----------
+    params : RobotParams
+        Robot whose ``limits`` and module positions apply.
+    s : array (K,)
+        Increasing arc-length grid [m], K >= 2 (uniform spacing recommended).
+    tangent_angle, heading : arrays (K,)
+        Direction of travel and body heading in {W} [rad], both continuous.
+    kappa : array (K,)
+        Signed path curvature [1/m].
+    speed : float, optional
+        Extra cap on the body speed [m/s] (the user's ``--speed``).
+    v_start, v_end : float
+        Speed at the first and last node [m/s]; 0 starts and ends at rest.  Lowered if
+        the limits do not allow them.
+
+    Returns
+    -------
+    SpeedProfile
+    """
+    lim = params.limits
+    s = np.asarray(s, dtype=float)
+    phi = np.asarray(tangent_angle, dtype=float)
+    th = np.asarray(heading, dtype=float)
+    kap = np.asarray(kappa, dtype=float)
+    k = s.shape[0]
+    if k < 2 or np.any(np.diff(s) <= 0):
+        raise ValueError("speed_profile: s must be increasing with at least 2 nodes")
+    if speed is not None and not (np.isfinite(speed) and speed > 0):
+        raise TrajectoryError(f"speed: expected a positive number [m/s], got {speed}")
+
+    dth = np.gradient(th, s)
+    ddth = np.gradient(dth, s)
+    c = module_directions(params, phi, th, dth)
+    cn = np.hypot(c[..., 0], c[..., 1])  # (K, N)
+    dcn = np.gradient(cn, s, axis=0)
+
+    with np.errstate(divide="ignore"):
+        caps = [
+            np.full(k, lim.max_body_speed if speed is None else min(speed, lim.max_body_speed)),
+            np.sqrt(lim.max_lateral_accel / np.abs(kap)),
+            lim.max_yaw_rate / np.abs(dth),
+            lim.max_wheel_speed / np.max(cn, axis=1),
+        ]
+
+    # Acceleration-type constraints |g a + h x| <= A, one column each.
+    g = np.column_stack([np.ones(k), dth, cn])
+    h = np.column_stack([np.zeros(k), ddth, dcn])
+    big_a = np.concatenate([[lim.max_body_accel, lim.max_yaw_accel],
+                            np.full(params.n_modules, lim.max_wheel_accel)])[None, :]
+    big_a = np.broadcast_to(big_a, g.shape)
+    free = np.abs(g) <= _FREE
+    gs = np.where(free, 1.0, g)
+    slope = np.where(free, 0.0, -h / gs)  # d(bound on a)/dx, same for lower and upper
+    half = np.where(free, np.inf, big_a / np.abs(gs))  # a in [-half + slope x, half + slope x]
+    with np.errstate(divide="ignore"):
+        x_caps = [np.min(np.where(free, big_a / np.abs(h), np.inf), axis=1)]
+    # Non-empty intersection of the a-intervals: -half_j + slope_j x <= half_k + slope_k x.
+    coef = slope[:, :, None] - slope[:, None, :]
+    room = half[:, :, None] + half[:, None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pair = np.where(coef > 0, room / coef, np.inf)
+    x_caps.append(np.min(pair.reshape(k, -1), axis=1))
+
+    v_cap = np.minimum.reduce(caps)
+    x_cap = _neighbour_min(np.minimum(v_cap**2, np.minimum.reduce(x_caps)))
+    cap = np.sqrt(x_cap)
+
+    ds = np.diff(s)
+    lo0, hi0 = -half, half
+    x = np.empty(k)
+    x[0] = min(v_start**2, x_cap[0])
+    for i in range(k - 1):
+        a_hi = float(np.min(hi0[i] + slope[i] * x[i]))
+        x[i + 1] = min(x_cap[i + 1], max(x[i] + 2.0 * ds[i] * a_hi, 0.0))
+    x[-1] = min(x[-1], v_end**2)
+    for i in range(k - 2, -1, -1):
+        a_lo = float(np.max(lo0[i + 1] + slope[i + 1] * x[i + 1]))
+        x[i] = min(x[i], max(x[i + 1] - 2.0 * ds[i] * a_lo, 0.0))
+    return SpeedProfile(s=s, v=np.sqrt(x), cap=cap)
