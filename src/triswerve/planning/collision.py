@@ -1,0 +1,354 @@
+"""Exact collision and clearance of a convex robot footprint against a map.
+
+All functions are vectorised over many poses: ``poses`` is (K, 3) ``[x, y, theta]`` in
+{W}.  Distances are *signed*: positive is the Euclidean gap between the footprint and
+the obstacle (exact), zero is touching, negative is overlap.  For overlap with polygons
+and circles the magnitude is the exact penetration depth; for ellipses it is the
+largest overlap along the footprint's edge normals (an upper bound on the depth) --
+planning only uses the sign there.
+
+Methods: polygon-polygon by separating axes (the maximum separation over both polygons'
+edge normals is negative exactly when they overlap, and then equals minus the
+penetration depth); when separated, the exact distance is the minimum vertex-to-edge
+distance both ways.  Polygon-ellipse: overlap is decided exactly in the frame where the
+ellipse is the unit disc (an affine map keeps the footprint a convex polygon); the gap
+is the minimum over footprint vertices of the exact point-ellipse distance (Eberly's
+bisection on the quartic's root) and over footprint edges of the distance to the
+ellipse's support point along the edge normal (when it projects inside the edge).
+Walls: the footprint is a convex polygon, so its extreme points along x and y are
+vertices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from triswerve.geometry import transform_points
+from triswerve.planning.maps import EllipseObstacle, Map, PolygonObstacle
+from triswerve.types import FloatArray
+
+
+def footprint_at(footprint: ArrayLike, poses: ArrayLike) -> FloatArray:
+    """Footprint vertices in {W} for each pose, shape (K, M, 2) (poses (K, 3) or (3,))."""
+    p = np.atleast_2d(np.asarray(poses, dtype=float))
+    return transform_points(footprint, p)
+
+
+def _edge_normals(poly: FloatArray) -> FloatArray:
+    """Outward unit normals of CCW polygons (..., M, 2)."""
+    d = np.roll(poly, -1, axis=-2) - poly
+    n = np.stack([d[..., 1], -d[..., 0]], axis=-1)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distance from points ``p`` (..., 2) to segments ``a``-``b`` (broadcast), [m]."""
+    ab = b - a
+    t = np.einsum("...i,...i->...", p - a, ab) / np.maximum(np.einsum("...i,...i->...", ab, ab),
+                                                             1e-300)
+    t = np.clip(t, 0.0, 1.0)
+    q = a + t[..., None] * ab
+    return np.linalg.norm(p - q, axis=-1)
+
+
+def convex_polygons_signed_distance(p: FloatArray, q: FloatArray) -> FloatArray:
+    """Signed distance between CCW convex polygons ``p`` (K, M, 2) and ``q`` (V, 2).
+
+    Returns (K,) [m]: the gap when separated, minus the penetration depth when they
+    overlap (both exact).
+    """
+    p = np.asarray(p, dtype=float)
+    q = np.asarray(q, dtype=float)
+    nq = _edge_normals(q)  # (V, 2)
+    bq = np.einsum("vi,vi->v", nq, q)  # support of q along its own normals
+    # Along q's normals: min over p of n.p minus q's extent.
+    sep_q = (np.einsum("kmi,vi->kmv", p, nq).min(axis=1) - bq).max(axis=1)
+    np_ = _edge_normals(p)  # (K, M, 2)
+    bp = np.einsum("kmi,kmi->km", np_, p)
+    sep_p = (np.einsum("kmi,vi->kmv", np_, q).min(axis=2) - bp).max(axis=1)
+    sep = np.maximum(sep_q, sep_p)
+    # Gap when separated: vertex-edge distances both ways.
+    qa, qb = q, np.roll(q, -1, axis=0)
+    d1 = point_segment_distance(p[:, :, None, :], qa[None, None], qb[None, None]).min(axis=(1, 2))
+    pa, pb = p, np.roll(p, -1, axis=1)
+    d2 = point_segment_distance(q[None, :, None, :], pa[:, None], pb[:, None]).min(axis=(1, 2))
+    return np.where(sep > 0, np.minimum(d1, d2), sep)
+
+
+def convex_polygons_overlap(p: FloatArray, q: FloatArray, tol: float = 0.0) -> FloatArray:
+    """Whether CCW convex polygons ``p`` (K, M, 2) and ``q`` (V, 2) overlap by more than
+    ``tol`` [m] along every separating axis (boolean (K,)); cheaper than the distance."""
+    nq = _edge_normals(q)
+    bq = np.einsum("vi,vi->v", nq, q)
+    sep_q = (np.einsum("kmi,vi->kmv", p, nq).min(axis=1) - bq).max(axis=1)
+    np_ = _edge_normals(p)
+    bp = np.einsum("kmi,kmi->km", np_, p)
+    sep_p = (np.einsum("kmi,vi->kmv", np_, q).min(axis=2) - bp).max(axis=1)
+    return np.maximum(sep_q, sep_p) < -tol
+
+
+def point_ellipse_distance(points: FloatArray, e: EllipseObstacle, iters: int = 64) -> FloatArray:
+    """Exact distance from points (..., 2) outside-or-on an ellipse to it [m] (0 inside).
+
+    Eberly's method: in the ellipse frame the closest point is ``x_i = a_i^2 y_i /
+    (t + a_i^2)`` for the root ``t >= 0`` of a monotone function, found by bisection.
+    """
+    y = (np.asarray(points, dtype=float) - e.center) @ e.rotation  # into the ellipse frame
+    a0, a1 = float(e.radii[0]), float(e.radii[1])
+    y0, y1 = np.abs(y[..., 0]), np.abs(y[..., 1])
+    inside = (y0 / a0) ** 2 + (y1 / a1) ** 2 <= 1.0
+    lo = np.zeros_like(y0)
+    hi = np.sqrt((a0 * y0) ** 2 + (a1 * y1) ** 2)
+    s0, s1 = a0 * a0, a1 * a1
+    for _ in range(iters):
+        t = 0.5 * (lo + hi)
+        f = (a0 * y0 / (t + s0)) ** 2 + (a1 * y1 / (t + s1)) ** 2 - 1.0
+        pos = f > 0
+        lo = np.where(pos, t, lo)
+        hi = np.where(pos, hi, t)
+    t = 0.5 * (lo + hi)
+    x0, x1 = s0 * y0 / (t + s0), s1 * y1 / (t + s1)
+    d = np.hypot(y0 - x0, y1 - x1)
+    return np.where(inside, 0.0, d)
+
+
+def polygon_ellipse_overlap(p: FloatArray, e: EllipseObstacle) -> FloatArray:
+    """Whether convex polygons ``p`` (K, M, 2) overlap ellipse ``e`` (boolean (K,), exact).
+
+    In the frame where the ellipse is the unit disc, overlap means the origin lies in the
+    mapped polygon or closer than 1 to one of its edges; touching is not overlap.
+    """
+    u = ((p - e.center) @ e.rotation) / e.radii  # (K, M, 2) in the unit-disc frame
+    ua, ub = u, np.roll(u, -1, axis=1)
+    d = point_segment_distance(np.zeros(2), ua, ub).min(axis=1)
+    cross = ua[..., 0] * ub[..., 1] - ua[..., 1] * ub[..., 0]  # CCW kept by the affine map
+    origin_inside = np.all(cross >= 0, axis=1)
+    return origin_inside | (d < 1.0 - 1e-12)
+
+
+def polygon_ellipse_signed_distance(p: FloatArray, e: EllipseObstacle) -> FloatArray:
+    """Signed distance between convex polygons ``p`` (K, M, 2) and ellipse ``e`` (K,) [m].
+
+    Exact when separated; when overlapping, minus the largest overlap along the
+    polygon's edge normals (an upper bound on the penetration depth).
+    """
+    overlap = polygon_ellipse_overlap(p, e)
+    if e.radii[0] == e.radii[1]:
+        # Circle: the signed distance of the centre to the polygon minus the radius is exact.
+        c, r = e.center, float(e.radii[0])
+        pa, pb = p, np.roll(p, -1, axis=1)
+        dc = point_segment_distance(c, pa, pb).min(axis=1)
+        n = _edge_normals(p)
+        inside_val = (np.einsum("kmi,i->km", n, c) - np.einsum("kmi,kmi->km", n, p)).max(axis=1)
+        centre_in = inside_val <= 0
+        return np.where(centre_in, inside_val, dc) - r
+    ev = e.shape_matrix
+    n = _edge_normals(p)  # (K, M, 2)
+    sn = np.sqrt(np.einsum("kmi,ij,kmj->km", n, ev, n))
+    # Ellipse point extreme against each edge's outward normal, and the gap to that edge.
+    sup = e.center - np.einsum("ij,kmj->kmi", ev, n) / sn[..., None]
+    a, b = p, np.roll(p, -1, axis=1)
+    gap = np.einsum("kmi,kmi->km", n, sup - a)
+    ab = b - a
+    t = np.einsum("kmi,kmi->km", sup - a, ab) / np.einsum("kmi,kmi->km", ab, ab)
+    edge_d = np.where((t >= 0) & (t <= 1), np.abs(gap), np.inf).min(axis=1)
+    vert_d = point_ellipse_distance(p, e).min(axis=1)
+    dist = np.minimum(edge_d, vert_d)
+    sep = (np.einsum("kmi,i->km", n, e.center) - sn - np.einsum("kmi,kmi->km", n, a)).max(axis=1)
+    return np.where(overlap, np.minimum(sep, 0.0), dist)
+
+
+def wall_clearance(world_map: Map, polys: FloatArray) -> FloatArray:
+    """Signed distance from polygons (K, M, 2) to the map's walls (K,) [m]."""
+    xmin, xmax, ymin, ymax = world_map.bounds
+    x, y = polys[..., 0], polys[..., 1]
+    return np.minimum.reduce([x.min(-1) - xmin, xmax - x.max(-1), y.min(-1) - ymin, ymax - y.max(-1)])
+
+
+class CollisionChecker:
+    """Exact footprint-vs-map tests, batched over poses *and* obstacles.
+
+    Built once per (map, footprint): polygon obstacles are padded to a common vertex
+    count (the padding repeats a vertex and a half-plane, which changes no test) so one
+    numpy expression handles all of them; ellipses likewise.
+    """
+
+    def __init__(self, world_map: Map, footprint: ArrayLike) -> None:
+        self.map = world_map
+        self.footprint = np.asarray(footprint, dtype=float)
+        self.radius = float(np.max(np.linalg.norm(self.footprint, axis=1)))
+        polys = world_map.polygons
+        self.n_poly = len(polys)
+        vmax = max((len(p.vertices) for p in polys), default=3)
+        self.pv = np.zeros((self.n_poly, vmax, 2))
+        self.pn = np.zeros((self.n_poly, vmax, 2))
+        for i, p in enumerate(polys):
+            v, n = p.vertices, p.normals
+            k = len(v)
+            self.pv[i, :k], self.pv[i, k:] = v, v[0]
+            self.pn[i, :k], self.pn[i, k:] = n, n[0]
+        self.pb = np.einsum("pvi,pvi->pv", self.pn, self.pv)
+        # Vertices of padded polygons must give edges from the true last vertex back to v0.
+        self.pv_next = np.roll(self.pv, -1, axis=1)
+        for i, p in enumerate(polys):
+            self.pv_next[i, len(p.vertices) - 1:] = p.vertices[0]
+        ells = world_map.ellipses
+        self.ellipses = ells
+        self.n_ell = len(ells)
+        self.ec = np.array([e.center for e in ells]).reshape(-1, 2)
+        self.er = np.array([e.radii for e in ells]).reshape(-1, 2)
+        self.erot = np.array([e.rotation for e in ells]).reshape(-1, 2, 2)
+        self.eshape = np.array([e.shape_matrix for e in ells]).reshape(-1, 2, 2)
+        self.emax = self.er.max(axis=1) if self.n_ell else np.zeros(0)
+        # Column order of :meth:`distances`: the map's obstacle order.
+        kinds = [isinstance(o, PolygonObstacle) for o in world_map.obstacles]
+        pi = iter(range(self.n_poly))
+        ei = iter(range(self.n_poly, self.n_poly + self.n_ell))
+        self._order = np.array([next(pi) if k else next(ei) for k in kinds], dtype=int)
+
+    # -- polygons ---------------------------------------------------------------------
+    def _poly_sep(self, x: FloatArray) -> FloatArray:
+        """SAT separation (K, P) of footprints x (K, M, 2) from every polygon."""
+        sep_q = (np.einsum("kmi,pvi->kpmv", x, self.pn).min(axis=2) - self.pb[None]).max(axis=2)
+        n = _edge_normals(x)
+        bp = np.einsum("kmi,kmi->km", n, x)
+        sep_p = (np.einsum("kmi,pvi->kpmv", n, self.pv).min(axis=3) - bp[:, None, :]).max(axis=2)
+        return np.maximum(sep_q, sep_p)
+
+    def _poly_dist(self, x: FloatArray) -> FloatArray:
+        """Signed distance (K, P) of footprints x (K, M, 2) to every polygon."""
+        sep = self._poly_sep(x)
+        d1 = point_segment_distance(x[:, None, :, None, :], self.pv[None, :, None],
+                                    self.pv_next[None, :, None]).min(axis=(2, 3))
+        xa, xb = x, np.roll(x, -1, axis=1)
+        d2 = point_segment_distance(self.pv[None, :, :, None, :], xa[:, None, None],
+                                    xb[:, None, None]).min(axis=(2, 3))
+        return np.where(sep > 0, np.minimum(d1, d2), sep)
+
+    # -- ellipses ---------------------------------------------------------------------
+    def _ell_overlap(self, x: FloatArray) -> FloatArray:
+        """Exact overlap (K, E) of footprints x (K, M, 2) with every ellipse."""
+        u = np.einsum("kemi,eij->kemj", x[:, None] - self.ec[None, :, None], self.erot)
+        u = u / self.er[None, :, None]
+        ua, ub = u, np.roll(u, -1, axis=2)
+        d = point_segment_distance(np.zeros(2), ua, ub).min(axis=2)
+        cross = ua[..., 0] * ub[..., 1] - ua[..., 1] * ub[..., 0]
+        return np.all(cross >= 0, axis=2) | (d < 1.0 - 1e-12)
+
+    def _ell_dist(self, x: FloatArray) -> FloatArray:
+        """Signed distance (K, E) of footprints x (K, M, 2) to every ellipse."""
+        overlap = self._ell_overlap(x)
+        n = _edge_normals(x)  # (K, M, 2)
+        sn = np.sqrt(np.einsum("kmi,eij,kmj->kem", n, self.eshape, n))
+        sup = self.ec[None, :, None] - np.einsum("eij,kmj->kemi", self.eshape, n) / sn[..., None]
+        a, b = x[:, None], np.roll(x, -1, axis=1)[:, None]
+        gap = np.einsum("kmi,kemi->kem", n, sup - a)
+        ab = b - a
+        t = np.einsum("kemi,kemi->kem", sup - a, ab) / np.einsum("kemi,kemi->kem", ab, ab)
+        edge_d = np.where((t >= 0) & (t <= 1), np.abs(gap), np.inf).min(axis=2)
+        # Point-ellipse distances of the footprint vertices, Eberly's bisection.
+        y = np.einsum("kemi,eij->kemj", x[:, None] - self.ec[None, :, None], self.erot)
+        y0, y1 = np.abs(y[..., 0]), np.abs(y[..., 1])
+        a0, a1 = self.er[None, :, None, 0], self.er[None, :, None, 1]
+        s0, s1 = a0 * a0, a1 * a1
+        lo = np.zeros_like(y0)
+        hi = np.sqrt((a0 * y0) ** 2 + (a1 * y1) ** 2)
+        for _ in range(60):
+            t = 0.5 * (lo + hi)
+            pos = (a0 * y0 / (t + s0)) ** 2 + (a1 * y1 / (t + s1)) ** 2 > 1.0
+            lo = np.where(pos, t, lo)
+            hi = np.where(pos, hi, t)
+        t = 0.5 * (lo + hi)
+        vd = np.hypot(y0 - s0 * y0 / (t + s0), y1 - s1 * y1 / (t + s1)).min(axis=2)
+        dist = np.minimum(edge_d, vd)
+        sep = (np.einsum("kmi,ei->kem", n, self.ec) - sn
+               - np.einsum("kmi,kmi->km", n, x)[:, None]).max(axis=2)
+        return np.where(overlap, np.minimum(sep, 0.0), dist)
+
+    # -- public -----------------------------------------------------------------------
+    def distances(self, poses: ArrayLike) -> FloatArray:
+        """Signed distances (K, n_obstacles + 1) [m]: each obstacle (map order), then walls."""
+        x = footprint_at(self.footprint, poses)
+        cols = [np.zeros((len(x), 0))]
+        if self.n_poly:
+            cols.append(self._poly_dist(x))
+        if self.n_ell:
+            cols.append(self._ell_dist(x))
+        d = np.concatenate(cols, axis=1)[:, self._order]
+        return np.concatenate([d, wall_clearance(self.map, x)[:, None]], axis=1)
+
+    def clearance(self, poses: ArrayLike) -> FloatArray:
+        """Minimum signed distance from the footprint to any obstacle or wall (K,) [m]."""
+        return self.distances(poses).min(axis=1)
+
+    def collides(self, poses: ArrayLike, margin: float = 0.0) -> FloatArray:
+        """Whether the footprint comes closer than ``margin`` [m] to an obstacle or wall
+        (boolean (K,)).  With ``margin = 0`` this is the exact overlap test (touching is
+        free); with a margin, polygons use the separating-axis gap (conservative) and
+        ellipses the exact distance."""
+        x = footprint_at(self.footprint, poses)
+        hit = wall_clearance(self.map, x) < margin
+        if self.n_poly:
+            hit |= (self._poly_sep(x) < margin).any(axis=1)
+        if self.n_ell:
+            near = (np.linalg.norm(np.atleast_2d(poses)[:, None, :2] - self.ec[None], axis=-1)
+                    < self.radius + self.emax[None] + margin).any(axis=1)
+            if near.any():
+                xs = x[near]
+                sub = self._ell_overlap(xs).any(axis=1) if margin <= 0 else (
+                    self._ell_dist(xs) < margin).any(axis=1)
+                hit[near] |= sub
+        return hit
+
+
+def obstacle_distances(world_map: Map, footprint: ArrayLike, poses: ArrayLike) -> FloatArray:
+    """Signed distance from the footprint at each pose to every obstacle and the walls.
+
+    Returns
+    -------
+    array (K, n_obstacles + 1)
+        Column i is obstacle i of the map (file order), the last column the walls [m].
+    """
+    return CollisionChecker(world_map, footprint).distances(poses)
+
+
+def clearance(world_map: Map, footprint: ArrayLike, poses: ArrayLike) -> FloatArray:
+    """Minimum signed distance from the footprint to any obstacle or wall, (K,) [m]."""
+    return CollisionChecker(world_map, footprint).clearance(poses)
+
+
+def in_collision(world_map: Map, footprint: ArrayLike, poses: ArrayLike) -> FloatArray:
+    """Whether the footprint overlaps an obstacle or crosses a wall (boolean (K,)).
+
+    Touching (zero distance) is not a collision.
+    """
+    return CollisionChecker(world_map, footprint).collides(poses)
+
+
+def footprint_width(footprint: ArrayLike, directions: ArrayLike) -> FloatArray:
+    """Width [m] of the footprint across unit directions ``phi`` [rad] in {B} (extent of
+    its projection on the direction)."""
+    fp = np.asarray(footprint, dtype=float)
+    phi = np.asarray(directions, dtype=float)
+    u = np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+    proj = u @ fp.T
+    return proj.max(axis=-1) - proj.min(axis=-1)
+
+
+def min_width(footprint: ArrayLike) -> tuple[float, float]:
+    """The footprint's smallest width [m] over all directions and the direction [rad] in
+    {B} across which it is attained (exact: a convex polygon's minimum width is an
+    altitude over one of its edges)."""
+    fp = np.asarray(footprint, dtype=float)
+    n = _edge_normals(fp)
+    phi = np.arctan2(n[:, 1], n[:, 0])
+    w = footprint_width(fp, phi)
+    i = int(np.argmin(w))
+    return float(w[i]), float(phi[i])
+
+
+def max_width(footprint: ArrayLike) -> float:
+    """The footprint's largest width [m] (its diameter: the longest vertex pair)."""
+    fp = np.asarray(footprint, dtype=float)
+    return float(np.max(np.linalg.norm(fp[:, None] - fp[None], axis=-1)))

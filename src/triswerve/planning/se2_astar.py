@@ -1,0 +1,396 @@
+"""A* over an (x, y, heading) lattice with exact footprint checks per heading bin.
+
+The configuration space is rasterised once per heading bin: for heading ``theta_k`` a
+lattice node ``(x_i, y_j)`` is free when the footprint rotated by ``theta_k`` and placed
+there keeps at least ``margin`` from every obstacle and wall.  Polygon obstacles are
+handled through their Minkowski sum with the reflected rotated footprint (the exact
+C-space obstacle, a convex polygon: the node's distance to it *is* the footprint's
+distance to the obstacle); ellipses by the exact distance of the placed footprint.
+Moves are holonomic: 8 translations (strafing included) at fixed heading and rotation
+in place by one bin.  Cost = length [m] + ``w_rot`` * rotation [rad] + a clearance
+penalty.  The heuristic is the 2-D shortest distance on the nodes free for *some*
+heading (admissible: it ignores rotation cost and penalty).  The path found is checked
+exactly between nodes; a move that fails is banned and the search repeated.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass
+from typing import Literal, overload
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import ConvexHull
+
+from triswerve.errors import NoValidPathCouldBeFound, PlannerTimedOut
+from triswerve.geometry import rotation
+from triswerve.planning.collision import CollisionChecker, point_segment_distance
+from triswerve.planning.maps import EllipseObstacle, Map
+from triswerve.types import FloatArray
+
+
+@dataclass(frozen=True)
+class LatticeConfig:
+    """Settings of the SE(2) lattice search."""
+
+    resolution: float = 0.05
+    """Grid spacing in x and y [m]."""
+    heading_bins: int = 36
+    """Number of heading bins over a full turn (36 = 10 degrees)."""
+    margin: float = 0.01
+    """Clearance every lattice node must keep [m]."""
+    w_rot: float = 0.15
+    """Cost of rotation [m/rad] (rotating a full turn costs as much as ~0.94 m)."""
+    w_clear: float = 1.0
+    """Weight of the clearance penalty: a move costs ``length * (1 + w_clear * (1 -
+    d / clear_ref))`` when its end node is closer than ``clear_ref`` to an obstacle."""
+    clear_ref: float = 0.20
+    """Clearance below which moves are penalised [m]."""
+    heuristic_weight: float = 1.0
+    """A* heuristic inflation (1 = optimal on the lattice; > 1 faster, within that factor)."""
+    max_expansions: int = 5_000_000
+    """Expansion budget before PlannerTimedOut."""
+    max_time_s: float = 30.0
+    """Wall-clock budget of one search [s] before PlannerTimedOut."""
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """The rasterised configuration space of one (map, footprint, config)."""
+
+    xs: FloatArray
+    """Node x coordinates [m] in {W}, shape (nx,)."""
+    ys: FloatArray
+    """Node y coordinates [m] in {W}, shape (ny,)."""
+    headings: FloatArray
+    """Bin headings [rad], shape (K,)."""
+    free: np.ndarray
+    """Node free with clearance >= margin, boolean (K, ny, nx)."""
+    dist: FloatArray
+    """Distance [m] from each free node to the nearest blocked node of its heading slice
+    (a grid estimate of clearance, for the penalty), shape (K, ny, nx)."""
+
+
+def _minkowski_cobstacle(obstacle: FloatArray, fp_rot: FloatArray) -> FloatArray:
+    """Vertices (CCW) of obstacle ⊕ (−footprint): robot positions where they overlap."""
+    pts = (obstacle[:, None, :] - fp_rot[None, :, :]).reshape(-1, 2)
+    hull = ConvexHull(pts)
+    return pts[hull.vertices]  # Qhull gives 2-D hull vertices counter-clockwise
+
+
+def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
+                  checker: CollisionChecker | None = None) -> Lattice:
+    """Rasterise the configuration space per heading bin (exact at every node)."""
+    checker = checker or CollisionChecker(world_map, footprint)
+    xmin, xmax, ymin, ymax = world_map.bounds
+    res = cfg.resolution
+    nx = int(math.floor((xmax - xmin) / res)) + 1
+    ny = int(math.floor((ymax - ymin) / res)) + 1
+    xs = xmin + res * np.arange(nx)
+    ys = ymin + res * np.arange(ny)
+    headings = 2.0 * math.pi * np.arange(cfg.heading_bins) / cfg.heading_bins
+    m = cfg.margin
+    free = np.ones((cfg.heading_bins, ny, nx), dtype=bool)
+    gx, gy = np.meshgrid(xs, ys)
+    for k, th in enumerate(headings):
+        fp = footprint @ rotation(th).T
+        sl = free[k]
+        # Walls: a convex footprint's extremes are vertices.
+        sl &= (gx + fp[:, 0].min() >= xmin + m) & (gx + fp[:, 0].max() <= xmax - m)
+        sl &= (gy + fp[:, 1].min() >= ymin + m) & (gy + fp[:, 1].max() <= ymax - m)
+        for ob in world_map.polygons:
+            cob = _minkowski_cobstacle(ob.vertices, fp)
+            bx0, bx1 = cob[:, 0].min() - m, cob[:, 0].max() + m
+            by0, by1 = cob[:, 1].min() - m, cob[:, 1].max() + m
+            i0, i1 = np.searchsorted(xs, [bx0, bx1])
+            j0, j1 = np.searchsorted(ys, [by0, by1])
+            if i0 >= i1 or j0 >= j1:
+                continue
+            px, py = np.meshgrid(xs[i0:i1], ys[j0:j1])
+            p = np.stack([px, py], -1)
+            d = np.roll(cob, -1, axis=0) - cob
+            nrm = np.stack([d[:, 1], -d[:, 0]], 1) / np.linalg.norm(d, axis=1)[:, None]
+            h = (p @ nrm.T - np.einsum("ij,ij->i", nrm, cob)).max(axis=-1)
+            blocked = h < m  # h is a lower bound on the distance outside, <= 0 inside
+            near = blocked & (h > 0)
+            if near.any():
+                q = p[near]
+                dd = point_segment_distance(q[:, None, :], cob[None], np.roll(cob, -1, 0)[None])
+                blocked[near] = dd.min(axis=1) < m
+            sl[j0:j1, i0:i1] &= ~blocked
+        for e in world_map.ellipses:
+            bx = e.bbox()
+            reach = checker.radius + m
+            i0, i1 = np.searchsorted(xs, [bx[0] - reach, bx[1] + reach])
+            j0, j1 = np.searchsorted(ys, [bx[2] - reach, bx[3] + reach])
+            if i0 >= i1 or j0 >= j1:
+                continue
+            px, py = np.meshgrid(xs[i0:i1], ys[j0:j1])
+            cand = sl[j0:j1, i0:i1]
+            if not cand.any():
+                continue
+            poses = np.column_stack([px[cand], py[cand], np.full(int(cand.sum()), th)])
+            sub = EllipseOnly(checker, e).collides(poses, m)
+            blk = np.zeros_like(cand)
+            blk[cand] = sub
+            sl[j0:j1, i0:i1] &= ~blk
+        # The outermost ring is never free, so moves never leave the grid.
+        sl[0, :] = sl[-1, :] = False
+        sl[:, 0] = sl[:, -1] = False
+    dist = np.stack([ndimage.distance_transform_edt(f) * res for f in free])
+    return Lattice(xs, ys, headings, free, dist)
+
+
+class EllipseOnly:
+    """Exact distance tests of a footprint against one ellipse (a checker restricted to it)."""
+
+    def __init__(self, checker: CollisionChecker, e: EllipseObstacle) -> None:
+        self.c = checker
+        self.i = next(i for i, x in enumerate(checker.ellipses) if x is e)
+
+    def collides(self, poses: FloatArray, margin: float) -> np.ndarray:
+        """Whether each pose (K, 3) is closer than ``margin`` to this ellipse."""
+        from triswerve.planning.collision import footprint_at
+
+        x = footprint_at(self.c.footprint, poses)
+        c = self.c
+        if margin <= 0:
+            return c._ell_overlap(x)[:, self.i]
+        # E + disc(margin) lies inside E scaled by (1 + margin / b) about its centre (E
+        # holds the disc of its smaller semi-axis b): only poses overlapping that larger
+        # ellipse need the exact (bisection) distance.
+        e = c.ellipses[self.i]
+        scaled = type(e)(e.center, e.radii * (1.0 + margin / float(e.radii.min())), e.angle)
+        cand = CollisionChecker(_single_map(c.map, scaled), c.footprint)._ell_overlap(x)[:, 0]
+        out = np.zeros(len(x), dtype=bool)
+        if cand.any():
+            sub = CollisionChecker(_single_map(c.map, e), c.footprint)._ell_dist(x[cand])[:, 0]
+            out[cand] = sub < margin
+        return out
+
+
+def _single_map(world_map: Map, obstacle: EllipseObstacle) -> Map:
+    """A copy of the map holding only ``obstacle`` (for per-obstacle checks)."""
+    return Map(world_map.name, world_map.bounds, (obstacle,), source=world_map.source)
+
+
+def _heuristic(lat: Lattice, goal_ij: tuple[int, int]) -> FloatArray:
+    """2-D shortest distance [m] to the goal over nodes free for some heading (ny, nx)."""
+    anyfree = lat.free.any(axis=0)
+    ny, nx = anyfree.shape
+    idx = np.arange(ny * nx).reshape(ny, nx)
+    rows, cols, w = [], [], []
+    res = float(lat.xs[1] - lat.xs[0]) if len(lat.xs) > 1 else 1.0
+    for dj, di in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        a = anyfree[max(0, -dj):ny - max(0, dj), max(0, -di):nx - max(0, di)]
+        b = anyfree[max(0, dj):ny - max(0, -dj) or None, max(0, di):nx - max(0, -di) or None]
+        ia = idx[max(0, -dj):ny - max(0, dj), max(0, -di):nx - max(0, di)]
+        ib = idx[max(0, dj):ny - max(0, -dj) or None, max(0, di):nx - max(0, -di) or None]
+        ok = a & b
+        rows.append(ia[ok])
+        cols.append(ib[ok])
+        w.append(np.full(int(ok.sum()), res * math.hypot(di, dj)))
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    ww = np.concatenate(w)
+    g = coo_matrix((ww, (r, c)), shape=(ny * nx, ny * nx)).tocsr()
+    d = dijkstra(g, directed=False, indices=goal_ij[1] * nx + goal_ij[0])
+    return d.reshape(ny, nx)
+
+
+def search(lat: Lattice, start: tuple[int, int, int], goal: tuple[int, int, int],
+           cfg: LatticeConfig, banned: set[tuple[int, int]] | None = None) -> list[int]:
+    """A* from ``start`` to ``goal`` lattice nodes ``(i, j, k)``; returns flat node ids.
+
+    Raises
+    ------
+    NoValidPathCouldBeFound
+        The goal is not reachable on the lattice.
+    PlannerTimedOut
+        The expansion or time budget ran out.
+    """
+    nk, ny, nx = lat.free.shape
+    res = float(lat.xs[1] - lat.xs[0])
+    nxy = nx * ny
+    free = lat.free.reshape(-1).tolist()
+    h2 = _heuristic(lat, (goal[0], goal[1]))
+    if not np.isfinite(h2[start[1], start[0]]):
+        raise NoValidPathCouldBeFound(
+            "no collision-free path: start and goal are in disconnected regions of the map "
+            "for this footprint")
+    hw = cfg.heuristic_weight
+    hflat = np.where(np.isfinite(h2), h2 * hw, np.inf).reshape(-1).tolist()
+    pen = (cfg.w_clear * np.clip(1.0 - lat.dist / cfg.clear_ref, 0.0, None)).reshape(-1).tolist()
+    dtheta = 2.0 * math.pi / nk
+    rot_cost = cfg.w_rot * dtheta
+    moves = []
+    for dj in (-1, 0, 1):
+        for di in (-1, 0, 1):
+            if di or dj:
+                moves.append((dj * nx + di, res * math.hypot(di, dj), di, dj))
+    s0 = (start[2] * ny + start[1]) * nx + start[0]
+    sg = (goal[2] * ny + goal[1]) * nx + goal[0]
+    banned = banned or set()
+    g: dict[int, float] = {s0: 0.0}
+    parent: dict[int, int] = {s0: -1}
+    closed: set[int] = set()
+    heap = [(hflat[s0 % nxy], 0.0, s0)]
+    t0 = time.perf_counter()
+    expansions = 0
+    push, pop = heapq.heappush, heapq.heappop
+    while heap:
+        f, gs, s = pop(heap)
+        if s in closed:
+            continue
+        if s == sg:
+            path = [s]
+            while parent[path[-1]] >= 0:
+                path.append(parent[path[-1]])
+            return path[::-1]
+        closed.add(s)
+        expansions += 1
+        if expansions % 20000 == 0 and (expansions > cfg.max_expansions
+                                        or time.perf_counter() - t0 > cfg.max_time_s):
+            raise PlannerTimedOut(
+                f"SE(2) A* stopped after {expansions} expansions and "
+                f"{time.perf_counter() - t0:.1f} s without reaching the goal")
+        k, xy = divmod(s, nxy)
+        base = k * nxy
+        for off, length, di, dj in moves:
+            n = s + off
+            if not free[n]:
+                continue
+            if di and dj and not (free[s + di] and free[s + dj * nx]):
+                continue  # no corner cutting between blocked orthogonal neighbours
+            if banned and (s, n) in banned:
+                continue
+            ng = gs + length * (1.0 + pen[n])
+            if ng < g.get(n, math.inf):
+                g[n] = ng
+                parent[n] = s
+                push(heap, (ng + hflat[n - base], ng, n))
+        for dk in (1, -1):
+            n = ((k + dk) % nk) * nxy + xy
+            if not free[n] or (banned and (s, n) in banned):
+                continue
+            ng = gs + rot_cost
+            if ng < g.get(n, math.inf):
+                g[n] = ng
+                parent[n] = s
+                push(heap, (ng + hflat[xy], ng, n))
+    raise NoValidPathCouldBeFound(
+        "no collision-free path for this footprint on the SE(2) lattice "
+        f"(resolution {res:g} m, {nk} heading bins, margin {cfg.margin:g} m)")
+
+
+def node_poses(lat: Lattice, nodes: list[int], unwrap: bool = True) -> FloatArray:
+    """Poses (N, 3) of flat lattice node ids; headings unwrapped to be continuous."""
+    nk, ny, nx = lat.free.shape
+    ids = np.asarray(nodes)
+    k, rem = np.divmod(ids, nx * ny)
+    j, i = np.divmod(rem, nx)
+    th = lat.headings[k]
+    if unwrap:
+        th = np.unwrap(th)
+    return np.column_stack([lat.xs[i], lat.ys[j], th])
+
+
+@overload
+def densify(poses: FloatArray, step: float = ..., dtheta: float = ...,
+            return_segments: Literal[False] = ...) -> FloatArray: ...
+
+
+@overload
+def densify(poses: FloatArray, step: float = ..., dtheta: float = ..., *,
+            return_segments: Literal[True]) -> tuple[FloatArray, np.ndarray]: ...
+
+
+def densify(poses: FloatArray, step: float = 0.01, dtheta: float = math.radians(1.0),
+            return_segments: bool = False) -> FloatArray | tuple[FloatArray, np.ndarray]:
+    """Linear SE(2) interpolation of a pose polyline with at most ``step`` [m] and
+    ``dtheta`` [rad] between samples (headings must be continuous); shape (N', 3).
+
+    With ``return_segments`` also the index of the polyline segment of each sample
+    (the last sample, the polyline's end, counts to the last segment)."""
+    p = np.asarray(poses, dtype=float)
+    if len(p) < 2:
+        return (p.copy(), np.zeros(len(p), dtype=int)) if return_segments else p.copy()
+    d = np.diff(p, axis=0)
+    n = np.maximum(1, np.ceil(np.maximum(np.hypot(d[:, 0], d[:, 1]) / step,
+                                         np.abs(d[:, 2]) / dtheta)).astype(int))
+    seg = np.repeat(np.arange(len(d)), n)
+    frac = np.concatenate([np.arange(m) / m for m in n])
+    out = np.vstack([p[seg] + frac[:, None] * d[seg], p[-1:]])
+    if return_segments:
+        return out, np.append(seg, len(d) - 1)
+    return out
+
+
+def plan_lattice(world_map: Map, footprint: FloatArray, start: FloatArray, goal: FloatArray,
+                 cfg: LatticeConfig, checker: CollisionChecker | None = None,
+                 lattice: Lattice | None = None, max_repairs: int = 20) -> FloatArray:
+    """Lattice path (N, 3) from the node nearest ``start`` to the node nearest ``goal``,
+    with the exact start and goal poses added at its ends; every move checked exactly.
+
+    Raises
+    ------
+    NoValidPathCouldBeFound, PlannerTimedOut
+    """
+    checker = checker or CollisionChecker(world_map, footprint)
+    lat = lattice or build_lattice(world_map, footprint, cfg, checker)
+    nk = len(lat.headings)
+
+    def snap(p: FloatArray) -> tuple[int, int, int]:
+        # The nearest free node whose straight connection to p is collision-free.
+        best: tuple[float, tuple[int, int, int]] | None = None
+        i0 = int(round((p[0] - lat.xs[0]) / cfg.resolution))
+        j0 = int(round((p[1] - lat.ys[0]) / cfg.resolution))
+        k0 = int(round((p[2] % (2 * math.pi)) / (2 * math.pi / nk))) % nk
+        cands = []
+        for dj in range(-2, 3):
+            for di in range(-2, 3):
+                for dk in (0, 1, -1, 2, -2):
+                    i, j, k = i0 + di, j0 + dj, (k0 + dk) % nk
+                    if 0 <= j < len(lat.ys) and 0 <= i < len(lat.xs) and lat.free[k, j, i]:
+                        cost = math.hypot(lat.xs[i] - p[0], lat.ys[j] - p[1]) + cfg.w_rot * abs(
+                            math.remainder(lat.headings[k] - p[2], 2 * math.pi))
+                        cands.append((cost, (i, j, k)))
+        for cost, node in sorted(cands):
+            q = np.array([lat.xs[node[0]], lat.ys[node[1]],
+                          p[2] + math.remainder(lat.headings[node[2]] - p[2], 2 * math.pi)])
+            if not checker.collides(densify(np.vstack([p, q]))).any():
+                best = (cost, node)
+                break
+        if best is None:
+            raise NoValidPathCouldBeFound(
+                f"pose ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) is free but has no free lattice "
+                f"node nearby (resolution {cfg.resolution:g} m): try a finer resolution")
+        return best[1]
+
+    s_node, g_node = snap(start), snap(goal)
+    banned: set[tuple[int, int]] = set()
+    for _ in range(max_repairs + 1):
+        nodes = search(lat, s_node, g_node, cfg, banned)
+        poses = node_poses(lat, nodes)
+        dense, seg_of = densify(poses, return_segments=True)
+        hit = checker.collides(dense)
+        bad = [(nodes[a], nodes[a + 1]) for a in np.unique(seg_of[hit])]
+        if not bad:
+            break
+        banned.update(bad)
+    else:
+        raise NoValidPathCouldBeFound("lattice path kept failing exact checks between nodes")
+    # Exact start and goal with headings continuous with the lattice path.
+    first = start.copy()
+    first[2] = poses[0, 2] + math.remainder(start[2] - poses[0, 2], 2 * math.pi)
+    last = goal.copy()
+    last[2] = poses[-1, 2] + math.remainder(goal[2] - poses[-1, 2], 2 * math.pi)
+    out = np.vstack([first, poses, last])
+    keep = np.ones(len(out), dtype=bool)
+    keep[1:] = np.any(np.abs(np.diff(out, axis=0)) > 1e-12, axis=1)
+    return out[keep]
