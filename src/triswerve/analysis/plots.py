@@ -1,0 +1,93 @@
+"""Figures of a tracking run (the paper's Figs. 7–12 in one page)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from triswerve.analysis.metrics import DEFAULT_WINDOW_M, path_errors
+from triswerve.io import save_figure
+from triswerve.reference.trajectory import Trajectory
+
+
+def plot_tracking(log: Any, trajectory: Trajectory, path: str | Path, *,
+                  title: str | None = None, window: float | None = DEFAULT_WINDOW_M) -> Path:
+    """Write ``tracking.png``-style figure of a run.
+
+    Left: reference and actual path in {W} (equal axes), start and end marked.  Right,
+    over time: lateral error [mm], heading error [deg], reference curvature [1/m]
+    with the prediction horizon used [steps] on a second axis.
+
+    Parameters
+    ----------
+    log : RunLog
+        The run (uses ``t``, ``true_pose``, ``meas_pose``, ``horizon``, ``kappa_ref``).
+    trajectory : Trajectory
+        The reference the run tracked.
+    path : str or Path
+        Output PNG; written atomically.
+    title : str, optional
+        Figure title (default: the trajectory's name).
+    window : float or None
+        Nearest-point search window of the path errors [m], as in the metrics.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    e = path_errors(log.t, log.true_pose, trajectory, window=window)
+    fig = plt.figure(figsize=(13, 7.5), layout="constrained")
+    gs = fig.add_gridspec(3, 2, width_ratios=(1.15, 1.0))
+    ax_path = fig.add_subplot(gs[:, 0])
+    ax_lat = fig.add_subplot(gs[0, 1])
+    ax_head = fig.add_subplot(gs[1, 1], sharex=ax_lat)
+    ax_k = fig.add_subplot(gs[2, 1], sharex=ax_lat)
+
+    ref = trajectory.states
+    ax_path.plot(ref[:, 0], ref[:, 1], "--", color="0.35", lw=1.5, label="reference")
+    ax_path.plot(log.true_pose[:, 0], log.true_pose[:, 1], color="C0", lw=1.2,
+                 label="robot (true)")
+    # Hollow start ring, small end square: closed paths (figure-eight) show both.
+    ax_path.plot(*ref[0, :2], "o", mfc="none", mec="C2", mew=2, ms=11, label="start")
+    ax_path.plot(*ref[-1, :2], "s", color="C3", ms=5, label="end")
+    ax_path.set_aspect("equal", adjustable="datalim")
+    ax_path.set_xlabel("x [m]")
+    ax_path.set_ylabel("y [m]")
+    ax_path.grid(True, alpha=0.3)
+    ax_path.legend(loc="best", fontsize=8)
+    ax_path.set_title("path in {W}")
+
+    t = log.t
+    ax_lat.plot(t, 1e3 * e.lateral, color="C0", lw=1.0)
+    ax_lat.axhline(0.0, color="0.5", lw=0.6)
+    ax_lat.set_ylabel("lateral error [mm]\n(left +)")
+    ax_lat.grid(True, alpha=0.3)
+    ax_head.plot(t, np.degrees(e.heading), color="C1", lw=1.0)
+    ax_head.axhline(0.0, color="0.5", lw=0.6)
+    ax_head.set_ylabel("heading error [deg]")
+    ax_head.grid(True, alpha=0.3)
+
+    ax_k.plot(t, log.kappa_ref, color="C4", lw=1.0, label="curvature κ")
+    ax_k.set_ylabel("κ [1/m]", color="C4")
+    ax_k.set_xlabel("t [s]")
+    ax_k.grid(True, alpha=0.3)
+    ax_np = ax_k.twinx()
+    ax_np.step(t, log.horizon, where="post", color="C2", lw=1.0, label="horizon Np")
+    ax_np.set_ylabel("Np [steps]", color="C2")
+    lo, hi = int(np.min(log.horizon)), int(np.max(log.horizon))
+    ax_np.set_ylim(lo - 1, hi + 1)
+    for label in ax_lat.get_xticklabels() + ax_head.get_xticklabels():
+        label.set_visible(False)
+
+    fig.suptitle(title or f"tracking: {trajectory.name}")
+    path = Path(path)
+    save_figure(fig, path, dpi=120)
+    return path

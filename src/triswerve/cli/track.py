@@ -1,0 +1,138 @@
+"""``triswerve track``: close the loop on a simulated robot; write summary, log and figure."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from triswerve.cli.common import (
+    add_out_argument,
+    add_robot_argument,
+    parse_floats,
+    progress_printer,
+    robot_from_args,
+)
+from triswerve.errors import ConfigError
+
+COMMAND = "track"
+HELP = "track a trajectory with MPC / DMPC on a simulated robot; write summary, log, figure"
+ORDER = 20
+
+CONTROLLERS = ("dmpc", "mpc")
+PLANT_NAMES = ("kinematic", "actuated", "mujoco")
+
+
+def register(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--trajectory", required=True, metavar="NAME|FILE.csv",
+                        help="a built-in (straight, circle, figure-eight, complex) or a CSV file")
+    parser.add_argument("--controller", choices=CONTROLLERS, default="dmpc",
+                        help="dmpc (curvature-adaptive horizon) or mpc (fixed horizon); "
+                             "default dmpc")
+    parser.add_argument("--horizon", type=int, default=None, metavar="N",
+                        help="prediction horizon Np of mpc [steps] (default: the config's)")
+    parser.add_argument("--model", choices=("body", "module"), default=None,
+                        help="control model: body twist or module speeds/angles "
+                             "(default: the config's, body)")
+    parser.add_argument("--plant", choices=PLANT_NAMES, default="actuated",
+                        help="simulated robot (default actuated: lags, limits, latency, noise)")
+    parser.add_argument("--seed", type=int, default=0, metavar="S",
+                        help="seed of the plant's noise generator (default 0)")
+    parser.add_argument("--initial-offset", default="0,0,0", metavar="DX,DY,DTHETA",
+                        help="start-pose offset from the reference start [m, m, rad], "
+                             "dx forward / dy left in the reference start frame (default 0,0,0)")
+    parser.add_argument("--offset-frame", choices=("reference", "world"), default="reference",
+                        help="frame of DX,DY: the reference start pose's (default) or {W}")
+    parser.add_argument("--config", type=Path, default=None, metavar="FILE.toml",
+                        help="run config with [tracker] and [plant] tables (docs/config.md)")
+    parser.add_argument("--speed", type=float, default=None, metavar="V",
+                        help="cap on the reference's body speed [m/s]")
+    add_robot_argument(parser)
+    add_out_argument(parser)
+    parser.set_defaults(func=run)
+
+
+def _check_args(args: argparse.Namespace) -> tuple[float, float, float]:
+    offset = parse_floats(args.initial_offset, 3, "--initial-offset")
+    if args.horizon is not None and args.horizon < 1:
+        raise ConfigError(f"--horizon: expected an integer >= 1, got {args.horizon}")
+    if args.speed is not None and not (args.speed > 0 and args.speed != float("inf")):
+        raise ConfigError(f"--speed: expected a positive number [m/s], got {args.speed}")
+    return offset  # type: ignore[return-value]
+
+
+def build_plant(args: argparse.Namespace, params: Any, run_config: Any, dt: float) -> Any:
+    """The plant ``--plant`` names (the place to wrap it, e.g. with fault injection)."""
+    from triswerve.sim.factory import make_plant
+
+    return make_plant(args.plant, params, run_config.plant, dt=dt)
+
+
+def run(args: argparse.Namespace) -> int:
+    from triswerve.analysis.metrics import metrics_from_log, summary_dict
+    from triswerve.analysis.plots import plot_tracking
+    from triswerve.config import load_run_config
+    from triswerve.control.factory import make_tracker
+    from triswerve.io import write_json
+    from triswerve.reference import load_trajectory
+    from triswerve.sim.runner import run_closed_loop
+
+    offset = _check_args(args)
+    params = robot_from_args(args)
+    cfg = load_run_config(args.config)
+    traj = load_trajectory(args.trajectory, params, speed=args.speed, dt=0.01)
+    tracker = make_tracker(params, cfg.tracker, args.controller, horizon=args.horizon,
+                           model=args.model)
+    plant = build_plant(args, params, cfg, traj.dt)
+    log = run_closed_loop(plant, tracker, traj, seed=args.seed, initial_offset=offset,
+                          offset_frame=args.offset_frame, params=params,
+                          progress=progress_printer(f"track {traj.name}"))
+    m = metrics_from_log(log, traj)
+    model = args.model or cfg.tracker.model
+    summary = summary_dict(
+        m, controller=args.controller, plant=args.plant, model=model, robot=params.name,
+        trajectory=traj.name, seed=args.seed, initial_offset=list(offset),
+        offset_frame=args.offset_frame,
+        horizon=(args.horizon if args.controller == "mpc" else None),
+        config=(str(args.config) if args.config else None),
+        fk_residual_max_mps=_finite_max(log.fk_residual),
+        pose_updates_missing=int(len(log) - log.pose_valid.sum()),
+    )
+    out: Path = args.out
+    write_json(out / "summary.json", summary)
+    log.to_csv(out / "log.csv")
+    plot_tracking(log, traj, out / "tracking.png",
+                  title=f"{args.controller} ({model} model) on {args.plant}: {traj.name}")
+    print(_format(summary))
+    print(f"wrote {out / 'summary.json'}, {out / 'log.csv'}, {out / 'tracking.png'}",
+          file=sys.stderr)
+    return 0
+
+
+def _finite_max(a: Any) -> float | None:
+    import numpy as np
+
+    x = np.asarray(a, dtype=float)
+    x = x[np.isfinite(x)]
+    return float(np.max(x)) if x.size else None
+
+
+def _format(s: dict[str, Any]) -> str:
+    def num(v: Any, fmt: str) -> str:
+        return "n/a" if v is None else format(v, fmt)
+
+    return (
+        f"{s['controller']} ({s['model']}) on {s['plant']}, {s['trajectory']}, "
+        f"{s['steps']} steps:\n"
+        f"  lateral  max {1e3 * s['lateral_error_max_m']:.2f} mm, "
+        f"RMSE {1e3 * s['lateral_error_rmse_m']:.2f} mm\n"
+        f"  heading  max {s['heading_error_max_deg']:.3f} deg, "
+        f"RMSE {s['heading_error_rmse_deg']:.3f} deg\n"
+        f"  along    max {1e3 * s['along_track_error_max_m']:.2f} mm, "
+        f"RMSE {1e3 * s['along_track_error_rmse_m']:.2f} mm\n"
+        f"  solve    median {num(s['solve_time_median_us'], '.0f')} us, "
+        f"p99 {num(s['solve_time_p99_us'], '.0f')} us; "
+        f"horizon {s['horizon_min']}..{s['horizon_max']} "
+        f"(mean {num(s['horizon_mean'], '.1f')}); solver failures {s['solver_failures']}"
+    )
