@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -12,10 +11,17 @@ from triswerve.robot.modules import ModuleCommander
 from triswerve.robot.params import RobotParams
 from triswerve.sim.check import check_plant
 from triswerve.sim.config import PlantConfig, SensorConfig
-from triswerve.sim.mujoco_model import ModelOptions, build_mjcf, compile_model, polygon_inertia
+from triswerve.sim.mujoco_model import (
+    ModelOptions,
+    build_mjcf,
+    compile_model,
+    import_mujoco,
+    polygon_inertia,
+)
 from triswerve.sim.mujoco_plant import MujocoPlant
 from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
 
+mujoco = import_mujoco()  # sets a headless GL default before MuJoCo loads
 ROBOTS = {"paper": RobotParams.paper, "swerve4": RobotParams.swerve4}
 IDEAL = PlantConfig(sensors=SensorConfig.ideal())
 

@@ -27,6 +27,8 @@ linear velocity (``qvel[0:3]``) in the world frame: :class:`RobotModel` converts
 from __future__ import annotations
 
 import math
+import os
+import sys
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -75,6 +77,22 @@ class ModelOptions:
             raise ConfigError(
                 f"payload.offset: expected 3 finite numbers [m], got {self.payload_offset!r}"
             )
+
+
+def import_mujoco() -> Any:
+    """Import ``mujoco``, first defaulting ``MUJOCO_GL`` to ``egl`` on a headless Linux.
+
+    MuJoCo fixes its OpenGL backend when it is first imported (from ``MUJOCO_GL``;
+    unset means GLFW, which needs a display).  Physics never needs OpenGL; offscreen
+    video does, and EGL is the headless backend that works on servers and CI.  A value
+    the user set is left alone.
+    """
+    if "mujoco" not in sys.modules and "MUJOCO_GL" not in os.environ \
+            and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+        os.environ["MUJOCO_GL"] = "egl"
+    import mujoco
+
+    return mujoco
 
 
 def _fmt(values: FloatArray | list[float] | tuple[float, ...]) -> str:
@@ -240,12 +258,12 @@ def build_mjcf(params: RobotParams, options: ModelOptions | None = None) -> str:
           impratio="10" gravity="0 0 -9.81"/>
   <visual>
     <global offwidth="1920" offheight="1080"/>
-    <quality shadowsize="2048"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.55 0.55 0.55" specular="0.1 0.1 0.1"/>
   </visual>
   <asset>
     <texture name="grid" type="2d" builtin="checker" width="512" height="512"
-             rgb1="0.82 0.82 0.8" rgb2="0.74 0.74 0.72"/>
-    <material name="grid" texture="grid" texrepeat="1 1" texuniform="true"/>
+             rgb1="0.92 0.92 0.9" rgb2="0.82 0.82 0.8"/>
+    <material name="grid" texture="grid" texrepeat="2 2" texuniform="true" reflectance="0"/>
     <mesh name="footprint" vertex="{_fmt(verts)}"/>
   </asset>
   <worldbody>
@@ -309,12 +327,12 @@ class RobotModel:
 
 def compile_model(params: RobotParams, options: ModelOptions | None = None) -> RobotModel:
     """Generate, compile and index the robot's MuJoCo model."""
-    import mujoco
+    mujoco = import_mujoco()
 
     xml = build_mjcf(params, options)
     model = mujoco.MjModel.from_xml_string(xml)
 
-    def ids(kind: mujoco.mjtObj, prefix: str) -> np.ndarray:
+    def ids(kind: Any, prefix: str) -> np.ndarray:
         return np.array(
             [mujoco.mj_name2id(model, kind, f"{prefix}{i}") for i in range(params.n_modules)],
             dtype=int,

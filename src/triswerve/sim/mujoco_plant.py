@@ -21,7 +21,7 @@ from triswerve.errors import ConfigError
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep
 from triswerve.sim.config import PlantConfig
-from triswerve.sim.mujoco_model import ModelOptions, RobotModel, compile_model
+from triswerve.sim.mujoco_model import ModelOptions, RobotModel, compile_model, import_mujoco
 from triswerve.sim.sensors import SensorSuite
 from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose
 
@@ -102,11 +102,9 @@ class MujocoPlant:
         self.max_wheel_accel = (params.limits.max_wheel_accel
                                 if cfg.max_wheel_accel is None else cfg.max_wheel_accel)
         self.robot: RobotModel = compile_model(self.params, opt)
-        import mujoco
-
-        self._mj = mujoco
+        self._mj = import_mujoco()
         self.model = self.robot.model
-        self.data = mujoco.MjData(self.model)
+        self.data = self._mj.MjData(self.model)
         n = params.n_modules
         self.sensors = SensorSuite(cfg.sensors_for(self.name), n)
         self._rng: np.random.Generator | None = None

@@ -1,0 +1,271 @@
+"""A top-down animation of a run: footprint, module steering angles, path and reference.
+
+The input is a run log CSV: the :class:`~triswerve.sim.runlog.RunLog` layout (columns
+``t, x, y, theta``, ``x_ref, y_ref`` and ``delta_act_1..N`` / ``v_act_1..N``) or any CSV
+with at least ``t, x, y, theta``; columns are found by name, so a minimal log works and
+extra columns are ignored.  Frames are drawn with matplotlib (Agg) and written as GIF
+(Pillow) or MP4 (imageio-ffmpeg, when installed) by :func:`triswerve.analysis.video.write_frames`.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from triswerve.errors import LogError
+from triswerve.geometry import transform_points
+from triswerve.io import ProgressFn, no_progress
+from triswerve.robot.params import RobotParams
+from triswerve.types import FloatArray
+
+if TYPE_CHECKING:
+    from triswerve.sim.runlog import RunLog
+
+
+@dataclass(frozen=True)
+class RobotTrack:
+    """What a replay needs of a run: the robot's poses and its modules over time."""
+
+    t: FloatArray
+    """Time of each sample [s], shape (K,), increasing."""
+    poses: FloatArray
+    """True pose [x, y, theta] in {W} [m, m, rad], shape (K, 3)."""
+    module_angles: FloatArray | None = None
+    """Actual steering angle of each module in {B} [rad], shape (K, N), or None."""
+    module_speeds: FloatArray | None = None
+    """Actual wheel ground speed of each module [m/s], shape (K, N), or None."""
+    reference: FloatArray | None = None
+    """Reference path (x, y) in {W} [m], shape (M, 2), or None."""
+
+    def __post_init__(self) -> None:
+        k = self.t.shape[0]
+        if self.poses.shape != (k, 3):
+            raise LogError(f"RobotTrack.poses: expected shape ({k}, 3), got {self.poses.shape}")
+        for name in ("module_angles", "module_speeds"):
+            a = getattr(self, name)
+            if a is not None and (a.ndim != 2 or a.shape[0] != k):
+                raise LogError(f"RobotTrack.{name}: expected shape ({k}, N), got {a.shape}")
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def n_modules(self) -> int | None:
+        """Number of modules in the log, or None when it has no module columns."""
+        return None if self.module_angles is None else int(self.module_angles.shape[1])
+
+
+def _module_columns(header: Sequence[str], prefix: str) -> list[int]:
+    cols = []
+    i = 1
+    while f"{prefix}_{i}" in header:
+        cols.append(header.index(f"{prefix}_{i}"))
+        i += 1
+    return cols
+
+
+def load_track(path: str | Path) -> RobotTrack:
+    """Read a run log CSV into a :class:`RobotTrack` (columns found by name).
+
+    Raises
+    ------
+    LogError
+        If the file cannot be read, lacks ``t, x, y, theta``, holds a non-numeric or
+        non-finite value in them (naming the line), has fewer than 2 rows or times that
+        do not increase.
+    """
+    path = Path(path)
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.reader(f))
+    except (OSError, UnicodeDecodeError) as e:
+        raise LogError(f"{path}: cannot read: {e}") from None
+    if not rows:
+        raise LogError(f"{path}: empty file; expected a header row with t,x,y,theta")
+    header = [h.strip() for h in rows[0]]
+    missing = [c for c in ("t", "x", "y", "theta") if c not in header]
+    if missing:
+        raise LogError(f"{path}: missing column(s) {', '.join(missing)}; expected at least "
+                       "t,x,y,theta (a RunLog CSV from 'triswerve track')")
+    angle_cols = _module_columns(header, "delta_act") or _module_columns(header, "delta_set")
+    speed_cols = _module_columns(header, "v_act") or _module_columns(header, "v_set")
+    has_ref = {"x_ref", "y_ref"} <= set(header)
+    ref_cols = [header.index("x_ref"), header.index("y_ref")] if has_ref else []
+    want = [header.index(c) for c in ("t", "x", "y", "theta")] + angle_cols + speed_cols + ref_cols
+    body = [(ln, r) for ln, r in enumerate(rows[1:], start=2) if r and any(c.strip() for c in r)]
+    data = np.empty((len(body), len(want)))
+    for i, (ln, r) in enumerate(body):
+        for j, c in enumerate(want):
+            try:
+                data[i, j] = float(r[c])
+            except (IndexError, ValueError):
+                val = r[c] if c < len(r) else "<missing>"
+                raise LogError(f"{path}:{ln}: column '{header[c]}': expected a number, "
+                               f"got {val!r}") from None
+        if not np.all(np.isfinite(data[i, :4])):
+            raise LogError(f"{path}:{ln}: t, x, y, theta must be finite, "
+                           f"got {data[i, :4].tolist()}")
+    if data.shape[0] < 2:
+        raise LogError(f"{path}: {data.shape[0]} data row(s); expected at least 2")
+    t = data[:, 0]
+    bad = np.nonzero(np.diff(t) <= 0)[0]
+    if bad.size:
+        raise LogError(f"{path}:{body[bad[0] + 1][0]}: time {t[bad[0] + 1]:g} s does not "
+                       f"increase (previous {t[bad[0]]:g} s)")
+    c = 4
+    na, ns = len(angle_cols), len(speed_cols)
+    angles = data[:, c:c + na] if na else None
+    c += na
+    speeds = data[:, c:c + ns] if ns and ns == na else None
+    c += ns
+    ref = data[:, c:c + 2] if ref_cols else None
+    return RobotTrack(t=t, poses=data[:, 1:4], module_angles=angles, module_speeds=speeds,
+                      reference=ref)
+
+
+def track_from_runlog(log: RunLog) -> RobotTrack:
+    """A :class:`RobotTrack` from an in-memory :class:`~triswerve.sim.runlog.RunLog`."""
+    return RobotTrack(
+        t=np.asarray(log.t, dtype=np.float64),
+        poses=np.asarray(log.true_pose, dtype=np.float64),
+        module_angles=np.asarray(log.act_angle, dtype=np.float64),
+        module_speeds=np.asarray(log.act_speed, dtype=np.float64),
+        reference=np.asarray(log.ref_pose, dtype=np.float64)[:, :2],
+    )
+
+
+def frame_times(t: FloatArray, fps: float, speed: float = 1.0, max_frames: int = 400
+                ) -> tuple[FloatArray, float]:
+    """Sample times of the frames and the playback speed actually used.
+
+    Playback runs ``speed`` times real time at ``fps`` frames per second; if that makes
+    more than ``max_frames`` frames, the speed is raised so the clip keeps the whole run
+    in ``max_frames`` (GIFs are held in memory while they are written).
+    """
+    duration = float(t[-1] - t[0])
+    n = max(2, math.floor(duration * fps / speed) + 1)
+    if n > max_frames:
+        speed = duration * fps / (max_frames - 1)
+        n = max_frames
+    return t[0] + np.arange(n) * speed / fps, speed
+
+
+def sample_track(track: RobotTrack, times: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+    """Poses and module angles at ``times``: the latest log row at or before each time."""
+    idx = np.clip(np.searchsorted(track.t, times + 1e-9, side="right") - 1, 0, len(track) - 1)
+    angles = None if track.module_angles is None else track.module_angles[idx]
+    return track.poses[idx], angles
+
+
+def render_frames(track: RobotTrack, params: RobotParams, *, reference: FloatArray | None = None,
+                  fps: float = 20.0, speed: float = 1.0, size_px: int = 560,
+                  max_frames: int = 400, progress: ProgressFn = no_progress):
+    """Yield the animation's RGB frames (uint8, shape (H, W, 3)), drawn with matplotlib.
+
+    Parameters
+    ----------
+    track : RobotTrack
+        The run; module angles are drawn when present (their count must match ``params``).
+    params : RobotParams
+        The robot drawn: footprint, module positions, wheel size.
+    reference : array (M, 2), optional
+        Path drawn under the robot; default ``track.reference``.
+    fps, speed, max_frames
+        Frame rate, playback speed (x real time) and frame cap; see :func:`frame_times`.
+    size_px : int
+        Side of the square frame [pixels].
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Polygon
+
+    n = params.n_modules
+    if track.n_modules is not None and track.n_modules != n:
+        raise LogError(f"the log has {track.n_modules} modules; robot '{params.name}' has {n} "
+                       "(pass the run's robot with --robot)")
+    ref = track.reference if reference is None else np.asarray(reference, dtype=float)
+    times, used_speed = frame_times(track.t, fps, speed, max_frames)
+    poses, angles = sample_track(track, times)
+
+    dpi = 100
+    fig = Figure(figsize=(size_px / dpi, size_px / dpi), dpi=dpi)
+    ax = fig.add_axes((0.14, 0.09, 0.82, 0.86))
+    pts = [track.poses[:, :2]] + ([ref] if ref is not None else [])
+    allp = np.vstack(pts)
+    pad = params.circumradius * 1.5 + 0.05
+    lo, hi = allp.min(axis=0) - pad, allp.max(axis=0) + pad
+    half = 0.5 * float(np.max(hi - lo))
+    mid = 0.5 * (lo + hi)
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    if ref is not None:
+        ax.plot(ref[:, 0], ref[:, 1], "--", color="0.45", lw=1.0, label="reference")
+    (trail,) = ax.plot([], [], "-", color="tab:blue", lw=1.3, label="robot")
+    body = Polygon(params.footprint, closed=True, fc=(0.2, 0.45, 0.8, 0.35), ec="tab:blue", lw=1.2)
+    ax.add_patch(body)
+    (heading,) = ax.plot([], [], "-", color="tab:red", lw=1.5)
+    wheel_len = max(2.0 * params.wheel_radius, 0.1 * params.circumradius)
+    wheels = [ax.plot([], [], "-", color="k", lw=3.0, solid_capstyle="butt")[0] for _ in range(n)]
+    label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", family="monospace")
+    ax.legend(loc="upper right", fontsize=8)
+    canvas_w, canvas_h = fig.canvas.get_width_height()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    k_of = np.clip(np.searchsorted(track.t, times + 1e-9, side="right") - 1, 0, len(track) - 1)
+    total = len(times)
+    for i, (tt, pose) in enumerate(zip(times, poses, strict=True)):
+        trail.set_data(track.poses[: k_of[i] + 1, 0], track.poses[: k_of[i] + 1, 1])
+        body.set_xy(transform_points(params.footprint, pose))
+        tip = transform_points(np.array([[0.0, 0.0], [0.6 * params.circumradius, 0.0]]), pose)
+        heading.set_data(tip[:, 0], tip[:, 1])
+        centres = transform_points(params.module_positions, pose)
+        delta = angles[i] if angles is not None else np.zeros(n)
+        for j, ln in enumerate(wheels):
+            a = pose[2] + delta[j]
+            d = 0.5 * wheel_len * np.array([math.cos(a), math.sin(a)])
+            seg = np.stack([centres[j] - d, centres[j] + d])
+            ln.set_data(seg[:, 0], seg[:, 1])
+        label.set_text(f"t = {tt - track.t[0]:5.2f} s  ({used_speed:.3g}x)")
+        canvas.draw()
+        rgba = np.asarray(canvas.buffer_rgba())
+        yield rgba[:canvas_h, :canvas_w, :3].copy()
+        progress(i + 1, total, "frames")
+
+
+def animate_run(track: RobotTrack, params: RobotParams, out: str | Path, *,
+                reference: FloatArray | None = None, fps: float = 20.0, speed: float = 1.0,
+                size_px: int = 560, max_frames: int = 400,
+                progress: ProgressFn = no_progress) -> Path:
+    """Write the top-down animation of ``track`` to ``out`` (``.gif`` or ``.mp4``).
+
+    Written atomically; see :func:`render_frames` for the parameters and
+    :func:`triswerve.analysis.video.write_frames` for the formats.
+
+    Raises
+    ------
+    VideoUnavailable
+        For ``.mp4`` without imageio-ffmpeg installed, or an unknown suffix.
+    LogError
+        If the log's module count does not match ``params``.
+    """
+    from triswerve.analysis.video import check_video_suffix, write_frames
+
+    out = Path(out)
+    check_video_suffix(out)
+    frames = render_frames(track, params, reference=reference, fps=fps, speed=speed,
+                           size_px=size_px, max_frames=max_frames, progress=progress)
+    write_frames(frames, out, fps=fps)
+    return out
