@@ -1,0 +1,174 @@
+"""``plan``: footprint-aware path planning from a start pose to a goal pose.
+
+Two planners share one output: ``"se2"`` (A* on an (x, y, heading) lattice with exact
+per-heading footprint checks) and ``"triangulation"`` (the paper's free-space Delaunay
+triangulation + A* + funnel, with tangent-aligned headings where they fit).  Both end
+in the same smoother, whose output is verified for the real footprint at <= 1 cm /
+<= 1 degree spacing.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from triswerve.errors import (
+    GoalOccupied,
+    NoValidPathCouldBeFound,
+    OutsideMap,
+    StartOccupied,
+)
+from triswerve.planning.collision import CollisionChecker, min_width
+from triswerve.planning.maps import Map
+from triswerve.planning.se2_astar import LatticeConfig, densify, plan_lattice
+from triswerve.planning.smoothing import SmoothingConfig, smooth_path
+from triswerve.planning.triangulation import find_route, triangulate_free_space
+from triswerve.robot.params import RobotParams
+from triswerve.types import FloatArray
+
+PLANNERS = ("se2", "triangulation")
+
+
+@dataclass(frozen=True)
+class PlannedPath:
+    """A smoothed, verified collision-free path for one robot on one map."""
+
+    poses: FloatArray
+    """Poses (M, 3) ``[x, y, theta]`` in {W} [m, m, rad], <= 1 cm and <= 1 degree apart;
+    theta is continuous (not wrapped)."""
+    s: FloatArray
+    """Arc length of (x, y) from the start [m], shape (M,), non-decreasing."""
+    kappa: FloatArray
+    """Signed curvature of the (x, y) path [1/m], shape (M,)."""
+    length_m: float
+    """Path length in (x, y) [m]."""
+    planning_time_s: float
+    """Wall-clock time of the whole plan (search, smoothing, verification) [s]."""
+    min_clearance_m: float
+    """Smallest exact footprint-to-obstacle/wall distance over all poses [m]."""
+    max_curvature_per_m: float
+    """Largest |kappa| [1/m]."""
+    planner: str
+    """Which planner produced it: ``"se2"`` or ``"triangulation"`` (``"triangulation+se2"``
+    when the triangulation route could not be verified and the lattice took over)."""
+
+
+def check_endpoints(world_map: Map, checker: CollisionChecker, start: FloatArray,
+                    goal: FloatArray) -> None:
+    """Raise OutsideMap / StartOccupied / GoalOccupied for bad start or goal poses."""
+    for name, p in (("start", start), ("goal", goal)):
+        if not bool(world_map.contains_point(p[:2])[0]):
+            xmin, xmax, ymin, ymax = world_map.bounds
+            raise OutsideMap(f"{name} ({p[0]:g}, {p[1]:g}) is outside the map {world_map.name!r} "
+                             f"(x in [{xmin:g}, {xmax:g}], y in [{ymin:g}, {ymax:g}])")
+    for name, p, err in (("start", start, StartOccupied), ("goal", goal, GoalOccupied)):
+        d = checker.distances(p[None])[0]
+        if d.min() < 0:
+            i = int(np.argmin(d))
+            what = "the walls" if i == len(d) - 1 else (
+                f"obstacle {i} ({world_map.obstacles[i].kind})")
+            raise err(f"{name} pose ({p[0]:g}, {p[1]:g}, {p[2]:g}) puts the footprint into "
+                      f"{what} (overlap {-d[i]:.3f} m)")
+
+
+def _triangulation_raw(world_map: Map, footprint: FloatArray, checker: CollisionChecker,
+                       start: FloatArray, goal: FloatArray, margin: float) -> FloatArray:
+    """Pose path from the triangulation route: tangent headings where the footprint fits,
+    else a width-feasible heading; every segment and turn checked exactly."""
+    ft = triangulate_free_space(world_map)
+    route = find_route(ft, start[:2], goal[:2], footprint, margin)
+    xy = route.polyline
+    _, phi_min = min_width(footprint)
+    poses = [start.copy()]
+    th = start[2]
+    for a, b in zip(xy[:-1], xy[1:]):
+        direction = math.atan2(b[1] - a[1], b[0] - a[0])
+        # Tangent-aligned first; then the headings putting the narrowest width across
+        # the segment; then a scan.
+        cands = [direction, direction + math.pi / 2 - phi_min, direction - math.pi / 2 - phi_min]
+        cands += list(direction + np.linspace(-math.pi, math.pi, 36, endpoint=False))
+        chosen = None
+        for c in cands:
+            c = th + math.remainder(c - th, 2 * math.pi)
+            seg = densify(np.array([[a[0], a[1], th], [a[0], a[1], c], [b[0], b[1], c]]))
+            if not checker.collides(seg).any():
+                chosen = c
+                break
+        if chosen is None:
+            raise NoValidPathCouldBeFound("the triangulation route has a segment the footprint "
+                                          "cannot follow at any heading")
+        poses += [np.array([a[0], a[1], chosen]), np.array([b[0], b[1], chosen])]
+        th = chosen
+    end = goal.copy()
+    end[2] = th + math.remainder(goal[2] - th, 2 * math.pi)
+    if checker.collides(densify(np.array([poses[-1], end]))).any():
+        raise NoValidPathCouldBeFound("cannot turn to the goal heading at the goal")
+    poses.append(end)
+    return np.array(poses)
+
+
+def plan(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayLike, *,
+         planner: str = "se2", resolution: float = 0.05, heading_bins: int = 36,
+         lattice: LatticeConfig | None = None, smoothing: SmoothingConfig | None = None,
+         fallback: bool = True) -> PlannedPath:
+    """Plan a smoothed collision-free path for the robot's footprint.
+
+    Parameters
+    ----------
+    world_map : Map
+        The map (see :func:`triswerve.planning.maps.load_map`).
+    params : RobotParams
+        The robot; its ``footprint`` (convex polygon in {B}) is what must stay free.
+    start, goal : array (3,)
+        Poses ``[x, y, theta]`` in {W} [m, m, rad].
+    planner : {"se2", "triangulation"}
+        Lattice A* in SE(2), or the free-space triangulation route.
+    resolution, heading_bins
+        Lattice spacing [m] and heading bins per turn (``"se2"``; also the fallback).
+    lattice, smoothing
+        Full settings; ``resolution`` / ``heading_bins`` override ``lattice``'s.
+    fallback : bool
+        ``"triangulation"``: when its route cannot be verified for the footprint, plan with
+        the lattice instead (the result's ``planner`` then says ``"triangulation+se2"``).
+
+    Raises
+    ------
+    OutsideMap, StartOccupied, GoalOccupied, NoValidPathCouldBeFound, PlannerTimedOut
+    """
+    t0 = time.perf_counter()
+    if planner not in PLANNERS:
+        raise ValueError(f"planner: expected one of {PLANNERS}, got {planner!r}")
+    s = np.asarray(start, dtype=float).reshape(3)
+    g = np.asarray(goal, dtype=float).reshape(3)
+    fp = params.footprint
+    checker = CollisionChecker(world_map, fp)
+    check_endpoints(world_map, checker, s, g)
+    cfg = replace(lattice or LatticeConfig(), resolution=resolution, heading_bins=heading_bins)
+    scfg = smoothing or SmoothingConfig()
+    name = planner
+    if planner == "triangulation":
+        try:
+            raw = _triangulation_raw(world_map, fp, checker, s, g, cfg.margin)
+        except NoValidPathCouldBeFound:
+            if not fallback:
+                raise
+            raw = plan_lattice(world_map, fp, s, g, cfg, checker)
+            name = "triangulation+se2"
+    else:
+        raw = plan_lattice(world_map, fp, s, g, cfg, checker)
+    try:
+        sm = smooth_path(raw, checker, scfg)
+    except NoValidPathCouldBeFound:
+        # Fall back: re-plan keeping more clearance, which leaves the smoother more room.
+        cfg2 = replace(cfg, margin=cfg.margin + 0.03)
+        raw = plan_lattice(world_map, fp, s, g, cfg2, checker)
+        sm = smooth_path(raw, checker, scfg)
+    kabs = np.abs(sm.kappa)
+    return PlannedPath(
+        poses=sm.poses, s=sm.s, kappa=sm.kappa, length_m=float(sm.s[-1]),
+        planning_time_s=time.perf_counter() - t0, min_clearance_m=float(sm.clearance.min()),
+        max_curvature_per_m=float(kabs.max()) if len(kabs) else 0.0, planner=name)
