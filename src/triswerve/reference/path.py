@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import BSpline, PchipInterpolator, make_interp_spline
+from scipy.interpolate import BSpline, CubicHermiteSpline, PchipInterpolator, make_interp_spline
 
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import wrap_angle
@@ -72,8 +72,13 @@ def _local_circles(xy: FloatArray, window: float) -> tuple[FloatArray, FloatArra
         return np.zeros(m), xy.copy()
     s = arc_length(xy)
     i = np.arange(m)
-    lo = np.searchsorted(s, s - window, side="left")
-    hi = np.searchsorted(s, s + window, side="right") - 1
+    gaps = np.diff(s)
+    # Each window reaches at least its farther neighbour and 1.5 median spacings: a
+    # cluster of nearly coincident points alone would fix a circle badly.
+    reach = np.maximum(np.r_[gaps, 0.0], np.r_[0.0, gaps])
+    half = np.maximum(np.maximum(window, reach), 1.5 * float(np.median(gaps)))
+    lo = np.searchsorted(s, s - half, side="left")
+    hi = np.searchsorted(s, s + half, side="right") - 1
     # At least the two neighbours (three points define a circle); one-sided at the ends.
     lo = np.clip(np.minimum(lo, i - 1), 0, m - 1)
     hi = np.clip(np.maximum(hi, i + 1), 0, m - 1)
@@ -96,16 +101,30 @@ def _local_circles(xy: FloatArray, window: float) -> tuple[FloatArray, FloatArra
     ell = np.where(ell > 0, ell, 1.0)
     uh, wh = u / ell[:, None], w / ell[:, None]
     z = np.stack([uh**2 + wh**2, uh, np.ones_like(uh)], axis=-1) * mask[..., None]
-    normal = np.einsum("mwi,mwj->mij", z, z)
-    rhs = np.einsum("mwi,mw->mi", z, wh)
-    coef = np.linalg.solve(normal + 1e-14 * np.eye(3), rhs[..., None])[..., 0]
+    # Least squares by batched QR (normal equations would square the conditioning).
+    q, r = np.linalg.qr(z)
+    rhs = np.einsum("mwi,mw->mi", q, wh * mask)
+    r = r + 1e-13 * np.eye(3)  # only bites for < 3 distinct points
+    coef = np.linalg.solve(r, rhs[..., None])[..., 0]
     a = coef[:, 0] / ell
     b = coef[:, 1]
     c0 = coef[:, 2] * ell
-    # Circle A(u^2 + w^2) + B u - w + D = 0: centre (-B/2A, 1/2A); kappa = 1/R, positive
-    # when the centre lies to the left of the travel direction (A > 0).
+    # Circle A(u^2 + w^2) + B u - w + D = 0: centre (-B/2A, 1/2A), tangent at the origin
+    # along (1, B).  kappa = 1/R, positive when the centre lies left of the direction of
+    # travel.  That is the window's chord direction (u) while the window turns through
+    # less than about a radian.  A window that turns further (sparse points, or a wide
+    # window on a tight curve) may turn by more than half a circle, and its chord can
+    # then point backwards: the orientation of the triangle (first, middle, last point of
+    # the window) gives the sense instead (points in counter-clockwise order on a circle
+    # always form a counter-clockwise triangle, and a window turning that far makes the
+    # triangle large compared with the noise).
     radicand = np.maximum(b * b + 1.0 - 4.0 * a * c0, 1e-300)
     kappa = 2.0 * a / np.sqrt(radicand)
+    wide = (s[hi] - s[lo]) * np.abs(kappa) > 1.0
+    mid = (lo + hi) // 2
+    e1, e2 = xy[mid] - xy[lo], xy[hi] - xy[mid]
+    turn = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    kappa = np.where(wide, np.abs(kappa) * np.where(turn < 0, -1.0, 1.0), kappa)
 
     # Project each point (the local origin) onto its circle: Newton steps along the gradient.
     pu, pw = np.zeros(m), np.zeros(m)
@@ -127,10 +146,11 @@ def curvature(xy: ArrayLike, *, window: float = 0.0) -> FloatArray:
         Path points [m] in travel order; spacing may be uneven.  Repeated points are
         given the curvature of the previous distinct point.
     window : float
-        Half-width of the fitting window in arc length [m].  0 (default) fits the circle
-        through each point and its two neighbours (exact for circles and lines, fine
-        for clean points); for noisy points choose a window a few times the noise's
-        correlation length; the curvature's noise then falls like ``sigma / window^2``.
+        Half-width of the fitting window in arc length [m].  0 (default) uses the
+        smallest window: the point, its neighbours and whatever lies within 1.5 median
+        spacings (exact for circles and lines, fine for clean points).  For noisy
+        points choose a wider window: the curvature's noise falls roughly like
+        ``sigma / window^2``, while changes of curvature shorter than it are blurred.
 
     Returns
     -------
@@ -162,15 +182,17 @@ class PathGeometry:
     """A smooth planar curve parametrised by arc length (plus optional headings along it).
 
     Built by :func:`fit_path`.  The curve is an interpolating cubic spline ``r(u)`` in
-    chord length ``u``; ``_s_table`` / ``_u_table`` map arc length ``s`` to ``u``.
+    chord length ``u``; ``_u_of_s`` maps arc length ``s`` to ``u`` (cubic Hermite with
+    the exact slope du/ds = 1/|r'(u)|: linear interpolation left micrometre jitter in
+    the positions, i.e. 1 % jitter in accelerations differenced at 10 ms).
     """
 
     spline: BSpline
     """Position spline r(u) -> [x, y] in {W} [m]."""
     length: float
     """Total arc length [m]."""
-    _u_table: FloatArray
-    """Spline parameter at the table nodes [m of chord length]."""
+    _u_of_s: CubicHermiteSpline
+    """Spline parameter u [m of chord length] as a function of arc length s [m]."""
     _s_table: FloatArray
     """Arc length at the table nodes [m]."""
     _phi_table: FloatArray
@@ -179,7 +201,8 @@ class PathGeometry:
     """User headings as a function of u [rad] (unwrapped), or None."""
 
     def _u(self, s: ArrayLike) -> FloatArray:
-        return np.interp(np.asarray(s, dtype=float), self._s_table, self._u_table)
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        return np.asarray(self._u_of_s(s), dtype=float)
 
     def position(self, s: ArrayLike) -> FloatArray:
         """Points at arc lengths ``s`` [m], shape (..., 2) in {W}."""
@@ -268,7 +291,7 @@ def fit_path(
     return PathGeometry(
         spline=spline,
         length=float(s_nodes[-1]),
-        _u_table=u_nodes,
+        _u_of_s=CubicHermiteSpline(s_nodes, u_nodes, 1.0 / speed[::2]),
         _s_table=s_nodes,
         _phi_table=phi,
         given_heading=given,
