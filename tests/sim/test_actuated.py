@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from triswerve.errors import ConfigError
 from triswerve.robot.kinematics import inverse_kinematics_many
@@ -166,3 +168,23 @@ def test_bad_substep_and_slip_length_raise(paper):
         ActuatedPlant(paper, PlantConfig(substep=0.003))
     with pytest.raises(ConfigError, match=r"plant\.slip_scale"):
         ActuatedPlant(paper, PlantConfig(slip_scale=(1.0, 0.9)))
+
+
+@settings(max_examples=40, deadline=None)
+@given(tau_s=st.floats(0.0, 0.05), tau_d=st.floats(0.0, 0.05), rate=st.floats(1.0, 20.0),
+       acc=st.floats(0.5, 10.0), latency=st.integers(0, 3), seed=st.integers(0, 2**32 - 1))
+def test_limits_hold_for_any_command_sequence(tau_s, tau_d, rate, acc, latency, seed):
+    params = load_robot("swerve4")  # N = 4: nothing assumes three modules
+    cfg = PlantConfig(steer_time_constant=tau_s, drive_time_constant=tau_d, max_steer_rate=rate,
+                      max_wheel_accel=acc, latency_steps=latency)
+    plant = ActuatedPlant(params, cfg)
+    prev = plant.reset(seed=seed).true_modules
+    rng = np.random.default_rng(seed)
+    for _ in range(40):
+        c = modules_cmd(rng.uniform(-2, 2, 4), rng.uniform(-4, 4, 4))
+        ps = plant.step(c)
+        cur = ps.true_modules
+        assert np.all(np.abs(cur.angles - prev.angles) <= rate * plant.dt + 1e-9)
+        assert np.all(np.abs(cur.speeds - prev.speeds) <= acc * plant.dt + 1e-9)
+        assert np.all(np.isfinite(ps.true_pose.as_array()))
+        prev = cur

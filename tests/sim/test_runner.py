@@ -85,3 +85,16 @@ def test_dt_mismatch_is_rejected(paper, make_tracker, circle):
     traj = circle(dt=0.02, turns=0.1)
     with pytest.raises(ConfigError, match="control period"):
         run_closed_loop(KinematicPlant(paper), make_tracker(paper), traj)
+
+
+def test_four_module_robot_runs_and_logs_four_modules(tmp_path, make_tracker, figure_eight):
+    from triswerve.robot.params import load_robot
+
+    params = load_robot("swerve4")
+    traj = figure_eight(size=1.5, period=10.0)
+    log = run_closed_loop(ActuatedPlant(params, PlantConfig()), make_tracker(params), traj,
+                          seed=0)
+    assert log.n_modules == 4 and log.set_speed.shape == (len(traj), 4)
+    assert np.max(np.hypot(*(log.true_pose[:, :2] - traj.states[:, :2]).T)) < 0.05
+    log.to_csv(tmp_path / "log.csv")
+    assert "delta_act_4" in (tmp_path / "log.csv").read_text().splitlines()[0]
