@@ -14,8 +14,11 @@ with c_j = Σ_{l<j} T a_l (a_l that theta column) and b2_l the theta row of B~_l
     Θ(j, i) = Σ_{l=i}^{j-1} Φ(j, l+1) B~_l
             = (SB_j - SB_i) + rows_xy[ c_j ⊗ (Sb2_j - Sb2_i) - (SC_j - SC_i) ]   (j > i)
 
-with prefix sums SB of B~, Sb2 of b2 and SC of c_{l+1} ⊗ b2_l: three cumulative sums and a
-few broadcasts per step, no loop over the Np·Nc blocks.  The free response is
+with SB, Sb2, SC the prefix sums of B~, of b2 and of c_{l+1} ⊗ b2_l.  In code the windowed
+sums Σ_{l=i}^{j-1} of E_l = B~_l - rows_xy[c_{l+1} ⊗ b2_l] are all taken at once as one
+product with a constant 0/1 matrix per (Np, Nc), and c_j ⊗ (theta row) is added after, so a
+step costs one cumulative sum, one small matmul and a few broadcasts, no loop over the
+Np·Nc blocks.  The free response is
 Ψ ξ(0) = X_e(0) + c_j X_e,theta(0) + Θ(j, 0) u_e(-1), since Θ(j, 0) already sums every
 B~_l before j.  The identity is checked against a step-by-step roll-out in the tests.
 """
@@ -38,6 +41,8 @@ class Prediction:
     components, Δu(1), ..."""
     free: FloatArray
     """Ψ ξ(0): predicted errors with ΔU = 0, shape (3 Np,)."""
+    augmented: FloatArray
+    """``[Θ | Ψ ξ]``, shape (3 Np, m Nc + 1); ``theta`` and ``free`` are views of it."""
 
 
 class HorizonShape:
@@ -47,10 +52,12 @@ class HorizonShape:
         if not 1 <= nc <= np_:
             raise ValueError(f"need 1 <= Nc <= Np, got Np={np_}, Nc={nc}")
         self.np, self.nc, self.m = np_, nc, m
-        jj = np.arange(np_)[:, None]  # row block jj predicts step j = jj + 1
-        ii = np.arange(nc)[None, :]
-        self.mask = (jj + 1 > ii).astype(float)[:, :, None, None]
-        self.steps = np.arange(np_)
+        self.nu = nc * m
+        jj = np.arange(np_)[:, None, None]  # row block jj predicts step j = jj + 1
+        ii = np.arange(nc)[None, :, None]
+        ll = np.arange(np_)[None, None, :]
+        # window[(jj, i), l] = 1 where B~_l contributes to Θ(jj + 1, i): i <= l <= jj.
+        self.window = ((ll >= ii) & (ll <= jj)).astype(float).reshape(np_ * nc, np_)
 
 
 def predict(a_theta: FloatArray, b: FloatArray, xe0: FloatArray, ue_prev: FloatArray,
@@ -69,24 +76,87 @@ def predict(a_theta: FloatArray, b: FloatArray, xe0: FloatArray, ue_prev: FloatA
         u_e(k-1) = u(k-1) - u_r(k-1).
     shape : HorizonShape
         Cached (Np, Nc) constants.
+
+    Returns
+    -------
+    Prediction
+        Θ and Ψ ξ as views of one (3 Np, m Nc + 1) array ``[Θ | Ψ ξ]`` (what the cost
+        builder multiplies in one product).
     """
-    np_, nc, m = shape.np, shape.nc, shape.m
-    c = np.cumsum(a_theta, axis=0)  # c[jj] = c_{jj+1}
-    sb = np.cumsum(b, axis=0)  # sb[jj] = SB_{jj+1}
-    sc = np.cumsum(c[:, :, None] * b[:, 2:3, :], axis=0)  # SC_{jj+1}
-    # Prefix sums at i = 0..Nc-1 (SB_0 = 0): shift by one.
-    sb_i = np.empty((nc, 3, m))
-    sb_i[0] = 0.0
-    sb_i[1:] = sb[: nc - 1]
-    sc_i = np.empty((nc, 2, m))
-    sc_i[0] = 0.0
-    sc_i[1:] = sc[: nc - 1]
-    t4 = sb[:, None] - sb_i[None]  # (Np, Nc, 3, m)
-    t4[:, :, :2] += c[:, None, :, None] * t4[:, :, 2:3, :] - (sc[:, None] - sc_i[None])
-    t4 *= shape.mask
-    theta = t4.transpose(0, 2, 1, 3).reshape(3 * np_, m * nc)
-    free = np.empty((np_, 3))
-    free[:] = xe0
-    free[:, :2] += c * xe0[2]
-    free += t4[:, 0] @ ue_prev
-    return Prediction(theta=theta, free=free.reshape(-1))
+    np_, nc, m, nu = shape.np, shape.nc, shape.m, shape.nu
+    c = np.cumsum(a_theta, axis=0)  # c[l] = c_{l+1}
+    # E_l = B~_l with c_{l+1} ⊗ b2_l taken off its x, y rows: the windowed sums of E then
+    # need only "+ c_j ⊗ (theta row)" to become Θ (c_j depends on the output step only).
+    e = b.copy()
+    e[:, :2] -= c[:, :, None] * b[:, 2:3, :]
+    s = (shape.window @ e.reshape(np_, 3 * m)).reshape(np_, nc, 3, m)
+    out = np.empty((3 * np_, nu + 1))
+    np.copyto(out[:, :nu].reshape(np_, 3, nc, m), s.transpose(0, 2, 1, 3))
+    free = out[:, nu].reshape(np_, 3)
+    np.matmul(s[:, 0], ue_prev, out=free)
+    free += xe0
+    # The same correction turns the free column's xe0 + ΣE u_e into Ψ ξ (c_j θe0 added).
+    out3 = out.reshape(np_, 3, nu + 1)
+    out3[:, :2] += c[:, :, None] * out3[:, 2:3]
+    return Prediction(theta=out[:, :nu], free=out[:, nu], augmented=out)
+
+
+def global_sums(a_theta: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Per-trajectory arrays that turn :func:`predict` into slicing plus one product.
+
+    Parameters
+    ----------
+    a_theta : array (K, 2)
+        T · (x, y rows of A's theta column) at every reference sample.
+    b : array (K, 3, m)
+        B~ at every reference sample.
+
+    Returns
+    -------
+    c : array (K + 1, 2)
+        Global prefix sums, c[p] = Σ_{l<p} a_theta[l].
+    e : array (K, 3, m)
+        E_l = B~_l - rows_xy[c[l+1] ⊗ b2_l].
+
+    With these, the window starting at k has Θ_xy(j) = Σ_window E + c[k + j] ⊗ Θ_theta(j)
+    (the c[k] offsets of the local prefix sums cancel), see :func:`predict_window`.
+    """
+    c = np.zeros((a_theta.shape[0] + 1, 2))
+    np.cumsum(a_theta, axis=0, out=c[1:])
+    e = b.copy()
+    e[:, :2] -= c[1:, :, None] * b[:, 2:3, :]
+    return c, e
+
+
+def predict_window(e: FloatArray, c_next: FloatArray, c_k: FloatArray, xe0: FloatArray,
+                   ue_prev: FloatArray, shape: HorizonShape) -> FloatArray:
+    """Same result as :func:`predict` (as the ``augmented`` array) from the global sums.
+
+    Parameters
+    ----------
+    e : array (Np, 3, m)
+        ``global_sums(...)[1][k : k + Np]``.
+    c_next : array (Np, 2)
+        ``c[k + 1 : k + 1 + Np]``.
+    c_k : array (2,)
+        ``c[k]``.
+    xe0, ue_prev, shape
+        As in :func:`predict`.
+
+    Returns
+    -------
+    array (3 Np, m Nc + 1)
+        ``[Θ | Ψ ξ]``.
+    """
+    np_, nc, m, nu = shape.np, shape.nc, shape.m, shape.nu
+    s = (shape.window @ e.reshape(np_, 3 * m)).reshape(np_, nc, 3, m)
+    out = np.empty((3 * np_, nu + 1))
+    np.copyto(out[:, :nu].reshape(np_, 3, nc, m), s.transpose(0, 2, 1, 3))
+    free = out[:, nu].reshape(np_, 3)
+    np.matmul(s[:, 0], ue_prev, out=free)
+    x0 = xe0.copy()
+    x0[:2] -= c_k * xe0[2]  # the local c_j = c[k + j] - c[k]
+    free += x0
+    out3 = out.reshape(np_, 3, nu + 1)
+    out3[:, :2] += c_next[:, :, None] * out3[:, 2:3]
+    return out

@@ -160,9 +160,9 @@ class DmpcConfig:
     kappa_max = 4 1/m.
     """
 
-    b0: float = 1.0090
+    b0: float = 1.0064
     """Fraction of (Np_max - Np_min) reached at kappa_max (dimensionless)."""
-    b1: float = 0.3980
+    b1: float = 0.4265
     """Saturation rate of the exponential (dimensionless; 0 = linear law)."""
     np_min: int = 5
     """Horizon on straight reference [steps]."""

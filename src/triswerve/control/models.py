@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from triswerve.control.condensing import global_sums
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.kinematics import (
     compatibility_matrix,
@@ -54,6 +55,10 @@ class LinearisedReference:
     compatibility residual's quadratic form, shape (K + pad, m, m)."""
     length: int
     """Number of real (unpadded) samples K."""
+    c: FloatArray
+    """Global prefix sums of ``a_theta`` (see :func:`condensing.global_sums`), (K + pad + 1, 2)."""
+    e: FloatArray
+    """B~ less its c ⊗ theta-row part (see :func:`condensing.global_sums`), (K + pad, 3, m)."""
 
 
 class BodyModel:
@@ -196,7 +201,9 @@ def linearise(model: ControlModel, traj: Trajectory, pad: int,
     inc = np.zeros_like(controls)
     inc[1:] = np.diff(controls, axis=0)
     compat = model.compat_weights(controls)
+    a_theta = a[:, :2, 2] * dt
+    c, e = global_sums(a_theta, b)
     return LinearisedReference(
-        states=states, controls=controls, increments=inc, a_theta=a[:, :2, 2] * dt,
-        b=np.ascontiguousarray(b), compat=compat, length=len(traj),
+        states=states, controls=controls, increments=inc, a_theta=a_theta,
+        b=np.ascontiguousarray(b), compat=compat, length=len(traj), c=c, e=e,
     )

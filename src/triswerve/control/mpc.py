@@ -34,11 +34,12 @@ leaves the limits.  The next period tries the QP again.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
-from triswerve.control.condensing import HorizonShape, predict
+from triswerve.control.condensing import HorizonShape, predict, predict_window
 from triswerve.control.config import TrackerConfig
 from triswerve.control.horizon import FixedHorizon, HorizonPolicy
 from triswerve.control.models import (
@@ -54,19 +55,27 @@ from triswerve.robot.params import RobotParams
 from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose, SolveInfo
 
 
+_TWO_PI = 2.0 * math.pi
+INF = 1e30
+"""Bound magnitude meaning "no bound" (DAQP's and PIQP's own infinity)."""
+
+
 class _QpShape:
-    """Constants of the QP that depend only on (Np, Nc), the model and the config."""
+    """Constants of the QP that depend only on (Np, Nc), the model, the config and T."""
 
     def __init__(self, np_: int, nc: int, m: int, q: FloatArray, r: FloatArray,
-                 finite: np.ndarray) -> None:
+                 lower: FloatArray, upper: FloatArray, bound: FloatArray, rho: float) -> None:
         self.cond = HorizonShape(np_, nc, m)
         self.np, self.nc, self.m = np_, nc, m
         self.nu = nu = m * nc
         self.nz = nu + 1
-        self.qd = np.tile(q, np_)
-        self.rd = np.tile(r, nc)
+        self.q2 = np.tile(2.0 * np.asarray(q, dtype=float), np_)[:, None]
+        self.rd2 = 2.0 * np.tile(r, nc)
+        self.rho2 = 2.0 * rho
         self.diag = np.diag_indices(nu)
+        finite = (lower > -INF) & (upper < INF)
         self.sel = np.tile(finite, nc)
+        self.all_finite = bool(np.all(finite))
         lower_tri = np.kron(np.tril(np.ones((nc, nc))), np.eye(m))[self.sel]
         self.ntot = nt = lower_tri.shape[0]
         a = np.zeros((2 * nt, self.nz))
@@ -76,6 +85,12 @@ class _QpShape:
         a[nt:, nu] = 1.0  # u + ε >= U_min
         self.A = a
         self.max_idx = np.maximum.outer(np.arange(nc), np.arange(nc))
+        self.u_lo = np.tile(lower, nc)[self.sel]
+        self.u_hi = np.tile(upper, nc)[self.sel]
+        # Bound templates: [ΔU box; ε >= 0; upper rows (u - ε <= U_max); lower rows].
+        bt = np.tile(bound, nc)
+        self.lower0 = np.concatenate([-bt, [0.0], np.full(nt, -INF), np.zeros(nt)])
+        self.upper0 = np.concatenate([bt, [INF], np.zeros(nt), np.full(nt, INF)])
 
 
 class LtvMpc:
@@ -117,7 +132,8 @@ class LtvMpc:
         self._rho = float(cfg.slack_weight)
         self._frozen = cfg.linearisation == "frozen"
         self._total = cfg.increments == "total"
-        self._finite = np.isfinite(self.model.lower) & np.isfinite(self.model.upper)
+        self._lower = np.maximum(self.model.lower, -INF)
+        self._upper = np.minimum(self.model.upper, INF)
         self._shapes: dict[tuple[int, int], _QpShape] = {}
         self._ref: LinearisedReference | None = None
         self._commander: ModuleCommander | None = None
@@ -128,7 +144,11 @@ class LtvMpc:
         self._plan: FloatArray | None = None
         self._plan_k = -1
         self.np_table = np.zeros(0, dtype=int)
+        """Np used at each reference sample of the current run [steps]."""
         self.nc_table = np.zeros(0, dtype=int)
+        """Nc used at each reference sample of the current run [steps]."""
+        self._horizons: list[tuple[int, int]] = []
+        self._states: list[list[float]] = []
 
     # -- state ------------------------------------------------------------------
     @property
@@ -157,7 +177,8 @@ class LtvMpc:
         key = (np_, nc)
         sh = self._shapes.get(key)
         if sh is None:
-            sh = _QpShape(np_, nc, self.model.m, self._q, self._r, self._finite)
+            sh = _QpShape(np_, nc, self.model.m, self._q, self._r, self._lower, self._upper,
+                          self._bound, self._rho)
             self._shapes[key] = sh
         return sh
 
@@ -169,6 +190,8 @@ class LtvMpc:
         The robot is assumed at rest with its modules at angle 0 (as the plants start)
         unless ``initial_twist`` / ``initial_modules`` say otherwise.
         """
+        if float(trajectory.dt) != self.dt:
+            self._shapes.clear()  # increment bounds scale with T
         self.dt = float(trajectory.dt)
         self._bound = self.model.rate * self.dt
         self.np_table, self.nc_table = self.policy.tables(trajectory)
@@ -186,6 +209,9 @@ class LtvMpc:
         self._u_prev = np.asarray(u0, dtype=float).copy()
         self._ur_prev = self._ref.controls[0].copy()
         self._plan, self._plan_k = None, -1
+        # Python-side copies for the per-step lookups (cheaper than numpy scalar access).
+        self._horizons = list(zip(self.np_table.tolist(), self.nc_table.tolist(), strict=True))
+        self._states = self._ref.states.tolist()
         self.solver.reset()
         for np_, nc in set(zip(self.np_table.tolist(), self.nc_table.tolist(), strict=True)):
             self.shape(np_, nc)  # build every shape this run needs up front
@@ -194,27 +220,30 @@ class LtvMpc:
     def compute(self, k: int, pose: Pose) -> tuple[ControlCommand, SolveInfo]:
         """The command for period k from the measured ``pose``."""
         t0 = time.perf_counter()
-        ref = self.reference
+        ref = self._ref
+        if ref is None:
+            raise RuntimeError("reset() must be called before compute()")
         kk = min(max(int(k), 0), ref.length - 1)
-        np_, nc = int(self.np_table[kk]), int(self.nc_table[kk])
-        sh = self.shape(np_, nc)
+        np_, nc = self._horizons[kk]
+        sh = self._shapes.get((np_, nc)) or self.shape(np_, nc)
         m = self.model.m
         ur = ref.controls
         ue_prev = self._u_prev - self._ur_prev
-        x = np.array((pose.x, pose.y, pose.theta))
-        xe0 = x - ref.states[kk]
-        xe0[2] = (xe0[2] + np.pi) % (2.0 * np.pi) - np.pi
+        xr, yr, thr = self._states[kk]
+        ex, ey = pose.x - xr, pose.y - yr
+        eth = math.remainder(pose.theta - thr, _TWO_PI) if math.isfinite(pose.theta) else math.nan
         status, iters, slack, solver_time, qp_status = "optimal", 0, 0.0, 0.0, "optimal"
         du0: FloatArray | None = None
-        if np.all(np.isfinite(xe0)):
+        if math.isfinite(ex) and math.isfinite(ey) and math.isfinite(eth):
+            xe0 = np.array((ex, ey, eth))
             if self._frozen:
                 a = np.broadcast_to(ref.a_theta[kk], (np_, 2))
                 b = np.broadcast_to(ref.b[kk], (np_, 3, m))
+                aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
             else:
-                a = ref.a_theta[kk : kk + np_]
-                b = ref.b[kk : kk + np_]
-            pred = predict(a, b, xe0, ue_prev, sh.cond)
-            H, g, lower, upper = self._qp(kk, sh, pred.theta, pred.free, ue_prev)
+                aug = predict_window(ref.e[kk : kk + np_], ref.c[kk + 1 : kk + 1 + np_],
+                                     ref.c[kk], xe0, ue_prev, sh.cond)
+            H, g, lower, upper = self._qp(kk, sh, aug, ue_prev)
             t_build = time.perf_counter()
             res = self.solver.solve(H, g, sh.A, lower, upper)
             solver_time = time.perf_counter() - t_build
@@ -245,53 +274,40 @@ class LtvMpc:
                          iterations=iters, extra=extra)
         return cmd, info
 
-    def _qp(self, kk: int, sh: _QpShape, theta: FloatArray, free: FloatArray,
+    def _qp(self, kk: int, sh: _QpShape, aug: FloatArray,
             ue_prev: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """H, g and the bound vectors (DAQP layout) of this period's QP."""
         ref = self.reference
         nu, nc, m = sh.nu, sh.nc, sh.m
-        qt = sh.qd[:, None] * theta
-        H = np.zeros((sh.nz, sh.nz))
-        hu = H[:nu, :nu]
-        np.matmul(theta.T, qt, out=hu)
-        hu[sh.diag] += sh.rd
-        g = np.zeros(sh.nz)
-        g[:nu] = qt.T @ free
+        # One product of [Θ | Ψξ]ᵀ 2Q [Θ | Ψξ] gives 2ΘᵀQΘ and g = 2ΘᵀQΨξ together.
+        H = aug.T @ (sh.q2 * aug)
+        g = H[:, nu].copy()
+        g[nu] = 0.0
+        H[:nu, nu] = 0.0
+        H[nu, :nu] = 0.0
+        H[nu, nu] = sh.rho2
+        H[sh.diag] += sh.rd2
         if self._wc > 0.0 and ref.compat is not None:
             w = ref.compat[kk : kk + sh.np] if not self._frozen else \
                 np.broadcast_to(ref.compat[kk], (sh.np, m, m))
             wc = w[:nc].copy()
             wc[nc - 1] = w[nc - 1 :].sum(axis=0)  # Δu = 0 after Nc: the tail shares u_e
             sw = np.cumsum(wc[::-1], axis=0)[::-1]
-            hu += self._wc * sw[sh.max_idx].transpose(0, 2, 1, 3).reshape(nu, nu)
-            g[:nu] += self._wc * (sw @ ue_prev).reshape(-1)
-        H *= 2.0
-        g *= 2.0
-        H[nu, nu] = 2.0 * self._rho
-        # Bounds: [ΔU box (hard); ε >= 0; u - ε <= U_max rows; u + ε >= U_min rows].
-        bound = np.tile(self._bound, nc)
-        lower = np.empty(sh.nz + 2 * sh.ntot)
-        upper = np.empty_like(lower)
+            H[:nu, :nu] += (2.0 * self._wc) * sw[sh.max_idx].transpose(0, 2, 1, 3).reshape(nu, nu)
+            g[:nu] += (2.0 * self._wc) * (sw @ ue_prev).reshape(-1)
+        lower = sh.lower0.copy()
+        upper = sh.upper0.copy()
         if self._total:
-            dref = np.empty((nc, m))
-            dref[0] = ref.controls[kk] - self._ur_prev
-            dref[1:] = ref.increments[kk + 1 : kk + nc]
-            shift = dref.reshape(-1)
-            lower[:nu] = -bound - shift
-            upper[:nu] = bound - shift
-        else:
-            lower[:nu] = -bound
-            upper[:nu] = bound
-        lower[nu], upper[nu] = 0.0, np.inf
-        base = (ref.controls[kk : kk + nc] + ue_prev).reshape(-1)[sh.sel]
-        nt = sh.ntot
-        lo_u = np.tile(self.model.lower, nc)[sh.sel]
-        up_u = np.tile(self.model.upper, nc)[sh.sel]
-        o = sh.nz
-        lower[o : o + nt] = -np.inf
-        upper[o : o + nt] = up_u - base
-        lower[o + nt :] = lo_u - base
-        upper[o + nt :] = np.inf
+            shift = ref.increments[kk : kk + nc].reshape(-1).copy()
+            shift[:m] = ref.controls[kk] - self._ur_prev
+            lower[:nu] -= shift
+            upper[:nu] -= shift
+        base = (ref.controls[kk : kk + nc] + ue_prev).reshape(-1)
+        if not sh.all_finite:
+            base = base[sh.sel]
+        o, nt = sh.nz, sh.ntot
+        np.subtract(sh.u_hi, base, out=upper[o : o + nt])
+        np.subtract(sh.u_lo, base, out=lower[o + nt :])
         return H, g, lower, upper
 
     def _guard(self, u: FloatArray, du_e: FloatArray) -> FloatArray:
@@ -326,7 +342,8 @@ class LtvMpc:
             tw = self.model.twists(u)
             modules = ModuleStates(u[:n].copy(), u[n:].copy())
             return ControlCommand(BodyTwist.from_array(tw), modules), {}
-        assert self._commander is not None
+        if self._commander is None:
+            raise RuntimeError("reset() must be called before compute()")
         cmd = self._commander.command(u)
         scale = float(np.linalg.norm(cmd.twist.as_array()) / max(np.linalg.norm(u), 1e-300))
         return cmd, {"desaturation": min(scale, 1.0)}

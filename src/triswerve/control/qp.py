@@ -12,9 +12,8 @@ as ``±inf``.  A failure is a :class:`QpResult` status, never an exception.
 
 Backends
 --------
-``daqp``  DAQP, dual active set (MIT).  One ``daqp.Model`` per problem shape is kept,
-          so consecutive solves of the same shape start from the previous working set
-          (warm start); a failed warm solve is retried cold before it is reported.
+``daqp``  DAQP, dual active set (MIT), warm-started from the previous multipliers of a
+          problem of the same shape; a failed warm solve is retried cold.
 ``piqp``  PIQP dense interior point (BSD), a fallback of a different kind; tolerances
           are tightened to 1e-10 so that it agrees with DAQP.
 """
@@ -30,10 +29,6 @@ import numpy as np
 
 from triswerve.errors import ConfigError
 from triswerve.types import FloatArray
-
-# DAQP treats magnitudes >= 1e30 as "no bound"; keep infinities out of its C code.
-_DAQP_INF = 1e30
-
 
 @dataclass(frozen=True)
 class QpResult:
@@ -81,12 +76,19 @@ _DAQP_STATUS = {-1: "infeasible", -2: "failed", -3: "failed", -4: "max_iteration
 
 
 class DaqpSolver:
-    """DAQP with per-shape warm-started workspaces.
+    """DAQP, warm-started from the previous solve's active set.
+
+    Measured here (condensed MPC QPs, 16–46 variables): re-using a ``daqp.Model``
+    workspace (``update`` + ``solve``) costs more than a fresh ``daqp.solve`` beyond
+    ~20 variables, because ``update`` refactors everything anyway.  So each solve is a
+    fresh ``daqp.solve`` seeded with the previous solution's multipliers
+    (``dual_start``) when the problem shape is unchanged; that skips most active-set
+    iterations.  A failed warm solve is retried cold before it is reported.
 
     Parameters
     ----------
     warm_start : bool
-        Reuse the previous working set of a problem of the same shape (default True).
+        Seed each solve with the previous multipliers of the same shape (default True).
     """
 
     name = "daqp"
@@ -96,57 +98,39 @@ class DaqpSolver:
 
         self._daqp = daqp
         self.warm_start = warm_start
-        self._models: dict[tuple[int, int], object] = {}
+        self._duals: dict[tuple[int, int], FloatArray] = {}
 
     def reset(self) -> None:
-        self._models.clear()
+        self._duals.clear()
 
     def solve(
         self, H: FloatArray, g: FloatArray, A: FloatArray, lower: FloatArray, upper: FloatArray
     ) -> QpResult:
+        # DAQP reads +-inf (and magnitudes >= 1e30) as "no bound": no conversion needed.
         t0 = time.perf_counter()
-        bu = np.minimum(upper, _DAQP_INF)
-        bl = np.maximum(lower, -_DAQP_INF)
+        key = (H.shape[0], upper.shape[0])
+        lam = self._duals.get(key) if self.warm_start else None
         x: FloatArray | None = None
-        flag, iters, warm = -2, 0, 0.0
+        flag, iters, fval, info = -2, 0, math.nan, None
         try:
-            if self.warm_start:
-                x, flag, iters, warm = self._solve_model(H, g, A, bu, bl)
+            if lam is not None:
+                x, fval, flag, info = self._daqp.solve(H, g, A, upper, lower, dual_start=lam)
             if flag < 0:
-                # Cold solve: the reference answer when a warm start went wrong.
-                xs, _, flag, info = self._daqp.solve(H, g, A, bu, bl)
-                x, iters, warm = np.asarray(xs, dtype=float), int(info["iterations"]), 0.0
+                x, fval, flag, info = self._daqp.solve(H, g, A, upper, lower)
+                lam = None
         except (ValueError, TypeError, RuntimeError, MemoryError):
             flag = -2
         dt = time.perf_counter() - t0
-        extra = {"exitflag": float(flag), "warm_start": warm}
-        if flag < 0 or x is None or not np.all(np.isfinite(x)):
+        if info is not None:
+            iters = int(info["iterations"])
+        extra = {"exitflag": float(flag), "warm_start": 0.0 if lam is None else 1.0}
+        # A NaN anywhere in x makes the objective NaN: one scalar check covers both.
+        if flag < 0 or x is None or info is None or not math.isfinite(fval):
+            self._duals.pop(key, None)
             return QpResult(None, _DAQP_STATUS.get(int(flag), "failed"), iters, dt, extra=extra)
-        obj = float(0.5 * x @ H @ x + g @ x)
-        return QpResult(x, "optimal", iters, dt, obj, extra)
-
-    def _solve_model(self, H: FloatArray, g: FloatArray, A: FloatArray, bu: FloatArray,
-                     bl: FloatArray) -> tuple[FloatArray | None, int, int, float]:
-        key = (H.shape[0], bu.shape[0])
-        model = self._models.get(key)
-        warm = 1.0
-        if model is None:
-            model = self._daqp.Model()
-            flag, _ = model.setup(H, g, A, bu, bl)  # type: ignore[attr-defined]
-            if flag < 0:
-                return None, int(flag), 0, 0.0
-            self._models[key] = model
-            warm = 0.0
-        else:
-            flag = model.update(H=H, f=g, A=A, bupper=bu, blower=bl)  # type: ignore[attr-defined]
-            if flag < 0:
-                del self._models[key]
-                return None, int(flag), 0, 0.0
-        xs, _, flag, info = model.solve()  # type: ignore[attr-defined]
-        if flag < 0:
-            # Do not keep a workspace whose working set led to a failure.
-            del self._models[key]
-        return np.asarray(xs, dtype=float), int(flag), int(info["iterations"]), warm
+        if self.warm_start:
+            self._duals[key] = info["lam"]
+        return QpResult(x, "optimal", iters, dt, float(fval), extra)
 
 
 class PiqpSolver:

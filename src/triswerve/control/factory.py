@@ -1,0 +1,51 @@
+"""Build a tracker by name (what the ``track`` command and the experiments call)."""
+
+from __future__ import annotations
+
+from triswerve.control.base import Tracker
+from triswerve.control.config import TrackerConfig
+from triswerve.control.dmpc import Dmpc
+from triswerve.control.horizon import FixedHorizon
+from triswerve.control.mpc import LtvMpc
+from triswerve.control.qp import QpSolver, make_solver
+from triswerve.errors import ConfigError
+from triswerve.robot.params import RobotParams
+
+CONTROLLERS = ("mpc", "dmpc")
+
+
+def make_tracker(params: RobotParams, config: TrackerConfig | None = None,
+                 controller: str = "dmpc", *, horizon: int | None = None,
+                 model: str | None = None, solver: QpSolver | str | None = None) -> Tracker:
+    """A configured tracker.
+
+    Parameters
+    ----------
+    params : RobotParams
+        The robot.
+    config : TrackerConfig, optional
+        Tracker settings (default: all defaults).
+    controller : {"mpc", "dmpc"}
+        Fixed-horizon LTV-MPC or dynamic-horizon DMPC.
+    horizon : int, optional
+        Np of the fixed-horizon MPC (overrides ``config.prediction_horizon``; Nc is
+        ``config.control_horizon`` capped at Np).  Not allowed with ``"dmpc"``.
+    model : {"body", "module"}, optional
+        Overrides ``config.model``.
+    solver : QpSolver or str, optional
+        A backend instance (e.g. a fault-injecting wrapper) or a name; overrides
+        ``config.solver``.
+    """
+    cfg = config or TrackerConfig()
+    qp = make_solver(solver) if isinstance(solver, str) else solver
+    if controller == "dmpc":
+        if horizon is not None:
+            raise ConfigError("horizon: a fixed horizon applies to 'mpc' only, not 'dmpc'")
+        return Dmpc(params, cfg, model=model, solver=qp)
+    if controller == "mpc":
+        np_ = cfg.prediction_horizon if horizon is None else horizon
+        if not isinstance(np_, int) or isinstance(np_, bool) or np_ < 1:
+            raise ConfigError(f"horizon: expected an integer >= 1, got {np_!r}")
+        policy = FixedHorizon(np_, cfg.resolved_nc(np_))
+        return LtvMpc(params, cfg, policy=policy, model=model, solver=qp)
+    raise ConfigError(f"controller: expected one of {list(CONTROLLERS)}, got {controller!r}")
