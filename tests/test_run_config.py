@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import tomllib
 from dataclasses import fields
 from pathlib import Path
 
@@ -28,17 +29,37 @@ def test_example_loads_and_equals_defaults_for_the_paper_robot():
     assert (cfg.plant.steer_time_constant, cfg.plant.max_steer_rate) == (0.02, 10.0)
 
 
-def test_every_field_is_documented():
-    doc = (ROOT / "docs" / "config.md").read_text()
+def _sections(doc: str) -> dict[str, str]:
+    """Text under each ``## `[table]``` / ``### `[table]``` heading, by table name."""
+    parts = re.split(r"^#{2,3} `\[([a-z.]+)\]`.*$", doc, flags=re.M)
+    return {parts[i]: parts[i + 1] for i in range(1, len(parts) - 1, 2)}
+
+
+def test_every_field_is_documented_with_its_default():
+    sections = _sections((ROOT / "docs" / "config.md").read_text())
     tables = {"tracker": TrackerConfig, "tracker.body": BodyWeights,
               "tracker.module": ModuleWeights, "tracker.dmpc": DmpcConfig,
               "plant": PlantConfig, "plant.sensors": SensorConfig}
     for table, cls in tables.items():
-        assert f"### `[{table}]`" in doc or f"## `[{table}]`" in doc, table
+        assert table in sections, f"no section for [{table}] in config.md"
+        text = sections[table]
         for f in fields(cls):
             if f"{table}.{f.name}" in tables:  # a sub-table, documented as its own section
                 continue
-            assert re.search(rf"\| `{f.name}` \|", doc), f"{table}.{f.name} not in config.md"
+            row = re.search(rf"^\| `{f.name}` \| ([^|]*) \|", text, flags=re.M)
+            assert row, f"{table}.{f.name} not documented"
+            literal = re.fullmatch(r"`([^`]*)`", row.group(1).strip())
+            default = f.default
+            if literal and isinstance(default, (int, float, str, tuple)):
+                # A literal documented default must be the code's default.
+                value = tomllib.loads(f"v = {literal.group(1)}")["v"]
+                if isinstance(default, tuple):
+                    value = tuple(value) if isinstance(value, list) else (value,)
+                if isinstance(default, int) and not isinstance(default, bool) and \
+                        isinstance(value, str):
+                    continue  # e.g. control_horizon = "np" written for None
+                assert value == default, f"{table}.{f.name}: docs say {literal.group(1)}, " \
+                                         f"code {default!r}"
 
 
 @pytest.mark.parametrize(("text", "match"), [

@@ -102,7 +102,8 @@ def test_latency_is_exactly_the_configured_periods(paper, latency):
 
 def test_zero_lag_latency_noise_matches_kinematic_plant(paper):
     cfg = PlantConfig(latency_steps=0, steer_time_constant=0.0, drive_time_constant=0.0,
-                      max_steer_rate=math.inf, max_wheel_accel=math.inf, sensors=IDEAL)
+                      max_steer_rate=math.inf, max_wheel_accel=math.inf,
+                      max_wheel_speed=math.inf, sensors=IDEAL)
     act, kin = ActuatedPlant(paper, cfg), KinematicPlant(paper, cfg)
     start = Pose(0.3, -0.2, 1.0)
     act.reset(seed=1, initial_state=start)
@@ -188,3 +189,12 @@ def test_limits_hold_for_any_command_sequence(tau_s, tau_d, rate, acc, latency, 
         assert np.all(np.abs(cur.speeds - prev.speeds) <= acc * plant.dt + 1e-9)
         assert np.all(np.isfinite(ps.true_pose.as_array()))
         prev = cur
+
+
+def test_wheel_speed_saturates(paper):
+    cfg = PlantConfig(latency_steps=0, drive_time_constant=0.0, max_wheel_accel=math.inf,
+                      max_wheel_speed=1.0, sensors=IDEAL)
+    plant = ActuatedPlant(paper, cfg)
+    plant.reset(seed=0)
+    ps = plant.step(modules_cmd([2.5, -3.0, 0.5], np.zeros(3)))
+    np.testing.assert_array_equal(ps.true_modules.speeds, [1.0, -1.0, 0.5])

@@ -2,7 +2,8 @@
 
 Each module's steering angle follows its setpoint through a first-order lag (time
 constant tau_s) whose rate is clipped to ``max_steer_rate``; each wheel's ground speed
-follows its setpoint through a first-order lag (tau_d) clipped to ``max_wheel_accel``.
+follows its setpoint (saturated at ``max_wheel_speed``) through a first-order lag
+(tau_d) clipped to ``max_wheel_accel``.
 Commands reach the modules ``latency_steps`` control periods after they are sent.  The
 body moves with the least-squares forward kinematics of the *actual* module states
 (after slip), integrated exactly on SE(2) every substep; the fit's residual — how much
@@ -81,6 +82,8 @@ class ActuatedPlant:
                                if cfg.max_steer_rate is None else cfg.max_steer_rate)
         self.max_wheel_accel = (params.limits.max_wheel_accel
                                 if cfg.max_wheel_accel is None else cfg.max_wheel_accel)
+        self.max_wheel_speed = (params.limits.max_wheel_speed
+                                if cfg.max_wheel_speed is None else cfg.max_wheel_speed)
         self._alpha_s = _lag_alpha(h, self.steer_time_constant)
         self._alpha_d = _lag_alpha(h, self.drive_time_constant)
         self._max_dsteer = self.max_steer_rate * h
@@ -124,6 +127,7 @@ class ActuatedPlant:
                              f"{self.params.n_modules}")
         self._pending.append((command.modules.speeds.copy(), command.modules.angles.copy()))
         set_speed, set_angle = self._pending.popleft()
+        set_speed = np.clip(set_speed, -self.max_wheel_speed, self.max_wheel_speed)
         # Unwrap the setpoint next to the actual angle: the servo turns the short way.
         target_angle = self._angles + wrap_angle(set_angle - self._angles)
         v, d = self._speeds, self._angles

@@ -142,6 +142,10 @@ class PlantConfig:
     max_wheel_accel: float | None = None
     """Wheel ground-acceleration limit [m/s^2] (> 0, ``inf`` = none);
     None = ``robot.limits.max_wheel_accel``."""
+    max_wheel_speed: float | None = None
+    """Wheel ground-speed saturation of the drive [m/s] (> 0, ``inf`` = none): faster
+    setpoints are clipped, as a motor at its top speed does;
+    None = ``robot.limits.max_wheel_speed``."""
     slip_scale: tuple[float, ...] = (1.0,)
     """Ground speed / wheel speed of each module [-] (one value = every module);
     below 1 the wheel slips, the encoder over-reports."""
@@ -161,7 +165,7 @@ class PlantConfig:
             v = getattr(self, name)
             if v is not None:
                 object.__setattr__(self, name, _number(v, f"plant.{name}"))
-        for name in ("max_steer_rate", "max_wheel_accel"):
+        for name in ("max_steer_rate", "max_wheel_accel", "max_wheel_speed"):
             v = getattr(self, name)
             if v is not None:
                 object.__setattr__(self, name, _number(v, f"plant.{name}", strict=True,
