@@ -1,0 +1,136 @@
+"""``triswerve benchmark planning``: planning time on ``paper`` and a cluttered random map.
+
+Times (median and p99 over repeats) of: the SE(2) planner end to end (lattice build,
+search, smoothing, verification) at several resolutions; the lattice search alone; the
+triangulation route alone (triangulation + A* + funnel) and the triangulation planner
+end to end.  Targets: ``paper`` at 0.05 m / 36 bins <= 1 s; triangulation route <= 50 ms.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from triswerve.io import ProgressFn, no_progress
+from triswerve.planning.collision import CollisionChecker
+from triswerve.planning.maps import Map, load_map, map_from_dict
+from triswerve.planning.planner import plan
+from triswerve.planning.se2_astar import LatticeConfig, build_lattice, plan_lattice
+from triswerve.planning.triangulation import find_route, triangulate_free_space
+from triswerve.robot.params import RobotParams, load_robot
+
+
+def cluttered_map(seed: int = 0, n: int = 25) -> Map:
+    """A 6 m x 4 m room with ``n`` random circles, ellipses and boxes (seeded), kept off
+    the start (0.5, 0.5) and goal (5.5, 3.5) corners."""
+    rng = np.random.default_rng(seed)
+    obstacles: list[dict[str, Any]] = []
+    while len(obstacles) < n:
+        c = rng.uniform([0.7, 0.7], [5.3, 3.3])
+        if min(math.dist(c, (0.5, 0.5)), math.dist(c, (5.5, 3.5))) < 0.9:
+            continue
+        kind = ("circle", "ellipse", "polygon")[len(obstacles) % 3]
+        if kind == "circle":
+            obstacles.append({"type": "circle", "center": c.tolist(),
+                              "radius": float(rng.uniform(0.1, 0.25))})
+        elif kind == "ellipse":
+            obstacles.append({"type": "ellipse", "center": c.tolist(),
+                              "radii": rng.uniform(0.1, 0.3, 2).tolist(),
+                              "angle": float(rng.uniform(0, math.pi))})
+        else:
+            w, h = rng.uniform(0.1, 0.4, 2)
+            a = rng.uniform(0, math.pi)
+            r = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+            v = c + np.array([[-w, -h], [w, -h], [w, h], [-w, h]]) @ r.T
+            obstacles.append({"type": "polygon", "vertices": v.tolist()})
+    data = {"name": f"cluttered-{seed}", "bounds": {"xmin": 0.0, "xmax": 6.0, "ymin": 0.0,
+                                                   "ymax": 4.0},
+            "obstacles": obstacles, "start": [0.5, 0.5, 0.0], "goal": [5.5, 3.5, 0.0]}
+    return map_from_dict(data, source="cluttered map")
+
+
+def _time(fn: Callable[[], Any], repeats: int) -> dict[str, float]:
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    a = np.array(ts)
+    return {"median_s": float(np.median(a)), "p99_s": float(np.percentile(a, 99)),
+            "max_s": float(a.max()), "repeats": repeats}
+
+
+def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) -> dict[str, Any]:
+    """Time the planners; returns a JSON-ready dict (see :func:`format_table`)."""
+    robot: RobotParams = load_robot("paper")
+    fp = robot.footprint
+    maps = [load_map("paper"), cluttered_map(0)]
+    resolutions = (0.1, 0.05) if quick else (0.1, 0.05, 0.025)
+    reps = 2 if quick else 7
+    rows: list[dict[str, Any]] = []
+    tasks = len(maps) * (2 * len(resolutions) + 2)
+    done = 0
+    for m in maps:
+        start, goal = np.array(m.start), np.array(m.goal)
+        for res in resolutions:
+            path = plan(m, robot, start, goal, planner="se2", resolution=res)
+            t = _time(lambda res=res: plan(m, robot, start, goal, planner="se2",
+                                           resolution=res), reps)
+            rows.append({"map": m.name, "what": "se2 plan (end to end)", "resolution_m": res,
+                         "heading_bins": 36, **t, "length_m": path.length_m,
+                         "max_curvature_per_m": path.max_curvature_per_m,
+                         "min_clearance_m": path.min_clearance_m})
+            done += 1
+            progress(done, tasks, f"{m.name} se2 {res}")
+            cfg = LatticeConfig(resolution=res)
+            ck = CollisionChecker(m, fp)
+            lat = build_lattice(m, fp, cfg, ck)
+            t_lat = _time(lambda cfg=cfg, ck=ck: build_lattice(m, fp, cfg, ck), reps)
+            t_s = _time(lambda cfg=cfg, ck=ck, lat=lat: plan_lattice(m, fp, start, goal, cfg,
+                                                                     ck, lat), reps)
+            rows.append({"map": m.name, "what": "  lattice build", "resolution_m": res,
+                         "heading_bins": 36, **t_lat})
+            rows.append({"map": m.name, "what": "  lattice search", "resolution_m": res,
+                         "heading_bins": 36, **t_s})
+            done += 1
+            progress(done, tasks, f"{m.name} lattice {res}")
+
+        def route(m: Map = m, start: np.ndarray = start, goal: np.ndarray = goal) -> Any:
+            return find_route(triangulate_free_space(m), start[:2], goal[:2], fp)
+
+        t = _time(route, reps * 3)
+        rows.append({"map": m.name, "what": "triangulation route", "resolution_m": None,
+                     "heading_bins": None, **t})
+        done += 1
+        progress(done, tasks, f"{m.name} triangulation route")
+        path = plan(m, robot, start, goal, planner="triangulation")
+        t = _time(lambda m=m, start=start, goal=goal: plan(m, robot, start, goal,
+                                                           planner="triangulation"), reps)
+        rows.append({"map": m.name, "what": f"triangulation plan ({path.planner})",
+                     "resolution_m": None, "heading_bins": None, **t,
+                     "length_m": path.length_m, "max_curvature_per_m": path.max_curvature_per_m,
+                     "min_clearance_m": path.min_clearance_m})
+        done += 1
+        progress(done, tasks, f"{m.name} triangulation plan")
+    return {"benchmark": "planning", "quick": quick, "robot": robot.name, "rows": rows,
+            "targets": {"paper se2 0.05 m / 36 bins": "<= 1 s", "triangulation route": "<= 50 ms"}}
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """The benchmark result as a fixed-width text table."""
+    head = (f"{'map':<12} {'what':<34} {'res [m]':>8} {'median [ms]':>12} {'p99 [ms]':>10} "
+            f"{'length [m]':>10} {'max k [1/m]':>11} {'min clr [mm]':>12}")
+    lines = [head, "-" * len(head)]
+    for r in result["rows"]:
+        res = "" if r.get("resolution_m") is None else f"{r['resolution_m']:.3f}"
+        ln = "" if "length_m" not in r else f"{r['length_m']:.2f}"
+        k = "" if "max_curvature_per_m" not in r else f"{r['max_curvature_per_m']:.2f}"
+        c = "" if "min_clearance_m" not in r else f"{r['min_clearance_m'] * 1000:.1f}"
+        lines.append(f"{r['map']:<12} {r['what']:<34} {res:>8} {r['median_s'] * 1e3:>12.1f} "
+                     f"{r['p99_s'] * 1e3:>10.1f} {ln:>10} {k:>11} {c:>12}")
+    lines.append("targets: " + "; ".join(f"{k} {v}" for k, v in result["targets"].items()))
+    return "\n".join(lines)
