@@ -240,7 +240,9 @@ def fit_path(
     xy : array (M, 2)
         Path points in {W} [m], in travel order, at least two distinct.
     headings : array (M,), optional
-        A heading per point [rad] (wrapped or not; unwrapped here).  Interpolated with a
+        A heading per point [rad], wrapped or not: consecutive headings are joined by
+        the shorter rotation (unwrapped), so a turn of more than pi between two points
+        needs points in between.  Interpolated with a
         shape-preserving cubic (PCHIP), which never overshoots the given headings: a
         planner's headings are collision-checked, a ringing spline's would not be.
     smoothing : float

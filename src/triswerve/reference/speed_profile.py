@@ -60,6 +60,14 @@ def module_directions(
     return np.stack([cx, cy], axis=-1)
 
 
+def _one_sided(a: FloatArray, s: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Backward and forward differences d a / d s along axis 0 (one-sided at the ends)."""
+    d = np.diff(a, axis=0) / np.diff(s).reshape(-1, *([1] * (a.ndim - 1)))
+    back = np.concatenate([d[:1], d], axis=0)
+    fwd = np.concatenate([d, d[-1:]], axis=0)
+    return back, fwd
+
+
 def _neighbour_min(a: FloatArray) -> FloatArray:
     out = a.copy()
     out[1:] = np.minimum(out[1:], a[:-1])
@@ -112,12 +120,12 @@ def speed_profile(
         raise TrajectoryError(f"speed: expected a positive number [m/s], got {speed}")
 
     dth = np.gradient(th, s)
-    ddth = np.gradient(dth, s)
+    ddth_back, ddth_fwd = _one_sided(dth, s)
     c = module_directions(params, phi, th, dth)
     cn = np.hypot(c[..., 0], c[..., 1])  # (K, N)
-    dcn = np.gradient(cn, s, axis=0)
+    dcn_back, dcn_fwd = _one_sided(cn, s)
 
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):
         caps = [
             np.full(k, lim.max_body_speed if speed is None else min(speed, lim.max_body_speed)),
             np.sqrt(lim.max_lateral_accel / np.abs(kap)),
@@ -125,22 +133,25 @@ def speed_profile(
             lim.max_wheel_speed / np.max(cn, axis=1),
         ]
 
-    # Acceleration-type constraints |g a + h x| <= A, one column each.
-    g = np.column_stack([np.ones(k), dth, cn])
-    h = np.column_stack([np.zeros(k), ddth, dcn])
-    big_a = np.concatenate([[lim.max_body_accel, lim.max_yaw_accel],
-                            np.full(params.n_modules, lim.max_wheel_accel)])[None, :]
+    # Acceleration-type constraints |g a + h x| <= A, one column each.  The second
+    # derivatives jump where the heading or the path is only C1 (PCHIP headings, spline
+    # knots): each constraint is imposed with the derivative from either side.
+    n_mod = params.n_modules
+    g = np.column_stack([np.ones(k), dth, dth, cn, cn])
+    h = np.column_stack([np.zeros(k), ddth_back, ddth_fwd, dcn_back, dcn_fwd])
+    big_a = np.concatenate([[lim.max_body_accel], np.full(2, lim.max_yaw_accel),
+                            np.full(2 * n_mod, lim.max_wheel_accel)])[None, :]
     big_a = np.broadcast_to(big_a, g.shape)
     free = np.abs(g) <= _FREE
     gs = np.where(free, 1.0, g)
     slope = np.where(free, 0.0, -h / gs)  # d(bound on a)/dx, same for lower and upper
     half = np.where(free, np.inf, big_a / np.abs(gs))  # a in [-half + slope x, half + slope x]
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):
         x_caps = [np.min(np.where(free, big_a / np.abs(h), np.inf), axis=1)]
     # Non-empty intersection of the a-intervals: -half_j + slope_j x <= half_k + slope_k x.
     coef = slope[:, :, None] - slope[:, None, :]
     room = half[:, :, None] + half[:, None, :]
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         pair = np.where(coef > 0, room / coef, np.inf)
     x_caps.append(np.min(pair.reshape(k, -1), axis=1))
 
