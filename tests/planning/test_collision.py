@@ -16,7 +16,8 @@ from triswerve.planning.collision import (
     max_width,
     min_width,
 )
-from triswerve.planning.maps import EllipseObstacle, Map, PolygonObstacle
+from triswerve.errors import MapError
+from triswerve.planning.maps import EllipseObstacle, Map, PolygonObstacle, convex_polygon_ccw
 from triswerve.robot.params import load_robot
 
 FP = load_robot("paper").footprint
@@ -39,10 +40,10 @@ def scene(draw):
     hull = MultiPoint([tuple(p) for p in pts]).convex_hull
     if not isinstance(hull, Polygon) or hull.area < 1e-3:
         hull = Polygon([(0, 0), (0.5, 0), (0, 0.4)])
-    v = np.array(hull.exterior.coords)[:-1][::-1]  # shapely's exterior is CW here or CCW
-    area2 = np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])
-    if area2 < 0:
-        v = v[::-1]
+    try:
+        v = convex_polygon_ccw(np.array(hull.exterior.coords)[:-1], "hull")
+    except MapError:  # near-degenerate hulls (repeated or collinear points)
+        v = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.4]])
     e = EllipseObstacle(np.array([draw(coord), draw(coord)]),
                         np.array([draw(st.floats(0.05, 0.6)), draw(st.floats(0.05, 0.6))]),
                         draw(st.floats(-3.2, 3.2)))
