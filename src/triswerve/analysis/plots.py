@@ -79,11 +79,13 @@ def plot_tracking(log: Any, trajectory: Trajectory, path: str | Path, *,
     ax_k.set_ylabel("κ [1/m]", color="C4")
     ax_k.set_xlabel("t [s]")
     ax_k.grid(True, alpha=0.3)
-    ax_np = ax_k.twinx()
-    ax_np.step(t, log.horizon, where="post", color="C2", lw=1.0, label="horizon Np")
-    ax_np.set_ylabel("Np [steps]", color="C2")
-    lo, hi = int(np.min(log.horizon)), int(np.max(log.horizon))
-    ax_np.set_ylim(lo - 1, hi + 1)
+    # A recorded pose log (``triswerve evaluate``) has no horizon to show.
+    if getattr(log, "horizon", None) is not None and len(log.horizon):
+        ax_np = ax_k.twinx()
+        ax_np.step(t, log.horizon, where="post", color="C2", lw=1.0, label="horizon Np")
+        ax_np.set_ylabel("Np [steps]", color="C2")
+        lo, hi = int(np.min(log.horizon)), int(np.max(log.horizon))
+        ax_np.set_ylim(lo - 1, hi + 1)
     for label in ax_lat.get_xticklabels() + ax_head.get_xticklabels():
         label.set_visible(False)
 
