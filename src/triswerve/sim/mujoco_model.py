@@ -11,14 +11,16 @@ to work with mujoco 4.0.1):
 - stiff contacts (``solref="0.005 1"``, ``solimp="0.95 0.99 0.001"``), elliptic friction
   cone with ``impratio=10``, implicitfast integrator at ``timestep`` (1-2 ms);
 - only the wheels collide, and only with the floor (contype / conaffinity bits);
-- steering actuator: an *integrator* whose control is the steering rate [rad/s], so the
-  servo target is rate limited inside the model (the plant sets the rate that reaches the
-  commanded angle within one control period, clipped to ``max_steer_rate``); the servo
-  ``kp (target - q) - kv q'`` is overdamped with ``kv / kp = steer_time_constant``, which
-  makes the angle follow the target as a first-order lag of that time constant;
+- steering actuator: a position servo ``kp (a - q) - kv q'`` whose target ``a`` is the
+  (rate-limited, see the plant) set point passed through an exact first-order filter
+  (``dyntype="filterexact"``); the servo is overdamped with ``kv / kp = tau_servo``
+  (one physics step, or a tenth of the lag if longer), and the filter's time constant is
+  ``steer_time_constant - tau_servo``, so the two lags in series respond like one
+  first-order lag of ``steer_time_constant``;
 - drive actuator: a velocity servo on the wheel hinge whose set point passes through an
-  exact first-order filter of ``drive_time_constant`` (``dyntype="filterexact"``); its
-  gain makes the wheel follow the filtered set point ten times faster than that filter.
+  exact first-order filter; the servo's gain makes the wheel (with its share of the
+  robot's mass) follow in ``tau_servo = drive_time_constant / 10``, the filter takes the
+  rest, ``drive_time_constant - tau_servo``.
 
 The free joint's angular velocity (``qvel[3:6]``) is expressed in the *body* frame, its
 linear velocity (``qvel[0:3]``) in the world frame: :class:`RobotModel` converts both.
@@ -128,18 +130,27 @@ def polygon_inertia(poly: FloatArray) -> tuple[float, FloatArray, FloatArray]:
 
 @dataclass(frozen=True)
 class ServoGains:
-    """Gains of one module's servos, derived from the inertias they move."""
+    """Gains and filters of one module's servos, derived from the inertias they move."""
 
     steer_kp: float
     """Steering stiffness [N m / rad]."""
     steer_kv: float
     """Steering damping [N m s / rad]."""
+    steer_filter: float
+    """Time constant of the filter on the steering target [s]."""
     drive_kv: float
     """Wheel velocity gain [N m s / rad]."""
+    drive_filter: float
+    """Time constant of the filter on the wheel-speed set point [s]."""
 
 
-def servo_gains(params: RobotParams) -> ServoGains:
-    """Servo gains that realise the lags of ``params.physical`` (see module docstring)."""
+def servo_gains(params: RobotParams, timestep: float = 0.002) -> ServoGains:
+    """Servo gains that realise the lags of ``params.physical`` (see module docstring).
+
+    The implicit integrator treats the servo damping implicitly and the stiffness
+    explicitly, which is stable while ``timestep < 2 kv / kp``; ``kv / kp >= timestep``
+    keeps it free of numerical ringing.
+    """
     ph = params.physical
     r = params.wheel_radius
     m_w = WHEEL_MASS_FRACTION * ph.module_mass
@@ -149,11 +160,18 @@ def servo_gains(params: RobotParams) -> ServoGains:
     total = ph.body_mass + params.n_modules * ph.module_mass
     # A wheel on the ground drags its share of the whole robot.
     drive_inertia = total / params.n_modules * r**2 + 0.5 * m_w * r**2
-    steer_kv = SERVO_SPEEDUP * steer_inertia / ph.steer_time_constant
+    tau_s = ph.steer_time_constant
+    steer_servo = min(max(timestep, tau_s / SERVO_SPEEDUP), 0.5 * tau_s)
+    # Overdamped: the hinge's inertia settles SERVO_SPEEDUP times faster than the servo.
+    steer_kv = SERVO_SPEEDUP * steer_inertia / steer_servo
+    tau_d = ph.drive_time_constant
+    drive_servo = tau_d / SERVO_SPEEDUP
     return ServoGains(
-        steer_kp=steer_kv / ph.steer_time_constant,
+        steer_kp=steer_kv / steer_servo,
         steer_kv=steer_kv,
-        drive_kv=SERVO_SPEEDUP * drive_inertia / ph.drive_time_constant,
+        steer_filter=tau_s - steer_servo,
+        drive_kv=drive_inertia / drive_servo,
+        drive_filter=tau_d - drive_servo,
     )
 
 
@@ -168,7 +186,7 @@ def build_mjcf(params: RobotParams, options: ModelOptions | None = None) -> str:
     ph = params.physical
     r = params.wheel_radius
     n = params.n_modules
-    gains = servo_gains(params)
+    gains = servo_gains(params, opt.timestep)
     m_w = WHEEL_MASS_FRACTION * ph.module_mass
     m_h = ph.module_mass - m_w
     w = ph.wheel_width
@@ -241,13 +259,14 @@ def build_mjcf(params: RobotParams, options: ModelOptions | None = None) -> str:
     acts = []
     for i in range(n):
         acts.append(
-            f'    <general name="steer{i}" joint="steer{i}" dyntype="integrator" '
+            f'    <general name="steer{i}" joint="steer{i}" dyntype="filterexact" '
+            f'dynprm="{gains.steer_filter:.9g}" '
             f'gaintype="fixed" gainprm="{gains.steer_kp:.9g}" biastype="affine" '
             f'biasprm="0 {-gains.steer_kp:.9g} {-gains.steer_kv:.9g}" ctrllimited="false"/>'
         )
         acts.append(
             f'    <general name="drive{i}" joint="drive{i}" dyntype="filterexact" '
-            f'dynprm="{ph.drive_time_constant:.9g}" gaintype="fixed" '
+            f'dynprm="{gains.drive_filter:.9g}" gaintype="fixed" '
             f'gainprm="{gains.drive_kv:.9g}" biastype="affine" '
             f'biasprm="0 0 {-gains.drive_kv:.9g}" ctrllimited="false"/>'
         )
@@ -306,7 +325,7 @@ class RobotModel:
     drive_qvel: np.ndarray
     """qvel addresses of the wheel hinges, shape (N,)."""
     steer_act: np.ndarray
-    """Actuator ids of the steering integrators (their act is the servo target), (N,)."""
+    """Actuator ids of the steering servos (their act is the filtered target), (N,)."""
     drive_act: np.ndarray
     """Actuator ids of the drive velocity servos, shape (N,)."""
     steer_actadr: np.ndarray

@@ -57,10 +57,10 @@ class MujocoPlant:
 
     Notes
     -----
-    - Steering: the set point is unwrapped next to the current servo target (the short
-      way; choosing delta or delta + pi is the module logic's job), then approached at a
-      constant rate that reaches it by the end of the period, clipped to
-      ``max_steer_rate``; the hinge follows that target with the servo's first-order lag.
+    - Steering: the set point is unwrapped next to the previous one (the short way;
+      choosing delta or delta + pi is the module logic's job) and moves at most
+      ``max_steer_rate * dt`` per period; the hinge follows it with the servo's
+      first-order lag (``steer_time_constant``).
       Reported steering angles are the hinge angles, continuous (not wrapped).
     - Drive: the wheel-speed set point moves at most ``max_wheel_accel * dt`` per period,
       then passes through the drive filter (``drive_time_constant``).
@@ -111,6 +111,7 @@ class MujocoPlant:
         self._base_friction = self.model.geom_friction[self.robot.wheel_geoms, 0].copy()
         self._pending: deque[tuple[FloatArray, FloatArray]] = deque()
         self._speed_set = np.zeros(n)
+        self._steer_set = np.zeros(n)
         self._steps = 0
         self._theta = 0.0
         self._last: PlantStep | None = None
@@ -171,6 +172,7 @@ class MujocoPlant:
             (np.zeros(n), np.zeros(n)) for _ in range(self.config.latency_steps)
         )
         self._speed_set = np.zeros(n)
+        self._steer_set = np.zeros(n)
         self._steps = 0
         self._diverged = False
         self._last = None
@@ -187,12 +189,14 @@ class MujocoPlant:
         self._pending.append((command.modules.speeds.copy(), command.modules.angles.copy()))
         set_speed, set_angle = self._pending.popleft()
         set_speed = np.where(np.isfinite(set_speed), set_speed, 0.0)
-        target_now = d.act[rb.steer_actadr]
-        set_angle = np.where(np.isfinite(set_angle), set_angle, target_now)
-        # Unwrap next to the current target: the servo turns the short way.
-        target = target_now + ((set_angle - target_now + np.pi) % (2.0 * np.pi) - np.pi)
-        d.ctrl[rb.steer_act] = np.clip((target - target_now) / self.dt,
-                                       -self.max_steer_rate, self.max_steer_rate)
+        prev = self._steer_set
+        set_angle = np.where(np.isfinite(set_angle), set_angle, prev)
+        # Unwrap next to the previous set point (the servo turns the short way), then
+        # rate limit: the servo's filter input moves at most max_steer_rate * dt.
+        diff = (set_angle - prev + np.pi) % (2.0 * np.pi) - np.pi
+        ds = self.max_steer_rate * self.dt
+        self._steer_set = prev + np.clip(diff, -ds, ds)
+        d.ctrl[rb.steer_act] = self._steer_set
         dv = self.max_wheel_accel * self.dt
         self._speed_set = self._speed_set + np.clip(set_speed - self._speed_set, -dv, dv)
         d.ctrl[rb.drive_act] = self._speed_set / self.params.wheel_radius
