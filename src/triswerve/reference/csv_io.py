@@ -25,7 +25,7 @@ from triswerve.errors import TrajectoryError
 from triswerve.geometry import se2_log_step, world_to_body
 from triswerve.io import write_csv
 from triswerve.reference.parametrise import check_dt, trajectory_from_path
-from triswerve.reference.path import arc_length, curvature
+from triswerve.reference.path import arc_length, distinct_mask, fit_path
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 from triswerve.types import FloatArray
@@ -127,7 +127,8 @@ def trajectory_from_samples(
     dt : float
         Sample period [s].
     curvature_window : float
-        Window [m] of :func:`~triswerve.reference.path.curvature` for ``kappa``.
+        Smoothing window [m] (:func:`~triswerve.reference.path.smooth_points`) of the
+        path fitted through the samples for ``kappa``; the poses are kept as given.
     """
     dt = check_dt(dt)
     q = np.array(poses, dtype=float)
@@ -144,10 +145,20 @@ def trajectory_from_samples(
     controls = np.empty_like(states)
     controls[:-1] = se2_log_step(states[:-1], states[1:], dt)
     controls[-1] = world_to_body(states[-1, 2], np.asarray(spline(ts[-1], 1)))
-    kappa = curvature(states[:, :2], window=curvature_window) if np.ptp(
-        states[:, :2], axis=0).max() > 0 else np.zeros(len(ts))
+    kappa = _sample_curvature(states[:, :2], curvature_window)
     return Trajectory(t=ts, states=states, controls=controls, kappa=kappa,
                       s=arc_length(states[:, :2]), dt=dt, name=name)
+
+
+def _sample_curvature(xy: FloatArray, window: float) -> FloatArray:
+    """Curvature at each sample: that of the path spline through the distinct samples
+    (as for paths); a sample repeating a position (the robot at rest or turning in
+    place) gets the curvature of that position."""
+    keep = distinct_mask(xy)
+    if int(np.sum(keep)) < 2:
+        return np.zeros(len(xy))
+    geometry = fit_path(xy[keep], smoothing=window)
+    return np.asarray(geometry.curvature(geometry.point_s), dtype=float)[np.cumsum(keep) - 1]
 
 
 def load_trajectory_csv(

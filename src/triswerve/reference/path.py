@@ -197,6 +197,8 @@ class PathGeometry:
     """Arc length at the table nodes [m]."""
     _phi_table: FloatArray
     """Unwrapped tangent angle at the table nodes [rad] (continuity reference)."""
+    point_s: FloatArray
+    """Arc length of each distinct fitted point along the curve [m], shape (M',)."""
     given_heading: PchipInterpolator | None = None
     """User headings as a function of u [rad] (unwrapped), or None."""
 
@@ -296,6 +298,7 @@ def fit_path(
         _u_of_s=CubicHermiteSpline(s_nodes, u_nodes, 1.0 / speed[::2]),
         _s_table=s_nodes,
         _phi_table=phi,
+        point_s=np.interp(u, u_nodes, s_nodes),
         given_heading=given,
     )
 
