@@ -1,4 +1,4 @@
-"""Shared helpers of the control tests: tiny reference trajectories and a kinematic loop
+"""Helpers of the control tests: tiny reference trajectories and a kinematic loop
 built only from :mod:`triswerve.geometry` (independent of the reference and sim packages).
 """
 
@@ -7,7 +7,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-import pytest
 
 from triswerve.geometry import se2_exp_step, se2_log_step
 from triswerve.reference.trajectory import Trajectory
@@ -98,6 +97,8 @@ def run_loop(tracker, traj: Trajectory, start: Pose, steps: int | None = None,
     return np.array(poses), np.array(twists), infos
 
 
-@pytest.fixture(scope="session")
-def paper() -> RobotParams:
-    return RobotParams.paper()
+def builtin(name: str, speed: float | None = None) -> Trajectory:
+    """A built-in reference trajectory of the paper robot."""
+    from triswerve.reference import load_trajectory
+
+    return load_trajectory(name, RobotParams.paper(), speed=speed, dt=DT)

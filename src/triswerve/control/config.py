@@ -14,10 +14,12 @@ Layout of the TOML (every key optional; defaults below)::
     [tracker.body]                 # weights of the body-twist model
     q = [1000.0, 1000.0, 100.0]    # on x, y, theta errors
     r = [1.0, 1.0, 0.01]           # on increments of vx, vy, omega
+    s = [10.0, 10.0, 0.1]          # on error controls u - u_r (0 = the paper's cost)
 
     [tracker.module]               # weights of the module-level model
     q = [1000.0, 1000.0, 100.0]
     r = [1.0, 0.01]                # on increments of each wheel speed, each steering angle
+    s = [3.0, 0.01]                # on error controls of each wheel speed, steering angle
     compatibility = 1e4            # stiff penalty on the linearised rigid-body condition
 
     [tracker.dmpc]                 # dynamic horizon (SPEC §5)
@@ -93,23 +95,41 @@ def _table(d: Any, cls: type, where: str) -> dict[str, Any]:
     return d
 
 
+def _check_weights(obj: Any, where: str) -> None:
+    """Validate weight tuples given in Python (from_dict validates TOML before this)."""
+    for name, strict in (("q", False), ("r", True), ("s", False)):
+        vals = getattr(obj, name)
+        n = len(vals)
+        object.__setattr__(obj, name, _vector(list(vals), n, f"{where}.{name}", positive=strict))
+
+
 @dataclass(frozen=True)
 class BodyWeights:
     """Cost weights of the body-twist model, J = Σ eᵀ Q e + Σ Δuᵀ R Δu.
 
-    Chosen by measurement (``triswerve benchmark control`` reports the closed loop;
-    the sweep is in the task report): Q/R around 1e3 on position keeps Np = 5 stable
-    under lag and noise and lets every horizon converge from a 0.1 m offset in about a
-    second; a heavy R (Q/R = 10, the SPEC's warning) makes short horizons sluggish and
-    near-unstable, which flatters long ones.  Yaw rate increments are cheap (R_omega
-    small) because a heading error needs omega to correct it and omega has its own
-    hard increment bound.
+    Chosen by a sweep on the built-in trajectories (kinematic loop: 0.1 m / 0.1 m / 10°
+    start offsets, a 30 ms twist lag, 0.5 mm pose noise; Np = 5, 10, 15): with
+    Q = (1000, 1000, 100), R = (1, 1, 0.01) and S = (10, 10, 0.1) every horizon converges
+    to < 1 mm within 1.4 s without overshoot, Np = 5 is within 10 % of Np = 15 under lag
+    and better under noise, so short horizons are not handicapped.  Heavier R or S
+    (x10) filters noise a little better but slows convergence past 2 s; S = 0 (the
+    paper's cost) overshoots by 0.2–0.36 m.  Yaw-rate weights are 100x smaller because
+    one rad/s of omega moves the robot's heading, not its position.
     """
 
     q: tuple[float, float, float] = (1000.0, 1000.0, 100.0)
     """Weights on the x, y [1/m^2] and theta [1/rad^2] errors, every predicted step."""
     r: tuple[float, float, float] = (1.0, 1.0, 0.01)
     """Weights on the increments of vx, vy [s^2/m^2] and omega [s^2/rad^2] per step."""
+    s: tuple[float, float, float] = (10.0, 10.0, 0.1)
+    """Weights on the error controls u_e = u - u_r of vx, vy [s^2/m^2] and omega
+    [s^2/rad^2] at every predicted step (an extension; 0 gives the paper's cost).  They
+    damp the velocity error, which the paper's cost leaves free: without them a 0.1 s
+    horizon reverses at full acceleration to remove a 0.1 m lead and overshoots by
+    0.2–0.36 m, because it cannot see the acceleration it needs afterwards."""
+
+    def __post_init__(self) -> None:
+        _check_weights(self, "tracker.body")
 
     @classmethod
     def from_dict(cls, d: Any, where: str = "tracker.body") -> BodyWeights:
@@ -120,6 +140,8 @@ class BodyWeights:
             kw["q"] = _vector(d["q"], 3, f"{where}.q")
         if "r" in d:
             kw["r"] = _vector(d["r"], 3, f"{where}.r", positive=True)
+        if "s" in d:
+            kw["s"] = _vector(d["s"], 3, f"{where}.s")
         return cls(**kw)
 
 
@@ -132,10 +154,18 @@ class ModuleWeights:
     r: tuple[float, float] = (1.0, 0.01)
     """Weights on the increment of every wheel speed [s^2/m^2] and every steering
     angle [1/rad^2] per step."""
+    s: tuple[float, float] = (3.0, 0.01)
+    """Weights on the error controls of every wheel speed [s^2/m^2] and steering angle
+    [1/rad^2] at every predicted step (0 gives the paper's cost); see BodyWeights.s."""
     compatibility: float = 1e4
     """Weight of the stiff penalty on the linearised rigid-body compatibility residual
     C·dw/d(v, delta)·u_e [1/(m/s)^2]; a penalty (not an equality) because the 2N - 3
     independent conditions are rank-deficient rows that active-set solvers dislike."""
+
+    def __post_init__(self) -> None:
+        _check_weights(self, "tracker.module")
+        object.__setattr__(self, "compatibility",
+                           _number(self.compatibility, "tracker.module.compatibility"))
 
     @classmethod
     def from_dict(cls, d: Any, where: str = "tracker.module") -> ModuleWeights:
@@ -146,6 +176,8 @@ class ModuleWeights:
             kw["q"] = _vector(d["q"], 3, f"{where}.q")
         if "r" in d:
             kw["r"] = _vector(d["r"], 2, f"{where}.r", positive=True)
+        if "s" in d:
+            kw["s"] = _vector(d["s"], 2, f"{where}.s")
         if "compatibility" in d:
             kw["compatibility"] = _number(d["compatibility"], f"{where}.compatibility")
         return cls(**kw)

@@ -64,7 +64,8 @@ class _QpShape:
     """Constants of the QP that depend only on (Np, Nc), the model, the config and T."""
 
     def __init__(self, np_: int, nc: int, m: int, q: FloatArray, r: FloatArray,
-                 lower: FloatArray, upper: FloatArray, bound: FloatArray, rho: float) -> None:
+                 s: FloatArray, lower: FloatArray, upper: FloatArray, bound: FloatArray,
+                 rho: float) -> None:
         self.cond = HorizonShape(np_, nc, m)
         self.np, self.nc, self.m = np_, nc, m
         self.nu = nu = m * nc
@@ -85,6 +86,11 @@ class _QpShape:
         a[nt:, nu] = 1.0  # u + ε >= U_min
         self.A = a
         self.max_idx = np.maximum.outer(np.arange(nc), np.arange(nc))
+        # Σ_{j<Np} u_e(j)ᵀ S u_e(j) with u_e(j) = u_e(-1) + Σ_{i<=min(j, Nc-1)} Δu(i): Δu(a)
+        # and Δu(b) share the Np - max(a, b) steps from max(a, b) on.
+        share = (np_ - self.max_idx).astype(float)
+        self.s_hess = 2.0 * np.kron(share, np.diag(s)) if np.any(s > 0) else None
+        self.s_grad = 2.0 * np.kron(np_ - np.arange(nc, dtype=float), s)
         self.u_lo = np.tile(lower, nc)[self.sel]
         self.u_hi = np.tile(upper, nc)[self.sel]
         # Bound templates: [ΔU box; ε >= 0; upper rows (u - ε <= U_max); lower rows].
@@ -124,10 +130,12 @@ class LtvMpc:
             n = self.model.n
             self._q = np.asarray(w.q, dtype=float)
             self._r = np.concatenate([np.full(n, w.r[0]), np.full(n, w.r[1])])
+            self._s = np.concatenate([np.full(n, w.s[0]), np.full(n, w.s[1])])
             self._wc = float(w.compatibility)
         else:
             self._q = np.asarray(cfg.body.q, dtype=float)
             self._r = np.asarray(cfg.body.r, dtype=float)
+            self._s = np.asarray(cfg.body.s, dtype=float)
             self._wc = 0.0
         self._rho = float(cfg.slack_weight)
         self._frozen = cfg.linearisation == "frozen"
@@ -177,8 +185,8 @@ class LtvMpc:
         key = (np_, nc)
         sh = self._shapes.get(key)
         if sh is None:
-            sh = _QpShape(np_, nc, self.model.m, self._q, self._r, self._lower, self._upper,
-                          self._bound, self._rho)
+            sh = _QpShape(np_, nc, self.model.m, self._q, self._r, self._s, self._lower,
+                          self._upper, self._bound, self._rho)
             self._shapes[key] = sh
         return sh
 
@@ -287,6 +295,9 @@ class LtvMpc:
         H[nu, :nu] = 0.0
         H[nu, nu] = sh.rho2
         H[sh.diag] += sh.rd2
+        if sh.s_hess is not None:
+            H[:nu, :nu] += sh.s_hess
+            g[:nu] += sh.s_grad * np.tile(ue_prev, nc)
         if self._wc > 0.0 and ref.compat is not None:
             w = ref.compat[kk : kk + sh.np] if not self._frozen else \
                 np.broadcast_to(ref.compat[kk], (sh.np, m, m))
