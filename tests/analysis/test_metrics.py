@@ -125,3 +125,39 @@ def test_summary_numbers_on_synthetic_errors():
     assert m.solver_failures == 2 and m.steps == 401
     d = summary_dict(m, controller="dmpc")
     assert next(iter(d)) == "controller" and d["lateral_error_max_m"] == m.lateral_error_max_m
+
+
+def test_windowed_search_equals_global_search_on_a_simple_path():
+    # Where the path does not come back near itself, the window only saves time.
+    a = np.linspace(0.0, 1.5 * math.pi, 1200)
+    ref = traj_from_states(np.stack([2 * np.sin(a), 2 * (1 - np.cos(a)), a], 1))
+    rng = np.random.default_rng(1)
+    poses = ref.states + rng.normal(0.0, [0.02, 0.02, 0.05], ref.states.shape)
+    e, g = path_errors(ref.t, poses, ref), path_errors(ref.t, poses, ref, window=None)
+    for name in ("lateral", "heading", "along_track", "s_nearest"):
+        np.testing.assert_array_equal(getattr(e, name), getattr(g, name))
+
+
+def test_metrics_of_a_recorded_pose_log_match_the_run(tmp_path):
+    from triswerve.analysis.metrics import metrics_from_log
+    from triswerve.analysis.pose_log import load_pose_log
+    from triswerve.sim.runlog import RunLog
+
+    a = np.linspace(0.0, math.pi, 400)
+    ref = traj_from_states(np.stack([np.sin(a), 1 - np.cos(a), a], 1))
+    n = len(ref)
+    true = ref.states + np.array([0.003, -0.002, 0.01]) * np.sin(5 * a)[:, None]
+    z = np.zeros((n, 3))
+    log = RunLog(t=ref.t, true_pose=true, meas_pose=true, pose_valid=np.ones(n),
+                 ref_pose=ref.states, ref_twist=ref.controls, kappa_ref=ref.kappa,
+                 cmd_twist=z, true_twist=z, set_speed=z, set_angle=z, act_speed=z,
+                 act_angle=z, fk_residual=np.zeros(n), horizon=np.full(n, 5),
+                 control_horizon=np.full(n, 5), compute_us=np.full(n, 10.0),
+                 call_us=np.full(n, 12.0), status=["optimal"] * n)
+    log.to_csv(tmp_path / "log.csv")
+    rec = load_pose_log(tmp_path / "log.csv")  # a run's log.csv is a valid pose log
+    m_log = compute_metrics(rec.t, rec.poses, ref)
+    m_run = metrics_from_log(log, ref)
+    assert m_log.lateral_error_max_m == m_run.lateral_error_max_m
+    assert m_log.heading_error_rmse_deg == m_run.heading_error_rmse_deg
+    assert m_log.along_track_error_rmse_m == m_run.along_track_error_rmse_m

@@ -152,24 +152,35 @@ def path_errors(t: ArrayLike, poses: ArrayLike, reference: Trajectory, *,
     heading_ref = np.empty(k)
     nearest = np.empty((k, 2))
     s_near = np.empty(k)
-    chunk = max(1, 2_000_000 // max(m, 1))
+    chunk = 256 if window is not None else max(1, 2_000_000 // max(m, 1))
     for lo in range(0, k, chunk):
         hi = min(k, lo + chunk)
+        # Candidate segments: all, or the contiguous range that any pose of this chunk's
+        # window can reach (s_a, s_b are sorted), refined per pose below.
+        j0, j1 = 0, m
+        if window is not None:
+            st = s_time[lo:hi]
+            j0 = int(np.searchsorted(s_b, st.min() - window, side="left"))
+            j1 = int(np.searchsorted(s_a, st.max() + window, side="right"))
+            j0, j1 = min(j0, m - 1), max(j1, min(j0, m - 1) + 1)
+        sa, dd, ll = a[j0:j1], d[j0:j1], l2[j0:j1]
         q = p[lo:hi, None, :2]                          # (c, 1, 2)
-        rel = q - a[None]                               # (c, M, 2)
-        tau = np.clip(np.sum(rel * d[None], axis=2) / l2[None], t_lo[None], t_hi[None])
-        proj = a[None] + tau[..., None] * d[None]
+        rel = q - sa[None]                              # (c, M', 2)
+        tau = np.clip(np.sum(rel * dd[None], axis=2) / ll[None], t_lo[None, j0:j1],
+                      t_hi[None, j0:j1])
+        proj = sa[None] + tau[..., None] * dd[None]
         dist2 = np.sum((q - proj) ** 2, axis=2)
         if window is not None:
-            st = s_time[lo:hi, None]
-            outside = (s_b[None] < st - window) | (s_a[None] > st + window)
+            stc = s_time[lo:hi, None]
+            outside = (s_b[None, j0:j1] < stc - window) | (s_a[None, j0:j1] > stc + window)
             # The segment holding the time-indexed point (np.interp clamps s_time to the
             # path) always overlaps the window, so every row keeps a finite candidate.
             dist2 = np.where(outside, np.inf, dist2)
-        j = np.argmin(dist2, axis=1)
+        jl = np.argmin(dist2, axis=1)
         rows = np.arange(hi - lo)
-        tj = tau[rows, j]
-        pj = proj[rows, j]
+        tj = tau[rows, jl]
+        pj = proj[rows, jl]
+        j = jl + j0
         off = p[lo:hi, :2] - pj
         cross = d[j, 0] * off[:, 1] - d[j, 1] * off[:, 0]
         lateral[lo:hi] = np.copysign(np.hypot(off[:, 0], off[:, 1]), cross)
