@@ -1,0 +1,113 @@
+"""Evaluating a recorded pose log against a reference with the simulation's metrics.
+
+The paper's robot wrote its pose (from a laser rangefinder) to a text file; users have
+such logs.  :func:`evaluate_log` computes exactly the metrics of a simulated run
+(:mod:`triswerve.analysis.metrics`) on the log's own samples, so evaluating a triswerve
+run's ``log.csv`` reproduces that run's summary.
+
+Clock: the log's first sample is taken as the reference's t = 0 unless ``time_offset``
+says otherwise (log time + offset = reference time).  The log may be sampled at another
+rate than the reference: lateral and heading errors use the path only; the along-track
+error interpolates the time-indexed reference at the log's times.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from triswerve.analysis.metrics import DEFAULT_WINDOW_M, TrackingMetrics, compute_metrics
+from triswerve.analysis.pose_log import PoseLog
+from triswerve.errors import LogError
+from triswerve.reference.trajectory import Trajectory
+from triswerve.types import FloatArray
+
+
+@dataclass(frozen=True)
+class EvaluatedLog:
+    """A pose log on the reference's clock, in the shape the tracking figure reads."""
+
+    t: FloatArray
+    """Sample times on the reference's clock [s], shape (K,)."""
+    true_pose: FloatArray
+    """Logged poses [x, y, theta] (the log is the ground truth), shape (K, 3)."""
+    meas_pose: FloatArray
+    """Same as ``true_pose``: a log has one pose source."""
+    kappa_ref: FloatArray
+    """Reference curvature at the log's times [1/m], shape (K,)."""
+    horizon: None = None
+    """A recorded log carries no MPC horizon."""
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Metrics of a pose log and what had to be done to the log to get them."""
+
+    metrics: TrackingMetrics
+    """The same metrics a simulated run reports."""
+    log: EvaluatedLog
+    """The log on the reference's clock (for figures)."""
+    time_offset_s: float
+    """Added to the log's times to put them on the reference's clock [s]."""
+    samples_outside_reference: int
+    """Log samples before the reference's start or after its end (kept: the path's end
+    segments extend as rays, and the along-track error is against the clamped end)."""
+
+    def report(self, pose_log: PoseLog) -> dict[str, Any]:
+        """JSON-ready facts about the log for ``summary.json``."""
+        return {
+            "log": pose_log.source,
+            "log_samples": len(pose_log.t),
+            "log_median_dt_s": pose_log.median_dt,
+            "log_duplicates_dropped": pose_log.duplicates_dropped,
+            "log_reordered": pose_log.reordered,
+            "log_gaps": [list(g) for g in pose_log.gaps],
+            "log_gap_time_s": float(sum(b - a for a, b in pose_log.gaps)),
+            "time_offset_s": self.time_offset_s,
+            "samples_outside_reference": self.samples_outside_reference,
+        }
+
+
+def evaluate_log(
+    pose_log: PoseLog,
+    reference: Trajectory,
+    *,
+    time_offset: float | None = None,
+    window: float | None = DEFAULT_WINDOW_M,
+) -> Evaluation:
+    """Metrics of ``pose_log`` against ``reference``.
+
+    Parameters
+    ----------
+    pose_log : PoseLog
+        A checked log (:func:`triswerve.analysis.pose_log.load_pose_log`).
+    reference : Trajectory
+        What the robot was asked to follow.
+    time_offset : float, optional
+        Log time + offset = reference time [s]; default: minus the log's first time.
+    window : float or None
+        Nearest-point search half-width [m]; None searches the whole path (use it when
+        the log's clock does not match the reference's).
+    """
+    offset = -float(pose_log.t[0]) if time_offset is None else float(time_offset)
+    if not np.isfinite(offset):
+        raise LogError(f"time offset: expected a finite number of seconds, got {time_offset}")
+    t = pose_log.t + offset
+    outside = int(np.count_nonzero((t < reference.t[0] - 1e-9) | (t > reference.t[-1] + 1e-9)))
+    if outside == len(t):
+        raise LogError(
+            f"{pose_log.source}: no sample falls within the reference's "
+            f"{reference.duration:g} s after applying a time offset of {offset:g} s"
+        )
+    metrics = compute_metrics(t, pose_log.poses, reference, window=window)
+    ev_log = EvaluatedLog(
+        t=t,
+        true_pose=pose_log.poses,
+        meas_pose=pose_log.poses,
+        kappa_ref=np.interp(t, reference.t, reference.kappa),
+    )
+    return Evaluation(
+        metrics=metrics, log=ev_log, time_offset_s=offset, samples_outside_reference=outside
+    )

@@ -1,0 +1,99 @@
+"""``triswerve evaluate``: metrics and figures of a recorded pose log against a reference."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from triswerve.cli.common import add_out_argument, add_robot_argument, robot_from_args
+
+COMMAND = "evaluate"
+HELP = "evaluate a recorded pose log (t,x,y,theta) against a reference; write summary and figure"
+ORDER = 40
+
+
+def register(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--log",
+        type=Path,
+        required=True,
+        metavar="FILE",
+        help="pose log: header with t,x,y,theta (comma or whitespace separated)",
+    )
+    parser.add_argument(
+        "--reference",
+        required=True,
+        metavar="NAME|FILE.csv",
+        help="the reference: a built-in trajectory or a trajectory/path CSV",
+    )
+    parser.add_argument(
+        "--speed",
+        type=float,
+        default=None,
+        metavar="V",
+        help="speed cap [m/s] used to time-parametrise a path reference",
+    )
+    parser.add_argument(
+        "--sort",
+        action="store_true",
+        help="sort rows that are out of time order instead of rejecting the log",
+    )
+    parser.add_argument(
+        "--time-offset",
+        type=float,
+        default=None,
+        metavar="S",
+        help="log time + S = reference time [s] (default: the log's first "
+        "sample is the reference's start)",
+    )
+    parser.add_argument(
+        "--global-search",
+        action="store_true",
+        help="find the nearest path point over the whole path, not near the "
+        "time-indexed point (for logs whose clock does not match)",
+    )
+    add_robot_argument(parser)
+    add_out_argument(parser)
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from triswerve.analysis.evaluate import evaluate_log
+    from triswerve.analysis.metrics import DEFAULT_WINDOW_M, summary_dict
+    from triswerve.analysis.plots import plot_tracking
+    from triswerve.analysis.pose_log import load_pose_log
+    from triswerve.io import write_json
+    from triswerve.reference import load_trajectory
+
+    params = robot_from_args(args)
+    pose_log = load_pose_log(args.log, sort=args.sort)
+    reference = load_trajectory(args.reference, params, speed=args.speed)
+    window = None if args.global_search else DEFAULT_WINDOW_M
+    ev = evaluate_log(pose_log, reference, time_offset=args.time_offset, window=window)
+    summary = summary_dict(
+        ev.metrics, reference=reference.name, robot=params.name, **ev.report(pose_log)
+    )
+    out: Path = args.out
+    write_json(out / "summary.json", summary)
+    plot_tracking(
+        ev.log,
+        reference,
+        out / "tracking.png",
+        window=window,
+        title=f"recorded log {args.log.name} against {reference.name}",
+    )
+    m = ev.metrics
+    print(
+        f"{args.log}: {m.steps} samples against {reference.name}: lateral max "
+        f"{1e3 * m.lateral_error_max_m:.2f} mm, RMSE {1e3 * m.lateral_error_rmse_m:.2f} mm; "
+        f"heading max {m.heading_error_max_deg:.3f} deg, RMSE {m.heading_error_rmse_deg:.3f} deg"
+    )
+    if pose_log.gaps:
+        print(
+            f"  note: {len(pose_log.gaps)} gap(s) in the log, "
+            f"{summary['log_gap_time_s']:.3f} s without pose",
+            file=sys.stderr,
+        )
+    print(f"wrote {out / 'summary.json'}, {out / 'tracking.png'}", file=sys.stderr)
+    return 0
