@@ -3,8 +3,9 @@
 All functions are vectorised over many poses: ``poses`` is (K, 3) ``[x, y, theta]`` in
 {W}.  Distances are *signed*: positive is the Euclidean gap between the footprint and
 the obstacle (exact), zero is touching, negative is overlap.  For overlap with polygons
-and circles the magnitude is the exact penetration depth; for ellipses it is the
-largest overlap along the footprint's edge normals (an upper bound on the depth) --
+the magnitude is the exact penetration depth; for ellipses and circles it is the
+largest overlap along the footprint's edge normals (an upper bound on the depth;
+:func:`polygon_ellipse_signed_distance` is exact for circles whose centre is inside) --
 planning only uses the sign there.
 
 Methods: polygon-polygon by separating axes (the maximum separation over both polygons'
@@ -201,6 +202,7 @@ class CollisionChecker:
         self.erot = np.array([e.rotation for e in ells]).reshape(-1, 2, 2)
         self.eshape = np.array([e.shape_matrix for e in ells]).reshape(-1, 2, 2)
         self.emax = self.er.max(axis=1) if self.n_ell else np.zeros(0)
+        self._boxes = [o.bbox() for o in world_map.obstacles]
         # Column order of :meth:`distances`: the map's obstacle order.
         kinds = [isinstance(o, PolygonObstacle) for o in world_map.obstacles]
         pi = iter(range(self.n_poly))
@@ -279,8 +281,29 @@ class CollisionChecker:
         return np.concatenate([d, wall_clearance(self.map, x)[:, None]], axis=1)
 
     def clearance(self, poses: ArrayLike) -> FloatArray:
-        """Minimum signed distance from the footprint to any obstacle or wall (K,) [m]."""
-        return self.distances(poses).min(axis=1)
+        """Minimum signed distance from the footprint to any obstacle or wall (K,) [m].
+
+        Exact wherever it is >= 0.  An obstacle is only evaluated for the poses it could be
+        the nearest for (the distance from the pose to the obstacle's bounding box minus the
+        footprint's circumradius is a lower bound; skipped when above the best so far), so a
+        negative value says "in collision" but may understate the deepest overlap; use
+        :meth:`distances` for every obstacle's signed distance.
+        """
+        p = np.atleast_2d(np.asarray(poses, dtype=float))
+        x = footprint_at(self.footprint, p)
+        best = wall_clearance(self.map, x)
+        for ob, box in zip(self.map.obstacles, self._boxes):
+            dx = np.maximum(np.maximum(box[0] - p[:, 0], p[:, 0] - box[1]), 0.0)
+            dy = np.maximum(np.maximum(box[2] - p[:, 1], p[:, 1] - box[3]), 0.0)
+            sel = np.flatnonzero(np.hypot(dx, dy) - self.radius < best)
+            if len(sel) == 0:
+                continue
+            if isinstance(ob, PolygonObstacle):
+                d = convex_polygons_signed_distance(x[sel], ob.vertices)
+            else:
+                d = polygon_ellipse_signed_distance(x[sel], ob)
+            best[sel] = np.minimum(best[sel], d)
+        return best
 
     def collides(self, poses: ArrayLike, margin: float = 0.0) -> FloatArray:
         """Whether the footprint comes closer than ``margin`` [m] to an obstacle or wall

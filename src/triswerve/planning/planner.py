@@ -114,7 +114,7 @@ def _triangulation_raw(world_map: Map, footprint: FloatArray, checker: Collision
 def plan(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayLike, *,
          planner: str = "se2", resolution: float = 0.05, heading_bins: int = 36,
          lattice: LatticeConfig | None = None, smoothing: SmoothingConfig | None = None,
-         fallback: bool = True) -> PlannedPath:
+         heading: str | None = None, fallback: bool = True) -> PlannedPath:
     """Plan a smoothed collision-free path for the robot's footprint.
 
     Parameters
@@ -131,6 +131,10 @@ def plan(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayLike,
         Lattice spacing [m] and heading bins per turn (``"se2"``; also the fallback).
     lattice, smoothing
         Full settings; ``resolution`` / ``heading_bins`` override ``lattice``'s.
+    heading : {"planner", "tangent"}, optional
+        ``"planner"``: the search's headings, smoothed; ``"tangent"``: apex along the path
+        wherever it fits (the planner's heading elsewhere).  Default: ``"planner"`` for
+        ``"se2"``, ``"tangent"`` for ``"triangulation"``.
     fallback : bool
         ``"triangulation"``: when its route cannot be verified for the footprint, plan with
         the lattice instead (the result's ``planner`` then says ``"triangulation+se2"``).
@@ -160,13 +164,14 @@ def plan(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayLike,
             name = "triangulation+se2"
     else:
         raw = plan_lattice(world_map, fp, s, g, cfg, checker)
+    mode = heading or ("tangent" if planner == "triangulation" else "planner")
     try:
-        sm = smooth_path(raw, checker, scfg)
+        sm = smooth_path(raw, checker, scfg, heading=mode)
     except NoValidPathCouldBeFound:
         # Fall back: re-plan keeping more clearance, which leaves the smoother more room.
         cfg2 = replace(cfg, margin=cfg.margin + 0.03)
         raw = plan_lattice(world_map, fp, s, g, cfg2, checker)
-        sm = smooth_path(raw, checker, scfg)
+        sm = smooth_path(raw, checker, scfg, heading=mode)
     kabs = np.abs(sm.kappa)
     return PlannedPath(
         poses=sm.poses, s=sm.s, kappa=sm.kappa, length_m=float(sm.s[-1]),

@@ -113,43 +113,113 @@ def _resample(poly: FloatArray, step: float, r: float) -> tuple[FloatArray, Floa
     return out, uu
 
 
-def _evaluate(tck: object, u_end: float,
-              r: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Dense samples of the spline: poses, arc length, curvature and spline parameter."""
-    # Sample finely in the parameter, then pick samples <= 1 cm / 1 degree apart.
+@dataclass(frozen=True)
+class _Fine:
+    """The fitted spline on a fine parameter grid (<= 2.5 mm)."""
+
+    x: FloatArray
+    y: FloatArray
+    th_plan: FloatArray
+    tangent: FloatArray
+    moving: np.ndarray
+    s: FloatArray
+    kappa: FloatArray
+    u: FloatArray
+
+
+def _fine(tck: object, u_end: float, r: float) -> _Fine:
     n = max(int(math.ceil(u_end / (0.25 * DENSE_STEP_M))), 16)
     uu = np.linspace(0.0, u_end, n + 1)
-    x, y, rt = splev(uu, tck)
-    dx, dy, _ = splev(uu, tck, der=1)
-    ddx, ddy, _ = splev(uu, tck, der=2)
-    th = np.asarray(rt) / r
-    ds = np.hypot(np.diff(x), np.diff(y))
-    s = np.concatenate([[0.0], np.cumsum(ds)])
-    # Combined progress so that samples are dense in both position and heading.
+    x, y, rt = (np.asarray(a) for a in splev(uu, tck))
+    dx, dy, _ = (np.asarray(a) for a in splev(uu, tck, der=1))
+    ddx, ddy, _ = (np.asarray(a) for a in splev(uu, tck, der=2))
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    sp = np.hypot(dx, dy)
+    moving = sp > 1e-3 * max(float(sp.max()), 1e-12)
+    kappa = np.where(moving, (dx * ddy - dy * ddx) / np.maximum(sp, 1e-12) ** 3, 0.0)
+    tangent = np.unwrap(np.arctan2(dy, dx))
+    return _Fine(x, y, rt / r, tangent, moving, s, kappa, uu)
+
+
+def _select(f: _Fine, th: FloatArray) -> np.ndarray:
+    """Indices of fine samples <= 1 cm and <= 1 degree apart (both ends included)."""
+    ds = np.diff(f.s)
     prog = np.concatenate([[0.0], np.cumsum(np.maximum(ds / DENSE_STEP_M,
                                                         np.abs(np.diff(th)) / DENSE_STEP_RAD))])
     m = max(int(math.ceil(prog[-1] / 0.7)), 2)
-    idx = np.unique(np.searchsorted(prog, np.linspace(0.0, prog[-1], m + 1)).clip(0, n))
-    sp = np.hypot(dx, dy)
-    kappa = np.where(sp > 1e-9, (np.asarray(dx) * ddy - np.asarray(dy) * ddx)
-                     / np.maximum(sp, 1e-9) ** 3, 0.0)
-    poses = np.column_stack([x, y, th])[idx]
-    return poses, s[idx], kappa[idx], uu[idx]
+    return np.unique(np.searchsorted(prog, np.linspace(0.0, prog[-1], m + 1)).clip(0, len(th) - 1))
+
+
+def _fill(cols: FloatArray) -> FloatArray:
+    """Insert linearly interpolated rows (x, y, theta, s, kappa, u) where neighbours are
+    more than 1 cm or 1 degree apart (only where the fine grid itself is too coarse, e.g.
+    fast heading blends: the chord error at 2.5 mm spacing is micrometres)."""
+    d = np.diff(cols, axis=0)
+    n = np.maximum(1, np.ceil(np.maximum(np.hypot(d[:, 0], d[:, 1]) / (0.9 * DENSE_STEP_M),
+                                         np.abs(d[:, 2]) / (0.9 * DENSE_STEP_RAD)))).astype(int)
+    if np.all(n == 1):
+        return cols
+    seg = np.repeat(np.arange(len(d)), n)
+    frac = np.concatenate([np.arange(m) / m for m in n])
+    return np.vstack([cols[seg] + frac[:, None] * d[seg], cols[-1:]])
+
+
+def _smoothstep(t: FloatArray) -> FloatArray:
+    t = np.clip(t, 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def _tangent_headings(f: _Fine, checker: CollisionChecker, min_clear: float
+                      ) -> FloatArray | None:
+    """Tangent-aligned headings (apex forward), blended into the planned start and goal
+    headings over the first and last 0.3 m and, where the footprint does not fit, into
+    the planner's headings; None when no blend fits."""
+    th0, th1 = float(f.th_plan[0]), float(f.th_plan[-1])
+    tan = f.tangent + 2.0 * math.pi * round((th0 - f.tangent[0]) / (2.0 * math.pi))
+    length = float(f.s[-1])
+    lb = min(0.3, length / 3.0)
+    if lb <= 0:
+        return None
+    d0 = math.remainder(th0 - tan[0], 2.0 * math.pi)
+    d1 = math.remainder(th1 - tan[-1], 2.0 * math.pi)
+    base = (tan + d0 * _smoothstep(1.0 - f.s / lb) + d1 * _smoothstep(1.0 - (length - f.s) / lb))
+    diff = np.unwrap(np.remainder(f.th_plan - base + math.pi, 2.0 * math.pi) - math.pi)
+    alpha = np.where(f.moving, 0.0, 1.0)
+    for it in range(6):
+        th = base + alpha * diff
+        idx = _select(f, th)
+        poses = np.column_stack([f.x[idx], f.y[idx], th[idx]])
+        bad = checker.clearance(poses) < min_clear
+        if not bad.any():
+            return th
+        bad_s = np.sort(f.s[idx][bad])
+        j = np.clip(np.searchsorted(bad_s, f.s), 1, len(bad_s) - 1) if len(bad_s) > 1 else None
+        if j is None:
+            dist = np.abs(f.s - bad_s[0])
+        else:
+            dist = np.minimum(np.abs(f.s - bad_s[j - 1]), np.abs(f.s - bad_s[j]))
+        alpha = np.maximum(alpha, _smoothstep(1.0 - (dist - 0.15 * (it + 1)) / 0.3))
+    return None
 
 
 def smooth_path(raw: FloatArray, checker: CollisionChecker,
-                cfg: SmoothingConfig | None = None) -> SmoothedPath:
+                cfg: SmoothingConfig | None = None, heading: str = "planner") -> SmoothedPath:
     """Shortcut, smooth and verify a collision-free raw pose path (N, 3).
 
     The raw path's consecutive poses must be joined by collision-free straight SE(2)
-    segments (the planners guarantee it).  The result is verified at <= 1 cm and
-    <= 1 degree spacing: every returned pose has clearance >= ``cfg.min_clearance``.
+    segments (the planners guarantee it).  ``heading="planner"`` smooths the raw path's
+    headings; ``"tangent"`` points the footprint's apex along the smoothed path wherever
+    that fits (blending into the planner's headings elsewhere and into the start and goal
+    headings at the ends).  The result is verified at <= 1 cm and <= 1 degree spacing:
+    every returned pose has clearance >= ``cfg.min_clearance``.
 
     Raises
     ------
     NoValidPathCouldBeFound
         No smoothed path passed verification (not even an interpolating one).
     """
+    if heading not in ("planner", "tangent"):
+        raise ValueError(f"heading: expected 'planner' or 'tangent', got {heading!r}")
     cfg = cfg or SmoothingConfig()
     raw = np.asarray(raw, dtype=float).copy()
     raw[:, 2] = np.unwrap(raw[:, 2])
@@ -163,7 +233,7 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
         return SmoothedPath(poses, np.zeros(1), np.zeros(1), checker.clearance(poses))
     data = [samples[:, 0], samples[:, 1], r * samples[:, 2]]
     w = np.ones(len(u))
-    w[0] = w[-1] = 1e3  # pin the exact start and goal
+    w[0] = w[-1] = 1e4  # pin the start and goal (to well under a micrometre)
     tol = cfg.tolerance
     k = 5 if len(u) > 6 else min(3, len(u) - 1)
     for _tighten in range(6):
@@ -171,14 +241,21 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
         for _relax in range(cfg.max_relax + 1):
             # splprep's s bounds sum((w * residual)^2): with unit weights, n * tol^2.
             tck, _ = splprep(data, u=u, w=wl, s=len(u) * tol * tol, k=k)
-            poses, s, kappa, us = _evaluate(tck, float(u[-1]), r)
+            f = _fine(tck, float(u[-1]), r)
+            th = _tangent_headings(f, checker, cfg.min_clearance) if heading == "tangent" else None
+            if th is None:
+                th = f.th_plan
+            idx = _select(f, th)
+            cols = _fill(np.column_stack([f.x[idx], f.y[idx], th[idx], f.s[idx], f.kappa[idx],
+                                          f.u[idx]]))
+            poses = cols[:, :3]
             clear = checker.clearance(poses)
             bad = clear < cfg.min_clearance
             if not bad.any():
-                return SmoothedPath(poses, s, kappa, clear)
+                return SmoothedPath(poses, cols[:, 3], cols[:, 4], clear)
             # Pull the fit back towards the shortcut path around the failing poses.
             near = np.zeros(len(u), dtype=bool)
-            for hu in np.unique(np.round(us[bad] / cfg.sample_step)):
+            for hu in np.unique(np.round(cols[bad, 5] / cfg.sample_step)):
                 near |= np.abs(u - hu * cfg.sample_step) < 0.3
             wl[near] *= 3.0
         tol *= 0.5

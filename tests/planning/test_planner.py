@@ -1,0 +1,71 @@
+"""plan(): the paper map's path, endpoint errors, and the built-in complex path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import assert_dense_collision_free, door_map
+
+from triswerve.errors import GoalOccupied, NoValidPathCouldBeFound, OutsideMap, StartOccupied
+from triswerve.planning.builtin import complex_path_poses
+from triswerve.planning.maps import load_map
+from triswerve.planning.planner import PlannedPath, plan
+from triswerve.robot.params import load_robot
+
+ROBOT = load_robot("paper")
+PAPER = load_map("paper")
+
+
+@pytest.fixture(scope="module", params=["se2", "triangulation"])
+def paper_path(request) -> PlannedPath:
+    return plan(PAPER, ROBOT, (0.0, 0.0, 0.0), (0.0, 3.0, 0.0), planner=request.param)
+
+
+def test_paper_path_is_collision_free_and_curvature_about_4(paper_path):
+    p = paper_path
+    assert p.planner in ("se2", "triangulation")
+    c = assert_dense_collision_free(PAPER, ROBOT.footprint, p.poses)
+    assert p.min_clearance_m == pytest.approx(c)
+    assert 2.0 <= p.max_curvature_per_m <= 5.0
+    np.testing.assert_allclose(p.poses[0], [0, 0, 0], atol=1e-6)
+    np.testing.assert_allclose(p.poses[-1, :2], [0, 3], atol=1e-6)
+    assert p.length_m == pytest.approx(p.s[-1])
+    assert np.all(np.diff(p.s) >= 0)
+    # Curvature is continuous: neighbouring samples (<= 1 cm apart) differ little.
+    assert np.abs(np.diff(p.kappa)).max() < 0.5
+    # Arc length agrees with the poses.
+    seg = np.hypot(*np.diff(p.poses[:, :2], axis=0).T)
+    assert p.s[-1] == pytest.approx(seg.sum(), rel=1e-3)
+
+
+def test_complex_path_poses_is_cached_verified_and_tangent_aligned():
+    poses = complex_path_poses(ROBOT)
+    assert complex_path_poses(load_robot("paper")) is poses  # cached per footprint
+    assert not poses.flags.writeable
+    assert_dense_collision_free(PAPER, ROBOT.footprint, poses)
+    d = np.diff(poses[:, :2], axis=0)
+    tangent = np.arctan2(d[:, 1], d[:, 0])
+    err = np.abs(np.remainder(poses[1:, 2] - tangent + np.pi, 2 * np.pi) - np.pi)
+    assert np.median(err) < np.radians(2.0)
+
+
+@pytest.mark.parametrize(("start", "goal", "err", "text"), [
+    ((0.0, -0.3, 0.0), (0.0, 3.0, 0.0), StartOccupied, "start"),
+    ((0.0, 0.0, 0.0), (1.0, 1.85, 0.0), GoalOccupied, "goal"),
+    ((0.0, 0.0, 0.0), (0.0, 7.0, 0.0), OutsideMap, "goal"),
+    ((-3.5, 0.0, 0.0), (0.0, 3.0, 0.0), OutsideMap, "start"),
+])
+def test_bad_endpoints(start, goal, err, text):
+    with pytest.raises(err, match=text):
+        plan(PAPER, ROBOT, start, goal)
+
+
+def test_triangulation_without_fallback_reports_no_path():
+    with pytest.raises(NoValidPathCouldBeFound):
+        plan(door_map(0.25), ROBOT, (0.5, 0.6, 0.0), (1.5, 0.6, 0.0), planner="triangulation",
+             fallback=False)
+
+
+def test_unknown_planner():
+    with pytest.raises(ValueError, match="planner"):
+        plan(PAPER, ROBOT, (0, 0, 0), (0, 3, 0), planner="rrt")
