@@ -6,10 +6,10 @@ Each control period k:
 2. Condense the Δu-augmented model over Np steps with Nc free increments
    (:mod:`triswerve.control.condensing`); A_j, B_j come from a linearisation of the
    whole reference done once at :meth:`LtvMpc.reset`, so a step only slices it.
-3. Solve the QP over z = [ΔU; ε]::
+3. Solve the QP over z = [ΔU; ε] (stored scaled, σ = sqrt(ρ)·ε, for conditioning)::
 
-       min ½ zᵀ H z + gᵀ z,  H = 2 blkdiag(Θᵀ Q Θ + R (+ compatibility), ρ),
-                             g = [2 Θᵀ Q Ψ ξ (+ compatibility); 0]
+       min ½ zᵀ H z + gᵀ z,  H = 2 blkdiag(Θᵀ Q Θ + R (+ S, compatibility), ρ),
+                             g = [2 Θᵀ Q Ψ ξ (+ S, compatibility); √ρ]
        increments (hard):   ΔU bounds, see below
        total controls (soft): U_min - ε <= u_r(k+j) + u_e(k-1) + Σ_{i<=j} Δu(i) <= U_max + ε,
                               j = 0..Nc-1,   ε >= 0
@@ -72,7 +72,10 @@ class _QpShape:
         self.nz = nu + 1
         self.q2 = np.tile(2.0 * np.asarray(q, dtype=float), np_)[:, None]
         self.rd2 = 2.0 * np.tile(r, nc)
-        self.rho2 = 2.0 * rho
+        # The QP's last variable is σ = sqrt(rho)·ε: cost σ² instead of rho·ε², so H has
+        # no 1e6 entry (PIQP then agrees with exact solvers to 1e-8 on ε as well).
+        self.slack_scale = 1.0 / math.sqrt(rho)  # ε = slack_scale·σ; cost σ² + σ
+        self.rho2 = 2.0
         self.diag = np.diag_indices(nu)
         finite = (lower > -INF) & (upper < INF)
         self.sel = np.tile(finite, nc)
@@ -81,9 +84,9 @@ class _QpShape:
         self.ntot = nt = lower_tri.shape[0]
         a = np.zeros((2 * nt, self.nz))
         a[:nt, :nu] = lower_tri
-        a[:nt, nu] = -1.0  # u - ε <= U_max
+        a[:nt, nu] = -self.slack_scale  # u - ε <= U_max
         a[nt:, :nu] = lower_tri
-        a[nt:, nu] = 1.0  # u + ε >= U_min
+        a[nt:, nu] = self.slack_scale  # u + ε >= U_min
         self.A = a
         self.max_idx = np.maximum.outer(np.arange(nc), np.arange(nc))
         # Σ_{j<Np} u_e(j)ᵀ S u_e(j) with u_e(j) = u_e(-1) + Σ_{i<=min(j, Nc-1)} Δu(i): Δu(a)
@@ -215,7 +218,10 @@ class LtvMpc:
             self._commander = ModuleCommander(self.params, dt=self.dt)
             self._commander.reset(angles)
         self._u_prev = np.asarray(u0, dtype=float).copy()
-        self._ur_prev = self._ref.controls[0].copy()
+        # u_e(-1) = 0: what the robot does now is taken as what was asked of it before
+        # the trajectory started, so no phantom error enters the first prediction; the
+        # total-increment bound still sees the real change u_r(0) - u(-1).
+        self._ur_prev = self._u_prev.copy()
         self._plan, self._plan_k = None, -1
         # Python-side copies for the per-step lookups (cheaper than numpy scalar access).
         self._horizons = list(zip(self.np_table.tolist(), self.nc_table.tolist(), strict=True))
@@ -258,7 +264,7 @@ class LtvMpc:
             iters, qp_status = res.iterations, res.status
             if res.success and res.x is not None:
                 plan = res.x[: sh.nu].reshape(nc, m)
-                slack = float(res.x[sh.nu])
+                slack = float(res.x[sh.nu]) * sh.slack_scale
                 self._plan, self._plan_k = plan, kk
                 du0 = plan[0]
         else:
@@ -290,7 +296,9 @@ class LtvMpc:
         # One product of [Θ | Ψξ]ᵀ 2Q [Θ | Ψξ] gives 2ΘᵀQΘ and g = 2ΘᵀQΨξ together.
         H = aug.T @ (sh.q2 * aug)
         g = H[:, nu].copy()
-        g[nu] = 0.0
+        # A linear term on σ makes σ = 0 a strictly complementary optimum: without it the
+        # bound σ >= 0 is degenerate and interior-point solvers stop at σ ~ 1e-5.
+        g[nu] = 1.0
         H[:nu, nu] = 0.0
         H[nu, :nu] = 0.0
         H[nu, nu] = sh.rho2

@@ -15,7 +15,8 @@ Backends
 ``daqp``  DAQP, dual active set (MIT), warm-started from the previous multipliers of a
           problem of the same shape; a failed warm solve is retried cold.
 ``piqp``  PIQP dense interior point (BSD), a fallback of a different kind; tolerances
-          are tightened to 1e-10 so that it agrees with DAQP.
+          are tightened to 1e-14 (and its preconditioner off) so that it agrees with
+          exact solvers to 1e-8 on the MPC's QPs (measured: <= 5e-9).
 """
 
 from __future__ import annotations
@@ -138,7 +139,7 @@ class PiqpSolver:
 
     name = "piqp"
 
-    def __init__(self, eps: float = 1e-10, max_iter: int = 250) -> None:
+    def __init__(self, eps: float = 1e-14, max_iter: int = 250) -> None:
         import piqp
 
         self._piqp = piqp
@@ -165,6 +166,9 @@ class PiqpSolver:
             s.settings.eps_duality_gap_abs = self.eps
             s.settings.eps_duality_gap_rel = self.eps
             s.settings.max_iter = self.max_iter
+            # Measured on the module model's QPs (cond(H) ~ 1e7): Ruiz preconditioning
+            # cost accuracy (1.7e-8 vs 5e-9 against quadprog at eps 1e-14).
+            s.settings.preconditioner_iter = 0
             s.setup(np.asfortranarray(H), g, None, None, np.asfortranarray(A),
                     lower[nb:], upper[nb:], xl, xu)
             status = s.solve()

@@ -1,0 +1,60 @@
+"""Closed-loop tracking with a perfect kinematic model (exact SE(2) integration)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from ctl_helpers import builtin, run_loop
+
+from triswerve.control.config import TrackerConfig
+from triswerve.control.factory import make_tracker
+from triswerve.robot.params import RobotParams
+from triswerve.types import Pose
+
+PAPER = RobotParams.paper()
+# The built-ins run at the robot's own speed limit (1.5 m/s), where an along-track lag can
+# never be made up; 1.0 m/s leaves the controller room to catch up.
+TRAJ = {name: builtin(name, speed=1.0) for name in ("straight", "circle")}
+
+
+@pytest.mark.parametrize("name", ["straight", "circle"])
+@pytest.mark.parametrize("controller", ["mpc", "dmpc"])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_converges_from_offset(name: str, controller: str, sign: float) -> None:
+    traj = TRAJ[name]
+    off = sign * np.array([0.1, 0.1, np.radians(10.0)])
+    tracker = make_tracker(PAPER, TrackerConfig(), controller)
+    poses, _, infos = run_loop(tracker, traj, Pose.from_array(traj.states[0] + off), steps=260)
+    err = poses - traj.states[: len(poses)]
+    after = slice(200, None)  # from t = 2 s on
+    assert np.max(np.abs(err[after, :2])) < 1e-3
+    assert np.degrees(np.max(np.abs(err[after, 2]))) < 0.05
+    assert all(i.status == "optimal" for i in infos)
+
+
+@pytest.mark.parametrize("name", ["straight", "circle"])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_module_model_converges_from_offset(name: str, sign: float) -> None:
+    traj = TRAJ[name]
+    off = sign * np.array([0.1, 0.1, np.radians(10.0)])
+    tracker = make_tracker(PAPER, TrackerConfig(model="module"), "mpc")
+    poses, _, _ = run_loop(tracker, traj, Pose.from_array(traj.states[0] + off), steps=260)
+    err = poses - traj.states[: len(poses)]
+    assert np.max(np.abs(err[200:, :2])) < 1e-3
+    assert np.degrees(np.max(np.abs(err[200:, 2]))) < 0.05
+
+
+@pytest.mark.parametrize("model", ["body", "module"])
+@pytest.mark.parametrize("increments", ["total", "error"])
+@pytest.mark.parametrize("linearisation", ["reference", "frozen"])
+def test_perfect_model_on_reference_stays_on_it(model: str, increments: str,
+                                                linearisation: str) -> None:
+    traj = builtin("figure-eight")  # full speed, curvature up to 3 1/m
+    for np_ in (5, 15):
+        cfg = TrackerConfig(model=model, increments=increments, linearisation=linearisation)
+        tracker = make_tracker(PAPER, cfg, "mpc", horizon=np_)
+        poses, _, infos = run_loop(tracker, traj, Pose.from_array(traj.states[0]))
+        err = poses - traj.states
+        assert np.max(np.abs(err[:, :2])) < 1e-9
+        assert np.max(np.abs(err[:, 2])) < 1e-9
+        assert all(i.status == "optimal" for i in infos)

@@ -1,0 +1,90 @@
+"""DAQP and PIQP against an exact reference (quadprog) on QPs of the MPC's real shapes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import quadprog
+from ctl_helpers import builtin
+
+from triswerve.control.condensing import predict_window
+from triswerve.control.config import TrackerConfig
+from triswerve.control.mpc import LtvMpc
+from triswerve.control.qp import DaqpSolver, FailingSolver, PiqpSolver
+from triswerve.robot.params import RobotParams
+from triswerve.types import Pose
+
+
+def quadprog_solve(H, g, A, lower, upper) -> np.ndarray:
+    """Exact dual active-set reference: min ½xᵀHx + gᵀx, C x >= b."""
+    n = H.shape[0]
+    nb = lower.shape[0] - A.shape[0]
+    rows = np.vstack([np.eye(n)[:nb], A])
+    cons, rhs = [], []
+    for row, lo, hi in zip(rows, lower, upper, strict=True):
+        if hi < 1e29:
+            cons.append(-row)
+            rhs.append(-hi)
+        if lo > -1e29:
+            cons.append(row)
+            rhs.append(lo)
+    return quadprog.solve_qp(0.5 * (H + H.T), -g, np.array(cons).T, np.array(rhs))[0]
+
+
+def random_problems(model: str, increments: str, count: int, seed: int):
+    """QPs exactly as the controller builds them, from random errors and last controls
+    (large enough that increment, total-control and slack constraints become active)."""
+    params = RobotParams.paper()
+    traj = builtin("figure-eight")
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(count):
+        np_ = int(rng.integers(5, 16))
+        nc = int(rng.integers(1, np_ + 1))
+        cfg = TrackerConfig(model=model, prediction_horizon=np_, control_horizon=nc,
+                            increments=increments)
+        mpc = LtvMpc(params, cfg, solver=DaqpSolver())
+        mpc.reset(traj, Pose(0.0, 0.0, 0.0))
+        ref = mpc.reference
+        k = int(rng.integers(0, len(traj) - 1))
+        sh = mpc.shape(np_, nc)
+        scale = 10.0 ** rng.uniform(-3, 0)
+        xe0 = rng.normal(0, scale, 3) * [1, 1, 3]
+        lo, hi = mpc.model.lower, mpc.model.upper
+        u_prev = np.clip(ref.controls[k] + rng.normal(0, 0.5, mpc.model.m), lo, hi)
+        if i % 3 == 0:  # ride a total bound so the slack matters
+            u_prev[0] = hi[0]
+        mpc._u_prev, mpc._ur_prev = u_prev, ref.controls[max(k - 1, 0)].copy()
+        ue = u_prev - mpc._ur_prev
+        aug = predict_window(ref.e[k:k + np_], ref.c[k + 1:k + 1 + np_], ref.c[k], xe0, ue,
+                             sh.cond)
+        H, g, lower, upper = mpc._qp(k, sh, aug, ue)
+        out.append((H, g, sh.A, lower, upper))
+    return out
+
+
+@pytest.mark.parametrize("model", ["body", "module"])
+@pytest.mark.parametrize("increments", ["total", "error"])
+def test_backends_match_quadprog(model: str, increments: str) -> None:
+    daqp_cold, daqp_warm, piqp_s = DaqpSolver(warm_start=False), DaqpSolver(), PiqpSolver()
+    active = 0
+    for H, g, A, lower, upper in random_problems(model, increments, 25, seed=len(model)):
+        x_ref = quadprog_solve(H, g, A, lower, upper)
+        scale = max(1.0, float(np.max(np.abs(x_ref))))
+        for solver in (daqp_cold, daqp_warm, piqp_s):
+            res = solver.solve(H, g, A, lower, upper)
+            assert res.status == "optimal", solver.name
+            assert res.x is not None
+            np.testing.assert_allclose(res.x, x_ref, atol=1e-8 * scale, rtol=0,
+                                       err_msg=solver.name)
+        nb = lower.shape[0] - A.shape[0]
+        ax = np.concatenate([x_ref[:nb], A @ x_ref])
+        active += int(np.any(np.isclose(ax, lower, atol=1e-9) | np.isclose(ax, upper, atol=1e-9)))
+    assert active >= 10  # the comparison exercised active constraints
+
+
+def test_failing_solver_fails_on_chosen_calls() -> None:
+    H, g, A, lower, upper = random_problems("body", "total", 1, seed=3)[0]
+    s = FailingSolver(DaqpSolver(), {1, 2})
+    st = [s.solve(H, g, A, lower, upper).status for _ in range(4)]
+    assert st == ["optimal", "failed", "failed", "optimal"]
