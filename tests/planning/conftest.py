@@ -21,8 +21,10 @@ def door_map(door: float, wall_x: float = 1.0, thickness: float = 0.05,
         "bounds": {"xmin": 0.0, "xmax": width, "ymin": 0.0, "ymax": height},
         "obstacles": [
             {"type": "polygon", "vertices": [[wall_x - t, 0.0], [wall_x + t, 0.0],
-                                             [wall_x + t, yc - door / 2], [wall_x - t, yc - door / 2]]},
-            {"type": "polygon", "vertices": [[wall_x - t, yc + door / 2], [wall_x + t, yc + door / 2],
+                                             [wall_x + t, yc - door / 2],
+                                             [wall_x - t, yc - door / 2]]},
+            {"type": "polygon", "vertices": [[wall_x - t, yc + door / 2],
+                                             [wall_x + t, yc + door / 2],
                                              [wall_x + t, height], [wall_x - t, height]]},
         ]}, source=f"door map {door}")
 

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from shapely import affinity
 from shapely.geometry import MultiPoint, Point, Polygon
 
+from triswerve.errors import MapError
 from triswerve.planning.collision import (
     CollisionChecker,
     footprint_at,
@@ -16,7 +17,6 @@ from triswerve.planning.collision import (
     max_width,
     min_width,
 )
-from triswerve.errors import MapError
 from triswerve.planning.maps import EllipseObstacle, Map, PolygonObstacle, convex_polygon_ccw
 from triswerve.robot.params import load_robot
 

@@ -46,7 +46,8 @@ def test_polygon_either_winding_becomes_ccw(tmp_path):
 
 def test_halfspaces_give_the_box():
     m = map_from_dict({"bounds": BOUNDS, "obstacles": [
-        {"type": "halfspaces", "A": [[1, 0], [-1, 0], [0, 1], [0, -1]], "b": [3.0, -2.5, 1.0, 0.0]}]})
+        {"type": "halfspaces", "A": [[1, 0], [-1, 0], [0, 1], [0, -1]],
+         "b": [3.0, -2.5, 1.0, 0.0]}]})
     ob = m.obstacles[0]
     assert isinstance(ob, PolygonObstacle)
     assert sorted(map(tuple, np.round(ob.vertices, 12).tolist())) == [

@@ -39,7 +39,7 @@ def test_triangles_are_free_and_cover_most_of_the_free_space(paper):
 
 
 def test_route_edges_wider_than_smallest_width_and_funnel_stays_inside(paper):
-    m, ft = paper
+    _m, ft = paper
     route = find_route(ft, np.array([0.0, 0.0]), np.array([0.0, 3.0]), FP)
     wmin, _ = min_width(FP)
     assert route.required_width == pytest.approx(wmin + 0.02)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -64,6 +65,11 @@ def _time(fn: Callable[[], Any], repeats: int) -> dict[str, float]:
             "max_s": float(a.max()), "repeats": repeats}
 
 
+def _route(m: Map, start: np.ndarray, goal: np.ndarray, fp: np.ndarray) -> Any:
+    """The triangulation route alone: triangulate, A* over triangles, funnel."""
+    return find_route(triangulate_free_space(m), start[:2], goal[:2], fp)
+
+
 def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) -> dict[str, Any]:
     """Time the planners; returns a JSON-ready dict (see :func:`format_table`)."""
     robot: RobotParams = load_robot("paper")
@@ -78,8 +84,8 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
         start, goal = np.array(m.start), np.array(m.goal)
         for res in resolutions:
             path = plan(m, robot, start, goal, planner="se2", resolution=res)
-            t = _time(lambda res=res: plan(m, robot, start, goal, planner="se2",
-                                           resolution=res), reps)
+            t = _time(partial(plan, m, robot, start, goal, planner="se2", resolution=res),
+                      reps)
             rows.append({"map": m.name, "what": "se2 plan (end to end)", "resolution_m": res,
                          "heading_bins": 36, **t, "length_m": path.length_m,
                          "max_curvature_per_m": path.max_curvature_per_m,
@@ -89,9 +95,8 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
             cfg = LatticeConfig(resolution=res)
             ck = CollisionChecker(m, fp)
             lat = build_lattice(m, fp, cfg, ck)
-            t_lat = _time(lambda cfg=cfg, ck=ck: build_lattice(m, fp, cfg, ck), reps)
-            t_s = _time(lambda cfg=cfg, ck=ck, lat=lat: plan_lattice(m, fp, start, goal, cfg,
-                                                                     ck, lat), reps)
+            t_lat = _time(partial(build_lattice, m, fp, cfg, ck), reps)
+            t_s = _time(partial(plan_lattice, m, fp, start, goal, cfg, ck, lat), reps)
             rows.append({"map": m.name, "what": "  lattice build", "resolution_m": res,
                          "heading_bins": 36, **t_lat})
             rows.append({"map": m.name, "what": "  lattice search", "resolution_m": res,
@@ -99,17 +104,13 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
             done += 1
             progress(done, tasks, f"{m.name} lattice {res}")
 
-        def route(m: Map = m, start: np.ndarray = start, goal: np.ndarray = goal) -> Any:
-            return find_route(triangulate_free_space(m), start[:2], goal[:2], fp)
-
-        t = _time(route, reps * 3)
+        t = _time(partial(_route, m, start, goal, fp), reps * 3)
         rows.append({"map": m.name, "what": "triangulation route", "resolution_m": None,
                      "heading_bins": None, **t})
         done += 1
         progress(done, tasks, f"{m.name} triangulation route")
         path = plan(m, robot, start, goal, planner="triangulation")
-        t = _time(lambda m=m, start=start, goal=goal: plan(m, robot, start, goal,
-                                                           planner="triangulation"), reps)
+        t = _time(partial(plan, m, robot, start, goal, planner="triangulation"), reps)
         rows.append({"map": m.name, "what": f"triangulation plan ({path.planner})",
                      "resolution_m": None, "heading_bins": None, **t,
                      "length_m": path.length_m, "max_curvature_per_m": path.max_curvature_per_m,

@@ -77,7 +77,7 @@ def convex_polygons_signed_distance(p: FloatArray, q: FloatArray) -> FloatArray:
     return np.where(sep > 0, np.minimum(d1, d2), sep)
 
 
-def convex_polygons_overlap(p: FloatArray, q: FloatArray, tol: float = 0.0) -> FloatArray:
+def convex_polygons_overlap(p: FloatArray, q: FloatArray, tol: float = 0.0) -> np.ndarray:
     """Whether CCW convex polygons ``p`` (K, M, 2) and ``q`` (V, 2) overlap by more than
     ``tol`` [m] along every separating axis (boolean (K,)); cheaper than the distance."""
     nq = _edge_normals(q)
@@ -114,7 +114,7 @@ def point_ellipse_distance(points: FloatArray, e: EllipseObstacle, iters: int = 
     return np.where(inside, 0.0, d)
 
 
-def polygon_ellipse_overlap(p: FloatArray, e: EllipseObstacle) -> FloatArray:
+def polygon_ellipse_overlap(p: FloatArray, e: EllipseObstacle) -> np.ndarray:
     """Whether convex polygons ``p`` (K, M, 2) overlap ellipse ``e`` (boolean (K,), exact).
 
     In the frame where the ellipse is the unit disc, overlap means the origin lies in the
@@ -164,7 +164,8 @@ def wall_clearance(world_map: Map, polys: FloatArray) -> FloatArray:
     """Signed distance from polygons (K, M, 2) to the map's walls (K,) [m]."""
     xmin, xmax, ymin, ymax = world_map.bounds
     x, y = polys[..., 0], polys[..., 1]
-    return np.minimum.reduce([x.min(-1) - xmin, xmax - x.max(-1), y.min(-1) - ymin, ymax - y.max(-1)])
+    return np.minimum.reduce([x.min(-1) - xmin, xmax - x.max(-1),
+                              y.min(-1) - ymin, ymax - y.max(-1)])
 
 
 class CollisionChecker:
@@ -292,7 +293,7 @@ class CollisionChecker:
         p = np.atleast_2d(np.asarray(poses, dtype=float))
         x = footprint_at(self.footprint, p)
         best = wall_clearance(self.map, x)
-        for ob, box in zip(self.map.obstacles, self._boxes):
+        for ob, box in zip(self.map.obstacles, self._boxes, strict=False):
             dx = np.maximum(np.maximum(box[0] - p[:, 0], p[:, 0] - box[1]), 0.0)
             dy = np.maximum(np.maximum(box[2] - p[:, 1], p[:, 1] - box[3]), 0.0)
             sel = np.flatnonzero(np.hypot(dx, dy) - self.radius < best)
@@ -305,7 +306,7 @@ class CollisionChecker:
             best[sel] = np.minimum(best[sel], d)
         return best
 
-    def collides(self, poses: ArrayLike, margin: float = 0.0) -> FloatArray:
+    def collides(self, poses: ArrayLike, margin: float = 0.0) -> np.ndarray:
         """Whether the footprint comes closer than ``margin`` [m] to an obstacle or wall
         (boolean (K,)).  With ``margin = 0`` this is the exact overlap test (touching is
         free); with a margin, polygons use the separating-axis gap (conservative) and
@@ -341,7 +342,7 @@ def clearance(world_map: Map, footprint: ArrayLike, poses: ArrayLike) -> FloatAr
     return CollisionChecker(world_map, footprint).clearance(poses)
 
 
-def in_collision(world_map: Map, footprint: ArrayLike, poses: ArrayLike) -> FloatArray:
+def in_collision(world_map: Map, footprint: ArrayLike, poses: ArrayLike) -> np.ndarray:
     """Whether the footprint overlaps an obstacle or crosses a wall (boolean (K,)).
 
     Touching (zero distance) is not a collision.

@@ -51,7 +51,8 @@ class PolygonObstacle:
     def bbox(self) -> tuple[float, float, float, float]:
         """``(xmin, xmax, ymin, ymax)`` [m]."""
         v = self.vertices
-        return float(v[:, 0].min()), float(v[:, 0].max()), float(v[:, 1].min()), float(v[:, 1].max())
+        return (float(v[:, 0].min()), float(v[:, 0].max()),
+                float(v[:, 1].min()), float(v[:, 1].max()))
 
 
 @dataclass(frozen=True)
@@ -128,7 +129,7 @@ class Map:
         """The elliptical and circular obstacles."""
         return tuple(o for o in self.obstacles if isinstance(o, EllipseObstacle))
 
-    def contains_point(self, xy: FloatArray) -> FloatArray:
+    def contains_point(self, xy: FloatArray) -> np.ndarray:
         """Whether points (K, 2) lie inside the walls (boolean (K,))."""
         xmin, xmax, ymin, ymax = self.bounds
         p = np.atleast_2d(np.asarray(xy, dtype=float))
@@ -151,7 +152,8 @@ def _array(v: Any, where: str, shape: tuple[int | None, ...]) -> FloatArray:
         a = np.asarray(v, dtype=float)
     except (TypeError, ValueError):
         raise MapError(f"{where}: expected numbers of shape {shape}, got {v!r}") from None
-    ok = a.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, a.shape))
+    ok = a.ndim == len(shape) and all(s is None or s == d
+                                      for s, d in zip(shape, a.shape, strict=False))
     if not ok:
         raise MapError(f"{where}: expected shape {shape}, got {list(a.shape)} ({v!r})")
     if not np.all(np.isfinite(a)):
@@ -176,7 +178,8 @@ def convex_polygon_ccw(poly: FloatArray, where: str) -> FloatArray:
     if np.any(lengths < 1e-9 * scale):
         i = int(np.argmin(lengths))
         raise MapError(f"{where}: vertices {i} and {(i + 1) % len(poly)} coincide")
-    area2 = float(np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1]))
+    area2 = float(np.sum(poly[:, 0] * np.roll(poly[:, 1], -1)
+                         - np.roll(poly[:, 0], -1) * poly[:, 1]))
     if abs(area2) < 1e-9 * scale * scale:
         raise MapError(f"{where}: degenerate polygon (zero area)")
     if area2 < 0:
@@ -193,7 +196,8 @@ def convex_polygon_ccw(poly: FloatArray, where: str) -> FloatArray:
     # All turns one way but winding more than once (a pentagram) is self-intersecting.
     turning = np.sum(np.arctan2(cross, np.einsum("ij,ij->i", d, dn)))
     if turning > 2.0 * math.pi + 1e-6:
-        raise MapError(f"{where}: polygon is self-intersecting (winds {turning / (2 * math.pi):.0f} times)")
+        raise MapError(f"{where}: polygon is self-intersecting "
+                       f"(winds {turning / (2 * math.pi):.0f} times)")
     return poly
 
 

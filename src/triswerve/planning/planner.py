@@ -9,6 +9,7 @@ in the same smoother, whose output is verified for the real footprint at <= 1 cm
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass, replace
@@ -85,7 +86,7 @@ def _triangulation_raw(world_map: Map, footprint: FloatArray, checker: Collision
     _, phi_min = min_width(footprint)
     poses = [start.copy()]
     th = start[2]
-    for a, b in zip(xy[:-1], xy[1:]):
+    for a, b in itertools.pairwise(xy):
         direction = math.atan2(b[1] - a[1], b[0] - a[0])
         # Tangent-aligned first; then the headings putting the narrowest width across
         # the segment; then a scan.

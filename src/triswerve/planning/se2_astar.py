@@ -89,10 +89,10 @@ def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
     checker = checker or CollisionChecker(world_map, footprint)
     xmin, xmax, ymin, ymax = world_map.bounds
     res = cfg.resolution
-    nx = int(math.floor((xmax - xmin) / res)) + 1
-    ny = int(math.floor((ymax - ymin) / res)) + 1
-    xs = xmin + res * np.arange(nx)
-    ys = ymin + res * np.arange(ny)
+    nx = math.floor((xmax - xmin) / res) + 1
+    ny = math.floor((ymax - ymin) / res) + 1
+    xs = (xmin + res * np.arange(nx)).astype(np.float64)
+    ys = (ymin + res * np.arange(ny)).astype(np.float64)
     headings = 2.0 * math.pi * np.arange(cfg.heading_bins) / cfg.heading_bins
     m = cfg.margin
     free = np.ones((cfg.heading_bins, ny, nx), dtype=bool)
@@ -181,7 +181,7 @@ def _single_map(world_map: Map, obstacle: EllipseObstacle) -> Map:
 
 def _heuristic(lat: Lattice, goal_ij: tuple[int, int]) -> FloatArray:
     """2-D shortest distance [m] to the goal over nodes free for some heading (ny, nx)."""
-    anyfree = lat.free.any(axis=0)
+    anyfree = np.asarray(lat.free.any(axis=0), dtype=bool)
     ny, nx = anyfree.shape
     idx = np.arange(ny * nx).reshape(ny, nx)
     rows, cols, w = [], [], []
@@ -244,7 +244,7 @@ def search(lat: Lattice, start: tuple[int, int, int], goal: tuple[int, int, int]
     expansions = 0
     push, pop = heapq.heappush, heapq.heappop
     while heap:
-        f, gs, s = pop(heap)
+        _f, gs, s = pop(heap)
         if s in closed:
             continue
         if s == sg:
@@ -290,7 +290,7 @@ def search(lat: Lattice, start: tuple[int, int, int], goal: tuple[int, int, int]
 
 def node_poses(lat: Lattice, nodes: list[int], unwrap: bool = True) -> FloatArray:
     """Poses (N, 3) of flat lattice node ids; headings unwrapped to be continuous."""
-    nk, ny, nx = lat.free.shape
+    _nk, ny, nx = lat.free.shape
     ids = np.asarray(nodes)
     k, rem = np.divmod(ids, nx * ny)
     j, i = np.divmod(rem, nx)
@@ -348,9 +348,9 @@ def plan_lattice(world_map: Map, footprint: FloatArray, start: FloatArray, goal:
     def snap(p: FloatArray) -> tuple[int, int, int]:
         # The nearest free node whose straight connection to p is collision-free.
         best: tuple[float, tuple[int, int, int]] | None = None
-        i0 = int(round((p[0] - lat.xs[0]) / cfg.resolution))
-        j0 = int(round((p[1] - lat.ys[0]) / cfg.resolution))
-        k0 = int(round((p[2] % (2 * math.pi)) / (2 * math.pi / nk))) % nk
+        i0 = round((p[0] - lat.xs[0]) / cfg.resolution)
+        j0 = round((p[1] - lat.ys[0]) / cfg.resolution)
+        k0 = round((p[2] % (2 * math.pi)) / (2 * math.pi / nk)) % nk
         cands = []
         for dj in range(-2, 3):
             for di in range(-2, 3):

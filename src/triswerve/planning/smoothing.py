@@ -107,7 +107,7 @@ def _resample(poly: FloatArray, step: float, r: float) -> tuple[FloatArray, Floa
     d = np.diff(poly, axis=0)
     seg = np.hypot(np.hypot(d[:, 0], d[:, 1]), r * d[:, 2])
     u = np.concatenate([[0.0], np.cumsum(seg)])
-    n = max(int(math.ceil(u[-1] / step)), 8)
+    n = max(math.ceil(u[-1] / step), 8)
     uu = np.linspace(0.0, u[-1], n + 1)
     out = np.column_stack([np.interp(uu, u, poly[:, c]) for c in range(3)])
     return out, uu
@@ -128,7 +128,7 @@ class _Fine:
 
 
 def _fine(tck: object, u_end: float, r: float) -> _Fine:
-    n = max(int(math.ceil(u_end / (0.25 * DENSE_STEP_M))), 16)
+    n = max(math.ceil(u_end / (0.25 * DENSE_STEP_M)), 16)
     uu = np.linspace(0.0, u_end, n + 1)
     x, y, rt = (np.asarray(a) for a in splev(uu, tck))
     dx, dy, _ = (np.asarray(a) for a in splev(uu, tck, der=1))
@@ -146,7 +146,7 @@ def _select(f: _Fine, th: FloatArray) -> np.ndarray:
     ds = np.diff(f.s)
     prog = np.concatenate([[0.0], np.cumsum(np.maximum(ds / DENSE_STEP_M,
                                                         np.abs(np.diff(th)) / DENSE_STEP_RAD))])
-    m = max(int(math.ceil(prog[-1] / 0.7)), 2)
+    m = max(math.ceil(prog[-1] / 0.7), 2)
     return np.unique(np.searchsorted(prog, np.linspace(0.0, prog[-1], m + 1)).clip(0, len(th) - 1))
 
 

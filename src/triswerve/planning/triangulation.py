@@ -60,8 +60,8 @@ class TriangleRoute:
 def _subdivide(poly: FloatArray, spacing: float) -> FloatArray:
     """Points along a closed polygon's edges at most ``spacing`` apart."""
     out = []
-    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
-        n = max(1, int(math.ceil(np.linalg.norm(b - a) / spacing)))
+    for a, b in zip(poly, np.roll(poly, -1, axis=0), strict=False):
+        n = max(1, math.ceil(np.linalg.norm(b - a) / spacing))
         t = np.arange(n)[:, None] / n
         out.append(a + t * (b - a))
     return np.vstack(out)
@@ -230,5 +230,6 @@ def find_route(ft: FreeSpaceTriangulation, start: FloatArray, goal: FloatArray,
         shrink = min(r, 0.5 * length)
         portals.append((left - shrink * u, right + shrink * u))
     poly = _funnel(np.asarray(start, float), np.asarray(goal, float), portals)
-    return TriangleRoute(np.array(chain), np.array([[p[0], p[1]] for p in portals]).reshape(-1, 2, 2),
-                         poly, min(widths) if widths else math.inf, need)
+    portal_arr = np.array([[p[0], p[1]] for p in portals]).reshape(-1, 2, 2)
+    return TriangleRoute(np.array(chain), portal_arr, poly,
+                         min(widths) if widths else math.inf, need)
