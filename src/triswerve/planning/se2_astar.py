@@ -51,8 +51,10 @@ class LatticeConfig:
     d / clear_ref))`` when its end node is closer than ``clear_ref`` to an obstacle."""
     clear_ref: float = 0.20
     """Clearance below which moves are penalised [m]."""
-    heuristic_weight: float = 1.0
-    """A* heuristic inflation (1 = optimal on the lattice; > 1 faster, within that factor)."""
+    heuristic_weight: float = 1.1
+    """A* heuristic inflation: the path costs at most this factor more than the lattice
+    optimum.  1.1 cut expansions on ``paper`` from 114 000 (1.0) to 2 000 with the same
+    path length (smoothing removes the difference anyway)."""
     max_expansions: int = 5_000_000
     """Expansion budget before PlannerTimedOut."""
     max_time_s: float = 30.0
@@ -179,8 +181,11 @@ def _single_map(world_map: Map, obstacle: EllipseObstacle) -> Map:
     return Map(world_map.name, world_map.bounds, (obstacle,), source=world_map.source)
 
 
-def _heuristic(lat: Lattice, goal_ij: tuple[int, int]) -> FloatArray:
-    """2-D shortest distance [m] to the goal over nodes free for some heading (ny, nx)."""
+def _heuristic(lat: Lattice, goal_ij: tuple[int, int], minpen: FloatArray) -> FloatArray:
+    """Admissible cost-to-go (ny, nx): the 2-D shortest path to the goal over nodes free
+    for some heading, each move into node b costing ``length * (1 + minpen[b])`` where
+    ``minpen`` is the smallest clearance penalty of b over headings (a lower bound of
+    every lattice move into b)."""
     anyfree = np.asarray(lat.free.any(axis=0), dtype=bool)
     ny, nx = anyfree.shape
     idx = np.arange(ny * nx).reshape(ny, nx)
@@ -192,14 +197,19 @@ def _heuristic(lat: Lattice, goal_ij: tuple[int, int]) -> FloatArray:
         ia = idx[max(0, -dj):ny - max(0, dj), max(0, -di):nx - max(0, di)]
         ib = idx[max(0, dj):ny - max(0, -dj) or None, max(0, di):nx - max(0, -di) or None]
         ok = a & b
-        rows.append(ia[ok])
-        cols.append(ib[ok])
-        w.append(np.full(int(ok.sum()), res * math.hypot(di, dj)))
+        length = res * math.hypot(di, dj)
+        mp = minpen.reshape(-1)
+        # Dijkstra runs from the goal over reversed edges: the edge b -> a of the reversed
+        # graph is the forward move a -> b, which ends in b and pays b's penalty.
+        for u_, v_ in ((ia[ok], ib[ok]), (ib[ok], ia[ok])):
+            rows.append(v_)
+            cols.append(u_)
+            w.append(length * (1.0 + mp[v_]))
     r = np.concatenate(rows)
     c = np.concatenate(cols)
     ww = np.concatenate(w)
     g = coo_matrix((ww, (r, c)), shape=(ny * nx, ny * nx)).tocsr()
-    d = dijkstra(g, directed=False, indices=goal_ij[1] * nx + goal_ij[0])
+    d = dijkstra(g, directed=True, indices=goal_ij[1] * nx + goal_ij[0])
     return d.reshape(ny, nx)
 
 
@@ -218,14 +228,16 @@ def search(lat: Lattice, start: tuple[int, int, int], goal: tuple[int, int, int]
     res = float(lat.xs[1] - lat.xs[0])
     nxy = nx * ny
     free = lat.free.reshape(-1).tolist()
-    h2 = _heuristic(lat, (goal[0], goal[1]))
+    pen_k = cfg.w_clear * np.clip(1.0 - lat.dist / cfg.clear_ref, 0.0, None)
+    minpen = np.where(lat.free, pen_k, np.inf).min(axis=0)
+    h2 = _heuristic(lat, (goal[0], goal[1]), np.where(np.isfinite(minpen), minpen, 0.0))
     if not np.isfinite(h2[start[1], start[0]]):
         raise NoValidPathCouldBeFound(
             "no collision-free path: start and goal are in disconnected regions of the map "
             "for this footprint")
     hw = cfg.heuristic_weight
     hflat = np.where(np.isfinite(h2), h2 * hw, np.inf).reshape(-1).tolist()
-    pen = (cfg.w_clear * np.clip(1.0 - lat.dist / cfg.clear_ref, 0.0, None)).reshape(-1).tolist()
+    pen = pen_k.reshape(-1).tolist()
     dtheta = 2.0 * math.pi / nk
     rot_cost = cfg.w_rot * dtheta
     moves = []
