@@ -31,7 +31,7 @@ def trajectory_from_poses(states: FloatArray, kappa: FloatArray, name: str,
 def straight(length: float = 3.0, speed: float = 1.0, heading: float = 0.0,
              dt: float = DT) -> Trajectory:
     """Constant speed along world x, robot heading ``heading`` (holonomic)."""
-    n = int(round(length / speed / dt)) + 1
+    n = round(length / speed / dt) + 1
     t = np.arange(n) * dt
     states = np.stack([speed * t, np.zeros(n), np.full(n, heading)], axis=1)
     return trajectory_from_poses(states, np.zeros(n), "straight", dt)
@@ -41,7 +41,7 @@ def circle(radius: float = 1.0, speed: float = 0.8, turns: float = 1.0,
            dt: float = DT) -> Trajectory:
     """Counter-clockwise circle through the origin, tangent heading."""
     w = speed / radius
-    n = int(round(turns * 2 * np.pi / w / dt)) + 1
+    n = round(turns * 2 * np.pi / w / dt) + 1
     phi = np.arange(n) * dt * w
     states = np.stack([radius * np.sin(phi), radius * (1 - np.cos(phi)), phi], axis=1)
     return trajectory_from_poses(states, np.full(n, 1.0 / radius), "circle", dt)

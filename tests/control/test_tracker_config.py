@@ -61,7 +61,8 @@ def test_every_field_is_read() -> None:
     ({"body": {"q": [1.0, -2.0, 3.0]}}, "tracker.body.q[1]", ">= 0"),
     ({"body": {"r": [1.0, 0.0, 3.0]}}, "tracker.body.r[1]", "> 0"),
     ({"module": {"compatibility": -1}}, "tracker.module.compatibility", ">= 0"),
-    ({"prediction_horizon": 5, "control_horizon": 8}, "tracker.control_horizon", "<= prediction_horizon"),
+    ({"prediction_horizon": 5, "control_horizon": 8}, "tracker.control_horizon",
+     "<= prediction_horizon"),
     ({"control_horizon": 12}, "tracker.control_horizon", "<= prediction_horizon"),
     ({"horizon": 10}, "tracker.horizon", "unknown field"),
     ({"body": {"w": [1, 2, 3]}}, "tracker.body.w", "unknown field"),
@@ -86,9 +87,9 @@ def test_bad_values_name_the_field(d: dict, field: str, expected: str) -> None:
 
 
 def test_constructor_validates_too() -> None:
-    with pytest.raises(ConfigError, match="tracker.control_horizon"):
+    with pytest.raises(ConfigError, match=r"tracker\.control_horizon"):
         TrackerConfig(prediction_horizon=4, control_horizon=5)
-    with pytest.raises(ConfigError, match="tracker.body.r"):
+    with pytest.raises(ConfigError, match=r"tracker\.body\.r"):
         from triswerve.control.config import BodyWeights
 
         BodyWeights(r=(1.0, -1.0, 1.0))

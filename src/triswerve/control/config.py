@@ -52,7 +52,8 @@ def _number(value: Any, where: str, *, positive: bool = False) -> float:
     if not math.isfinite(v):
         raise ConfigError(f"{where}: expected a finite number, got {value!r}")
     if v < 0 or (positive and v == 0):
-        raise ConfigError(f"{where}: expected a number {'>' if positive else '>='} 0, got {value!r}")
+        rel = ">" if positive else ">="
+        raise ConfigError(f"{where}: expected a number {rel} 0, got {value!r}")
     return v
 
 
@@ -242,7 +243,8 @@ class DmpcConfig:
         if "lookahead" in d:
             kw["lookahead"] = _integer(d["lookahead"], f"{where}.lookahead")
         if "control_horizon" in d:
-            kw["control_horizon"] = _control_horizon(d["control_horizon"], f"{where}.control_horizon")
+            kw["control_horizon"] = _control_horizon(d["control_horizon"],
+                                                     f"{where}.control_horizon")
         np_min = kw.get("np_min", cls.np_min)
         np_max = kw.get("np_max", cls.np_max)
         if np_max < np_min:

@@ -103,15 +103,19 @@ def load_samples(path: str | Path | None = None) -> HorizonSamples:
         try:
             k, n = float(row[0]), float(row[1])
         except ValueError:
-            raise ConfigError(f"{name}:{i}: expected two numbers, got {','.join(row)!r}") from None
+            got = ",".join(row)
+            raise ConfigError(f"{name}:{i}: expected two numbers, got {got!r}") from None
         if not (math.isfinite(k) and k >= 0):
-            raise ConfigError(f"{name}:{i}: kappa must be a finite number >= 0 [1/m], got {row[0]!r}")
+            raise ConfigError(
+                f"{name}:{i}: kappa must be a finite number >= 0 [1/m], got {row[0]!r}")
         if not (math.isfinite(n) and n >= 1):
-            raise ConfigError(f"{name}:{i}: np must be a finite number >= 1 [steps], got {row[1]!r}")
+            raise ConfigError(
+                f"{name}:{i}: np must be a finite number >= 1 [steps], got {row[1]!r}")
         kap.append(k)
         nps.append(n)
     if len(kap) < 2:
-        raise ConfigError(f"{name}: expected at least 2 samples to fit 2 parameters, got {len(kap)}")
+        raise ConfigError(
+            f"{name}: expected at least 2 samples to fit 2 parameters, got {len(kap)}")
     return HorizonSamples(np.array(kap), np.array(nps), name)
 
 

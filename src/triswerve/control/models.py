@@ -106,7 +106,8 @@ class ModuleModel:
         # Steering angles are continuous (unwrapped): no total bound on them.
         self.lower = np.concatenate([np.full(n, -lim.max_wheel_speed), np.full(n, -np.inf)])
         self.upper = -self.lower
-        self.rate = np.concatenate([np.full(n, lim.max_wheel_accel), np.full(n, lim.max_steer_rate)])
+        self.rate = np.concatenate([np.full(n, lim.max_wheel_accel),
+                                    np.full(n, lim.max_steer_rate)])
         self._C = compatibility_matrix(params)
         p = params.module_pinv
         self._px, self._py = p[:, 0::2], p[:, 1::2]

@@ -54,7 +54,6 @@ from triswerve.robot.modules import ModuleCommander
 from triswerve.robot.params import RobotParams
 from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose, SolveInfo
 
-
 _TWO_PI = 2.0 * math.pi
 INF = 1e30
 """Bound magnitude meaning "no bound" (DAQP's and PIQP's own infinity)."""
@@ -364,5 +363,6 @@ class LtvMpc:
         if self._commander is None:
             raise RuntimeError("reset() must be called before compute()")
         cmd = self._commander.command(u)
-        scale = float(np.linalg.norm(cmd.twist.as_array()) / max(np.linalg.norm(u), 1e-300))
+        norm_u = float(np.linalg.norm(u))
+        scale = float(np.linalg.norm(cmd.twist.as_array())) / max(norm_u, 1e-300)
         return cmd, {"desaturation": min(scale, 1.0)}

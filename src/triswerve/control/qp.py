@@ -31,6 +31,7 @@ import numpy as np
 from triswerve.errors import ConfigError
 from triswerve.types import FloatArray
 
+
 @dataclass(frozen=True)
 class QpResult:
     """The answer of one QP solve."""
