@@ -253,17 +253,23 @@ class CollisionChecker:
         # Point-ellipse distances of the footprint vertices, Eberly's bisection.
         y = np.einsum("kemi,eij->kemj", x[:, None] - self.ec[None, :, None], self.erot)
         y0, y1 = np.abs(y[..., 0]), np.abs(y[..., 1])
-        a0, a1 = self.er[None, :, None, 0], self.er[None, :, None, 1]
-        s0, s1 = a0 * a0, a1 * a1
-        lo = np.zeros_like(y0)
-        hi = np.sqrt((a0 * y0) ** 2 + (a1 * y1) ** 2)
-        for _ in range(60):
+        # Circles in closed form; true ellipses by bisection.
+        vd_all = np.maximum(np.hypot(y0, y1) - self.er[None, :, None, 0], 0.0)
+        ell = self.er[:, 0] != self.er[:, 1]
+        if ell.any():
+            y0e, y1e = y0[:, ell], y1[:, ell]
+            a0, a1 = self.er[None, ell, None, 0], self.er[None, ell, None, 1]
+            s0, s1 = a0 * a0, a1 * a1
+            lo = np.zeros_like(y0e)
+            hi = np.sqrt((a0 * y0e) ** 2 + (a1 * y1e) ** 2)
+            for _ in range(60):
+                t = 0.5 * (lo + hi)
+                pos = (a0 * y0e / (t + s0)) ** 2 + (a1 * y1e / (t + s1)) ** 2 > 1.0
+                lo = np.where(pos, t, lo)
+                hi = np.where(pos, hi, t)
             t = 0.5 * (lo + hi)
-            pos = (a0 * y0 / (t + s0)) ** 2 + (a1 * y1 / (t + s1)) ** 2 > 1.0
-            lo = np.where(pos, t, lo)
-            hi = np.where(pos, hi, t)
-        t = 0.5 * (lo + hi)
-        vd = np.hypot(y0 - s0 * y0 / (t + s0), y1 - s1 * y1 / (t + s1)).min(axis=2)
+            vd_all[:, ell] = np.hypot(y0e - s0 * y0e / (t + s0), y1e - s1 * y1e / (t + s1))
+        vd = vd_all.min(axis=2)
         dist = np.minimum(edge_d, vd)
         sep = (np.einsum("kmi,ei->kem", n, self.ec) - sn
                - np.einsum("kmi,kmi->km", n, x)[:, None]).max(axis=2)

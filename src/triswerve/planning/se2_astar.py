@@ -169,7 +169,8 @@ class EllipseOnly:
         e = c.ellipses[self.i]
         scaled = type(e)(e.center, e.radii * (1.0 + margin / float(e.radii.min())), e.angle)
         cand = CollisionChecker(_single_map(c.map, scaled), c.footprint)._ell_overlap(x)[:, 0]
-        out = np.zeros(len(x), dtype=bool)
+        out = c._ell_overlap(x)[:, self.i]
+        cand &= ~out  # overlapping poses are blocked already; the ring needs distances
         if cand.any():
             sub = CollisionChecker(_single_map(c.map, e), c.footprint)._ell_dist(x[cand])[:, 0]
             out[cand] = sub < margin
