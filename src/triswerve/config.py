@@ -1,4 +1,4 @@
-"""Run configuration: one TOML file with a ``[tracker]`` and a ``[plant]`` table.
+"""Run configuration: one TOML file with ``[tracker]``, ``[plant]`` and ``[faults]`` tables.
 
 Every field is optional; ``docs/config.md`` lists each with its default, and
 ``examples/run.toml`` is a complete example.  Unknown tables and fields are rejected
@@ -15,8 +15,9 @@ from typing import Any
 from triswerve.control.config import TrackerConfig
 from triswerve.errors import ConfigError
 from triswerve.sim.config import PlantConfig
+from triswerve.sim.faults import FaultConfig
 
-TABLES = ("tracker", "plant")
+TABLES = ("tracker", "plant", "faults")
 """The top-level tables a run TOML may hold."""
 
 
@@ -28,6 +29,9 @@ class RunConfig:
     """MPC / DMPC settings (``[tracker]``)."""
     plant: PlantConfig = field(default_factory=PlantConfig)
     """Simulated robot's deviations from the ideal model (``[plant]``)."""
+    faults: FaultConfig = field(default_factory=FaultConfig)
+    """Faults injected into the actuated / mujoco plant (``[faults]``, see
+    :mod:`triswerve.sim.faults`); none by default."""
 
     @classmethod
     def from_dict(cls, d: Any, source: str = "<dict>") -> RunConfig:
@@ -42,9 +46,11 @@ class RunConfig:
                        if "tracker" in d else TrackerConfig())
             plant = (PlantConfig.from_dict(d["plant"], where="plant")
                      if "plant" in d else PlantConfig())
+            faults = (FaultConfig.from_dict(d["faults"], where="faults")
+                      if "faults" in d else FaultConfig())
         except ConfigError as e:
             raise ConfigError(f"{source}: {e}") from None
-        return cls(tracker=tracker, plant=plant)
+        return cls(tracker=tracker, plant=plant, faults=faults)
 
 
 def load_run_config(path: str | Path | None) -> RunConfig:

@@ -117,14 +117,16 @@ def gl_backend() -> str:
 
 def make_renderer(model: Any, width: int, height: int) -> Any:
     """A ``mujoco.Renderer``, or :class:`VideoUnavailable` naming the backend and the fix."""
-    from triswerve.sim.mujoco_model import import_mujoco
+    from triswerve.sim import mujoco_model
 
-    mujoco = import_mujoco()
+    mujoco = mujoco_model.import_mujoco()
     try:
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as e:  # the GL stacks raise anything from ImportError to FatalError
         backend = os.environ.get("MUJOCO_GL", "") or "glfw (default)"
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        if mujoco_model.GL_PROBLEM is not None:
+            backend, first = "disable", mujoco_model.GL_PROBLEM
         raise VideoUnavailable(
             f"offscreen rendering unavailable (MUJOCO_GL={backend}: {first}); install "
             "libegl1 and set MUJOCO_GL=egl, or libosmesa6 and MUJOCO_GL=osmesa"

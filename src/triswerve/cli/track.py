@@ -48,6 +48,14 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="run config with [tracker] and [plant] tables (docs/config.md)")
     parser.add_argument("--speed", type=float, default=None, metavar="V",
                         help="cap on the reference's body speed [m/s]")
+    parser.add_argument("--fault", action="append", default=None, metavar="NAME[:FIELD=V,...]",
+                        help="inject a fault into the actuated / mujoco plant (repeatable): "
+                             "low_friction, slow_steering, stuck_module, pose_dropout, "
+                             "noise_burst, payload, safety (the watchdogs' settings); e.g. "
+                             "stuck_module:module=1,angle=0.5,start=1 (see docs/config.md)")
+    parser.add_argument("--video", type=Path, default=None, metavar="FILE.mp4|FILE.gif",
+                        help="also render the run offscreen with MuJoCo (needs an OpenGL "
+                             "backend; skipped with a one-line note when there is none)")
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
@@ -63,10 +71,11 @@ def _check_args(args: argparse.Namespace) -> tuple[float, float, float]:
 
 
 def build_plant(args: argparse.Namespace, params: Any, run_config: Any, dt: float) -> Any:
-    """The plant ``--plant`` names (the place to wrap it, e.g. with fault injection)."""
-    from triswerve.sim.factory import make_plant
+    """The plant ``--plant`` names, with the config's ``[faults]`` and ``--fault`` faults."""
+    from triswerve.sim.faults import FaultConfig, make_faulty_plant
 
-    return make_plant(args.plant, params, run_config.plant, dt=dt)
+    faults = run_config.faults.merged(FaultConfig.from_cli(getattr(args, "fault", None)))
+    return make_faulty_plant(args.plant, params, run_config.plant, faults, dt=dt)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -79,6 +88,10 @@ def run(args: argparse.Namespace) -> int:
     from triswerve.sim.runner import run_closed_loop
 
     offset = _check_args(args)
+    if args.video is not None:
+        from triswerve.analysis.video import check_video_suffix
+
+        check_video_suffix(args.video)  # a bad name fails before the run, not after
     params = robot_from_args(args)
     cfg = load_run_config(args.config)
     traj = load_trajectory(args.trajectory, params, speed=args.speed, dt=0.01)
@@ -98,6 +111,10 @@ def run(args: argparse.Namespace) -> int:
         config=(str(args.config) if args.config else None),
         fk_residual_max_mps=_finite_max(log.fk_residual),
         pose_updates_missing=int(len(log) - log.pose_valid.sum()),
+        faults=[f.kind for f in plant.faults.faults] if hasattr(plant, "faults") else [],
+        safety_stop_time_s=getattr(plant, "stop_time", None),
+        safety_stop_reason=getattr(plant, "stop_reason", None),
+        completed=len(log) == len(traj),
     )
     out: Path = args.out
     write_json(out / "summary.json", summary)
@@ -107,7 +124,27 @@ def run(args: argparse.Namespace) -> int:
     print(_format(summary))
     print(f"wrote {out / 'summary.json'}, {out / 'log.csv'}, {out / 'tracking.png'}",
           file=sys.stderr)
+    if summary["safety_stop_time_s"] is not None:
+        print(f"  safety stop at t = {summary['safety_stop_time_s']:.2f} s "
+              f"({summary['safety_stop_reason']} watchdog); "
+              f"run ended after {len(log)} of {len(traj)} steps")
+    if args.video is not None:
+        _render_video(args.video, log, params)
     return 0
+
+
+def _render_video(path: Path, log: Any, params: Any) -> None:
+    """Render the run offscreen; without a GL backend say so in one line and carry on."""
+    from triswerve.analysis.animate import track_from_runlog
+    from triswerve.analysis.video import VideoUnavailable, render_video
+
+    try:
+        render_video(track_from_runlog(log), params, path,
+                     progress=progress_printer("video"))
+    except VideoUnavailable as e:
+        print(f"triswerve track: video skipped: {e}", file=sys.stderr)
+        return
+    print(f"wrote {path}", file=sys.stderr)
 
 
 def _finite_max(a: Any) -> float | None:

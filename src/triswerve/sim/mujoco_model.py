@@ -28,6 +28,7 @@ linear velocity (``qvel[0:3]``) in the world frame: :class:`RobotModel` converts
 
 from __future__ import annotations
 
+import ctypes.util
 import math
 import os
 import sys
@@ -81,19 +82,44 @@ class ModelOptions:
             )
 
 
+GL_PROBLEM: str | None = None
+"""Why MuJoCo's OpenGL backend was switched off at import (None when it was not)."""
+
+_GL_LIBRARIES = {"egl": "EGL", "osmesa": "OSMesa"}
+
+
 def import_mujoco() -> Any:
-    """Import ``mujoco``, first defaulting ``MUJOCO_GL`` to ``egl`` on a headless Linux.
+    """Import ``mujoco`` so that physics always works, whatever the OpenGL situation.
 
     MuJoCo fixes its OpenGL backend when it is first imported (from ``MUJOCO_GL``;
     unset means GLFW, which needs a display).  Physics never needs OpenGL; offscreen
-    video does, and EGL is the headless backend that works on servers and CI.  A value
-    the user set is left alone.
+    video does, and EGL is the headless backend that works on servers and CI, so an
+    unset ``MUJOCO_GL`` on a Linux machine without a display becomes ``egl``.  A
+    backend whose library is missing (``egl`` without libEGL, ``osmesa`` without
+    libOSMesa) makes ``import mujoco`` itself fail; then the backend is switched off
+    (``MUJOCO_GL=disable``) and the reason kept in :data:`GL_PROBLEM`, so the physics
+    still runs and rendering reports why it cannot.
     """
-    if "mujoco" not in sys.modules and "MUJOCO_GL" not in os.environ \
-            and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
-        os.environ["MUJOCO_GL"] = "egl"
-    import mujoco
-
+    global GL_PROBLEM
+    if "mujoco" in sys.modules and hasattr(sys.modules["mujoco"], "MjModel"):
+        return sys.modules["mujoco"]
+    env = os.environ
+    if "MUJOCO_GL" not in env and sys.platform.startswith("linux") and not env.get("DISPLAY"):
+        env["MUJOCO_GL"] = "egl"
+    gl = env.get("MUJOCO_GL", "").strip().lower()
+    lib = _GL_LIBRARIES.get(gl)
+    if lib is not None and ctypes.util.find_library(lib) is None:
+        GL_PROBLEM = f"MUJOCO_GL={gl} but lib{lib} is not installed"
+        env["MUJOCO_GL"] = "disable"
+    try:
+        import mujoco
+    except Exception as e:  # a broken GL stack fails inside mujoco's own import
+        for name in [k for k in sys.modules if k == "mujoco" or k.startswith("mujoco.")]:
+            del sys.modules[name]
+        text = str(e).strip().splitlines()
+        GL_PROBLEM = f"MUJOCO_GL={gl}: {text[0] if text else type(e).__name__}"
+        env["MUJOCO_GL"] = "disable"
+        import mujoco
     return mujoco
 
 
