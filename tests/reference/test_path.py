@@ -83,8 +83,8 @@ def test_arc_length_and_fit_path_length():
     g = fit_path(xy)
     assert g.length == pytest.approx(3 * np.pi, rel=1e-10)
     s = np.linspace(0, g.length, 500)
-    # Interpolating cubic through 2001 points: 1e-5 at the (not-a-knot) ends.
-    np.testing.assert_allclose(g.curvature(s), 1 / 1.5, rtol=1e-5)
+    # Interpolating cubic through 2001 points: 1.4e-5 at the (Bessel) ends.
+    np.testing.assert_allclose(g.curvature(s), 1 / 1.5, rtol=3e-5)
     # Tangent is continuous (unwrapped) over the full lap.
     phi = g.tangent_angle(s)
     assert phi[-1] - phi[0] == pytest.approx(2 * np.pi, rel=1e-8)

@@ -14,6 +14,7 @@ from triswerve.reference import (
     arc_length,
     builtin_trajectory,
     fit_path,
+    limit_usage,
     load_trajectory,
     trajectory_from_path,
 )
@@ -89,7 +90,7 @@ def test_circle_and_figure_eight_geometry():
     c = builtin_trajectory("circle", PAPER)
     assert c.s[-1] == pytest.approx(2 * np.pi, rel=1e-9)
     np.testing.assert_allclose(c.states[-1], [0.0, 0.0, 2 * np.pi], atol=1e-9)
-    np.testing.assert_allclose(c.kappa, 1.0, rtol=1e-5)
+    np.testing.assert_allclose(c.kappa, 1.0, rtol=3e-5)  # 1.4e-5 at the spline's ends
     f = builtin_trajectory("figure-eight", PAPER)
     assert np.max(np.abs(f.kappa)) == pytest.approx(3.0, rel=1e-3)
     np.testing.assert_allclose(f.states[-1, :2], [0.0, 0.0], atol=1e-9)
@@ -142,6 +143,18 @@ def test_given_headings_are_kept_at_the_points():
     assert np.max(traj.states[:, 2]) <= th.max() + 1e-9
 
 
+def test_cusp_stops_with_fixed_heading_and_is_rejected_with_tangent_heading():
+    """Out along +x and straight back: the robot must stop at the turning point."""
+    xy = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1e-4]])
+    traj = trajectory_from_path(PAPER, xy, heading=0.0)
+    i = int(np.argmax(traj.states[:, 0]))
+    assert traj.states[i, 0] == pytest.approx(1.0, abs=1e-3)
+    assert traj.speed[i - 1] < 0.05 and traj.speed[i] < 0.05
+    assert limit_usage(traj, PAPER)["body_accel"] <= 1 + 1e-3
+    with pytest.raises(TrajectoryError, match="cusp"):
+        trajectory_from_path(PAPER, xy)
+
+
 def test_unknown_name_lists_builtins():
     with pytest.raises(TrajectoryError) as e:
         load_trajectory("zigzag", PAPER)
@@ -170,7 +183,6 @@ def test_complex_is_recognised_and_needs_the_planner():
                     reason="triswerve.planning.builtin is not available yet")
 def test_complex_from_planner():
     from triswerve.planning.builtin import complex_path_poses
-    from triswerve.reference import limit_usage
 
     poses = np.asarray(complex_path_poses(PAPER))
     traj = load_trajectory("complex", PAPER)

@@ -215,4 +215,6 @@ def load_trajectory_csv(
         return trajectory_from_path(params, xy, heading=heading, speed=speed, dt=dt,
                                     name=str(p), smoothing=smoothing)
     except TrajectoryError as e:
+        if str(e).startswith(str(p)):
+            raise
         raise TrajectoryError(f"{p}: {e}") from None

@@ -52,8 +52,11 @@ def time_samples(profile: SpeedProfile, dt: float) -> tuple[FloatArray, float]:
     vsum = v[:-1] + v[1:]
     if np.any(vsum <= 0):
         i = int(np.argmax(vsum <= 0))
-        raise TrajectoryError(f"speed profile is zero around s = {s_n[i]:.3f} m: the limits "
-                              "leave no speed to move")
+        raise TrajectoryError(
+            f"the limits leave no speed to move at s = {s_n[i]:.3f} m: the heading turns "
+            "there faster than the robot may while moving (e.g. a tangent heading at a cusp, "
+            "where the path reverses); give a fixed or per-point heading, or split the path"
+        )
     seg_t = 2.0 * ds / vsum
     t_n = np.concatenate([[0.0], np.cumsum(seg_t)])
     total = float(t_n[-1])
@@ -94,6 +97,52 @@ def trajectory_from_profile(
     t = np.arange(len(s), dtype=np.float64) * dt
     return Trajectory(t=t, states=states, controls=controls, kappa=geometry.curvature(s),
                       s=s, dt=dt, name=name)
+
+
+_MAX_TURN_PER_NODE = 0.1
+"""Largest change of tangent or heading between grid nodes [rad] before refining."""
+
+
+def arc_grid(geometry: PathGeometry, heading: HeadingProfile, spacing: float) -> FloatArray:
+    """Arc-length grid for the speed profile [m]: uniform ``spacing``, bisected where the
+    tangent or the heading turns by more than 0.1 rad between nodes.
+
+    Refinement resolves what a uniform grid can step over: a cusp (the path reverses;
+    the curvature is unbounded at one point, so the robot must stop there) or a tight
+    turn of the heading.  At most 40 bisections (5 mm / 2^40 ~ 5e-15 m).
+    """
+    n = max(int(np.ceil(geometry.length / spacing - 1e-9)), 2)
+    s = np.linspace(0.0, geometry.length, n + 1)
+    for _ in range(40):
+        turn = np.maximum(np.abs(np.diff(geometry.tangent_angle(s))),
+                          np.abs(np.diff(heading.at(geometry, s))))
+        split = (turn > _MAX_TURN_PER_NODE) & (np.diff(s) > 1e-12)
+        if not np.any(split):
+            break
+        s = np.sort(np.concatenate([s, 0.5 * (s[:-1] + s[1:])[split]]))
+    return s
+
+
+_CUSP_LENGTH = 0.01
+"""A tangent turning by more than pi/2 within this arc length [m] counts as a cusp."""
+
+
+def _reject_cusps(geometry: PathGeometry, s: FloatArray, name: str) -> None:
+    """A tangent heading cannot follow a path that reverses (or turns about a point):
+    the body would have to spin in place, which a path-following speed profile cannot
+    represent within the yaw-acceleration limit."""
+    phi = geometry.tangent_angle(s)
+    ahead = np.interp(np.minimum(s + _CUSP_LENGTH, s[-1]), s, phi)
+    sharp = np.abs(ahead - phi) > 0.5 * np.pi
+    if np.any(sharp):
+        sc = float(s[int(np.argmax(sharp))])
+        x, y = geometry.position(np.array([sc]))[0]
+        raise TrajectoryError(
+            f"{name}: the path reverses direction (a cusp) near s = {sc:.3f} m, "
+            f"({x:.3f}, {y:.3f}): its tangent turns more than 90 degrees within "
+            f"{_CUSP_LENGTH * 100:.0f} cm, so a tangent heading would spin in place there; "
+            "give a fixed or per-point heading, or split the path at the cusp"
+        )
 
 
 def trajectory_from_path(
@@ -143,8 +192,9 @@ def trajectory_from_path(
     n_points = int(np.shape(xy)[0]) if np.ndim(xy) >= 1 else 0
     profile_h, per_point = resolve_heading(heading, n_points)
     geometry = fit_path(xy, per_point, smoothing=smoothing)
-    n = max(int(np.ceil(geometry.length / spacing - 1e-9)), 2)
-    s = np.linspace(0.0, geometry.length, n + 1)
+    s = arc_grid(geometry, profile_h, spacing)
+    if profile_h.mode == "tangent":
+        _reject_cusps(geometry, s, name)
     prof = speed_profile(
         params, s, geometry.tangent_angle(s), profile_h.at(geometry, s), geometry.curvature(s),
         speed=speed, v_start=v_start, v_end=v_end,

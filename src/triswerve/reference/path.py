@@ -12,8 +12,8 @@ Two curvature estimates live here, each for its own job:
   curvature shorter than the window.  :func:`smooth_points` projects each point onto its
   fitted circle (a local-regression smoother with the same window).
 * :class:`PathGeometry` is the curve a trajectory follows: an interpolating cubic spline
-  in chord length through the (optionally smoothed) points, re-parametrised by its own
-  arc length.  Its curvature is computed analytically from the spline's derivatives, so
+  in chord length through the (optionally smoothed) points, with Bessel end tangents,
+  re-parametrised by its own arc length.  Its curvature is computed analytically from the spline's derivatives, so
   it is exactly the curvature of the path the reference moves along.
 """
 
@@ -276,8 +276,7 @@ def fit_path(
     if smoothing > 0.0:
         pts = _local_circles(pts, float(smoothing))[1]
     u = arc_length(pts)
-    k = min(3, len(pts) - 1)
-    spline = make_interp_spline(u, pts, k=k, axis=0)
+    spline = _interpolating_spline(u, pts)
     # Arc length by Simpson integration of |r'(u)| on a fine grid (~1 mm or 8 per knot).
     n_fine = int(max(8 * len(u), u[-1] / 1e-3, 64))
     uf = np.linspace(0.0, u[-1], 2 * (min(n_fine, 400_000) // 2) + 1)
@@ -301,6 +300,18 @@ def fit_path(
         point_s=np.interp(u, u_nodes, s_nodes),
         given_heading=given,
     )
+
+
+def _interpolating_spline(u: FloatArray, pts: FloatArray) -> BSpline:
+    """Cubic through the points with Bessel end tangents (those of the parabola through
+    the three end points).  SciPy's default not-a-knot ends can hook: through sparse
+    waypoints with a short last segment they gave curvatures up to 4e4 m^-1 at the ends,
+    where Bessel ends stay below 8 m^-1 (300 random waypoint sets, 0.3-2 m apart)."""
+    if len(pts) < 4:
+        return make_interp_spline(u, pts, k=len(pts) - 1, axis=0)
+    d0 = make_interp_spline(u[:3], pts[:3], k=2, axis=0)(u[0], 1)
+    d1 = make_interp_spline(u[-3:], pts[-3:], k=2, axis=0)(u[-1], 1)
+    return make_interp_spline(u, pts, k=3, axis=0, bc_type=([(1, d0)], [(1, d1)]))
 
 
 def _run_end_headings(th: FloatArray, keep: np.ndarray) -> FloatArray:

@@ -15,8 +15,9 @@ Acceleration-type limits are linear in ``(a, x)`` with ``a = dv/dt`` and ``x = v
 ``|theta' a + theta'' x| <= max_yaw_accel``, and each wheel's speed change
 ``| |c_i| a + |c_i|' x | <= max_wheel_accel``.  A forward pass (accelerate as hard as
 allowed) and a backward pass (brake as late as allowed) on ``x`` give the fastest
-profile within all of them; the acceleration limits are evaluated at the start of each
-grid step (explicit scheme), so on a fine grid they hold to first order in the spacing.
+profile within all of them; each grid step's acceleration is checked against the
+constraints at both of its nodes, so between nodes (and where the passes meet) they
+hold only approximately, to first order in the grid spacing.
 Caps are taken as the minimum over each sample and its neighbours so that they also
 hold between samples.
 """
@@ -69,9 +70,12 @@ def _one_sided(a: FloatArray, s: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def _neighbour_min(a: FloatArray) -> FloatArray:
+    """Each value lowered to its neighbours'; a zero (a cusp's single stop) does not
+    spread, else the robot could never leave it."""
+    b = np.where(a > 0, a, np.inf)
     out = a.copy()
-    out[1:] = np.minimum(out[1:], a[:-1])
-    out[:-1] = np.minimum(out[:-1], a[1:])
+    out[1:] = np.minimum(out[1:], b[:-1])
+    out[:-1] = np.minimum(out[:-1], b[1:])
     return out
 
 
@@ -112,7 +116,8 @@ def speed_profile(
     s = np.asarray(s, dtype=float)
     phi = np.asarray(tangent_angle, dtype=float)
     th = np.asarray(heading, dtype=float)
-    kap = np.asarray(kappa, dtype=float)
+    # A cusp has infinite (or 0/0) curvature: the robot must stop there.
+    kap = np.nan_to_num(np.asarray(kappa, dtype=float), nan=np.inf)
     k = s.shape[0]
     if k < 2 or np.any(np.diff(s) <= 0):
         raise ValueError("speed_profile: s must be increasing with at least 2 nodes")
@@ -163,11 +168,19 @@ def speed_profile(
     lo0, hi0 = -half, half
     x = np.empty(k)
     x[0] = min(v_start**2, x_cap[0])
-    for i in range(k - 1):
-        a_hi = float(np.min(hi0[i] + slope[i] * x[i]))
-        x[i + 1] = min(x_cap[i + 1], max(x[i] + 2.0 * ds[i] * a_hi, 0.0))
-    x[-1] = min(x[-1], v_end**2)
-    for i in range(k - 2, -1, -1):
-        a_lo = float(np.max(lo0[i + 1] + slope[i + 1] * x[i + 1]))
-        x[i] = min(x[i], max(x[i + 1] - 2.0 * ds[i] * a_lo, 0.0))
+    # Each step's acceleration a must satisfy the constraints at both of its nodes; at
+    # the far node x depends on a itself (x_next = x + 2 ds a), which is linear, so the
+    # bound stays closed-form: a (1 -+ 2 ds slope) <= ... where that factor is positive.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i in range(k - 1):
+            fac = 1.0 - 2.0 * ds[i] * slope[i + 1]
+            far = np.where(fac > 0, (hi0[i + 1] + slope[i + 1] * x[i]) / fac, np.inf)
+            a_hi = min(float(np.min(hi0[i] + slope[i] * x[i])), float(np.min(far)))
+            x[i + 1] = min(x_cap[i + 1], max(x[i] + 2.0 * ds[i] * a_hi, 0.0))
+        x[-1] = min(x[-1], v_end**2)
+        for i in range(k - 2, -1, -1):
+            fac = 1.0 + 2.0 * ds[i] * slope[i]
+            far = np.where(fac > 0, (lo0[i] + slope[i] * x[i + 1]) / fac, -np.inf)
+            a_lo = max(float(np.max(lo0[i + 1] + slope[i + 1] * x[i + 1])), float(np.max(far)))
+            x[i] = min(x[i], max(x[i + 1] - 2.0 * ds[i] * a_lo, 0.0))
     return SpeedProfile(s=s, v=np.sqrt(x), cap=cap)
