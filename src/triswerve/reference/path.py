@@ -13,8 +13,8 @@ Two curvature estimates live here, each for its own job:
   fitted circle (a local-regression smoother with the same window).
 * :class:`PathGeometry` is the curve a trajectory follows: an interpolating cubic spline
   in chord length through the (optionally smoothed) points, with Bessel end tangents,
-  re-parametrised by its own arc length.  Its curvature is computed analytically from the spline's derivatives, so
-  it is exactly the curvature of the path the reference moves along.
+  re-parametrised by its own arc length.  Its curvature is computed analytically from
+  the spline's derivatives, so it is exactly that of the path the reference follows.
 """
 
 from __future__ import annotations
