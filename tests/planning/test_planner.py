@@ -8,6 +8,7 @@ from conftest import assert_dense_collision_free, door_map
 
 from triswerve.errors import GoalOccupied, NoValidPathCouldBeFound, OutsideMap, StartOccupied
 from triswerve.planning.builtin import complex_path_poses
+from triswerve.planning.collision import footprint_width
 from triswerve.planning.maps import load_map
 from triswerve.planning.planner import PlannedPath, plan
 from triswerve.robot.params import load_robot
@@ -69,3 +70,15 @@ def test_triangulation_without_fallback_reports_no_path():
 def test_unknown_planner():
     with pytest.raises(ValueError, match="planner"):
         plan(PAPER, ROBOT, (0, 0, 0), (0, 3, 0), planner="rrt")
+
+
+def test_triangulation_planner_turns_through_doorway_without_fallback():
+    door = 0.295
+    m = door_map(door)
+    p = plan(m, ROBOT, (0.5, 0.6, 0.0), (1.5, 0.6, 0.0), planner="triangulation",
+             fallback=False)
+    assert p.planner == "triangulation"
+    assert_dense_collision_free(m, ROBOT.footprint, p.poses)
+    in_door = np.abs(p.poses[:, 0] - 1.0) < 0.025
+    across = footprint_width(ROBOT.footprint, np.pi / 2 - p.poses[in_door, 2])
+    assert in_door.any() and np.all(across < door)

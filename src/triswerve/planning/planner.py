@@ -9,7 +9,6 @@ in the same smoother, whose output is verified for the real footprint at <= 1 cm
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 from dataclasses import dataclass, replace
@@ -23,6 +22,7 @@ from triswerve.errors import (
     OutsideMap,
     StartOccupied,
 )
+from triswerve.geometry import rotation
 from triswerve.planning.collision import CollisionChecker, min_width
 from triswerve.planning.maps import Map
 from triswerve.planning.se2_astar import LatticeConfig, densify, plan_lattice
@@ -76,40 +76,81 @@ def check_endpoints(world_map: Map, checker: CollisionChecker, start: FloatArray
                       f"{what} (overlap {-d[i]:.3f} m)")
 
 
+def _merge_collinear(xy: FloatArray, tol: float = 1e-6) -> FloatArray:
+    """Drop polyline vertices that lie on the straight line through their neighbours
+    (collapsed funnel portals produce them), so one heading can serve the whole line."""
+    keep = [0]
+    for i in range(1, len(xy) - 1):
+        a, b, c = xy[keep[-1]], xy[i], xy[i + 1]
+        u, v = b - a, c - b
+        cross = u[0] * v[1] - u[1] * v[0]
+        if abs(cross) > tol * np.linalg.norm(u) * np.linalg.norm(v) or float(u @ v) < 0:
+            keep.append(i)
+    keep.append(len(xy) - 1)
+    return xy[keep]
+
+
 def _triangulation_raw(world_map: Map, footprint: FloatArray, checker: CollisionChecker,
                        start: FloatArray, goal: FloatArray, margin: float) -> FloatArray:
     """Pose path from the triangulation route: tangent headings where the footprint fits,
-    else a width-feasible heading; every segment and turn checked exactly."""
+    else a width-feasible heading; every segment and turn checked exactly.
+
+    A width-feasible heading puts the footprint's narrowest width across the segment; as
+    the footprint's extent across the segment need not be centred on its origin, such a
+    segment may also be shifted sideways so that the extent is centred on the route.
+    """
     ft = triangulate_free_space(world_map)
     route = find_route(ft, start[:2], goal[:2], footprint, margin)
-    xy = route.polyline
+    xy = _merge_collinear(route.polyline)
     _, phi_min = min_width(footprint)
     poses = [start.copy()]
-    th = start[2]
-    for a, b in itertools.pairwise(xy):
-        direction = math.atan2(b[1] - a[1], b[0] - a[0])
+    th = float(start[2])
+    cur = np.asarray(start[:2], dtype=float)
+    for i, b in enumerate(xy[1:]):
+        last = i == len(xy) - 2
+        d = b - cur
+        if np.hypot(d[0], d[1]) < 1e-12:
+            continue
+        direction = math.atan2(d[1], d[0])
+        normal = np.array([-math.sin(direction), math.cos(direction)])
         # Tangent-aligned first; then the headings putting the narrowest width across
         # the segment; then a scan.
-        cands = [direction, direction + math.pi / 2 - phi_min, direction - math.pi / 2 - phi_min]
-        cands += list(direction + np.linspace(-math.pi, math.pi, 36, endpoint=False))
+        heads = [direction, direction + math.pi / 2 - phi_min, direction - math.pi / 2 - phi_min]
+        heads += list(direction + np.linspace(-math.pi, math.pi, 36, endpoint=False))
         chosen = None
-        for c in cands:
+        for c in heads:
             c = th + math.remainder(c - th, 2 * math.pi)
-            seg = densify(np.array([[a[0], a[1], th], [a[0], a[1], c], [b[0], b[1], c]]))
-            if not checker.collides(seg).any():
-                chosen = c
+            proj = (footprint @ rotation(c).T) @ normal
+            length = float(np.hypot(d[0], d[1]))
+            for off in (0.0, -0.5 * float(proj.max() + proj.min())):
+                # Side-step diagonally (not straight sideways): a gentler curve to smooth.
+                a2 = cur + off * normal + min(3.0 * abs(off), 0.3 * length) * d / length
+                b2 = b + off * normal
+                if off and last:  # the goal is fixed: rejoin it diagonally too
+                    b2 = b2 - min(3.0 * abs(off), 0.3 * length) * d / length
+                seg = np.array([[cur[0], cur[1], th], [a2[0], a2[1], th], [a2[0], a2[1], c],
+                                [b2[0], b2[1], c]])
+                if not checker.collides(densify(seg)).any():
+                    chosen = (c, seg)
+                    break
+            if chosen is not None:
                 break
         if chosen is None:
             raise NoValidPathCouldBeFound("the triangulation route has a segment the footprint "
                                           "cannot follow at any heading")
-        poses += [np.array([a[0], a[1], chosen]), np.array([b[0], b[1], chosen])]
-        th = chosen
+        c, seg = chosen
+        poses += list(seg[1:])
+        th, cur = c, seg[-1, :2]
     end = goal.copy()
     end[2] = th + math.remainder(goal[2] - th, 2 * math.pi)
-    if checker.collides(densify(np.array([poses[-1], end]))).any():
-        raise NoValidPathCouldBeFound("cannot turn to the goal heading at the goal")
-    poses.append(end)
-    return np.array(poses)
+    back = np.array([poses[-1], [end[0], end[1], th], end])
+    if checker.collides(densify(back)).any():
+        raise NoValidPathCouldBeFound("cannot reach the goal pose from the triangulation route")
+    poses += list(back[1:])
+    out = np.array(poses)
+    keep = np.ones(len(out), dtype=bool)
+    keep[1:] = np.any(np.abs(np.diff(out, axis=0)) > 1e-12, axis=1)
+    return out[keep]
 
 
 def plan(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayLike, *,
