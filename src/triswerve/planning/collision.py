@@ -230,7 +230,7 @@ class CollisionChecker:
         return np.where(sep > 0, np.minimum(d1, d2), sep)
 
     # -- ellipses ---------------------------------------------------------------------
-    def _ell_overlap(self, x: FloatArray) -> FloatArray:
+    def _ell_overlap(self, x: FloatArray) -> np.ndarray:
         """Exact overlap (K, E) of footprints x (K, M, 2) with every ellipse."""
         u = np.einsum("kemi,eij->kemj", x[:, None] - self.ec[None, :, None], self.erot)
         u = u / self.er[None, :, None]
