@@ -20,7 +20,7 @@ def register(parser: argparse.ArgumentParser) -> None:
              "columns t,x,y,theta (time-stamped) or x,y[,theta] (a path)",
     )
     parser.add_argument("--speed", type=float, default=None, metavar="V",
-                        help="cap on the body speed [m/s] (paths only)")
+                        help="cap on the body speed [m/s] (not for time-stamped CSV)")
     parser.add_argument("--dt", type=float, default=0.01, metavar="S",
                         help="sample period [s] (default 0.01)")
     parser.add_argument("--smooth", type=float, default=0.0, metavar="M",

@@ -244,9 +244,9 @@ def fit_path(
     headings : array (M,), optional
         A heading per point [rad], wrapped or not: consecutive headings are joined by
         the shorter rotation (unwrapped), so a turn of more than pi between two points
-        needs points in between.  Interpolated with a
-        shape-preserving cubic (PCHIP), which never overshoots the given headings: a
-        planner's headings are collision-checked, a ringing spline's would not be.
+        needs points in between.  Interpolated with a shape-preserving cubic (PCHIP),
+        which never overshoots the given headings: a planner's headings are
+        collision-checked, a ringing spline's would not be.
     smoothing : float
         Window [m] of :func:`smooth_points` applied first; 0 interpolates the points.
 
@@ -294,7 +294,7 @@ def fit_path(
     return PathGeometry(
         spline=spline,
         length=float(s_nodes[-1]),
-        _u_of_s=CubicHermiteSpline(s_nodes, u_nodes, 1.0 / speed[::2]),
+        _u_of_s=CubicHermiteSpline(s_nodes, u_nodes, 1.0 / np.maximum(speed[::2], 1e-12)),
         _s_table=s_nodes,
         _phi_table=phi,
         point_s=np.interp(u, u_nodes, s_nodes),
