@@ -117,7 +117,11 @@ class MujocoPlant:
         self._last: PlantStep | None = None
         self._diverged = False
         self._module_matrix = np.array(params.module_matrix)
-        self._module_pinv = np.array(params.module_pinv)
+        # Misfit of stacked module velocities w against the best rigid twist: C @ w.
+        self._misfit = np.eye(2 * n) - self._module_matrix @ np.array(params.module_pinv)
+        self._max_dsteer = self.max_steer_rate * self.dt
+        self._max_dspeed = self.max_wheel_accel * self.dt
+        self._inv_radius = 1.0 / params.wheel_radius
 
     # -- hooks used by faults ------------------------------------------------------
     @property
@@ -188,18 +192,21 @@ class MujocoPlant:
         m, d, rb = self.model, self.data, self.robot
         self._pending.append((command.modules.speeds.copy(), command.modules.angles.copy()))
         set_speed, set_angle = self._pending.popleft()
-        set_speed = np.where(np.isfinite(set_speed), set_speed, 0.0)
         prev = self._steer_set
-        set_angle = np.where(np.isfinite(set_angle), set_angle, prev)
+        if not math.isfinite(float(set_speed.sum() + set_angle.sum())):
+            # A non-finite set point is not a command: stop that wheel, hold that angle.
+            set_speed = np.where(np.isfinite(set_speed), set_speed, 0.0)
+            set_angle = np.where(np.isfinite(set_angle), set_angle, prev)
         # Unwrap next to the previous set point (the servo turns the short way), then
         # rate limit: the servo's filter input moves at most max_steer_rate * dt.
         diff = (set_angle - prev + np.pi) % (2.0 * np.pi) - np.pi
-        ds = self.max_steer_rate * self.dt
-        self._steer_set = prev + np.clip(diff, -ds, ds)
+        ds = self._max_dsteer
+        self._steer_set = prev + np.minimum(np.maximum(diff, -ds), ds)
         d.ctrl[rb.steer_act] = self._steer_set
-        dv = self.max_wheel_accel * self.dt
-        self._speed_set = self._speed_set + np.clip(set_speed - self._speed_set, -dv, dv)
-        d.ctrl[rb.drive_act] = self._speed_set / self.params.wheel_radius
+        dv = self._max_dspeed
+        self._speed_set = self._speed_set + np.minimum(np.maximum(set_speed - self._speed_set,
+                                                                  -dv), dv)
+        d.ctrl[rb.drive_act] = self._speed_set * self._inv_radius
         self._mj.mj_step(m, d, nstep=self.n_substeps)
         self._steps += 1
         return self._result()
@@ -213,7 +220,7 @@ class MujocoPlant:
 
     def _result(self) -> PlantStep:
         d, rb, p = self.data, self.robot, self.params
-        state_ok = bool(np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel)))
+        state_ok = math.isfinite(float(d.qpos.sum() + d.qvel.sum()))  # NaN / inf propagate
         if not state_ok and self._last is not None:
             # Keep the last good truth and stop: the controller must not see NaN.
             self._diverged = True
@@ -222,24 +229,25 @@ class MujocoPlant:
                                    last.true_modules, terminated=True,
                                    info={**last.info, "diverged": 1.0})
             return self._last
-        qw, qx, qy, qz = (float(v) for v in d.qpos[3:7])
+        qpos = d.qpos.tolist()
+        qw, qx, qy, qz = qpos[3:7]
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         # Continuous heading: unwrap the yaw next to the previous one.
         self._theta += (yaw - self._theta + math.pi) % (2.0 * math.pi) - math.pi
-        pose = Pose(float(d.qpos[0]), float(d.qpos[1]), self._theta)
+        pose = Pose(qpos[0], qpos[1], self._theta)
         # MuJoCo's semi-implicit step computed qvel from the forces at the configuration
         # of the substep's start, whose orientation d.xmat still holds: expressing the
         # velocity in that frame is what the wheels produced (the end-of-step heading is
         # omega * timestep further on and would tilt the twist by that angle).
-        rot = d.xmat[rb.chassis_body]  # row-major 3x3
-        c, s = float(rot[0]), float(rot[3])
+        rot = d.xmat[rb.chassis_body].tolist()  # row-major 3x3
+        c, s = rot[0], rot[3]
         norm = math.hypot(c, s)
         c, s = c / norm, s / norm
-        vwx, vwy = float(d.qvel[0]), float(d.qvel[1])
+        qvel = d.qvel[:6].tolist()
+        vwx, vwy = qvel[0], qvel[1]
         # Free-joint angular velocity is in the body frame: the world yaw rate is the
         # third row of R times it.
-        wb = d.qvel[3:6]
-        omega = float(rot[6] * wb[0] + rot[7] * wb[1] + rot[8] * wb[2])
+        omega = rot[6] * qvel[3] + rot[7] * qvel[4] + rot[8] * qvel[5]
         twist = BodyTwist(c * vwx + s * vwy, -s * vwx + c * vwy, omega)
         speeds = d.qvel[rb.drive_qvel] * p.wheel_radius
         angles = d.qpos[rb.steer_qpos].copy()
@@ -247,13 +255,12 @@ class MujocoPlant:
         rim = np.empty(2 * p.n_modules)
         rim[0::2] = speeds * np.cos(angles)
         rim[1::2] = speeds * np.sin(angles)
-        ground = self._module_matrix @ np.array([twist.vx, twist.vy, omega])
-        diff = (rim - ground).reshape(-1, 2)
-        slip = np.sqrt(diff[:, 0] ** 2 + diff[:, 1] ** 2)
-        misfit = rim - self._module_matrix @ (self._module_pinv @ rim)
+        diff = rim - self._module_matrix @ np.array([twist.vx, twist.vy, omega])
+        slip = np.sqrt(diff[0::2] ** 2 + diff[1::2] ** 2)
+        misfit = self._misfit @ rim
         resid = math.sqrt(float(misfit @ misfit) / misfit.shape[0])
         # The chassis z axis's world z component is cos(tilt).
-        tilt = math.acos(max(-1.0, min(1.0, float(rot[8]))))
+        tilt = math.acos(max(-1.0, min(1.0, rot[8])))
         terminated = tilt > TIP_LIMIT
         obs = self.sensors.measure(self._steps * self.dt, pose,
                                    BodyTwist(twist.vx, twist.vy, twist.omega),
@@ -262,7 +269,7 @@ class MujocoPlant:
             observation=obs, true_pose=pose, true_twist=twist,
             true_modules=ModuleStates(speeds, angles), terminated=terminated,
             info={"fk_residual": resid, "slip_max": float(slip.max()),
-                  "slip_mean": float(slip.mean()), "tilt": tilt,
+                  "slip_mean": float(slip.sum()) / slip.shape[0], "tilt": tilt,
                   "contacts": float(d.ncon)},
         )
         return self._last
