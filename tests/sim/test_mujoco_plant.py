@@ -208,3 +208,31 @@ def test_payload_adds_mass_and_timestep_must_divide_the_period() -> None:
     with pytest.raises(ValueError, match="timestep"):
         MujocoPlant(p, dt=0.01, options=ModelOptions(timestep=0.003))
     assert "<freejoint" in build_mjcf(p)
+
+
+def test_physics_runs_when_the_gl_backend_is_broken(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """``MUJOCO_GL`` naming a backend whose library is missing breaks ``import mujoco``
+    itself; the plant must still run and rendering must say why it cannot."""
+    import ctypes.util
+    import os
+    import subprocess
+    import sys
+
+    if ctypes.util.find_library("OSMesa") is not None:
+        pytest.skip("libOSMesa is installed here, so MUJOCO_GL=osmesa is not broken")
+    code = (
+        "import numpy as np\n"
+        "from triswerve.robot.params import RobotParams\n"
+        "from triswerve.robot.modules import ModuleCommander\n"
+        "from triswerve.sim.mujoco_plant import MujocoPlant\n"
+        "from triswerve.analysis.video import rendering_available\n"
+        "p = RobotParams.paper(); pl = MujocoPlant(p); pl.reset(seed=0)\n"
+        "c = ModuleCommander(p).command(np.array([0.5, 0.0, 0.0]))\n"
+        "for _ in range(50): ps = pl.step(c)\n"
+        "print(round(ps.true_pose.x, 2)); print(rendering_available()[1])\n"
+    )
+    env = {**os.environ, "MUJOCO_GL": "osmesa"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=120, check=True).stdout.splitlines()
+    assert float(out[0]) > 0.1  # it moved
+    assert "libOSMesa is not installed" in out[1]

@@ -93,10 +93,10 @@ def _run_one(params: Any, name: str, seed: int) -> dict[str, Any]:
     ps, pe = np.array(plant.starts), np.array(plant.ends)
     cs, ce = np.array(tracker.starts), np.array(tracker.ends)
     physics = pe - ps
-    controller = ce - cs
+    controller = (ce - cs)[:steps]
     # Step k: compute_k ... step_k ... compute_{k+1}; the rest of that span is the runner.
     span = cs[1:steps + 1] - cs[:steps]
-    logging = span - controller[:steps] - physics[:steps]
+    logging = span - controller - physics[:steps]
     return {
         "trajectory": name, "seed": seed, "steps": steps, "sim_time_s": steps * traj.dt,
         "wall_s": wall, "realtime_factor": steps * traj.dt / wall,
