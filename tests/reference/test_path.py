@@ -64,9 +64,33 @@ def test_noisy_circle_curvature_with_window():
     assert after < 0.4 * before
 
 
-def test_smoothing_leaves_a_clean_circle_unchanged():
+def test_smoothing_keeps_a_clean_circle_and_thins_it():
     xy = _circle(0.7, 200, 0.2, 4.0)
-    np.testing.assert_allclose(smooth_points(xy, 0.3), xy, atol=1e-9)
+    sm = smooth_points(xy, 0.3)
+    np.testing.assert_allclose(np.hypot(sm[:, 0] - 0.3, sm[:, 1] + 1.2), 0.7, atol=1e-9)
+    np.testing.assert_allclose(sm[[0, -1]], xy[[0, -1]], atol=1e-9)
+    assert np.min(np.hypot(*np.diff(sm, axis=0).T)[:-1]) >= 0.15 * 0.99
+
+
+def test_noisy_path_trajectory_with_smoothing_matches_the_clean_one():
+    """700 points of a 1 m circle, uneven, 1 mm noise: raw, the points zigzag (the fit
+    sees cusps); smoothed over 0.3 m, curvature within 8 % and the duration within 2 %
+    of the clean circle's."""
+    from triswerve.reference import trajectory_from_path
+    from triswerve.robot.params import RobotParams
+
+    robot = RobotParams.paper()
+    rng = np.random.default_rng(0)
+    a = np.sort(rng.uniform(0, 2 * np.pi, 700))
+    a[0], a[-1] = 0.0, 2 * np.pi
+    clean = np.column_stack([np.sin(a), 1 - np.cos(a)])
+    noisy = clean + rng.normal(0, 1e-3, clean.shape)
+    with pytest.raises(TrajectoryError, match="cusp"):
+        trajectory_from_path(robot, noisy)
+    ref = trajectory_from_path(robot, clean)
+    traj = trajectory_from_path(robot, noisy, smoothing=0.3)
+    assert np.max(np.abs(traj.kappa[20:-20] - 1.0)) < 0.08
+    assert traj.duration == pytest.approx(ref.duration, rel=0.02)
 
 
 def test_repeated_points_get_the_previous_curvature():

@@ -65,11 +65,19 @@ def arc_length(xy: ArrayLike) -> FloatArray:
     return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(a, axis=0).T))])
 
 
-def _local_circles(xy: FloatArray, window: float) -> tuple[FloatArray, FloatArray]:
-    """Fit a circle around each point; return (signed curvature (M,), smoothed xy (M, 2))."""
+def _local_circles(
+    xy: FloatArray, window: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Fit a circle around each point.
+
+    Returns signed curvature (M,), each point projected onto its circle (M, 2), and the
+    window's direction of travel (M, 2, unit vectors).
+    """
     m = len(xy)
     if m < 3:
-        return np.zeros(m), xy.copy()
+        d = np.diff(xy, axis=0)
+        d = np.repeat(d / np.linalg.norm(d, axis=1, keepdims=True), m, axis=0)[:m]
+        return np.zeros(m), xy.copy(), d
     s = arc_length(xy)
     i = np.arange(m)
     gaps = np.diff(s)
@@ -134,7 +142,7 @@ def _local_circles(xy: FloatArray, window: float) -> tuple[FloatArray, FloatArra
         g2 = gu * gu + gw * gw
         pu, pw = pu - f * gu / g2, pw - f * gw / g2
     smoothed = xy + pu[:, None] * d + pw[:, None] * n
-    return kappa, smoothed
+    return kappa, smoothed, d
 
 
 def curvature(xy: ArrayLike, *, window: float = 0.0) -> FloatArray:
@@ -159,7 +167,7 @@ def curvature(xy: ArrayLike, *, window: float = 0.0) -> FloatArray:
     """
     a = as_points(xy)
     keep = distinct_mask(a)
-    k, _ = _local_circles(a[keep], float(window))
+    k = _local_circles(a[keep], float(window))[0]
     return k[np.cumsum(keep) - 1]
 
 
@@ -167,14 +175,36 @@ def smooth_points(xy: ArrayLike, window: float) -> FloatArray:
     """Project each point onto its local least-squares circle (see :func:`curvature`).
 
     A local-regression smoother: exact (no change) on circles and lines, noise reduced
-    by averaging over ``window`` metres of arc length either side.  Repeated points are
-    dropped.
+    by averaging over ``window`` metres of arc length either side.  Projection removes
+    most of the noise across the path, not along it; the residual (~ sigma / sqrt(n))
+    would still make a spline through closely spaced points wiggle (its curvature
+    error grows like residual / spacing^2), and noise larger than the spacing can even
+    reverse the order of points.  So the result is thinned: a point is kept only when it
+    lies at least ``window / 2`` ahead of the last kept one along the local direction of
+    travel (the last point is always kept).
     """
     a = as_points(xy)
     a = a[distinct_mask(a)]
     if window <= 0.0:
         return a
-    return _local_circles(a, float(window))[1]
+    return _smooth(a, float(window))
+
+
+def _smooth(xy: FloatArray, window: float) -> FloatArray:
+    """Project onto local circles, then thin to a spacing of at least window / 2."""
+    _, proj, d = _local_circles(xy, window)
+    step = window / 2.0
+    keep = [0]
+    for j in range(1, len(proj)):
+        if float(np.dot(proj[j] - proj[keep[-1]], d[j])) >= step:
+            keep.append(j)
+    if keep[-1] != len(proj) - 1:
+        if len(keep) > 1 and float(np.dot(proj[-1] - proj[keep[-1]], d[-1])) < 0.5 * step:
+            keep[-1] = len(proj) - 1  # end at the last point, not just short of it
+        else:
+            keep.append(len(proj) - 1)
+    out = proj[keep]
+    return out[distinct_mask(out)]
 
 
 @dataclass(frozen=True)
@@ -274,7 +304,11 @@ def fit_path(
         )
     pts = a[keep]
     if smoothing > 0.0:
-        pts = _local_circles(pts, float(smoothing))[1]
+        pts = _smooth(pts, float(smoothing))
+        if len(pts) < 2:
+            raise TrajectoryError(
+                f"path: smoothing over {smoothing} m leaves fewer than 2 points"
+            )
     u = arc_length(pts)
     spline = _interpolating_spline(u, pts)
     # Arc length by Simpson integration of |r'(u)| on a fine grid (~1 mm or 8 per knot).
