@@ -37,15 +37,18 @@ class SmoothingConfig:
     shortcut_margin: float = 0.12
     """Clearance shortcut segments keep [m] (less where the raw path keeps less): room for
     the spline to round corners."""
-    tolerance: float = 0.03
+    tolerance: float = 0.04
     """RMS deviation the smoothing spline may take from the shortcut path [m]; larger
     rounds corners more (lower curvature) where clearance allows."""
     sample_step: float = 0.02
     """Spacing of the shortcut path's samples the spline is fitted to [m]."""
-    min_clearance: float = 0.0
-    """Clearance the verified smoothed path must keep [m] (0: touching allowed)."""
+    min_clearance: float = 0.005
+    """Clearance the verified smoothed path must keep [m]; where the raw path itself keeps
+    less (a tight door), half of the raw path's smallest clearance is required instead."""
     max_relax: int = 12
     """Rounds of local relaxation before the smoothing is tightened globally."""
+    relax_factor: float = 3.0
+    """Factor on the spline weights near failing poses per relaxation round."""
 
 
 @dataclass(frozen=True)
@@ -101,16 +104,21 @@ def shortcut(poses: FloatArray, checker: CollisionChecker, margin: float) -> Flo
     return p[keep]
 
 
-def _resample(poly: FloatArray, step: float, r: float) -> tuple[FloatArray, FloatArray]:
+def _resample(poly: FloatArray, step: float, r: float,
+              keep: tuple[int, int]) -> tuple[FloatArray, FloatArray, tuple[float, float]]:
     """Samples of a pose polyline at about ``step`` of the combined parameter
-    ``sqrt(ds^2 + (r dtheta)^2)``; returns (samples (N, 3), parameter (N,))."""
+    ``sqrt(ds^2 + (r dtheta)^2)``, always including the vertices ``keep``; returns
+    (samples (N, 3), parameter (N,), parameters of the two kept vertices)."""
     d = np.diff(poly, axis=0)
     seg = np.hypot(np.hypot(d[:, 0], d[:, 1]), r * d[:, 2])
     u = np.concatenate([[0.0], np.cumsum(seg)])
     n = max(math.ceil(u[-1] / step), 8)
+    ends = (float(u[keep[0]]), float(u[keep[1]]))
     uu = np.linspace(0.0, u[-1], n + 1)
+    uu = np.unique(np.concatenate([uu[(np.abs(uu - ends[0]) > 0.3 * step)
+                                      & (np.abs(uu - ends[1]) > 0.3 * step)], ends]))
     out = np.column_stack([np.interp(uu, u, poly[:, c]) for c in range(3)])
-    return out, uu
+    return out, uu, ends
 
 
 @dataclass(frozen=True)
@@ -127,9 +135,9 @@ class _Fine:
     u: FloatArray
 
 
-def _fine(tck: object, u_end: float, r: float) -> _Fine:
-    n = max(math.ceil(u_end / (0.25 * DENSE_STEP_M)), 16)
-    uu = np.linspace(0.0, u_end, n + 1)
+def _fine(tck: object, u_start: float, u_end: float, r: float) -> _Fine:
+    n = max(math.ceil((u_end - u_start) / (0.25 * DENSE_STEP_M)), 16)
+    uu = np.linspace(u_start, u_end, n + 1)
     x, y, rt = (np.asarray(a) for a in splev(uu, tck))
     dx, dy, _ = (np.asarray(a) for a in splev(uu, tck, der=1))
     ddx, ddy, _ = (np.asarray(a) for a in splev(uu, tck, der=2))
@@ -211,7 +219,8 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
     headings; ``"tangent"`` points the footprint's apex along the smoothed path wherever
     that fits (blending into the planner's headings elsewhere and into the start and goal
     headings at the ends).  The result is verified at <= 1 cm and <= 1 degree spacing:
-    every returned pose has clearance >= ``cfg.min_clearance``.
+    every returned pose has clearance >= ``min(cfg.min_clearance, c_raw / 2)`` where
+    ``c_raw`` is the smallest clearance of the raw path (densely sampled).
 
     Raises
     ------
@@ -224,16 +233,31 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
     raw = np.asarray(raw, dtype=float).copy()
     raw[:, 2] = np.unwrap(raw[:, 2])
     r = max(checker.radius, 1e-3)
+    c_raw = float(checker.clearance(densify(raw, DENSE_STEP_M, DENSE_STEP_RAD)).min())
+    need = max(min(cfg.min_clearance, 0.5 * c_raw), 0.0)
     short = shortcut(raw, checker, cfg.shortcut_margin)
-    if checker.collides(densify(short, DENSE_STEP_M, DENSE_STEP_RAD), cfg.min_clearance).any():
+    if checker.collides(densify(short, DENSE_STEP_M, DENSE_STEP_RAD), need).any():
         short = raw  # the margin-keeping shortcut failed: fall back on the raw path itself
-    samples, u = _resample(short, cfg.sample_step, r)
-    if u[-1] <= 1e-9:
-        poses = samples[:1]
+    # Straight lead-in and lead-out (along the first and last moves, never output or
+    # checked) make the path's ends interior points of the spline: the fit then ends
+    # straight instead of curling into the pinned end points.
+    ext = [short]
+    lead = 0.3
+    d0, d1 = short[1, :2] - short[0, :2], short[-1, :2] - short[-2, :2]
+    if np.hypot(*d0) > 1e-6:
+        ext.insert(0, np.append(short[0, :2] - lead * d0 / np.hypot(*d0), short[0, 2])[None])
+    if np.hypot(*d1) > 1e-6:
+        ext.append(np.append(short[-1, :2] + lead * d1 / np.hypot(*d1), short[-1, 2])[None])
+    i0 = len(ext[0]) if len(ext) > 1 and ext[0] is not short else 0
+    ext_path = np.vstack(ext)
+    i1 = i0 + len(short) - 1
+    samples, u, (u0, u1) = _resample(ext_path, cfg.sample_step, r, (i0, i1))
+    if u1 - u0 <= 1e-9:
+        poses = short[:1]
         return SmoothedPath(poses, np.zeros(1), np.zeros(1), checker.clearance(poses))
     data = [samples[:, 0], samples[:, 1], r * samples[:, 2]]
     w = np.ones(len(u))
-    w[0] = w[-1] = 1e4  # pin the start and goal (to well under a micrometre)
+    w[np.isin(u, [u0, u1])] = 1e4  # pin the start and goal (to well under a micrometre)
     tol = cfg.tolerance
     k = 5 if len(u) > 6 else min(3, len(u) - 1)
     for _tighten in range(6):
@@ -241,8 +265,8 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
         for _relax in range(cfg.max_relax + 1):
             # splprep's s bounds sum((w * residual)^2): with unit weights, n * tol^2.
             tck, _ = splprep(data, u=u, w=wl, s=len(u) * tol * tol, k=k)
-            f = _fine(tck, float(u[-1]), r)
-            th = _tangent_headings(f, checker, cfg.min_clearance) if heading == "tangent" else None
+            f = _fine(tck, u0, u1, r)
+            th = _tangent_headings(f, checker, need) if heading == "tangent" else None
             if th is None:
                 th = f.th_plan
             idx = _select(f, th)
@@ -250,14 +274,14 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
                                           f.u[idx]]))
             poses = cols[:, :3]
             clear = checker.clearance(poses)
-            bad = clear < cfg.min_clearance
+            bad = clear < need
             if not bad.any():
                 return SmoothedPath(poses, cols[:, 3], cols[:, 4], clear)
             # Pull the fit back towards the shortcut path around the failing poses.
             near = np.zeros(len(u), dtype=bool)
             for hu in np.unique(np.round(cols[bad, 5] / cfg.sample_step)):
                 near |= np.abs(u - hu * cfg.sample_step) < 0.3
-            wl[near] *= 3.0
+            wl[near] *= cfg.relax_factor
         tol *= 0.5
     raise NoValidPathCouldBeFound("smoothing could not keep the path collision-free for the "
                                   "footprint; try a larger planner margin")
