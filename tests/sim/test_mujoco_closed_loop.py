@@ -1,12 +1,13 @@
 """Closed loop: DMPC on the MuJoCo plant, through the factory, the runner and the CLI.
 
-Bounds (lateral max, default noisy sensors, seeds 0-2, measured on this machine):
-straight 0.2-0.3 mm, figure-eight 3.7-7.8 mm, against 0.2 mm / 3.6 mm on the
-``actuated`` plant with the same nominal lags.  The mujoco plant adds what the actuated
-one leaves out: the body follows the wheels through tyre contact forces (tyre creep,
-weight transfer, the servos' finite stiffness), so the module states lead the body
-motion by a few milliseconds more.  The bounds below are 2-3x the worst measured value;
-the figure-eight's 25 mm is still under a tenth of the footprint's 0.3 m width.
+Lateral max measured on this machine (default DMPC config, default noisy sensors,
+seeds 0-2): straight 0.26-0.28 mm, figure-eight 7.7-7.9 mm; on the ``actuated`` plant
+with the same nominal lags 0.21-0.25 mm and 3.4-3.6 mm.  On the figure-eight the peak
+comes in the first second, while the robot accelerates (2 m/s^2) into the first bend
+(yaw rate 0 -> 2 rad/s): the mujoco body follows the wheels through tyre forces and its
+own inertia, which the actuated plant (body = least-squares twist of the wheels) leaves
+out; after that the error stays within about 2 mm.  The bounds (5 mm, 20 mm) leave room
+for controller retuning and are still small against the 0.3 m wide footprint.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ PAPER = RobotParams.paper()
 
 
 @pytest.mark.parametrize(("name", "bound", "seed"), [
-    ("straight", 0.003, 0), ("figure-eight", 0.025, 0), ("figure-eight", 0.025, 2)])
+    ("straight", 0.005, 0), ("figure-eight", 0.020, 0), ("figure-eight", 0.020, 2)])
 def test_dmpc_on_mujoco_has_bounded_lateral_error(name: str, bound: float, seed: int) -> None:
     traj = load_trajectory(name, PAPER)
     plant = make_plant("mujoco", PAPER)
