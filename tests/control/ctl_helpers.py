@@ -73,11 +73,15 @@ Stepper = Callable[[int, Pose], tuple[np.ndarray, SolveInfo]]
 
 def run_loop(tracker, traj: Trajectory, start: Pose, steps: int | None = None,
              noise: float = 0.0, seed: int = 0, lag: float = 0.0,
-             realised: Callable | None = None):
+             realised: Callable | None = None, initial: dict | None = None):
     """Closed loop: exact SE(2) integration of the command's twist, optional pose noise
-    [m, rad std] and a first-order twist lag [s].  Returns (poses, twists, infos)."""
+    [m, rad std] and a first-order twist lag [s]; ``initial`` holds extra ``reset``
+    keywords.  Returns (poses, twists, infos)."""
     rng = np.random.default_rng(seed)
-    tracker.reset(traj, start)
+    if initial:
+        tracker.reset(traj, start, **initial)
+    else:
+        tracker.reset(traj, start)
     x = start.as_array()
     actual = np.zeros(3)
     poses, twists, infos = [x.copy()], [], []

@@ -9,7 +9,7 @@ from ctl_helpers import builtin, run_loop
 from triswerve.control.config import TrackerConfig
 from triswerve.control.factory import make_tracker
 from triswerve.robot.params import RobotParams
-from triswerve.types import Pose
+from triswerve.types import BodyTwist, ModuleStates, Pose
 
 PAPER = RobotParams.paper()
 # The built-ins run at the robot's own speed limit (1.5 m/s), where an along-track lag can
@@ -44,6 +44,15 @@ def test_module_model_converges_from_offset(name: str, sign: float) -> None:
     assert np.degrees(np.max(np.abs(err[200:, 2]))) < 0.05
 
 
+def start_state(tracker, traj) -> dict:
+    """reset() keywords that put the robot's controls on the reference's first ones."""
+    if tracker.model.name == "body":
+        return {"initial_twist": BodyTwist.from_array(traj.controls[0])}
+    u0 = tracker.model.reference_controls(traj)[0]
+    n = PAPER.n_modules
+    return {"initial_modules": ModuleStates(u0[:n], u0[n:])}
+
+
 @pytest.mark.parametrize("model", ["body", "module"])
 @pytest.mark.parametrize("increments", ["total", "error"])
 @pytest.mark.parametrize("linearisation", ["reference", "frozen"])
@@ -53,7 +62,9 @@ def test_perfect_model_on_reference_stays_on_it(model: str, increments: str,
     for np_ in (5, 15):
         cfg = TrackerConfig(model=model, increments=increments, linearisation=linearisation)
         tracker = make_tracker(PAPER, cfg, "mpc", horizon=np_)
-        poses, _, infos = run_loop(tracker, traj, Pose.from_array(traj.states[0]))
+        # On the reference: its first pose and already moving as it asks.
+        poses, _, infos = run_loop(tracker, traj, Pose.from_array(traj.states[0]),
+                                   initial=start_state(tracker, traj))
         err = poses - traj.states
         assert np.max(np.abs(err[:, :2])) < 1e-9
         assert np.max(np.abs(err[:, 2])) < 1e-9

@@ -91,8 +91,11 @@ class _QpShape:
         # Σ_{j<Np} u_e(j)ᵀ S u_e(j) with u_e(j) = u_e(-1) + Σ_{i<=min(j, Nc-1)} Δu(i): Δu(a)
         # and Δu(b) share the Np - max(a, b) steps from max(a, b) on.
         share = (np_ - self.max_idx).astype(float)
-        self.s_hess = 2.0 * np.kron(share, np.diag(s)) if np.any(s > 0) else None
-        self.s_grad = 2.0 * np.kron(np_ - np.arange(nc, dtype=float), s)
+        # Constant Hessian part: 2R on the diagonal plus the S term.
+        self.h_const = np.diag(self.rd2) + 2.0 * np.kron(share, np.diag(s))
+        # Its gradient: g_a += 2 (Np - a) S u_e(-1), as one (nu, m) matrix.
+        self.s_gmat = 2.0 * np.kron((np_ - np.arange(nc, dtype=float))[:, None], np.diag(s))
+        self.has_s = bool(np.any(s > 0))
         self.u_lo = np.tile(lower, nc)[self.sel]
         self.u_hi = np.tile(upper, nc)[self.sel]
         # Bound templates: [ΔU box; ε >= 0; upper rows (u - ε <= U_max); lower rows].
@@ -217,10 +220,10 @@ class LtvMpc:
             self._commander = ModuleCommander(self.params, dt=self.dt)
             self._commander.reset(angles)
         self._u_prev = np.asarray(u0, dtype=float).copy()
-        # u_e(-1) = 0: what the robot does now is taken as what was asked of it before
-        # the trajectory started, so no phantom error enters the first prediction; the
-        # total-increment bound still sees the real change u_r(0) - u(-1).
-        self._ur_prev = self._u_prev.copy()
+        # u_r(-1) := u_r(0): the reference is taken to have held its first value before
+        # the start, so u_e(-1) = u(-1) - u_r(0) is the real control error at the start
+        # (e.g. at rest while the reference already moves).
+        self._ur_prev = self._ref.controls[0].copy()
         self._plan, self._plan_k = None, -1
         # Python-side copies for the per-step lookups (cheaper than numpy scalar access).
         self._horizons = list(zip(self.np_table.tolist(), self.nc_table.tolist(), strict=True))
@@ -301,10 +304,9 @@ class LtvMpc:
         H[:nu, nu] = 0.0
         H[nu, :nu] = 0.0
         H[nu, nu] = sh.rho2
-        H[sh.diag] += sh.rd2
-        if sh.s_hess is not None:
-            H[:nu, :nu] += sh.s_hess
-            g[:nu] += sh.s_grad * np.tile(ue_prev, nc)
+        H[:nu, :nu] += sh.h_const
+        if sh.has_s:
+            g[:nu] += sh.s_gmat @ ue_prev
         if self._wc > 0.0 and ref.compat is not None:
             w = ref.compat[kk : kk + sh.np] if not self._frozen else \
                 np.broadcast_to(ref.compat[kk], (sh.np, m, m))
