@@ -191,3 +191,12 @@ def test_complex_from_planner():
     np.testing.assert_allclose(_replay(traj), traj.states, atol=1e-9, rtol=0)
     use = limit_usage(traj, PAPER)
     assert use["yaw_rate"] <= 1 + 1e-3 and use["wheel_speed"] <= 1 + 1e-3
+    assert use["lateral_accel"] <= 1.01 and use["body_speed"] <= 1 + 1e-9
+    # The planner's headings are kept: at each planner point's arc length (nearest
+    # reference sample within 1 cm), the heading agrees to the interpolation error.
+    from scipy.spatial import cKDTree
+
+    d, i = cKDTree(traj.states[:, :2]).query(poses[:, :2])
+    assert np.max(d) < 0.01
+    gap = np.abs(traj.states[i, 2] - np.unwrap(poses[:, 2]))
+    assert np.max(gap) < 0.05

@@ -13,7 +13,8 @@
   the lateral-acceleration limit shapes the speed.  (The lemniscate of Gerono was not
   used: its curvature peaks at 4.8/a off the tips.)
 * ``complex``: the paper's curve, planned and smoothed by
-  :mod:`triswerve.planning.builtin` on the built-in map, with the planner's headings.
+  :mod:`triswerve.planning.builtin` on the built-in map, with the planner's headings
+  (its points lightly smoothed, see :data:`COMPLEX_SMOOTHING`).
 
 All start and end at rest; headings are tangent-aligned except for ``complex``.
 """
@@ -39,6 +40,12 @@ CIRCLE_RADIUS = 1.0
 """Radius of ``circle`` [m]."""
 FIGURE_EIGHT_A = 1.0
 """Half-width a of ``figure-eight`` [m] (the curve spans 2a x a / sqrt 2)."""
+COMPLEX_SMOOTHING = 0.01
+"""Local-fit window [m] applied to the planner's points for ``complex``.  Its dense
+points (2-9 mm apart) carry micrometre kinks where its segments join; an interpolating
+cubic through them rang to curvature spikes of 5.7 m^-1 (the points' own circle-fit
+curvature peaks at 4.15) and broke the lateral limit by 42 %.  A 1 cm window removes
+them while the path moves by less than 0.05 mm and the headings by 2e-4 rad."""
 _DENSE = 2001
 """Samples of the analytic curves (spline-interpolated afterwards; error ~1e-12 m)."""
 
@@ -94,7 +101,7 @@ def builtin_trajectory(
     if name == "complex":
         poses = _complex_poses(params)
         return trajectory_from_path(params, poses[:, :2], heading=poses[:, 2], speed=speed,
-                                    dt=dt, name=name)
+                                    dt=dt, name=name, smoothing=COMPLEX_SMOOTHING)
     raise TrajectoryError(
         f"unknown trajectory '{name}': expected a built-in ({', '.join(BUILTIN_TRAJECTORIES)}) "
         "or a CSV file"

@@ -1,7 +1,8 @@
 """From a path to a time-stamped :class:`Trajectory` the discrete model reproduces exactly.
 
 Pipeline: fit the path (:func:`~triswerve.reference.path.fit_path`), sample it every
-``spacing`` metres, choose the heading and the speed profile on that grid, integrate
+``spacing`` metres (bisecting where the tangent or heading turns sharply, see
+:func:`arc_grid`), choose the heading and the speed profile on that grid, integrate
 time along it (speed is piecewise linear in time between grid nodes: constant
 acceleration in ``v^2``), sample every ``dt``, and take each control as the exact SE(2)
 twist from one sampled pose to the next (:func:`~triswerve.geometry.se2_log_step`).

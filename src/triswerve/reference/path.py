@@ -187,11 +187,12 @@ def smooth_points(xy: ArrayLike, window: float) -> FloatArray:
     a = a[distinct_mask(a)]
     if window <= 0.0:
         return a
-    return _smooth(a, float(window))
+    return _smooth(a, float(window))[0]
 
 
-def _smooth(xy: FloatArray, window: float) -> FloatArray:
-    """Project onto local circles, then thin to a spacing of at least window / 2."""
+def _smooth(xy: FloatArray, window: float) -> tuple[FloatArray, np.ndarray]:
+    """Project distinct points onto local circles, then thin to a spacing of at least
+    window / 2; returns the points and the indices of the input points they come from."""
     _, proj, d = _local_circles(xy, window)
     step = window / 2.0
     keep = [0]
@@ -203,8 +204,9 @@ def _smooth(xy: FloatArray, window: float) -> FloatArray:
             keep[-1] = len(proj) - 1  # end at the last point, not just short of it
         else:
             keep.append(len(proj) - 1)
-    out = proj[keep]
-    return out[distinct_mask(out)]
+    idx = np.asarray(keep)
+    idx = idx[distinct_mask(proj[idx])]
+    return proj[idx], idx
 
 
 @dataclass(frozen=True)
@@ -278,7 +280,9 @@ def fit_path(
         which never overshoots the given headings: a planner's headings are
         collision-checked, a ringing spline's would not be.
     smoothing : float
-        Window [m] of :func:`smooth_points` applied first; 0 interpolates the points.
+        Window [m] of :func:`smooth_points` applied first (which thins the points to a
+        spacing of window / 2; headings are kept at the points kept); 0 interpolates
+        the points as given.
 
     Raises
     ------
@@ -303,12 +307,15 @@ def fit_path(
             f"path: expected at least 2 distinct points, got {int(np.sum(keep))}"
         )
     pts = a[keep]
+    point_heading = None if th is None else _run_end_headings(th, keep)
     if smoothing > 0.0:
-        pts = _smooth(pts, float(smoothing))
+        pts, kept = _smooth(pts, float(smoothing))
         if len(pts) < 2:
             raise TrajectoryError(
                 f"path: smoothing over {smoothing} m leaves fewer than 2 points"
             )
+        if point_heading is not None:
+            point_heading = point_heading[kept]
     u = arc_length(pts)
     spline = _interpolating_spline(u, pts)
     # Arc length by Simpson integration of |r'(u)| on a fine grid (~1 mm or 8 per knot).
@@ -322,9 +329,10 @@ def fit_path(
     u_nodes = uf[::2]
     phi = np.unwrap(np.arctan2(d1[::2, 1], d1[::2, 0]))
     given = None
-    if th is not None:
-        # A repeated point keeps the heading of its last occurrence (the pose it ends in).
-        given = PchipInterpolator(u, _run_end_headings(th, keep))
+    if point_heading is not None:
+        # A repeated point keeps the heading of its last occurrence (the pose it ends in);
+        # smoothing keeps the headings of the points it keeps.
+        given = PchipInterpolator(u, point_heading)
     return PathGeometry(
         spline=spline,
         length=float(s_nodes[-1]),
