@@ -12,10 +12,12 @@ from shapely.geometry import MultiPoint, Point, Polygon
 from triswerve.errors import MapError
 from triswerve.planning.collision import (
     CollisionChecker,
+    convex_polygons_signed_distance,
     footprint_at,
     footprint_width,
     max_width,
     min_width,
+    polygon_ellipse_signed_distance,
 )
 from triswerve.planning.maps import EllipseObstacle, Map, PolygonObstacle, convex_polygon_ccw
 from triswerve.robot.params import load_robot
@@ -127,3 +129,38 @@ def test_footprint_widths():
     assert w == pytest.approx(0.084 / np.hypot(0.28, 0.15), abs=1e-4)  # 2 area / long side
     assert max_width(FP) == pytest.approx(brute.max(), abs=1e-9)
     assert footprint_width(FP, phi) == pytest.approx(w)
+
+
+def test_batched_checker_matches_single_obstacle_functions_on_many_shapes():
+    # Several ellipses, circles and polygons at once (the batched code paths).
+    rng = np.random.default_rng(3)
+    obs = []
+    for i in range(12):
+        c = rng.uniform(-2, 2, 2)
+        if i % 3 == 0:
+            obs.append(EllipseObstacle(c, rng.uniform(0.1, 0.4, 2), float(rng.uniform(0, 3))))
+        elif i % 3 == 1:
+            r = float(rng.uniform(0.1, 0.3))
+            obs.append(EllipseObstacle(c, np.array([r, r]), 0.0, "circle"))
+        else:
+            obs.append(PolygonObstacle(c + np.array([[0, 0], [0.3, 0], [0.1, 0.25]])))
+    m = Map("t", (-3.0, 3.0, -3.0, 3.0), tuple(obs))
+    poses = np.column_stack([rng.uniform(-2.5, 2.5, 400), rng.uniform(-2.5, 2.5, 400),
+                             rng.uniform(-4, 4, 400)])
+    ck = CollisionChecker(m, FP)
+    d = ck.distances(poses)
+    polys = footprint_at(FP, poses)
+    for j, ob in enumerate(obs):
+        if isinstance(ob, PolygonObstacle):
+            ref = convex_polygons_signed_distance(polys, ob.vertices)
+        else:
+            ref = polygon_ellipse_signed_distance(polys, ob)
+        sep = ref > 0
+        np.testing.assert_allclose(d[sep, j], ref[sep], atol=1e-9)
+        assert np.all((d[:, j] < 0) == (ref < 0))
+    full = d.min(axis=1)
+    cl = ck.clearance(poses)
+    free = full >= 0
+    np.testing.assert_allclose(cl[free], full[free], atol=1e-12)
+    assert np.all((cl < 0) == (full < 0))
+    assert np.all(ck.collides(poses) == (full < 0))

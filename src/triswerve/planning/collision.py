@@ -258,7 +258,8 @@ class CollisionChecker:
         ell = self.er[:, 0] != self.er[:, 1]
         if ell.any():
             y0e, y1e = y0[:, ell], y1[:, ell]
-            a0, a1 = self.er[None, ell, None, 0], self.er[None, ell, None, 1]
+            er = self.er[ell]  # (a boolean and an integer index together would move axes)
+            a0, a1 = er[None, :, None, 0], er[None, :, None, 1]
             s0, s1 = a0 * a0, a1 * a1
             lo = np.zeros_like(y0e)
             hi = np.sqrt((a0 * y0e) ** 2 + (a1 * y1e) ** 2)
