@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from conftest import assert_dense_collision_free, door_map
 
-from triswerve.errors import NoValidPathCouldBeFound
+from triswerve.errors import NoValidPathCouldBeFound, PlannerTimedOut
 from triswerve.planning.collision import footprint_width, max_width, min_width
 from triswerve.planning.planner import plan
 from triswerve.planning.se2_astar import LatticeConfig
@@ -67,3 +67,10 @@ def test_rotation_in_place_and_strafing():
     assert_dense_collision_free(m, FP, path.poses)
     assert path.length_m == pytest.approx(0.8, abs=0.05)
     assert math.remainder(path.poses[-1, 2] - math.pi, 2 * math.pi) == pytest.approx(0, abs=1e-6)
+
+
+def test_expansion_budget_raises_planner_timed_out():
+    m = door_map(1.0)
+    with pytest.raises(PlannerTimedOut, match="expansions"):
+        plan(m, ROBOT, (0.4, 0.4, 0.0), (1.6, 0.8, 0.0), planner="se2",
+             lattice=LatticeConfig(max_expansions=5))

@@ -267,8 +267,8 @@ def search(lat: Lattice, start: tuple[int, int, int], goal: tuple[int, int, int]
             return path[::-1]
         closed.add(s)
         expansions += 1
-        if expansions % 20000 == 0 and (expansions > cfg.max_expansions
-                                        or time.perf_counter() - t0 > cfg.max_time_s):
+        if expansions > cfg.max_expansions or (
+                expansions % 4096 == 0 and time.perf_counter() - t0 > cfg.max_time_s):
             raise PlannerTimedOut(
                 f"SE(2) A* stopped after {expansions} expansions and "
                 f"{time.perf_counter() - t0:.1f} s without reaching the goal")
