@@ -1,0 +1,412 @@
+"""Reproduce the paper's experiments (Xu et al. 2025, §4): the Python API behind
+``triswerve reproduce``.
+
+:func:`reproduce` runs, in order:
+
+1. through the executor (any number of workers, results in task order): the Table-1
+   arc sweep, the straight-line and complex-curve experiments (MPC baseline against
+   DMPC, both increment semantics) and the trade-off sweep;
+2. the fits of the horizon law to the paper's Table 1 and to ours, then (executor
+   again) DMPC with the law fitted to our table;
+3. in this process, serially, the timing pass that fills the compute columns;
+4. the files: tables (CSV / Markdown / JSON), figures and ``REPORT.md``.
+
+Accuracy results depend only on the tasks (each seeded by itself), never on the
+executor; only compute times do.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from triswerve.errors import ConfigError
+from triswerve.experiments import figures, table1, table2, tradeoff
+from triswerve.experiments.executor import Executor, SerialExecutor
+from triswerve.experiments.fits import fitted_law, horizon_fits
+from triswerve.experiments.settings import (
+    ReproductionSettings,
+    default_settings,
+    quick_settings,
+)
+from triswerve.experiments.tasks import ControllerSpec, RunResult, RunTask, run_task
+from triswerve.experiments.timing import TimingStats, timing_pass
+from triswerve.io import ProgressFn, atomic_open, no_progress, write_csv, write_json
+from triswerve.reference.trajectory import Trajectory
+from triswerve.robot.params import RobotParams, load_robot
+
+EXPERIMENTS = ("straight", "complex")
+"""The paper's two tracking experiments (§4.2, §4.3)."""
+STRAIGHT_ZOOM_X = (2.55, 2.80)
+"""The paper's Fig. 7 zoom segment along the straight line [m]."""
+
+
+@dataclass(frozen=True)
+class PlantChoice:
+    """The plant a reproduction ran on, and why."""
+
+    name: str
+    """Plant name."""
+    reason: str
+    """Why this plant (what the report says)."""
+
+
+@dataclass(frozen=True)
+class ReproductionResult:
+    """Everything :func:`reproduce` measured and wrote."""
+
+    out_dir: Path
+    """Where the files are."""
+    plant: PlantChoice
+    """Plant used."""
+    settings: ReproductionSettings
+    """Sweep sizes and fixed choices."""
+    executor: str
+    """Executor description (e.g. ``processes x2``)."""
+    table1: list[table1.Table1Row]
+    """Our Table 1."""
+    fits: dict[str, Any]
+    """Content of ``horizon_fit.json``."""
+    table2: list[table2.Table2Row]
+    """Table 2 rows (paper and ours)."""
+    tradeoff: list[tradeoff.TradeoffRow]
+    """Trade-off rows."""
+    runs: dict[str, RunResult]
+    """Every run by task key."""
+    timings: dict[str, TimingStats]
+    """Serial-pass compute times by task key."""
+    files: list[Path] = field(default_factory=list)
+    """Files written."""
+    wall_s: float = 0.0
+    """Wall time of the whole reproduction [s]."""
+
+
+def choose_plant(requested: str | None, params: RobotParams) -> PlantChoice:
+    """The plant to use: ``requested``, or MuJoCo if it builds, else ``actuated``."""
+    from triswerve.sim.factory import PLANTS, make_plant
+
+    if requested is not None:
+        if requested not in PLANTS:
+            raise ConfigError(f"plant '{requested}': unknown; expected one of "
+                              f"{', '.join(PLANTS)}")
+        make_plant(requested, params)  # fail early with the plant's own error
+        return PlantChoice(requested, "requested with --plant")
+    try:
+        make_plant("mujoco", params)
+    except Exception as e:  # any failure to build the physics model: fall back
+        return PlantChoice("actuated", f"default; MuJoCo plant unavailable ({e})")
+    return PlantChoice("mujoco", "default: the MuJoCo physics plant builds, and a run costs "
+                                 "about as much as on the actuated plant (under 1 s for the "
+                                 "complex curve), so the budget holds")
+
+
+def truncate(traj: Trajectory, steps: int | None) -> Trajectory:
+    """The first ``steps`` samples of ``traj`` (all of it for None)."""
+    if steps is None or steps >= len(traj):
+        return traj
+    s = slice(0, steps)
+    return Trajectory(t=traj.t[s], states=traj.states[s], controls=traj.controls[s],
+                      kappa=traj.kappa[s], s=traj.s[s], dt=traj.dt,
+                      name=f"{traj.name} (first {steps} samples)")
+
+
+def experiment_trajectories(params: RobotParams, settings: ReproductionSettings
+                            ) -> dict[str, Trajectory]:
+    """The straight line (paper: 8 m, 1.5 m/s) and the complex curve."""
+    from triswerve.reference import load_trajectory, trajectory_from_path
+
+    if settings.straight_length is None:
+        straight = load_trajectory("straight", params)
+    else:
+        straight = trajectory_from_path(
+            params, np.array([[0.0, 0.0], [settings.straight_length, 0.0]]), speed=1.5,
+            name=f"straight {settings.straight_length:g} m")
+    complex_ = truncate(load_trajectory("complex", params), settings.complex_steps)
+    return {"straight": straight, "complex": complex_}
+
+
+def baseline_spec(settings: ReproductionSettings) -> ControllerSpec:
+    """The MPC baseline of Table 2 (the paper does not give its horizon)."""
+    return ControllerSpec("mpc", np=settings.baseline_np, nc=settings.baseline_nc, label="MPC")
+
+
+def dmpc_spec(settings: ReproductionSettings, law: tuple[float, float] | None = None,
+              label: str = "DMPC") -> ControllerSpec:
+    """DMPC with the library defaults (law fit to the paper's Table 1, look-ahead
+    Np_max, Nc = 5), or with ``law`` = (b0, b1)."""
+    return ControllerSpec("dmpc", nc=settings.small_nc, law=law, label=label,
+                          np_min=settings.np_min, np_max=settings.np_max,
+                          kappa_max=settings.kappa_max)
+
+
+def experiment_key(exp: str, sem: str, name: str) -> str:
+    """Task key of one Table-2 run."""
+    return f"exp/{exp}/{sem}/{name}"
+
+
+def _experiment_tasks(params: RobotParams, plant: str, trajs: dict[str, Trajectory],
+                      specs: list[ControllerSpec], seed: int) -> list[RunTask]:
+    tasks = []
+    for i, exp in enumerate(EXPERIMENTS):
+        for sem in tradeoff.SEMANTICS:
+            for spec in specs:
+                s = replace(spec, increments=sem)
+                tasks.append(RunTask(key=experiment_key(exp, sem, s.name), params=params,
+                                     trajectory=trajs[exp], plant=plant, controller=s,
+                                     seed=seed + 10 * i, keep_trace=True))
+    return tasks
+
+
+def _tradeoff_tasks(params: RobotParams, plant: str, traj: Trajectory,
+                    specs: list[ControllerSpec], seed: int) -> list[RunTask]:
+    return [RunTask(key=tradeoff.tradeoff_key(s), params=params, trajectory=traj, plant=plant,
+                    controller=s, seed=seed + 10) for s in specs]
+
+
+def _staged(progress: ProgressFn, stage: str) -> ProgressFn:
+    def report(done: int, total: int, what: str) -> None:
+        progress(done, total, f"{what} ({stage})")
+
+    return report
+
+
+def _run(executor: Executor, tasks: list[RunTask], progress: ProgressFn, stage: str
+         ) -> dict[str, RunResult]:
+    keys = [t.key for t in tasks]
+    if len(set(keys)) != len(keys):
+        raise RuntimeError("duplicate task keys")  # a programming error, not user input
+    results = executor.map(run_task, tasks, _staged(progress, stage))
+    return {t.key: r for t, r in zip(tasks, results, strict=True)}
+
+
+def _table2_rows(runs: dict[str, RunResult], timings: dict[str, TimingStats],
+                 specs: list[ControllerSpec]) -> list[table2.Table2Row]:
+    rows = table2.paper_rows()
+    for exp in ("complex", "straight"):
+        for sem in tradeoff.SEMANTICS:
+            for spec in specs:
+                key = experiment_key(exp, sem, spec.name)
+                if key not in runs:
+                    continue
+                m = runs[key].metrics
+                ts = timings.get(key)
+                if spec.kind == "mpc":
+                    hz = f"Np={spec.np} Nc={spec.nc if spec.nc is not None else spec.np}"
+                else:
+                    hz = f"{m.horizon_min}..{m.horizon_max} (mean {m.horizon_mean:.1f})"
+                rows.append(table2.Table2Row(
+                    exp, "ours", spec.name, sem, hz, m.lateral_error_max_m,
+                    m.lateral_error_rmse_m, m.heading_error_max_deg, m.heading_error_rmse_deg,
+                    ts.median_us if ts else math.nan, ts.p99_us if ts else math.nan,
+                    (math.nan,) * 4))
+    return table2.with_improvements(rows)
+
+
+def _write_text_csv(path: Path, header: list[str], rows: list[list[str]]) -> None:
+    with atomic_open(path, newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+
+
+def _fmt_cell(v: Any) -> str:
+    if isinstance(v, bool):
+        return "1" if v else "0"
+    if isinstance(v, float):
+        return format(v, ".9g")
+    return str(v)
+
+
+def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = False,
+              settings: ReproductionSettings | None = None, robot: str | RobotParams = "paper",
+              executor: Executor | None = None, progress: ProgressFn = no_progress,
+              figures_on: bool = True) -> ReproductionResult:
+    """Run the reproduction and write its files into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Output folder (created if missing).
+    plant : {"mujoco", "actuated", "kinematic"}, optional
+        Simulated robot; default MuJoCo if it builds, else ``actuated``.
+    quick : bool
+        Use :func:`~triswerve.experiments.settings.quick_settings` (ignored when
+        ``settings`` is given).
+    settings : ReproductionSettings, optional
+        Explicit sweep sizes (e.g. ``tiny_settings()`` in tests).
+    robot : str or RobotParams
+        A built-in robot name, a robot TOML file, or parameters.
+    executor : Executor, optional
+        Runs the sweeps (default: serial in this process).
+    progress : ProgressFn
+        ``(done, total, label)`` callback.
+    figures_on : bool
+        Write the PNG figures (tests that only compare numbers switch them off).
+
+    Returns
+    -------
+    ReproductionResult
+    """
+    t_start = time.perf_counter()
+    cfg = settings or (quick_settings() if quick else default_settings())
+    ex = executor or SerialExecutor()
+    params = robot if isinstance(robot, RobotParams) else load_robot(robot)
+    choice = choose_plant(plant, params)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    trajs = experiment_trajectories(params, cfg)
+
+    # 1. Everything that does not need our Table 1.
+    base_specs = [baseline_spec(cfg), dmpc_spec(cfg)]
+    trade_specs = tradeoff.sweep(tradeoff.tradeoff_controllers(cfg, None), cfg)
+    tasks = (table1.table1_tasks(params, choice.name, cfg)
+             + _experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed)
+             + _tradeoff_tasks(params, choice.name, trajs["complex"], trade_specs, cfg.seed))
+    runs = _run(ex, tasks, progress, "table 1, experiments, trade-off")
+
+    # 2. Table 1, the fits, and DMPC with the law fitted to our Table 1.
+    t1 = table1.build_table1(runs, cfg)
+    fits = horizon_fits(t1, cfg)
+    own = fitted_law(fits, "ours")
+    specs = list(base_specs)
+    if own is not None:
+        own_spec = dmpc_spec(cfg, own, "DMPC own law")
+        specs.append(own_spec)
+        own_trade = [s for s in tradeoff.sweep(tradeoff.tradeoff_controllers(cfg, own), cfg)
+                     if s.label == "DMPC own law"]
+        trade_specs = trade_specs + own_trade
+        tasks2 = (_experiment_tasks(params, choice.name, trajs, [own_spec], cfg.seed)
+                  + _tradeoff_tasks(params, choice.name, trajs["complex"], own_trade,
+                                    cfg.seed))
+        runs.update(_run(ex, tasks2, progress, "DMPC with our law"))
+
+    # 3. Compute times: replayed serially here, after the parallel work.
+    exp_tasks = _experiment_tasks(params, choice.name, trajs, specs, cfg.seed)
+    timings = timing_pass(exp_tasks, runs, cfg.timing_repeats,
+                          _staged(progress, "timing, Table 2"))
+    tuned = tradeoff.tuned_specs(trade_specs, runs)
+    tuned_tasks = _tradeoff_tasks(params, choice.name, trajs["complex"], list(tuned.values()),
+                                  cfg.seed)
+    timings.update(timing_pass(tuned_tasks, runs, 1, _staged(progress, "timing, trade-off")))
+    trade_compute = {k: timings[tradeoff.tradeoff_key(s)].mean_us for k, s in tuned.items()}
+
+    t2 = _table2_rows(runs, timings, specs)
+    trows = tradeoff.tradeoff_rows(trade_specs, runs, trade_compute)
+
+    # 4. Files.
+    files: list[Path] = []
+
+    def wrote(p: Path) -> Path:
+        files.append(p)
+        return p
+
+    write_csv(wrote(out / "table1.csv"), table1.table1_columns(cfg), table1.table1_array(t1))
+    sweep = table1.sweep_array(runs, cfg)
+    write_csv(wrote(out / "table1_sweep.csv"), table1.SWEEP_COLUMNS, sweep)
+    write_json(wrote(out / "horizon_fit.json"), fits)
+    _write_text_csv(wrote(out / "table2.csv"), table2.COLUMNS, table2.csv_rows(t2))
+    with atomic_open(wrote(out / "table2.md")) as f:
+        f.write(table2.markdown(t2))
+    _write_text_csv(wrote(out / "tradeoff.csv"), tradeoff.COLUMNS,
+                    [[_fmt_cell(getattr(r, c)) for c in tradeoff.COLUMNS] for r in trows])
+    wrote(_write_traces(out, runs))
+    if figures_on:
+        _write_figures(out, runs, trajs, t1, sweep, fits, trows, cfg, wrote)
+    wall = time.perf_counter() - t_start
+    result = ReproductionResult(out_dir=out, plant=choice, settings=cfg, executor=ex.name,
+                                table1=t1, fits=fits, table2=t2, tradeoff=trows, runs=runs,
+                                timings=timings, files=files, wall_s=wall)
+    write_json(wrote(out / "results.json"), _results_json(result))
+    from triswerve.experiments.report import write_report
+
+    wrote(write_report(result, out / "REPORT.md", figures_on=figures_on))
+    return replace(result, files=files, wall_s=time.perf_counter() - t_start)
+
+
+TRACE_COLUMNS = ["experiment", "increments", "controller", "k", "t", "x", "y", "theta",
+                 "lateral_m", "heading_rad", "kappa_per_m", "kappa_lookahead_per_m", "np"]
+"""Header of ``traces.csv``: every step of every Table-2 run."""
+
+
+def _write_traces(out: Path, runs: dict[str, RunResult]) -> Path:
+    path = out / "traces.csv"
+    with atomic_open(path, newline="") as f:
+        w = csv.writer(f)
+        w.writerow(TRACE_COLUMNS)
+        for key, r in runs.items():
+            if not key.startswith("exp/") or r.trace is None:
+                continue
+            _, exp, sem, name = key.split("/", 3)
+            tr = r.trace
+            for k in range(len(tr.t)):
+                w.writerow([exp, sem, name, k, f"{tr.t[k]:.2f}",
+                            *(f"{v:.6f}" for v in tr.true_pose[k]), f"{tr.lateral[k]:.7f}",
+                            f"{tr.heading[k]:.7f}", f"{tr.kappa[k]:.5f}",
+                            f"{tr.kappa_lookahead[k]:.5f}", int(tr.horizon[k])])
+    return path
+
+
+def _write_figures(out: Path, runs: dict[str, RunResult], trajs: dict[str, Trajectory],
+                   t1: list[table1.Table1Row], sweep: np.ndarray, fits: dict[str, Any],
+                   trows: list[tradeoff.TradeoffRow], cfg: ReproductionSettings,
+                   wrote: Any) -> None:
+    figures.plot_table1(t1, sweep, fits, cfg, wrote(out / "table1.png"))
+    figures.plot_tradeoff(trows, wrote(out / "tradeoff.png"))
+    sem = "total"
+    for exp in EXPERIMENTS:
+        pair = {n: runs[experiment_key(exp, sem, n)].trace for n in ("MPC", "DMPC")}
+        tr = {n: t for n, t in pair.items() if t is not None}
+        traj = trajs[exp]
+        if exp == "straight":
+            x0, x1 = STRAIGHT_ZOOM_X
+            if traj.states[-1, 0] < x1:  # short test straights: zoom on their middle
+                mid = 0.5 * traj.states[-1, 0]
+                x0, x1 = mid - 0.125, mid + 0.125
+            ys = np.concatenate([t.true_pose[:, 1][(t.true_pose[:, 0] > x0)
+                                                   & (t.true_pose[:, 0] < x1)]
+                                 for t in tr.values()] + [np.zeros(1)])
+            h = max(float(np.max(np.abs(ys))) * 1.3, 5e-4)
+            zoom: tuple[float, float, float, float] | None = (x0, x1, -h, h)
+        else:
+            zoom = None
+        what = f"{exp} ({traj.name}), MPC Np={cfg.baseline_np} Nc={cfg.baseline_nc} vs DMPC"
+        figures.plot_overlay(traj, tr, wrote(out / f"{exp}_overlay.png"), zoom=zoom,
+                             title=f"tracking: {what}",
+                             inset=(0.1, 0.45, 0.8, 0.45) if exp == "straight"
+                             else (0.56, 0.56, 0.42, 0.42))
+        figures.plot_error(tr, wrote(out / f"{exp}_heading.png"), which="heading",
+                           title=f"heading error: {what}")
+        if exp == "complex":
+            figures.plot_error(tr, wrote(out / "complex_lateral.png"), which="lateral",
+                               title=f"lateral error: {what}")
+            figures.plot_horizon(tr["DMPC"], wrote(out / "complex_horizon.png"),
+                                 title="curvature and DMPC horizon along the complex curve")
+
+
+def _results_json(r: ReproductionResult) -> dict[str, Any]:
+    def nan_none(v: Any) -> Any:
+        return None if isinstance(v, float) and not math.isfinite(v) else v
+
+    from dataclasses import asdict
+
+    runs = {}
+    for key, res in r.runs.items():
+        d = {k: nan_none(v) for k, v in asdict(res.metrics).items()}
+        d["compute_mean_us_in_worker"] = nan_none(res.compute_mean_us)
+        d["controller"] = asdict(res.controller)
+        runs[key] = d
+    return {
+        "settings": {k: nan_none(v) for k, v in asdict(r.settings).items()},
+        "plant": asdict(r.plant), "executor": r.executor,
+        "paper_claim_check": table2.paper_claim_check(),
+        "timings_serial_us": {k: {kk: nan_none(vv) for kk, vv in asdict(v).items()}
+                              for k, v in r.timings.items()},
+        "runs": runs,
+        "wall_s_before_report": r.wall_s,
+    }

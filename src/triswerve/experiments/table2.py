@@ -1,0 +1,158 @@
+"""Table 2: MPC against DMPC, our numbers beside the paper's, improvements the paper's way.
+
+The paper's improvement of a metric is (MPC - DMPC) / MPC.  Applied to its own Table 2
+this gives 50.0 % (lateral max), 59.8 % (lateral RMSE), 28.7 % (heading max) and 29.6 %
+(heading RMSE): none of them is the 62.94 % / 34.81 % the paper claims
+(:func:`paper_claim_check`).  The paper's RMSE is also larger than its maximum, which no
+error sequence can give (SPEC §5).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from importlib import resources
+from typing import Any
+
+METRICS = ("lateral_max_m", "lateral_rmse_m", "heading_max_deg", "heading_rmse_deg")
+"""The paper's four Table-2 columns."""
+PAPER_CLAIMS_PCT = {"lateral": 62.94, "heading": 34.81}
+"""The improvements the paper's abstract and conclusion claim [%]."""
+
+
+def relative_improvement(mpc: float, dmpc: float) -> float:
+    """(MPC - DMPC) / MPC in percent (positive: DMPC has the smaller error); NaN if MPC
+    is 0 or either is not finite."""
+    if not (math.isfinite(mpc) and math.isfinite(dmpc)) or mpc == 0:
+        return math.nan
+    return 100.0 * (mpc - dmpc) / mpc
+
+
+def paper_table2() -> dict[str, dict[str, float]]:
+    """The paper's Table 2 as printed: method -> metric -> value."""
+    text = resources.files("triswerve.data").joinpath("paper_table2.csv").read_text()
+    return {r["method"]: {m: float(r[m]) for m in METRICS}
+            for r in csv.DictReader(text.splitlines())}
+
+
+def paper_claim_check() -> dict[str, Any]:
+    """What the paper's Table 2 implies against what the paper claims."""
+    t = paper_table2()
+    implied = {m: relative_improvement(t["MPC"][m], t["DMPC"][m]) for m in METRICS}
+    rmse_above_max = {
+        "lateral": t["MPC"]["lateral_rmse_m"] > t["MPC"]["lateral_max_m"]
+        or t["DMPC"]["lateral_rmse_m"] > t["DMPC"]["lateral_max_m"],
+        "heading": t["MPC"]["heading_rmse_deg"] > t["MPC"]["heading_max_deg"]
+        or t["DMPC"]["heading_rmse_deg"] > t["DMPC"]["heading_max_deg"],
+    }
+    return {"claimed_pct": dict(PAPER_CLAIMS_PCT), "implied_by_table2_pct": implied,
+            "rmse_exceeds_max": rmse_above_max}
+
+
+@dataclass(frozen=True)
+class Table2Row:
+    """One controller on one experiment."""
+
+    experiment: str
+    """``complex`` or ``straight``."""
+    source: str
+    """``paper`` or ``ours``."""
+    method: str
+    """``MPC``, ``DMPC`` or a named variant."""
+    increments: str
+    """Increment-bound semantics of our run (``total`` / ``error``); ``""`` for the paper."""
+    horizon: str
+    """The horizon: ``Np=10 Nc=5`` for MPC, ``5..15 (mean 7.0)`` for DMPC."""
+    lateral_max_m: float
+    """max |lateral error| [m]."""
+    lateral_rmse_m: float
+    """RMS lateral error [m]."""
+    heading_max_deg: float
+    """max |heading error| [deg]."""
+    heading_rmse_deg: float
+    """RMS heading error [deg]."""
+    compute_median_us: float
+    """Median compute time per step [µs] from the serial timing pass (NaN: not measured)."""
+    compute_p99_us: float
+    """99th percentile of the compute time per step [µs] (serial timing pass)."""
+    improvement_pct: tuple[float, float, float, float]
+    """(MPC - this) / MPC for the four metrics [%], against the MPC row of the same
+    experiment, source and semantics (NaN on MPC rows)."""
+
+
+COLUMNS = ["experiment", "source", "method", "increments", "horizon", *METRICS,
+           "compute_median_us", "compute_p99_us",
+           *(f"{m}_improvement_pct" for m in METRICS)]
+"""Header of ``table2.csv``."""
+
+
+def paper_rows() -> list[Table2Row]:
+    """The paper's Table 2 (complex curve) as rows, improvements computed from it."""
+    t = paper_table2()
+    imp = _four([relative_improvement(t["MPC"][m], t["DMPC"][m]) for m in METRICS])
+    nan4 = (math.nan,) * 4
+    return [Table2Row("complex", "paper", name, "", "not given" if name == "MPC" else "5..15",
+                      t[name]["lateral_max_m"], t[name]["lateral_rmse_m"],
+                      t[name]["heading_max_deg"], t[name]["heading_rmse_deg"],
+                      math.nan, math.nan, nan4 if name == "MPC" else imp)
+            for name in ("MPC", "DMPC")]
+
+
+def _four(v: list[float]) -> tuple[float, float, float, float]:
+    return (v[0], v[1], v[2], v[3])
+
+
+def with_improvements(rows: list[Table2Row]) -> list[Table2Row]:
+    """Fill ``improvement_pct`` of every non-MPC row from its group's MPC row."""
+    base = {(r.experiment, r.source, r.increments): r for r in rows if r.method == "MPC"}
+    out = []
+    for r in rows:
+        b = base.get((r.experiment, r.source, r.increments))
+        if r.method == "MPC" or b is None:
+            imp: tuple[float, float, float, float] = (math.nan,) * 4
+        else:
+            imp = _four([relative_improvement(getattr(b, m), getattr(r, m)) for m in METRICS])
+        out.append(Table2Row(**{**r.__dict__, "improvement_pct": imp}))
+    return out
+
+
+def row_values(r: Table2Row) -> list[Any]:
+    """The CSV cells of a row."""
+    return [r.experiment, r.source, r.method, r.increments, r.horizon,
+            *(getattr(r, m) for m in METRICS), r.compute_median_us, r.compute_p99_us,
+            *r.improvement_pct]
+
+
+def _fmt(v: Any, spec: str) -> str:
+    if isinstance(v, float):
+        return "–" if not math.isfinite(v) else format(v, spec)
+    return str(v)
+
+
+def markdown(rows: list[Table2Row]) -> str:
+    """Table 2 as a Markdown table (errors in mm / deg, improvements in %)."""
+    head = ("| experiment | source | method | increments | horizon | lat. max [mm] | "
+            "lat. RMSE [mm] | head. max [deg] | head. RMSE [deg] | compute median [µs] | "
+            "compute p99 [µs] | Δ lat. max | Δ lat. RMSE | Δ head. max | Δ head. RMSE |")
+    lines = [head, "|" + "---|" * 15]
+    for r in rows:
+        imp = [_fmt(v, "+.1f") + (" %" if math.isfinite(v) else "") for v in r.improvement_pct]
+        lines.append(
+            f"| {r.experiment} | {r.source} | {r.method} | {r.increments or '–'} | {r.horizon} "
+            f"| {_fmt(1e3 * r.lateral_max_m, '.2f')} | {_fmt(1e3 * r.lateral_rmse_m, '.2f')} "
+            f"| {_fmt(r.heading_max_deg, '.3f')} | {_fmt(r.heading_rmse_deg, '.3f')} "
+            f"| {_fmt(r.compute_median_us, '.0f')} | {_fmt(r.compute_p99_us, '.0f')} | "
+            + " | ".join(imp) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def csv_rows(rows: list[Table2Row]) -> list[list[str]]:
+    """The CSV body (strings; NaN written as ``nan``)."""
+    out = []
+    for r in rows:
+        cells = []
+        for v in row_values(r):
+            cells.append(format(v, ".9g") if isinstance(v, float) else str(v))
+        out.append(cells)
+    return out

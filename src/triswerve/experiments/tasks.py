@@ -1,0 +1,188 @@
+"""One closed-loop run as a self-contained, picklable task, and what it returns.
+
+Every sweep of the reproduction is a list of :class:`RunTask`; the executor runs
+:func:`run_task` on each in any process and returns the results in task order.  A task
+carries everything it needs (robot, reference, plant, controller, its own seed), so its
+result never depends on which worker ran it or what ran before.  Only the compute-time
+fields depend on the machine's load: :func:`accuracy_view` leaves them out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from triswerve.analysis.metrics import TrackingMetrics, metrics_from_log, path_errors
+from triswerve.control.config import BodyWeights, DmpcConfig, TrackerConfig
+from triswerve.control.horizon import lookahead_curvature
+from triswerve.reference.trajectory import Trajectory
+from triswerve.robot.params import RobotParams
+from triswerve.sim.config import PlantConfig
+from triswerve.types import FloatArray
+
+TIMING_FIELDS = ("solve_time_median_us", "solve_time_p99_us", "solve_time_max_us")
+"""Metric fields that measure the machine, not the controller's accuracy."""
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Which tracker a run uses (everything else is the library default)."""
+
+    kind: str
+    """``"mpc"`` (fixed horizon) or ``"dmpc"`` (curvature-adaptive horizon)."""
+    np: int | None = None
+    """Np of ``"mpc"`` [steps]; None for ``"dmpc"``."""
+    nc: int | None = None
+    """Nc [steps]; None means Nc = Np (for DMPC: Nc follows the horizon)."""
+    increments: str = "total"
+    """Increment-bound semantics: ``"total"`` (physical, default) or ``"error"`` (paper)."""
+    r_scale: float = 1.0
+    """Factor on the default increment weights R."""
+    law: tuple[float, float] | None = None
+    """(b0, b1) of DMPC's horizon law; None = the library default (fit to the paper's
+    Table 1)."""
+    lookahead: int | None = None
+    """DMPC's look-ahead window [steps]; None = the library default (Np_max)."""
+    np_min: int = 5
+    """Np_min of DMPC's law [steps]."""
+    np_max: int = 15
+    """Np_max of DMPC's law [steps]."""
+    kappa_max: float = 4.0
+    """kappa_max of DMPC's law [1/m]."""
+    label: str = ""
+    """Short name in tables and figures (default: built from the fields)."""
+
+    @property
+    def name(self) -> str:
+        """The label, or one derived from the fields (e.g. ``MPC Np=10 Nc=5``)."""
+        if self.label:
+            return self.label
+        if self.kind == "mpc":
+            nc = "Np" if self.nc is None else str(self.nc)
+            return f"MPC Np={self.np} Nc={nc}"
+        nc = "Np" if self.nc is None else str(self.nc)
+        return f"DMPC Nc={nc}"
+
+    def tracker_config(self) -> TrackerConfig:
+        """The :class:`TrackerConfig` of this controller."""
+        base = BodyWeights()
+        body = BodyWeights(q=base.q, r=tuple(self.r_scale * r for r in base.r))  # type: ignore[arg-type]
+        if self.kind == "dmpc":
+            d = DmpcConfig()
+            b0, b1 = self.law if self.law is not None else (d.b0, d.b1)
+            dmpc = DmpcConfig(b0=b0, b1=b1, np_min=self.np_min, np_max=self.np_max,
+                              kappa_max=self.kappa_max, lookahead=self.lookahead,
+                              control_horizon=self.nc)
+            return TrackerConfig(increments=self.increments, body=body, dmpc=dmpc)
+        if self.np is None:
+            raise ValueError("ControllerSpec: 'mpc' needs np")
+        return TrackerConfig(prediction_horizon=self.np, control_horizon=self.nc,
+                             increments=self.increments, body=body)
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """One closed-loop run: a robot on a plant tracking a reference with a controller."""
+
+    key: str
+    """Unique name of the run within the reproduction."""
+    params: RobotParams
+    """The robot."""
+    trajectory: Trajectory
+    """The reference."""
+    plant: str
+    """Plant name (``kinematic``, ``actuated``, ``mujoco``)."""
+    controller: ControllerSpec
+    """The tracker."""
+    seed: int = 0
+    """Seed of the plant's noise generator."""
+    plant_config: PlantConfig = field(default_factory=PlantConfig)
+    """Plant settings (default: the robot's own lags and limits, noisy sensors)."""
+    keep_trace: bool = False
+    """Return the per-step trace (for figures) as well as the summary."""
+
+
+@dataclass(frozen=True)
+class RunTrace:
+    """Per-step record of a run that the figures need (arrays of shape (K,) or (K, 3))."""
+
+    t: FloatArray
+    """Time [s]."""
+    true_pose: FloatArray
+    """Ground-truth pose [x, y, theta] in {W} [m, m, rad], shape (K, 3)."""
+    lateral: FloatArray
+    """Signed lateral error [m], left positive."""
+    heading: FloatArray
+    """Heading error [rad], wrapped."""
+    kappa: FloatArray
+    """Reference curvature at the time-indexed sample [1/m]."""
+    kappa_lookahead: FloatArray
+    """max |kappa| over the DMPC look-ahead window from each sample [1/m] (the window of
+    the library default, Np_max samples, for fixed-horizon runs too)."""
+    horizon: FloatArray
+    """Prediction horizon used [steps]."""
+    compute_us: FloatArray
+    """Controller compute time per step [µs] (machine-dependent)."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a task returns."""
+
+    key: str
+    """The task's key."""
+    controller: ControllerSpec
+    """The task's controller."""
+    metrics: TrackingMetrics
+    """Summary metrics on the ground-truth pose."""
+    compute_mean_us: float
+    """Mean controller compute time per step [µs] (machine-dependent)."""
+    meas_pose: FloatArray | None = None
+    """The pose the tracker was given at each step [m, m, rad], shape (K, 3): replaying
+    it through a fresh tracker repeats the run's controller computations exactly
+    (:func:`triswerve.experiments.timing.replay_timing`)."""
+    trace: RunTrace | None = None
+    """Per-step record when the task asked for it."""
+
+
+def run_task(task: RunTask) -> RunResult:
+    """Run one task (module-level so that worker processes can import it)."""
+    from triswerve.control.factory import make_tracker
+    from triswerve.sim.factory import make_plant
+    from triswerve.sim.runner import run_closed_loop
+
+    spec = task.controller
+    cfg = spec.tracker_config()
+    tracker = make_tracker(task.params, cfg, spec.kind,
+                           horizon=spec.np if spec.kind == "mpc" else None)
+    plant = make_plant(task.plant, task.params, task.plant_config, dt=task.trajectory.dt)
+    log = run_closed_loop(plant, tracker, task.trajectory, seed=task.seed, params=task.params)
+    m = metrics_from_log(log, task.trajectory)
+    trace = None
+    if task.keep_trace:
+        e = path_errors(log.t, log.true_pose, task.trajectory)
+        look = cfg.dmpc.lookahead_steps
+        kl = lookahead_curvature(task.trajectory.kappa, look)[: len(log.t)]
+        trace = RunTrace(t=log.t.copy(), true_pose=log.true_pose.copy(), lateral=e.lateral,
+                         heading=e.heading, kappa=log.kappa_ref.copy(), kappa_lookahead=kl,
+                         horizon=log.horizon.astype(float), compute_us=log.compute_us.copy())
+    mean_us = float(np.mean(log.compute_us)) if len(log.compute_us) else math.nan
+    return RunResult(key=task.key, controller=spec, metrics=m, compute_mean_us=mean_us,
+                     meas_pose=log.meas_pose.copy(), trace=trace)
+
+
+def accuracy_view(result: RunResult) -> dict[str, Any]:
+    """Everything in a result that must not depend on the executor (timings left out)."""
+    d = asdict(result.metrics)
+    for name in TIMING_FIELDS:
+        d.pop(name)
+    out: dict[str, Any] = {"key": result.key, "controller": asdict(result.controller), **d}
+    if result.trace is not None:
+        tr = result.trace
+        for name in ("t", "true_pose", "lateral", "heading", "kappa", "kappa_lookahead",
+                     "horizon"):
+            out[f"trace_{name}"] = np.asarray(getattr(tr, name)).tolist()
+    return out
