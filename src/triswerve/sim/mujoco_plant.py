@@ -262,12 +262,12 @@ class MujocoPlant:
         # The chassis z axis's world z component is cos(tilt).
         tilt = math.acos(max(-1.0, min(1.0, rot[8])))
         terminated = tilt > TIP_LIMIT
-        obs = self.sensors.measure(self._steps * self.dt, pose,
-                                   BodyTwist(twist.vx, twist.vy, twist.omega),
-                                   ModuleStates(speeds.copy(), angles.copy()))
+        modules = ModuleStates(speeds, angles)
+        # The sensor model returns new arrays (truth + noise), so nothing is shared.
+        obs = self.sensors.measure(self._steps * self.dt, pose, twist, modules)
         self._last = PlantStep(
             observation=obs, true_pose=pose, true_twist=twist,
-            true_modules=ModuleStates(speeds, angles), terminated=terminated,
+            true_modules=modules, terminated=terminated,
             info={"fk_residual": resid, "slip_max": float(slip.max()),
                   "slip_mean": float(slip.sum()) / slip.shape[0], "tilt": tilt,
                   "contacts": float(d.ncon)},
