@@ -10,7 +10,10 @@ module model.  Reported per configuration (microseconds):
   linearisation along the reference is done once per trajectory at reset, so a step only
   slices it (the reset cost is reported separately);
 * ``build`` and ``solve``: the split of that time (median);
-* ``call``: the whole ``compute()`` call incl. the module commands (median).
+* ``call``: the whole ``compute()`` call incl. the module commands (median), and the p99
+  of its CPU time (``time.thread_time``), which leaves out the time the OS gave to other
+  processes: on a shared 2-core machine the wall-clock p99 is set by preemption (~4 ms
+  time slices), not by the controller.
 
 Targets (2-core machine, body model, from the task): step median <= 50 us at Nc <= 5,
 <= 80 us at Np = Nc = 15, p99 <= 300 us.
@@ -55,7 +58,7 @@ def _run_one(params: Any, traj: Any, model: str, controller: str, np_: int | Non
         TrackerConfig(model=model)
     tracker = make_tracker(params, cfg, controller, horizon=np_)
     rng = np.random.default_rng(7)
-    step, build, solve, call, iters, horizon = [], [], [], [], [], []
+    step, build, solve, call, cpu, iters, horizon = [], [], [], [], [], [], []
     statuses: dict[str, int] = {}
     reset_s = []
     lag_gain = 1.0 - np.exp(-traj.dt / 0.02)
@@ -67,9 +70,11 @@ def _run_one(params: Any, traj: Any, model: str, controller: str, np_: int | Non
         actual = np.zeros(3)
         for k in range(len(traj) - 1):
             meas = x + rng.normal(0.0, [5e-4, 5e-4, 1e-3])
+            c0 = time.thread_time()
             t0 = time.perf_counter()
             cmd, info = tracker.compute(k, Pose.from_array(meas))
             call.append(time.perf_counter() - t0)
+            cpu.append(time.thread_time() - c0)
             step.append(info.compute_time_s)
             build.append(info.extra["build_time_s"])
             solve.append(info.extra["solve_time_s"])
@@ -90,6 +95,7 @@ def _run_one(params: Any, traj: Any, model: str, controller: str, np_: int | Non
         "solve_median_us": float(np.median(solve) * us),
         "solve_p99_us": float(np.percentile(solve, 99) * us),
         "call_median_us": float(np.median(call) * us),
+        "call_cpu_p99_us": float(np.percentile(cpu, 99) * us),
         "iterations_mean": float(np.mean(iters)),
         "horizon_mean": float(np.mean(horizon)),
         "reset_ms": float(np.median(reset_s) * 1e3),
@@ -137,8 +143,8 @@ def run_benchmark(*, quick: bool, progress: ProgressFn) -> dict[str, Any]:
 def format_table(result: dict[str, Any]) -> str:
     """A fixed-width table of the rows (microseconds)."""
     head = (f"{'model':<7}{'ctrl':<6}{'Np':>5}{'Nc':>5} | {'step med':>9}{'p99':>8}"
-            f"{'max':>8} | {'build':>7}{'solve':>7}{'s.p99':>7} | {'call':>7}{'iters':>6}"
-            f"{'Np avg':>7}")
+            f"{'max':>8} | {'build':>7}{'solve':>7}{'s.p99':>7} | {'call':>7}{'cpu.p99':>8}"
+            f"{'iters':>6}{'Np avg':>7}")
     lines = [f"control step time [us] on '{result['trajectory']}' "
              f"({result['trajectory_steps']} steps x {result['repeats']}; {result['loop']})",
              head, "-" * len(head)]
@@ -147,7 +153,8 @@ def format_table(result: dict[str, Any]) -> str:
             f"{r['model']:<7}{r['controller']:<6}{r['np']!s:>5}{r['nc']!s:>5} | "
             f"{r['step_median_us']:>9.1f}{r['step_p99_us']:>8.1f}{r['step_max_us']:>8.0f} | "
             f"{r['build_median_us']:>7.1f}{r['solve_median_us']:>7.1f}{r['solve_p99_us']:>7.1f} | "
-            f"{r['call_median_us']:>7.1f}{r['iterations_mean']:>6.2f}{r['horizon_mean']:>7.2f}"
+            f"{r['call_median_us']:>7.1f}{r['call_cpu_p99_us']:>8.1f}"
+            f"{r['iterations_mean']:>6.2f}{r['horizon_mean']:>7.2f}"
         )
     t = result["targets_body_us"]
     lines.append(f"targets (body): median <= {t['median_nc_le_5']} us at Nc <= 5, "
