@@ -73,10 +73,11 @@ Stepper = Callable[[int, Pose], tuple[np.ndarray, SolveInfo]]
 
 def run_loop(tracker, traj: Trajectory, start: Pose, steps: int | None = None,
              noise: float = 0.0, seed: int = 0, lag: float = 0.0,
-             realised: Callable | None = None, initial: dict | None = None):
+             realised: Callable | None = None, initial: dict | None = None,
+             wrap_heading: bool = False):
     """Closed loop: exact SE(2) integration of the command's twist, optional pose noise
     [m, rad std] and a first-order twist lag [s]; ``initial`` holds extra ``reset``
-    keywords.  Returns (poses, twists, infos)."""
+    keywords; ``wrap_heading`` feeds the measured heading wrapped to (-pi, pi].  Returns (poses, twists, infos)."""
     rng = np.random.default_rng(seed)
     if initial:
         tracker.reset(traj, start, **initial)
@@ -88,6 +89,8 @@ def run_loop(tracker, traj: Trajectory, start: Pose, steps: int | None = None,
     n = steps if steps is not None else len(traj) - 1
     for k in range(n):
         meas = x + noise * rng.standard_normal(3)
+        if wrap_heading:  # what a real localiser reports: theta in (-pi, pi]
+            meas[2] = (meas[2] + np.pi) % (2 * np.pi) - np.pi
         cmd, info = tracker.compute(k, Pose.from_array(meas))
         u = cmd.twist.as_array() if realised is None else realised(cmd)
         if lag > 0:

@@ -69,3 +69,16 @@ def test_perfect_model_on_reference_stays_on_it(model: str, increments: str,
         assert np.max(np.abs(err[:, :2])) < 1e-9
         assert np.max(np.abs(err[:, 2])) < 1e-9
         assert all(i.status == "optimal" for i in infos)
+
+
+@pytest.mark.parametrize("model", ["body", "module"])
+def test_wrapped_heading_measurements_give_the_same_run(model: str) -> None:
+    traj = builtin("circle")  # the reference heading runs continuously from 0 to 2 pi
+    assert traj.states[-1, 2] > 6.0
+    runs = []
+    for wrap in (False, True):
+        tracker = make_tracker(PAPER, TrackerConfig(model=model), "mpc")
+        start = Pose.from_array(traj.states[0] + [0.02, -0.01, 0.05])
+        poses, _, _ = run_loop(tracker, traj, start, noise=1e-4, seed=2, wrap_heading=wrap)
+        runs.append(poses)
+    np.testing.assert_allclose(runs[1], runs[0], atol=1e-9, rtol=0)

@@ -1,1 +1,45 @@
-"""Trackers: LTV-MPC, dynamic-horizon MPC, QP backends and the horizon law."""
+"""Trackers: LTV-MPC, dynamic-horizon MPC, QP backends and the horizon law.
+
+Public API::
+
+    make_tracker(params, config, "mpc" | "dmpc", horizon=..., model=..., solver=...)
+    TrackerConfig.from_dict(table)          # the [tracker] table of a run TOML
+    LtvMpc, Dmpc                            # the trackers (control.base.Tracker)
+    DaqpSolver, PiqpSolver, FailingSolver   # QP backends (control.qp.QpSolver)
+    HorizonLaw, fit_gradient_descent, fit_least_squares, load_samples
+"""
+
+from triswerve.control.config import BodyWeights, DmpcConfig, ModuleWeights, TrackerConfig
+from triswerve.control.dmpc import Dmpc
+from triswerve.control.factory import make_tracker
+from triswerve.control.horizon import CurvatureHorizon, FixedHorizon, HorizonLaw
+from triswerve.control.horizon_fit import (
+    FitResult,
+    fit_gradient_descent,
+    fit_least_squares,
+    load_samples,
+)
+from triswerve.control.mpc import LtvMpc
+from triswerve.control.qp import DaqpSolver, FailingSolver, PiqpSolver, QpResult, QpSolver
+
+__all__ = [
+    "BodyWeights",
+    "CurvatureHorizon",
+    "DaqpSolver",
+    "Dmpc",
+    "DmpcConfig",
+    "FailingSolver",
+    "FitResult",
+    "FixedHorizon",
+    "HorizonLaw",
+    "LtvMpc",
+    "ModuleWeights",
+    "PiqpSolver",
+    "QpResult",
+    "QpSolver",
+    "TrackerConfig",
+    "fit_gradient_descent",
+    "fit_least_squares",
+    "load_samples",
+    "make_tracker",
+]
