@@ -119,6 +119,17 @@ class LtvMpc:
         ``"body"`` or ``"module"``; default ``config.model``.
     solver : QpSolver, optional
         QP backend; default the one named by ``config.solver``.
+
+    Notes
+    -----
+    ``SolveInfo.extra`` of every step holds ``slack`` (ε, in control units),
+    ``build_time_s`` (linearisation lookup + condensing + QP assembly) and
+    ``solve_time_s`` (the backend call) [s], ``qp_failed`` = 1.0 when the QP failed (the
+    status then names the fallback) and, for the body model, ``desaturation`` (the factor
+    the module commander scaled the twist by, 1.0 when the wheels were within limits).
+    The body model's module setpoints come from
+    :class:`triswerve.robot.modules.ModuleCommander` (flip, hold at rest, steering rate
+    limit, desaturation); the controller's own state is the twist it chose.
     """
 
     def __init__(self, params: RobotParams, config: TrackerConfig | None = None, *,
