@@ -82,8 +82,10 @@ def test_straight_is_the_papers_line():
     assert np.max(traj.speed) == pytest.approx(1.5, rel=2e-3)
     assert np.max(traj.speed) <= 1.5
     assert np.all(traj.states[:, 1:] == 0.0)
-    # 0.5625 m to reach 1.5 m/s at 2 m/s^2, same to stop: 6.083 s plus rounding to 10 ms.
-    assert traj.duration == pytest.approx(8.0 / 1.5 + 1.5 / 2.0, abs=0.011)
+    # Trapezoid at the reference's share of the acceleration limit (0.8 x 2 m/s^2):
+    # L / v + v / a = 6.271 s, plus rounding to whole 10 ms periods.
+    accel = PAPER.limits.reference_fraction * PAPER.limits.max_body_accel
+    assert traj.duration == pytest.approx(8.0 / 1.5 + 1.5 / accel, abs=0.011)
 
 
 def test_circle_and_figure_eight_geometry():

@@ -49,7 +49,8 @@ def test_trajectory_respects_limits(path, robot, speed):
 @settings(max_examples=60, deadline=None)
 @given(path=smooth_paths(), robot=st.sampled_from([PAPER, SWERVE4]))
 def test_profile_grid_respects_caps_and_acceleration(path, robot):
-    """On the profile's own grid: every speed cap exactly, |dv/dt| <= max_body_accel."""
+    """On the profile's own grid: every speed cap exactly, |dv/dt| <= f max_body_accel
+    (f = reference_fraction for rate and acceleration limits)."""
     xy, heading = path
     prof_h, per_point = resolve_heading(heading, len(xy))
     g = fit_path(xy, per_point)
@@ -57,16 +58,17 @@ def test_profile_grid_respects_caps_and_acceleration(path, robot):
     th, phi, kap = prof_h.at(g, s), g.tangent_angle(s), g.curvature(s)
     prof = speed_profile(robot, s, phi, th, kap)
     v, lim = prof.v, robot.limits
+    f = lim.reference_fraction
     assert v[0] == 0.0 and v[-1] == 0.0
     assert np.all(v <= lim.max_body_speed * (1 + 1e-12))
     assert np.all(v**2 * np.abs(kap) <= lim.max_lateral_accel * (1 + 1e-9))
     dth = np.gradient(th, s)
-    assert np.all(v * np.abs(dth) <= lim.max_yaw_rate * (1 + 1e-9))
+    assert np.all(v * np.abs(dth) <= f * lim.max_yaw_rate * (1 + 1e-9))
     c = module_directions(robot, phi, th, dth)
     assert np.all(v[:, None] * np.hypot(c[..., 0], c[..., 1])
-                  <= lim.max_wheel_speed * (1 + 1e-9))
+                  <= f * lim.max_wheel_speed * (1 + 1e-9))
     a = np.diff(v**2) / (2 * np.diff(s))
-    assert np.all(np.abs(a) <= lim.max_body_accel * (1 + 1e-9))
+    assert np.all(np.abs(a) <= f * lim.max_body_accel * (1 + 1e-9))
 
 
 def test_lateral_limit_sets_circle_speed():
@@ -77,25 +79,27 @@ def test_lateral_limit_sets_circle_speed():
 
 
 def test_yaw_rate_limit_binds_when_spinning_while_driving():
-    """Heading turning 2 rad per metre: at 4 rad/s the speed is capped at 2 m/s -> at
-    the body limit 1.5 m/s; at 8 rad/m, 0.5 m/s (wheel speeds permitting)."""
+    """Heading turning 2 rad per metre: at 0.8 x 4 rad/s the speed is capped at 1.6 m/s
+    -> at the body limit 1.5 m/s; at 8 rad/m, 0.4 m/s (wheel speeds permitting)."""
     x = np.linspace(0.0, 4.0, 41)
     xy = np.column_stack([x, np.zeros_like(x)])
-    for rate, expect in ((2.0, 1.5), (8.0, 0.5)):
+    f = PAPER.limits.reference_fraction
+    for rate, expect in ((2.0, 1.5), (8.0, 0.4)):
         # Headings per point change by < pi (consecutive headings are unwrapped).
         traj = trajectory_from_path(PAPER, xy, heading=rate * x)
         v = traj.speed
         use = limit_usage(traj, PAPER)
         assert np.max(v) <= expect * (1 + 1e-3)
-        assert use["yaw_rate"] <= 1 + 1e-3 and use["wheel_speed"] <= 1 + 1e-3
+        assert use["yaw_rate"] <= f + 1e-3 and use["wheel_speed"] <= f + 1e-3
 
 
 def test_wheel_speed_limit_binds():
-    """Fixed heading, spinning fast: limited by 2 m/s of wheel speed, not body speed."""
+    """Fixed heading, spinning fast: limited by wheel speed (its reference share), not
+    body speed."""
     robot = PAPER.with_limits(max_wheel_speed=1.0, max_yaw_rate=20.0)
     x = np.linspace(0.0, 4.0, 81)
     xy = np.column_stack([x, np.zeros_like(x)])
     traj = trajectory_from_path(robot, xy, heading=5.0 * x)
     use = limit_usage(traj, robot)
-    assert use["wheel_speed"] == pytest.approx(1.0, abs=1e-2)
+    assert use["wheel_speed"] == pytest.approx(robot.limits.reference_fraction, abs=1e-2)
     assert use["body_speed"] < 0.7

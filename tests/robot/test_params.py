@@ -68,6 +68,8 @@ def test_clockwise_footprint_is_reoriented() -> None:
         ),
         (lambda s: s.replace("{ x = 0.15, y = 0.0 }", "{ x = 0.15 }"), r"modules\[0\]\.y"),
         (lambda s: s.replace("[limits]", "[limits]\nmax_warp = 9"), "limits.max_warp"),
+        (lambda s: s.replace("[limits]", "[limits]\nreference_fraction = 1.5"),
+         r"limits.reference_fraction: expected a fraction in \(0, 1\]"),
         (
             lambda s: s.replace(
                 "[[0.19, 0.0], [-0.09, 0.15], [-0.09, -0.15]]",

@@ -66,7 +66,11 @@ TOL = 1e-9  # QP / clipping round-off allowed on a bound [control units]
 
 
 @settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2**31 - 1), dy=st.floats(-0.05, 0.05),
+# Start offsets of at least 2 cm sideways: with the reference's headroom
+# (limits.reference_fraction) a run started on the reference may never need the
+# full vy increment, and the activity check below would fail for want of excitation.
+@given(seed=st.integers(0, 2**31 - 1),
+       dy=st.floats(0.02, 0.05) | st.floats(-0.05, -0.02),
        dth=st.floats(-0.1, 0.1))
 @pytest.mark.parametrize("model", ["body", "module"])
 @pytest.mark.parametrize("controller", ["mpc", "dmpc"])

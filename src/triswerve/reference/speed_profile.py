@@ -7,13 +7,15 @@ each limit is a closed-form cap per sample:
 
 * body speed ``v <= max_body_speed`` (and the user's ``speed``),
 * lateral acceleration ``v^2 |kappa| <= max_lateral_accel``,
-* yaw rate ``v |theta'| <= max_yaw_rate``,
-* wheel speed ``v |c_i| <= max_wheel_speed`` for every module.
+* yaw rate ``v |theta'| <= f max_yaw_rate``,
+* wheel speed ``v |c_i| <= f max_wheel_speed`` for every module,
+
+with ``f = limits.reference_fraction`` (default 0.8) leaving the tracker room to correct.
 
 Acceleration-type limits are linear in ``(a, x)`` with ``a = dv/dt`` and ``x = v^2``
-(``dx/ds = 2a``): longitudinal ``|a| <= max_body_accel``, yaw acceleration
-``|theta' a + theta'' x| <= max_yaw_accel``, and each wheel's speed change
-``| |c_i| a + |c_i|' x | <= max_wheel_accel``.  A forward pass (accelerate as hard as
+(``dx/ds = 2a``): longitudinal ``|a| <= f max_body_accel``, yaw acceleration
+``|theta' a + theta'' x| <= f max_yaw_accel``, and each wheel's speed change
+``| |c_i| a + |c_i|' x | <= f max_wheel_accel``.  A forward pass (accelerate as hard as
 allowed) and a backward pass (brake as late as allowed) on ``x`` give the fastest
 profile within all of them; each grid step's acceleration is checked against the
 constraints at both of its nodes, so between nodes (and where the passes meet) they
@@ -113,6 +115,9 @@ def speed_profile(
     SpeedProfile
     """
     lim = params.limits
+    # Rate and acceleration limits leave the tracker room for corrections; body speed
+    # (the paper's 1.5 m/s) and lateral acceleration (traction) apply in full.
+    frac = lim.reference_fraction
     s = np.asarray(s, dtype=float)
     phi = np.asarray(tangent_angle, dtype=float)
     th = np.asarray(heading, dtype=float)
@@ -134,8 +139,8 @@ def speed_profile(
         caps = [
             np.full(k, lim.max_body_speed if speed is None else min(speed, lim.max_body_speed)),
             np.sqrt(lim.max_lateral_accel / np.abs(kap)),
-            lim.max_yaw_rate / np.abs(dth),
-            lim.max_wheel_speed / np.max(cn, axis=1),
+            frac * lim.max_yaw_rate / np.abs(dth),
+            frac * lim.max_wheel_speed / np.max(cn, axis=1),
         ]
 
     # Acceleration-type constraints |g a + h x| <= A, one column each.  The second
@@ -144,8 +149,8 @@ def speed_profile(
     n_mod = params.n_modules
     g = np.column_stack([np.ones(k), dth, dth, cn, cn])
     h = np.column_stack([np.zeros(k), ddth_back, ddth_fwd, dcn_back, dcn_fwd])
-    big_a = np.concatenate([[lim.max_body_accel], np.full(2, lim.max_yaw_accel),
-                            np.full(2 * n_mod, lim.max_wheel_accel)])[None, :]
+    big_a = frac * np.concatenate([[lim.max_body_accel], np.full(2, lim.max_yaw_accel),
+                                   np.full(2 * n_mod, lim.max_wheel_accel)])[None, :]
     big_a = np.broadcast_to(big_a, g.shape)
     free = np.abs(g) <= _FREE
     gs = np.where(free, 1.0, g)

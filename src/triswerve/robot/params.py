@@ -45,6 +45,12 @@ class Limits:
     steering motors."""
     max_lateral_accel: float = 2.0
     """Centripetal acceleration allowed by speed profiles [m/s^2] (v <= sqrt(a/|kappa|))."""
+    reference_fraction: float = 0.8
+    """Fraction of the yaw-rate, wheel-speed and acceleration limits a reference's speed
+    profile may use (0 < f <= 1).  The rest is the tracker's room to correct errors: a
+    reference that brakes at the full acceleration limit leaves an MPC with bounded
+    control increments no way to catch up after a lag (measured: 50 mm along-track error
+    on the actuated plant at f = 1)."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -54,6 +60,11 @@ class Limits:
             if v <= 0:
                 raise ConfigError(f"limits.{f.name}: expected a positive number, got {v!r}")
             object.__setattr__(self, f.name, float(v))
+        if self.reference_fraction > 1.0:
+            raise ConfigError(
+                "limits.reference_fraction: expected a fraction in (0, 1], "
+                f"got {self.reference_fraction!r}"
+            )
 
 
 @dataclass(frozen=True)
