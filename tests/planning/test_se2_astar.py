@@ -74,3 +74,23 @@ def test_expansion_budget_raises_planner_timed_out():
     with pytest.raises(PlannerTimedOut, match="expansions"):
         plan(m, ROBOT, (0.4, 0.4, 0.0), (1.6, 0.8, 0.0), planner="se2",
              lattice=LatticeConfig(max_expansions=5))
+
+
+def test_lattice_nodes_free_exactly_when_clearance_at_least_margin():
+    # Every shape type (doorway map) and the cluttered benchmark map, against the exact
+    # clearance of the footprint at random lattice nodes.
+    from triswerve.benchmarks.planning import cluttered_map
+    from triswerve.planning.collision import CollisionChecker
+    from triswerve.planning.maps import load_map
+    from triswerve.planning.se2_astar import build_lattice
+
+    rng = np.random.default_rng(0)
+    for m in (load_map("doorway"), cluttered_map(0)):
+        cfg = LatticeConfig(resolution=0.05, margin=0.01)
+        ck = CollisionChecker(m, FP)
+        lat = build_lattice(m, FP, cfg, ck)
+        nk, ny, nx = lat.free.shape
+        k, j, i = rng.integers(0, nk, 6000), rng.integers(1, ny - 1, 6000), rng.integers(
+            1, nx - 1, 6000)
+        exact = ck.clearance(np.column_stack([lat.xs[i], lat.ys[j], lat.headings[k]]))
+        assert np.all(lat.free[k, j, i] == (exact >= cfg.margin))

@@ -133,11 +133,28 @@ def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
             if i0 >= i1 or j0 >= j1:
                 continue
             px, py = np.meshgrid(xs[i0:i1], ys[j0:j1])
-            cand = sl[j0:j1, i0:i1]
+            cand = sl[j0:j1, i0:i1].copy()
             if not cand.any():
                 continue
-            poses = np.column_stack([px[cand], py[cand], np.full(int(cand.sum()), th)])
-            sub = EllipseOnly(checker, e).collides(poses, m)
+            # In the frame where the ellipse is the unit disc (affine map A), the footprint
+            # at p overlaps it iff the mapped centre A(c - p) is within 1 of the mapped
+            # footprint A F: one point-to-polygon distance per node, exact.
+            amap = np.diag(1.0 / e.radii) @ e.rotation.T
+            q = (e.center - np.stack([px[cand], py[cand]], -1)) @ amap.T
+            da = _point_polygon_signed_distance(q, fp @ amap.T)
+            b = float(e.radii.min())
+            if e.radii[0] == e.radii[1]:
+                # A circle: A is a uniform scaling, so b * (da - 1) is the Euclidean gap.
+                sub = da < 1.0 + m / b
+            else:
+                sub = da < 1.0
+                # E + disc(m) lies inside E scaled by (1 + m / b) (E holds the disc of its
+                # smaller semi-axis b): only that ring needs exact (bisection) distances.
+                ring = ~sub & (da < 1.0 + m / b)
+                if ring.any():
+                    poses = np.column_stack([px[cand][ring], py[cand][ring],
+                                             np.full(int(ring.sum()), th)])
+                    sub[ring] = EllipseOnly(checker, e).collides(poses, m)
             blk = np.zeros_like(cand)
             blk[cand] = sub
             sl[j0:j1, i0:i1] &= ~blk
@@ -146,6 +163,20 @@ def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
         sl[:, 0] = sl[:, -1] = False
     dist = np.stack([ndimage.distance_transform_edt(f) * res for f in free])
     return Lattice(xs, ys, headings, free, dist)
+
+
+def _point_polygon_signed_distance(q: FloatArray, poly: FloatArray) -> FloatArray:
+    """Signed distance [m] of points q (N, 2) to a CCW convex polygon (negative inside:
+    minus the distance to the boundary)."""
+    d = np.roll(poly, -1, axis=0) - poly
+    nrm = np.stack([d[:, 1], -d[:, 0]], 1) / np.linalg.norm(d, axis=1)[:, None]
+    h = (q @ nrm.T - np.einsum("ij,ij->i", nrm, poly)).max(axis=1)
+    out = h.copy()
+    outside = h > 0
+    if outside.any():
+        out[outside] = point_segment_distance(q[outside][:, None, :], poly[None],
+                                              np.roll(poly, -1, 0)[None]).min(axis=1)
+    return out
 
 
 class EllipseOnly:
