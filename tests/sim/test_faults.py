@@ -2,8 +2,8 @@
 
 Every faulty run must finish with finite values, commands inside the robot's limits,
 and either a bounded error or a controlled stop (a watchdog) that the run reports.
-Bounds are about twice what was measured on this machine (seed 0, default noisy
-sensors; the measured values are in the comments).
+Bounds are 2-6x what was measured on this machine (seed 0, default noisy sensors,
+default DMPC; the measured values are in the comments).
 """
 
 from __future__ import annotations
@@ -114,19 +114,19 @@ def _check_run(log: RunLog, params: RobotParams) -> None:
 # (fault spec, plant, lateral bound [m] if the run completes, or "stop" if a watchdog
 # must stop it).  Measured lateral max, seed 0: see the comment at each line.
 CASES = [
-    ("low_friction:x_min=0.3,x_max=0.9,friction=0.2", "mujoco", 0.09),    # 45 mm
-    ("low_friction:x_min=0.3,x_max=0.9", "actuated", 0.06),               # 30 mm
+    ("low_friction:x_min=0.3,x_max=0.9,friction=0.2", "mujoco", 0.08),    # 39 mm
+    ("low_friction:x_min=0.3,x_max=0.9", "actuated", 0.06),               # 29 mm
     ("low_friction:x_min=0.3,x_max=0.9,friction=0.05", "mujoco", "stop"),  # spins out
-    ("slow_steering:rate_scale=0.25", "mujoco", 0.02),                    # 7.8 mm
-    ("slow_steering:rate_scale=0.25", "actuated", 0.01),                  # 3.6 mm
+    ("slow_steering:rate_scale=0.25", "mujoco", 0.01),                    # 1.7 mm
+    ("slow_steering:rate_scale=0.25", "actuated", 0.01),                  # 1.7 mm
     ("stuck_module:module=1,angle=0.5,start=1", "mujoco", "stop"),
     ("stuck_module:module=1,angle=0.5,start=1", "actuated", "stop"),
-    ("pose_dropout:start=1,duration=0.5", "mujoco", 0.02),                # 7.8 mm
-    ("pose_dropout:start=0.5,duration=4,probability=0.5", "actuated", 0.01),  # 3.4 mm
-    ("noise_burst", "mujoco", 0.02),                                      # 8.1 mm
-    ("noise_burst", "actuated", 0.02),                                    # 7.6 mm
-    ("payload:mass=3,x=0.05", "mujoco", 0.02),                            # 8.1 mm
-    ("payload:mass=3,x=0.05", "actuated", 0.02),                          # 7.4 mm
+    ("pose_dropout:start=1,duration=0.5", "mujoco", 0.01),                # 1.7 mm
+    ("pose_dropout:start=0.5,duration=4,probability=0.5", "actuated", 0.01),  # 1.6 mm
+    ("noise_burst", "mujoco", 0.02),                                      # 7.5 mm
+    ("noise_burst", "actuated", 0.02),                                    # 7.3 mm
+    ("payload:mass=3,x=0.05", "mujoco", 0.01),                            # 1.8 mm
+    ("payload:mass=3,x=0.05", "actuated", 0.01),                          # 2.4 mm
 ]
 
 

@@ -1,13 +1,11 @@
 """Closed loop: DMPC on the MuJoCo plant, through the factory, the runner and the CLI.
 
 Lateral max measured on this machine (default DMPC config, default noisy sensors,
-seeds 0-2): straight 0.26-0.28 mm, figure-eight 7.7-7.9 mm; on the ``actuated`` plant
-with the same nominal lags 0.21-0.25 mm and 3.4-3.6 mm.  On the figure-eight the peak
-comes in the first second, while the robot accelerates (2 m/s^2) into the first bend
-(yaw rate 0 -> 2 rad/s): the mujoco body follows the wheels through tyre forces and its
-own inertia, which the actuated plant (body = least-squares twist of the wheels) leaves
-out; after that the error stays within about 2 mm.  The bounds (5 mm, 20 mm) leave room
-for controller retuning and are still small against the 0.3 m wide footprint.
+seeds 0-2): straight 0.22-0.27 mm, figure-eight 1.7-1.9 mm; on the ``actuated`` plant
+with the same nominal lags 0.2-0.25 mm and 1.6-1.7 mm.  The bounds (5 mm, 10 mm)
+leave room for controller retuning and the noise, and are still small against the
+0.3 m wide footprint: a plant regression such as wheels hopping off the floor (stiff
+servos did that at 3 m/s^2) shows up against them.
 """
 
 from __future__ import annotations
@@ -31,7 +29,7 @@ PAPER = RobotParams.paper()
 
 
 @pytest.mark.parametrize(("name", "bound", "seed"), [
-    ("straight", 0.005, 0), ("figure-eight", 0.020, 0), ("figure-eight", 0.020, 2)])
+    ("straight", 0.005, 0), ("figure-eight", 0.010, 0), ("figure-eight", 0.010, 2)])
 def test_dmpc_on_mujoco_has_bounded_lateral_error(name: str, bound: float, seed: int) -> None:
     traj = load_trajectory(name, PAPER)
     plant = make_plant("mujoco", PAPER)

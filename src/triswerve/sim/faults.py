@@ -182,9 +182,9 @@ class SafetyStop:
     module at most 90 degrees, at ``max_steer_rate`` (10 rad/s: 0.16 s) behind a 20 ms
     lag and one period of latency, which lags the set point by up to about 0.3 rad for
     less than 0.16 s; a longer-lasting error means the module does not follow.  On a
-    healthy MuJoCo robot the encoder and gyro yaw rates differ by up to 0.17 rad/s for
-    0.2 s on the built-in trajectories (servo lags, tyre creep); a robot spinning out on
-    a 0.05-friction patch showed 4.6 rad/s.
+    healthy MuJoCo robot the encoder and gyro yaw rates differed by at most 0.06 rad/s
+    sustained over 0.2 s on the built-in trajectories (0.2 rad/s peak: servo lags, tyre
+    creep, gyro noise); one spinning out on a 0.05-friction patch showed 3.6 rad/s.
     """
 
     kind: ClassVar[str] = "safety"

@@ -13,14 +13,12 @@ to work with mujoco 4.0.1):
 - only the wheels collide, and only with the floor (contype / conaffinity bits);
 - steering actuator: a position servo ``kp (a - q) - kv q'`` whose target ``a`` is the
   (rate-limited, see the plant) set point passed through an exact first-order filter
-  (``dyntype="filterexact"``); the servo is overdamped with ``kv / kp = tau_servo``
-  (one physics step, or a tenth of the lag if longer), and the filter's time constant is
-  ``steer_time_constant - tau_servo``, so the two lags in series respond like one
-  first-order lag of ``steer_time_constant``;
+  (``dyntype="filterexact"``); the servo is overdamped with ``kv / kp = tau_servo``;
+  filter and servo each take half of ``steer_time_constant`` (two lags in series with
+  the mean delay of one lag of ``steer_time_constant``);
 - drive actuator: a velocity servo on the wheel hinge whose set point passes through an
   exact first-order filter; the servo's gain makes the wheel (with its share of the
-  robot's mass) follow in ``tau_servo = drive_time_constant / 10``, the filter takes the
-  rest, ``drive_time_constant - tau_servo``.
+  robot's mass) follow in ``drive_time_constant / 2``, the filter takes the other half.
 
 The free joint's angular velocity (``qvel[3:6]``) is expressed in the *body* frame, its
 linear velocity (``qvel[0:3]``) in the world frame: :class:`RobotModel` converts both.
@@ -186,16 +184,21 @@ def servo_gains(params: RobotParams, timestep: float = 0.002) -> ServoGains:
     total = ph.body_mass + params.n_modules * ph.module_mass
     # A wheel on the ground drags its share of the whole robot.
     drive_inertia = total / params.n_modules * r**2 + 0.5 * m_w * r**2
+    # Each lag is split evenly between the set-point filter and the servo: two equal
+    # first-order lags in series have the same mean delay as one of their sum, and
+    # unlike a stiff servo behind the filter they turn the per-period steps of the
+    # rate-limited set points into smooth torques (a 1 ms drive servo made the wheels
+    # hop off the floor at 3 m/s^2).
     tau_s = ph.steer_time_constant
-    steer_servo = min(max(timestep, tau_s / SERVO_SPEEDUP), 0.5 * tau_s)
+    steer_servo = max(0.5 * tau_s, timestep)
     # Overdamped: the hinge's inertia settles SERVO_SPEEDUP times faster than the servo.
     steer_kv = SERVO_SPEEDUP * steer_inertia / steer_servo
     tau_d = ph.drive_time_constant
-    drive_servo = tau_d / SERVO_SPEEDUP
+    drive_servo = 0.5 * tau_d
     return ServoGains(
         steer_kp=steer_kv / steer_servo,
         steer_kv=steer_kv,
-        steer_filter=tau_s - steer_servo,
+        steer_filter=max(tau_s - steer_servo, 0.5 * timestep),
         drive_kv=drive_inertia / drive_servo,
         drive_filter=tau_d - drive_servo,
     )
