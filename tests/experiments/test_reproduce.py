@@ -1,0 +1,152 @@
+"""``triswerve reproduce``: every file, identical accuracy for any executor, DMPC's horizon.
+
+The quick run (the CLI itself) runs once per module; the executor comparisons use the
+tiny settings with figures off.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from triswerve.cli import main
+from triswerve.experiments.executor import DaskExecutor, ProcessExecutor, SerialExecutor
+from triswerve.experiments.reproduce import TRACE_COLUMNS, reproduce
+from triswerve.experiments.settings import tiny_settings
+from triswerve.experiments.table1 import table1_tasks
+from triswerve.experiments.table2 import COLUMNS as TABLE2_COLUMNS
+from triswerve.experiments.tasks import accuracy_view, run_task
+from triswerve.experiments.tradeoff import COLUMNS as TRADEOFF_COLUMNS
+from triswerve.robot.params import load_robot
+
+FILES = ["table1.csv", "table1.png", "table1_sweep.csv", "horizon_fit.json", "table2.csv",
+         "table2.md", "tradeoff.csv", "tradeoff.png", "straight_overlay.png",
+         "straight_heading.png", "complex_overlay.png", "complex_horizon.png",
+         "complex_lateral.png", "complex_heading.png", "traces.csv", "results.json",
+         "REPORT.md"]
+
+
+def _read_csv(path: Path) -> tuple[list[str], list[dict[str, str]]]:
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    with open(path, newline="") as f:
+        header = next(csv.reader(f))
+    return header, rows
+
+
+@pytest.fixture(scope="module")
+def quick_out(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("quick")
+    assert main(["reproduce", "--quick", "--jobs", "2", "--out", str(out)]) == 0
+    return out
+
+
+def test_quick_writes_every_file_with_its_columns(quick_out: Path) -> None:
+    for name in FILES:
+        p = quick_out / name
+        assert p.is_file() and p.stat().st_size > 0, name
+        if name.endswith(".png"):
+            assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+            assert p.stat().st_size < 300_000
+    header, rows = _read_csv(quick_out / "table1.csv")
+    assert header[:6] == ["kappa_per_m", "np_star", "np_star_paper", "lateral_max_at_np_star_m",
+                          "lateral_max_at_np_min_m", "lateral_max_at_np_max_m"]
+    assert [float(r["kappa_per_m"]) for r in rows] == [0.0, 2.0, 4.0, 5.0]
+    for r in rows:  # Np* is a horizon tried, or NaN; never outside the range
+        v = float(r["np_star"])
+        assert math.isnan(v) or v in (5, 7, 9, 11, 13, 15)
+        if not math.isnan(v):
+            assert float(r["lateral_max_at_np_star_m"]) < 0.01
+    header, rows = _read_csv(quick_out / "table2.csv")
+    assert header == TABLE2_COLUMNS
+    methods = {(r["source"], r["experiment"], r["method"], r["increments"]) for r in rows}
+    for exp in ("complex", "straight"):
+        for sem in ("total", "error"):
+            assert {("ours", exp, "MPC", sem), ("ours", exp, "DMPC", sem)} <= methods
+    assert ("paper", "complex", "DMPC", "") in methods
+    for r in rows:
+        if r["source"] == "ours":
+            assert float(r["compute_median_us"]) > 0 and float(r["compute_p99_us"]) >= \
+                float(r["compute_median_us"])
+    header, rows = _read_csv(quick_out / "tradeoff.csv")
+    assert header == TRADEOFF_COLUMNS
+    assert {r["increments"] for r in rows} == {"total", "error"}
+    names = {r["controller"] for r in rows}
+    assert {"MPC Np=5 Nc=Np", "MPC Np=15 Nc=Np", "MPC Np=15 Nc=5", "DMPC"} <= names
+    header, _ = _read_csv(quick_out / "traces.csv")
+    assert header == TRACE_COLUMNS
+    fits = json.loads((quick_out / "horizon_fit.json").read_text())
+    for which in ("paper", "ours"):
+        for method in ("gradient_descent", "least_squares"):
+            f = fits[which][method]
+            assert {"b0", "b1", "residual_rms", "residuals_steps"} <= set(f)
+    # Gradient descent and least squares agree on the paper's table.
+    assert fits["paper"]["methods_agree"]["b0_diff"] < 1e-3
+    report = (quick_out / "REPORT.md").read_text()
+    for name in FILES:
+        if name.endswith(".png"):
+            assert f"]({name})" in report, name
+    assert "62.94" in report and "MPC baseline" in report
+
+
+def test_dmpc_horizon_follows_the_curvature_ahead(quick_out: Path) -> None:
+    _, rows = _read_csv(quick_out / "traces.csv")
+    run = [r for r in rows if r["experiment"] == "complex" and r["increments"] == "total"
+           and r["controller"] == "DMPC"]
+    assert len(run) > 1000
+    np_ = np.array([float(r["np"]) for r in run])
+    look = np.array([float(r["kappa_lookahead_per_m"]) for r in run])
+    # The law saturates at kappa_max = 4 1/m, so compare with the clipped curvature.
+    corr = np.corrcoef(np_, np.minimum(look, 4.0))[0, 1]
+    assert corr > 0.8
+    straight = look < 0.15  # law(0.15) rounds to Np_min
+    assert straight.sum() > 100
+    assert np.all(np_[straight] == 5)
+    assert np_.max() == 15 and np.all((np_ >= 5) & (np_ <= 15))
+    # Fixed-horizon MPC keeps its horizon.
+    mpc = [float(r["np"]) for r in rows if r["experiment"] == "complex"
+           and r["controller"] == "MPC"]
+    assert set(mpc) == {10.0}
+
+
+def _views(res) -> dict[str, dict]:  # type: ignore[no-untyped-def]
+    return {k: accuracy_view(r) for k, r in res.runs.items()}
+
+
+def _strip_compute(rows: list) -> list:  # type: ignore[type-arg]
+    out = []
+    for r in rows:
+        d = dict(r.__dict__)
+        for k in ("compute_median_us", "compute_p99_us", "compute_mean_us"):
+            d.pop(k, None)
+        out.append(d)
+    return out
+
+
+def test_results_identical_for_one_and_two_jobs(tmp_path: Path) -> None:
+    s = tiny_settings()
+    a = reproduce(tmp_path / "j1", settings=s, executor=SerialExecutor(), figures_on=False)
+    b = reproduce(tmp_path / "j2", settings=s, executor=ProcessExecutor(2), figures_on=False)
+    assert _views(a) == _views(b)
+    assert repr(a.table1) == repr(b.table1)  # NaN-aware exact comparison
+    assert a.fits == b.fits
+    assert repr(_strip_compute(a.table2)) == repr(_strip_compute(b.table2))
+    assert repr(_strip_compute(a.tradeoff)) == repr(_strip_compute(b.tradeoff))
+    assert (tmp_path / "j1" / "table1.csv").read_text() == \
+        (tmp_path / "j2" / "table1.csv").read_text()
+
+
+def test_dask_local_cluster_gives_the_same_sub_sweep() -> None:
+    distributed = pytest.importorskip("distributed")
+    tasks = table1_tasks(load_robot("paper"), "mujoco", tiny_settings())[:4]
+    local = ProcessExecutor(2).map(run_task, tasks)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = DaskExecutor(client=client).map(run_task, tasks)
+    assert [accuracy_view(r) for r in remote] == [accuracy_view(r) for r in local]
