@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from triswerve.planning.collision import footprint_at
+from triswerve.planning.collision import CollisionChecker, footprint_at
 from triswerve.planning.maps import Map, PolygonObstacle
 from triswerve.planning.planner import PlannedPath
 
@@ -14,7 +14,7 @@ from triswerve.planning.planner import PlannedPath
 def plot_plan(world_map: Map, path: PlannedPath, footprint: np.ndarray,
               every_m: float = 0.4) -> Any:
     """A matplotlib figure: obstacles, walls, the path, footprints every ``every_m`` [m]
-    along it, and the curvature profile.  Uses the Agg backend; the caller saves it."""
+    along it (the pose of least clearance in red), and the curvature profile.  Uses the Agg backend; the caller saves it."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -33,6 +33,9 @@ def plot_plan(world_map: Map, path: PlannedPath, footprint: np.ndarray,
     picks = np.append(picks, len(path.s) - 1)
     for q in footprint_at(footprint, path.poses[picks]):
         ax.add_patch(Polygon(q, closed=True, fill=False, ec="tab:green", lw=0.7))
+    tight = int(np.argmin(CollisionChecker(world_map, footprint).clearance(path.poses)))
+    ax.add_patch(Polygon(footprint_at(footprint, path.poses[tight])[0], closed=True, fill=False,
+                         ec="tab:red", lw=1.2, label="tightest pose"))
     ax.plot(path.poses[:, 0], path.poses[:, 1], "-", color="tab:blue", lw=1.5, label="path")
     ax.plot(*path.poses[0, :2], "o", color="tab:green", label="start")
     ax.plot(*path.poses[-1, :2], "*", color="tab:red", ms=12, label="goal")
