@@ -14,7 +14,8 @@ from triswerve.planning.planner import PlannedPath
 def plot_plan(world_map: Map, path: PlannedPath, footprint: np.ndarray,
               every_m: float = 0.4) -> Any:
     """A matplotlib figure: obstacles, walls, the path, footprints every ``every_m`` [m]
-    along it (the pose of least clearance in red), and the curvature profile.  Uses the Agg backend; the caller saves it."""
+    along it (the pose of least clearance in red), and the curvature profile.  Uses the
+    Agg backend; the caller saves it."""
     import matplotlib
 
     matplotlib.use("Agg")
