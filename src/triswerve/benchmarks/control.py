@@ -46,61 +46,72 @@ def _configs(quick: bool) -> list[tuple[str, str, int | None, int | None]]:
     return rows
 
 
-def _run_one(params: Any, traj: Any, model: str, controller: str, np_: int | None,
-             nc: int | None, repeats: int) -> dict[str, Any]:
-    from triswerve.control.config import TrackerConfig
-    from triswerve.control.factory import make_tracker
-    from triswerve.geometry import se2_exp_step
-    from triswerve.types import Pose
+class _Case:
+    """One configuration: its tracker and the samples collected over the repeats."""
 
-    cfg = TrackerConfig(model=model, prediction_horizon=np_ or 10, control_horizon=nc) \
-        if controller == "mpc" else \
-        TrackerConfig(model=model)
-    tracker = make_tracker(params, cfg, controller, horizon=np_)
-    rng = np.random.default_rng(7)
-    step, build, solve, call, cpu, iters, horizon = [], [], [], [], [], [], []
-    statuses: dict[str, int] = {}
-    reset_s = []
-    lag_gain = 1.0 - np.exp(-traj.dt / 0.02)
-    for _ in range(repeats):
+    def __init__(self, params: Any, model: str, controller: str, np_: int | None,
+                 nc: int | None) -> None:
+        from triswerve.control.config import TrackerConfig
+        from triswerve.control.factory import make_tracker
+
+        cfg = TrackerConfig(model=model, prediction_horizon=np_ or 10, control_horizon=nc) \
+            if controller == "mpc" else TrackerConfig(model=model)
+        self.tracker = make_tracker(params, cfg, controller, horizon=np_)
+        self.model, self.controller, self.np, self.nc = model, controller, np_, nc
+        self.samples: dict[str, list[float]] = {
+            k: [] for k in ("step", "build", "solve", "call", "cpu", "iters", "horizon", "reset")}
+        self.statuses: dict[str, int] = {}
+
+    def run(self, traj: Any, seed: int) -> None:
+        """One closed-loop run over the whole trajectory."""
+        from triswerve.geometry import se2_exp_step
+        from triswerve.types import Pose
+
+        rng = np.random.default_rng(seed)
+        sm = self.samples
+        lag_gain = 1.0 - np.exp(-traj.dt / 0.02)
         x = traj.states[0] + np.array([0.02, -0.02, np.radians(3.0)])
         t0 = time.perf_counter()
-        tracker.reset(traj, Pose.from_array(x))
-        reset_s.append(time.perf_counter() - t0)
+        self.tracker.reset(traj, Pose.from_array(x))
+        sm["reset"].append(time.perf_counter() - t0)
         actual = np.zeros(3)
         for k in range(len(traj) - 1):
             meas = x + rng.normal(0.0, [5e-4, 5e-4, 1e-3])
             c0 = time.thread_time()
             t0 = time.perf_counter()
-            cmd, info = tracker.compute(k, Pose.from_array(meas))
-            call.append(time.perf_counter() - t0)
-            cpu.append(time.thread_time() - c0)
-            step.append(info.compute_time_s)
-            build.append(info.extra["build_time_s"])
-            solve.append(info.extra["solve_time_s"])
-            iters.append(info.iterations)
-            horizon.append(info.horizon)
-            statuses[info.status] = statuses.get(info.status, 0) + 1
+            cmd, info = self.tracker.compute(k, Pose.from_array(meas))
+            sm["call"].append(time.perf_counter() - t0)
+            sm["cpu"].append(time.thread_time() - c0)
+            sm["step"].append(info.compute_time_s)
+            sm["build"].append(info.extra["build_time_s"])
+            sm["solve"].append(info.extra["solve_time_s"])
+            sm["iters"].append(info.iterations)
+            sm["horizon"].append(info.horizon)
+            self.statuses[info.status] = self.statuses.get(info.status, 0) + 1
             actual += (cmd.twist.as_array() - actual) * lag_gain
             x = se2_exp_step(x, actual, traj.dt)
-    us = 1e6
-    return {
-        "model": model, "controller": controller,
-        "np": np_ if np_ is not None else "dmpc", "nc": nc if nc is not None else "dmpc",
-        "steps": len(step),
-        "step_median_us": float(np.median(step) * us),
-        "step_p99_us": float(np.percentile(step, 99) * us),
-        "step_max_us": float(np.max(step) * us),
-        "build_median_us": float(np.median(build) * us),
-        "solve_median_us": float(np.median(solve) * us),
-        "solve_p99_us": float(np.percentile(solve, 99) * us),
-        "call_median_us": float(np.median(call) * us),
-        "call_cpu_p99_us": float(np.percentile(cpu, 99) * us),
-        "iterations_mean": float(np.mean(iters)),
-        "horizon_mean": float(np.mean(horizon)),
-        "reset_ms": float(np.median(reset_s) * 1e3),
-        "statuses": statuses,
-    }
+
+    def row(self) -> dict[str, Any]:
+        sm = {k: np.asarray(v) for k, v in self.samples.items()}
+        us = 1e6
+        return {
+            "model": self.model, "controller": self.controller,
+            "np": self.np if self.np is not None else "dmpc",
+            "nc": self.nc if self.nc is not None else "dmpc",
+            "steps": int(sm["step"].size),
+            "step_median_us": float(np.median(sm["step"]) * us),
+            "step_p99_us": float(np.percentile(sm["step"], 99) * us),
+            "step_max_us": float(np.max(sm["step"]) * us),
+            "build_median_us": float(np.median(sm["build"]) * us),
+            "solve_median_us": float(np.median(sm["solve"]) * us),
+            "solve_p99_us": float(np.percentile(sm["solve"], 99) * us),
+            "call_median_us": float(np.median(sm["call"]) * us),
+            "call_cpu_p99_us": float(np.percentile(sm["cpu"], 99) * us),
+            "iterations_mean": float(np.mean(sm["iters"])),
+            "horizon_mean": float(np.mean(sm["horizon"])),
+            "reset_ms": float(np.median(sm["reset"]) * 1e3),
+            "statuses": self.statuses,
+        }
 
 
 def run_benchmark(*, quick: bool, progress: ProgressFn) -> dict[str, Any]:
@@ -115,20 +126,26 @@ def run_benchmark(*, quick: bool, progress: ProgressFn) -> dict[str, Any]:
     traj = load_trajectory(TRAJECTORY, params, dt=0.01)
     configs = _configs(quick)
     repeats = 1 if quick else 3
-    # Warm-up: imports, first allocations, CPU frequency.
-    _run_one(params, traj, "body", "mpc", 10, 5, 1)
-    rows = []
-    for i, (model, controller, np_, nc) in enumerate(configs):
-        label = f"{model} {controller} Np={np_ or 'dmpc'} Nc={nc or 'dmpc'}"
-        progress(i, len(configs), label)
-        rows.append(_run_one(params, traj, model, controller, np_, nc, repeats))
-    progress(len(configs), len(configs), "done")
+    cases = [_Case(params, *c) for c in configs]
+    _Case(params, "body", "mpc", 10, 5).run(traj, 0)  # warm-up: imports, allocations
+    # Round-robin over the repeats, so that a burst of load from other processes on a
+    # shared machine spreads over all configurations instead of spoiling one.
+    total, done = repeats * len(cases), 0
+    for rep in range(repeats):
+        for case in cases:
+            progress(done, total, f"{case.model} {case.controller} Np={case.np or 'dmpc'} "
+                                  f"Nc={case.nc or 'dmpc'}")
+            case.run(traj, seed=7 + rep)
+            done += 1
+    progress(total, total, "done")
+    rows = [c.row() for c in cases]
     return {
         "benchmark": "control",
         "quick": quick,
         "trajectory": TRAJECTORY,
         "trajectory_steps": len(traj) - 1,
         "repeats": repeats,
+        "load_average": list(os.getloadavg()),
         "loop": "kinematic (se2_exp_step), 20 ms twist lag, pose noise 0.5 mm / 1 mrad, "
                 "start offset 2 cm / 3 deg",
         "solver": "daqp (dual warm start)",
@@ -145,8 +162,10 @@ def format_table(result: dict[str, Any]) -> str:
     head = (f"{'model':<7}{'ctrl':<6}{'Np':>5}{'Nc':>5} | {'step med':>9}{'p99':>8}"
             f"{'max':>8} | {'build':>7}{'solve':>7}{'s.p99':>7} | {'call':>7}{'cpu.p99':>8}"
             f"{'iters':>6}{'Np avg':>7}")
+    load = ", ".join(f"{v:.2f}" for v in result.get("load_average", []))
     lines = [f"control step time [us] on '{result['trajectory']}' "
              f"({result['trajectory_steps']} steps x {result['repeats']}; {result['loop']})",
+             f"machine: {result['machine']['cpus']} CPUs, load average {load} at the end",
              head, "-" * len(head)]
     for r in result["rows"]:
         lines.append(
