@@ -11,7 +11,7 @@ def test_quick_benchmark_reports_every_part() -> None:
     assert seen[-1][0] == seen[-1][1]
     (run,) = result["runs"]
     assert run["trajectory"] == "figure-eight" and run["steps"] > 500
-    for part in ("step_total", "physics", "controller", "logging"):
+    for part in ("step_total", "physics", "mj_step", "plant_python", "controller", "logging"):
         assert run[part]["median_us"] > 0 and run[part]["p99_us"] >= run[part]["median_us"]
     # The parts add up to the step (medians need not, means do).
     parts = sum(run[p]["mean_us"] for p in ("physics", "controller", "logging"))

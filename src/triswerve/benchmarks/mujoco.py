@@ -5,9 +5,9 @@ DMPC (default config, body model) tracks built-in trajectories on the ``mujoco``
 (:func:`triswerve.sim.runner.run_closed_loop`).  Timers wrapped around the plant and the
 tracker split every control step into
 
-* ``physics``: ``plant.step`` — MuJoCo's five 2 ms steps plus the plant's own Python
-  (set points, ground truth, sensors); ``mj_step`` alone is timed separately on the same
-  model, so ``plant_python`` = physics − mj_step;
+* ``physics``: ``plant.step`` — MuJoCo's five 2 ms steps (``mj_step``, timed inside
+  the loop) plus the plant's own Python (``plant_python``: set points, ground truth,
+  sensors);
 * ``controller``: ``tracker.compute`` (linearise, build, solve, module commands);
 * ``logging``: everything else in the runner's loop (pose estimate, recording the row).
 
@@ -58,23 +58,20 @@ def _stats(x_s: np.ndarray) -> dict[str, float]:
             "mean_us": float(np.mean(us))}
 
 
-def _mj_step_cost(params: Any, repeats: int) -> np.ndarray:
-    """Wall time of one control period of bare ``mj_step`` (no Python around it) [s]."""
-    from triswerve.sim.mujoco_plant import MujocoPlant
-    from triswerve.types import BodyTwist, ControlCommand, ModuleStates
+class _TimedMujoco:
+    """Stands in for the ``mujoco`` module inside the plant and times ``mj_step``."""
 
-    plant = MujocoPlant(params)
-    plant.reset(seed=0)
-    n = params.n_modules
-    plant.step(ControlCommand(BodyTwist(0.5, 0.0, 0.5), ModuleStates(np.full(n, 0.5),
-                                                                     np.zeros(n))))
-    mj, m, d, k = plant._mj, plant.model, plant.data, plant.n_substeps
-    out = np.empty(repeats)
-    for i in range(repeats):
+    def __init__(self, mujoco: Any) -> None:
+        self._mujoco = mujoco
+        self.times: list[float] = []
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._mujoco, name)
+
+    def mj_step(self, model: Any, data: Any, nstep: int = 1) -> None:
         t0 = time.perf_counter()
-        mj.mj_step(m, d, nstep=k)
-        out[i] = time.perf_counter() - t0
-    return out
+        self._mujoco.mj_step(model, data, nstep=nstep)
+        self.times.append(time.perf_counter() - t0)
 
 
 def _run_one(params: Any, name: str, seed: int) -> dict[str, Any]:
@@ -84,7 +81,12 @@ def _run_one(params: Any, name: str, seed: int) -> dict[str, Any]:
     from triswerve.sim.runner import run_closed_loop
 
     traj = load_trajectory(name, params)
-    plant = _Timed(make_plant("mujoco", params), "step")
+    inner = make_plant("mujoco", params)
+    # The plant calls MuJoCo through its ``_mj`` attribute: time mj_step in the loop,
+    # where caches are shared with the controller (a bare loop runs it ~2x faster).
+    mj = _TimedMujoco(inner._mj)  # type: ignore[attr-defined]
+    inner._mj = mj  # type: ignore[attr-defined]
+    plant = _Timed(inner, "step")
     tracker = _Timed(make_tracker(params, None, "dmpc"), "compute")
     t0 = time.perf_counter()
     log = run_closed_loop(plant, tracker, traj, seed=seed)
@@ -97,11 +99,14 @@ def _run_one(params: Any, name: str, seed: int) -> dict[str, Any]:
     # Step k: compute_k ... step_k ... compute_{k+1}; the rest of that span is the runner.
     span = cs[1:steps + 1] - cs[:steps]
     logging = span - controller - physics[:steps]
+    mj_times = np.array(mj.times)[-len(physics):]  # the first call settles the reset
     return {
         "trajectory": name, "seed": seed, "steps": steps, "sim_time_s": steps * traj.dt,
         "wall_s": wall, "realtime_factor": steps * traj.dt / wall,
         "step_total": _stats(span), "physics": _stats(physics),
         "controller": _stats(controller), "logging": _stats(logging),
+        "mj_step": _stats(mj_times),
+        "plant_python": _stats(physics - mj_times),
     }
 
 
@@ -123,7 +128,7 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
     params = RobotParams.paper()
     names = ["figure-eight"] if quick else ["straight", "figure-eight", "complex"]
     seeds = [0] if quick else [0, 1, 2]
-    total = len(names) * len(seeds) + 1
+    total = len(names) * len(seeds)
     runs = []
     done = 0
     for name in names:
@@ -131,9 +136,6 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
             runs.append(_run_one(params, name, seed))
             done += 1
             progress(done, total, f"{name} seed {seed}")
-    mj = _mj_step_cost(params, 500 if quick else 3000)
-    progress(total, total, "mj_step")
-    phys_med = float(np.median([r["physics"]["median_us"] for r in runs]))
     sim = sum(r["sim_time_s"] for r in runs)
     wall = sum(r["wall_s"] for r in runs)
     return {
@@ -148,33 +150,26 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
         "target_realtime_factor": TARGET_REALTIME,
         "realtime_factor": sim / wall,
         "runs": runs,
-        "mj_step_per_period": _stats(mj),
-        "plant_python_median_us": phys_med - float(np.median(mj)) * 1e6,
     }
 
 
 def format_table(result: dict[str, Any]) -> str:
     """A fixed-width table of :func:`run_benchmark`'s result."""
+    parts = ("step_total", "physics", "mj_step", "plant_python", "controller", "logging")
+    heads = ("total", "physics", "(mj_step)", "(plant py)", "controller", "logging")
     lines = [
         f"DMPC on the MuJoCo plant ({result['robot']} robot), mujoco "
         f"{result['mujoco_version']}; per control step [us] median / p99",
         f"{'trajectory':14s}{'seed':>5s}{'steps':>7s}{'RTF':>8s}"
-        f"{'total':>16s}{'physics':>16s}{'controller':>16s}{'logging':>16s}",
+        + "".join(f"{h:>15s}" for h in heads),
     ]
     for r in result["runs"]:
-        def mp(key: str, r: dict[str, Any] = r) -> str:
-            return f"{r[key]['median_us']:7.0f} /{r[key]['p99_us']:6.0f}"
-
+        cells = "".join(f"{r[k]['median_us']:7.0f} /{r[k]['p99_us']:6.0f}" for k in parts)
         lines.append(f"{r['trajectory']:14s}{r['seed']:5d}{r['steps']:7d}"
-                     f"{r['realtime_factor']:7.1f}x{mp('step_total'):>16s}{mp('physics'):>16s}"
-                     f"{mp('controller'):>16s}{mp('logging'):>16s}")
-    mj = result["mj_step_per_period"]
+                     f"{r['realtime_factor']:7.1f}x{cells}")
     rtf = result["realtime_factor"]
     verdict = "meets" if rtf >= result["target_realtime_factor"] else "misses"
-    lines += [
-        f"mj_step alone (5 x 2 ms): median {mj['median_us']:.0f} us, p99 {mj['p99_us']:.0f} us;"
-        f" plant Python around it: {result['plant_python_median_us']:.0f} us (median)",
-        f"overall real-time factor {rtf:.1f}x ({verdict} the "
-        f"{result['target_realtime_factor']:.0f}x target)",
-    ]
+    lines.append(f"overall real-time factor {rtf:.1f}x ({verdict} the "
+                 f"{result['target_realtime_factor']:.0f}x target); physics = mj_step "
+                 "(5 x 2 ms) + plant Python (set points, truth, sensors)")
     return "\n".join(lines)
