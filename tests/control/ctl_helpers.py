@@ -77,7 +77,8 @@ def run_loop(tracker, traj: Trajectory, start: Pose, steps: int | None = None,
              wrap_heading: bool = False):
     """Closed loop: exact SE(2) integration of the command's twist, optional pose noise
     [m, rad std] and a first-order twist lag [s]; ``initial`` holds extra ``reset``
-    keywords; ``wrap_heading`` feeds the measured heading wrapped to (-pi, pi].  Returns (poses, twists, infos)."""
+    keywords; ``wrap_heading`` feeds the measured heading wrapped to (-pi, pi].
+    Returns (poses, twists, infos)."""
     rng = np.random.default_rng(seed)
     if initial:
         tracker.reset(traj, start, **initial)
