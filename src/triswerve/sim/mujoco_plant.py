@@ -116,6 +116,7 @@ class MujocoPlant:
         self._theta = 0.0
         self._last: PlantStep | None = None
         self._diverged = False
+        self._settled: tuple[float, FloatArray] | None = None
         self._module_matrix = np.array(params.module_matrix)
         # Misfit of stacked module velocities w against the best rigid twist: C @ w.
         self._misfit = np.eye(2 * n) - self._module_matrix @ np.array(params.module_pinv)
@@ -148,8 +149,9 @@ class MujocoPlant:
     def reset(self, *, seed: int | None = None, initial_state: Pose | None = None) -> PlantStep:
         """Restart at ``initial_state`` (default the origin), at rest, modules at angle 0.
 
-        The robot is first left to settle on its wheels for ``SETTLE_TIME``, then put back
-        exactly at ``initial_state`` at rest, so the run starts on compressed contacts.
+        The robot is left to settle on its wheels for ``SETTLE_TIME`` (once per plant),
+        then put exactly at ``initial_state`` at rest with the settled height and tilt,
+        so the run starts on compressed contacts.
         """
         mj = self._mj
         if seed is not None or self._rng is None:
@@ -159,13 +161,17 @@ class MujocoPlant:
         start = initial_state or Pose(0.0, 0.0, 0.0)
         m, d = self.model, self.data
         m.geom_friction[self.robot.wheel_geoms, 0] = self._base_friction
-        mj.mj_resetData(m, d)
-        self._place(start)
-        d.ctrl[:] = 0.0
-        mj.mj_step(m, d, nstep=max(1, round(SETTLE_TIME / m.opt.timestep)))
-        z, quat = float(d.qpos[2]), d.qpos[3:7].copy()
-        # Keep the settled height and tilt; restore the commanded planar pose exactly.
-        tilt = _quat_mul(_yaw_quat(-yaw_of_quaternion(quat)), quat)
+        if self._settled is None:
+            # The settled height and tilt depend only on the model: find them once.
+            mj.mj_resetData(m, d)
+            self._place(Pose(0.0, 0.0, 0.0))
+            d.ctrl[:] = 0.0
+            mj.mj_step(m, d, nstep=max(1, round(SETTLE_TIME / m.opt.timestep)))
+            quat = d.qpos[3:7].copy()
+            self._settled = (float(d.qpos[2]),
+                             _quat_mul(_yaw_quat(-yaw_of_quaternion(quat)), quat))
+        z, tilt = self._settled
+        # Keep the settled height and tilt; put the robot at the requested planar pose.
         mj.mj_resetData(m, d)
         d.qpos[0:2] = start.x, start.y
         d.qpos[2] = z
