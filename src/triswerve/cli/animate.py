@@ -15,7 +15,7 @@ ORDER = 45
 
 def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("log", type=Path, metavar="LOG.csv",
-                        help="run log CSV (from 'triswerve track --log', or any CSV with "
+                        help="run log CSV (the log.csv 'triswerve track' writes, or any CSV with "
                              "t,x,y,theta and optionally delta_act_1..N)")
     parser.add_argument("--reference", default=None, metavar="NAME|FILE.csv",
                         help="reference drawn under the robot: a built-in trajectory or a CSV "

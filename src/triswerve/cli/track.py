@@ -45,7 +45,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--offset-frame", choices=("reference", "world"), default="reference",
                         help="frame of DX,DY: the reference start pose's (default) or {W}")
     parser.add_argument("--config", type=Path, default=None, metavar="FILE.toml",
-                        help="run config with [tracker] and [plant] tables (docs/config.md)")
+                        help="run config with [tracker], [plant], [faults] tables (docs/config.md)")
     parser.add_argument("--speed", type=float, default=None, metavar="V",
                         help="cap on the reference's body speed [m/s]")
     parser.add_argument("--fault", action="append", default=None, metavar="NAME[:FIELD=V,...]",
