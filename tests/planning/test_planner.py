@@ -34,6 +34,13 @@ def test_paper_path_is_collision_free_and_curvature_about_4(paper_path):
     assert np.all(np.diff(p.s) >= 0)
     # Curvature is continuous: neighbouring samples (<= 1 cm apart) differ little.
     assert np.abs(np.diff(p.kappa)).max() < 0.5
+    # The poses lie on one smooth curve: their discrete curvature (turn angle over
+    # spacing) matches the reported curvature, with no kinks.
+    d = np.diff(p.poses[:, :2], axis=0)
+    ds = np.hypot(d[:, 0], d[:, 1])
+    turn = np.diff(np.unwrap(np.arctan2(d[:, 1], d[:, 0])))
+    k_discrete = turn / (0.5 * (ds[1:] + ds[:-1]))
+    assert np.abs(k_discrete - p.kappa[1:-1]).max() < 0.1
     # Arc length agrees with the poses.
     seg = np.hypot(*np.diff(p.poses[:, :2], axis=0).T)
     assert p.s[-1] == pytest.approx(seg.sum(), rel=1e-3)

@@ -150,18 +150,27 @@ def _fine(tck: object, u_start: float, u_end: float, r: float) -> _Fine:
 
 
 def _select(f: _Fine, th: FloatArray) -> np.ndarray:
-    """Indices of fine samples <= 1 cm and <= 1 degree apart (both ends included)."""
+    """Indices of fine samples <= 0.9 cm and <= 0.9 degree apart (both ends included):
+    greedily the farthest fine sample within that reach, so every output pose lies on
+    the spline (no interpolated poses, whose corners would show as curvature kinks)."""
     ds = np.diff(f.s)
     prog = np.concatenate([[0.0], np.cumsum(np.maximum(ds / DENSE_STEP_M,
                                                         np.abs(np.diff(th)) / DENSE_STEP_RAD))])
-    m = max(math.ceil(prog[-1] / 0.7), 2)
-    return np.unique(np.searchsorted(prog, np.linspace(0.0, prog[-1], m + 1)).clip(0, len(th) - 1))
+    n = len(prog)
+    out = [0]
+    i = 0
+    while i < n - 1:
+        j = int(np.searchsorted(prog, prog[i] + 0.9, side="right")) - 1
+        i = min(max(j, i + 1), n - 1)
+        out.append(i)
+    return np.array(out)
 
 
-def _fill(cols: FloatArray) -> FloatArray:
-    """Insert linearly interpolated rows (x, y, theta, s, kappa, u) where neighbours are
-    more than 1 cm or 1 degree apart (only where the fine grid itself is too coarse, e.g.
-    fast heading blends: the chord error at 2.5 mm spacing is micrometres)."""
+def _fill(cols: FloatArray, tck: object) -> FloatArray:
+    """Insert rows (x, y, theta, s, kappa, u) where neighbours are more than 0.9 cm or
+    0.9 degree apart -- only where one fine step is itself that large (fast heading
+    blends).  Positions and curvature of the inserted rows are evaluated on the spline
+    (so the poses stay on one smooth curve); theta and s are interpolated."""
     d = np.diff(cols, axis=0)
     n = np.maximum(1, np.ceil(np.maximum(np.hypot(d[:, 0], d[:, 1]) / (0.9 * DENSE_STEP_M),
                                          np.abs(d[:, 2]) / (0.9 * DENSE_STEP_RAD)))).astype(int)
@@ -169,7 +178,15 @@ def _fill(cols: FloatArray) -> FloatArray:
         return cols
     seg = np.repeat(np.arange(len(d)), n)
     frac = np.concatenate([np.arange(m) / m for m in n])
-    return np.vstack([cols[seg] + frac[:, None] * d[seg], cols[-1:]])
+    out = np.vstack([cols[seg] + frac[:, None] * d[seg], cols[-1:]])
+    new = np.append(frac > 0, False)
+    x, y, _ = (np.asarray(a) for a in splev(out[new, 5], tck))
+    dx, dy, _ = (np.asarray(a) for a in splev(out[new, 5], tck, der=1))
+    ddx, ddy, _ = (np.asarray(a) for a in splev(out[new, 5], tck, der=2))
+    sp = np.maximum(np.hypot(dx, dy), 1e-12)
+    out[new, 0], out[new, 1] = x, y
+    out[new, 4] = (dx * ddy - dy * ddx) / sp**3
+    return out
 
 
 def _smoothstep(t: FloatArray) -> FloatArray:
@@ -271,7 +288,7 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
                 th = f.th_plan
             idx = _select(f, th)
             cols = _fill(np.column_stack([f.x[idx], f.y[idx], th[idx], f.s[idx], f.kappa[idx],
-                                          f.u[idx]]))
+                                          f.u[idx]]), tck)
             poses = cols[:, :3]
             clear = checker.clearance(poses)
             bad = clear < need
