@@ -89,14 +89,19 @@ def _tuned_md(rows: list[TradeoffRow]) -> str:
     return "\n".join(lines) + "\n"
 
 
+COMPUTE_TOLERANCE = 0.10
+"""Compute times within this fraction count as equal (timing noise on a shared machine)."""
+
+
 def _dominating(rows: list[TradeoffRow], sem: str, name: str) -> list[TradeoffRow]:
-    """Tuned fixed-horizon controllers at least as accurate and as cheap as ``name``."""
+    """Tuned fixed-horizon controllers at least as accurate as ``name`` and no more than
+    :data:`COMPUTE_TOLERANCE` slower."""
     tuned = [r for r in rows if r.tuned and r.increments == sem]
     me = next((r for r in tuned if r.controller == name), None)
     if me is None:
         return []
     return [r for r in tuned if r.kind == "mpc" and r.lateral_rmse_m <= me.lateral_rmse_m
-            and r.compute_mean_us <= me.compute_mean_us]
+            and r.compute_mean_us <= me.compute_mean_us * (1.0 + COMPUTE_TOLERANCE)]
 
 
 def _findings(res: ReproductionResult) -> list[str]:
@@ -161,14 +166,17 @@ def _findings(res: ReproductionResult) -> list[str]:
         if dom:
             names = ", ".join(sorted({d.controller for d in dom}))
             out.append(f"**Trade-off ('{sem}'):** tuned DMPC ({1e3 * me.lateral_rmse_m:.2f} mm, "
-                       f"{me.compute_mean_us:.0f} µs) is matched or beaten on both accuracy "
-                       f"and compute by fixed-horizon MPC: {names}.")
+                       f"{me.compute_mean_us:.0f} µs) is matched or beaten on accuracy, at "
+                       f"a compute within {100 * COMPUTE_TOLERANCE:.0f} % of DMPC's or less, "
+                       f"by fixed-horizon MPC: {names}.")
         elif best is not None:
             out.append(f"**Trade-off ('{sem}'):** no tuned fixed-horizon MPC is both as "
-                       f"accurate and as cheap as tuned DMPC ({1e3 * me.lateral_rmse_m:.2f} mm, "
+                       f"accurate and as cheap (within {100 * COMPUTE_TOLERANCE:.0f} %) as "
+                       f"tuned DMPC ({1e3 * me.lateral_rmse_m:.2f} mm, "
                        f"{me.compute_mean_us:.0f} µs); the most accurate fixed one is "
                        f"{best.controller} ({1e3 * best.lateral_rmse_m:.2f} mm, "
                        f"{best.compute_mean_us:.0f} µs).")
+    out.extend(_tradeoff_findings(res))
     t1 = [r for r in res.table1 if math.isfinite(r.np_star_paper)]
     if t1:
         both = [r for r in t1 if math.isfinite(r.np_star)]
@@ -182,6 +190,44 @@ def _findings(res: ReproductionResult) -> list[str]:
             f"ours {'rises monotonically' if rising else 'does not rise monotonically'} with "
             f"κ. Np* depends on the threshold, the speed on the arc and the entry transient, "
             f"none of which the paper states beyond the 0.01 m threshold.")
+    return out
+
+
+def _tuned(rows: list[TradeoffRow], sem: str, name: str) -> TradeoffRow | None:
+    return next((r for r in rows if r.tuned and r.increments == sem and r.controller == name),
+                None)
+
+
+def _tradeoff_findings(res: ReproductionResult) -> list[str]:
+    """Tuned comparisons: DMPC against the tuned baseline, the look-ahead, Np=15 Nc=5."""
+    cfg, rows, out = res.settings, res.tradeoff, []
+    base = f"MPC Np={cfg.baseline_np} Nc={cfg.baseline_nc}"
+    long_ = f"MPC Np={max(cfg.tradeoff_horizons)} Nc={cfg.small_nc}"
+    for sem in ("total", "error"):
+        d = _tuned(rows, sem, "DMPC")
+        if d is None:
+            continue
+        parts = []
+        for name in (base, long_):
+            b = _tuned(rows, sem, name)
+            if b is not None:
+                gain = t2mod.relative_improvement(b.lateral_rmse_m, d.lateral_rmse_m)
+                parts.append(f"{_pct(gain)} lateral RMSE against tuned {name} "
+                             f"({b.compute_mean_us:.0f} µs vs DMPC's {d.compute_mean_us:.0f} µs)")
+        nl = _tuned(rows, sem, "DMPC no look-ahead")
+        if nl is not None:
+            gain = t2mod.relative_improvement(nl.lateral_rmse_m, d.lateral_rmse_m)
+            parts.append(f"{_pct(gain)} against DMPC without look-ahead")
+        if parts:
+            out.append(f"**Tuned ('{sem}'), positive = DMPC better:** " + "; ".join(parts) + ".")
+    if len(cfg.r_scales) > 1:
+        tuned = [r for r in rows if r.tuned]
+        lo = sum(1 for r in tuned if r.r_scale == min(cfg.r_scales))
+        hi = sum(1 for r in tuned if r.r_scale == max(cfg.r_scales))
+        if lo or hi:
+            out.append(f"**R sweep:** {lo} of {len(tuned)} controllers are best at the smallest "
+                       f"R factor tried ({min(cfg.r_scales):g}) and {hi} at the largest "
+                       f"({max(cfg.r_scales):g}): their optimum may lie beyond the sweep.")
     return out
 
 
@@ -290,6 +336,8 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         "increment, which lets the feedforward jump (SPEC §5). Both are reported.\n"
         "- The paper's Table 2 is internally inconsistent (above), so its improvement "
         "percentages cannot be checked against it.\n")
+    # Every piece is its own Markdown block (headings, paragraphs, tables, images).
+    text = "\n".join(b.strip("\n") + "\n" for b in s if b.strip())
     with atomic_open(path) as f:
-        f.write("".join(s))
+        f.write(text)
     return path

@@ -61,8 +61,8 @@ class ReproductionSettings:
                                       "DMPC own law")
     """DMPC variants of the trade-off (see
     :func:`triswerve.experiments.tradeoff.tradeoff_controllers`)."""
-    r_scales: tuple[float, ...] = (0.1, 1.0, 10.0, 100.0)
-    """Factors on the default increment weights R (Q/R from 1e4 down to 10 on position):
+    r_scales: tuple[float, ...] = (0.01, 0.1, 1.0, 10.0, 100.0)
+    """Factors on the default increment weights R (Q/R from 1e5 down to 10 on position):
     each controller is reported at its best factor (tuned) and the sweep is shown."""
     # -- runs ------------------------------------------------------------------------
     seed: int = 0
