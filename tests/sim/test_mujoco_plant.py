@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from triswerve.robot.modules import ModuleCommander
 from triswerve.robot.params import RobotParams
@@ -236,3 +238,25 @@ def test_physics_runs_when_the_gl_backend_is_broken(tmp_path) -> None:  # type: 
                          text=True, timeout=120, check=True).stdout.splitlines()
     assert float(out[0]) > 0.1  # it moved
     assert "libOSMesa is not installed" in out[1]
+
+
+@settings(max_examples=8, deadline=None)
+@given(n=st.integers(3, 6), radius=st.floats(0.1, 0.35), jitter=st.floats(0.0, 0.4),
+       seed=st.integers(0, 10_000))
+def test_any_robot_that_can_stand_drives_at_the_commanded_speed(
+        n: int, radius: float, jitter: float, seed: int) -> None:
+    """N modules on a circle, angles jittered (the centre stays inside their polygon):
+    the model compiles, stands on all N wheels and drives 0.8 m/s within 1 %."""
+    rng = np.random.default_rng(seed)
+    ang = 2 * np.pi * (np.arange(n) + rng.uniform(-jitter, jitter, n)) / n
+    pos = radius * np.column_stack([np.cos(ang), np.sin(ang)])
+    half = radius + 0.05
+    p = RobotParams(name="random", module_positions=pos, wheel_radius=0.04,
+                    footprint=np.array([[half, half], [-half, half], [-half, -half],
+                                        [half, -half]]))
+    plant = MujocoPlant(p, IDEAL)
+    plant.reset(seed=0)
+    assert plant.data.ncon == n
+    g = np.array([0.8, 0.0, 0.0])
+    tw = drive_open_loop(plant, g, np.array([2.0, 2.0, 10.0]), steps=120)
+    np.testing.assert_allclose(tw[80:], np.tile(g, (40, 1)), atol=0.01 * 0.8)
