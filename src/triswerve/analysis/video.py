@@ -278,12 +278,15 @@ def render_video_frames(track: RobotTrack, params: RobotParams, *,
 
 
 def render_video(track: RobotTrack, params: RobotParams, out: str | Path, *,
-                 reference: FloatArray | None = None, width: int = 640, height: int = 480,
-                 fps: float = 25.0, speed: float = 1.0, camera: str = "follow",
-                 max_frames: int = 600, progress: ProgressFn = no_progress) -> Path:
+                 reference: FloatArray | None = None, width: int | None = None,
+                 height: int | None = None, fps: float = 25.0, speed: float = 1.0,
+                 camera: str = "follow", max_frames: int | None = None,
+                 progress: ProgressFn = no_progress) -> Path:
     """Render the replayed run offscreen with MuJoCo and write ``out`` (.gif / .mp4).
 
-    See :func:`render_video_frames` for the parameters.
+    See :func:`render_video_frames` for the parameters.  Defaults: 640 x 480 and at
+    most 600 frames for MP4; 480 x 360 and 300 frames for GIF, whose frames are held
+    in memory until written (about 50 MB then).
 
     Raises
     ------
@@ -293,6 +296,10 @@ def render_video(track: RobotTrack, params: RobotParams, out: str | Path, *,
     """
     out = Path(out)
     check_video_suffix(out)
+    gif = out.suffix.lower() == ".gif"
+    width = width or (480 if gif else 640)
+    height = height or (360 if gif else 480)
+    max_frames = max_frames or (300 if gif else 600)
     frames = render_video_frames(track, params, reference=reference, width=width,
                                  height=height, fps=fps, speed=speed, camera=camera,
                                  max_frames=max_frames, progress=progress)

@@ -32,15 +32,17 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed", type=float, default=1.0,
                         help="playback speed, x real time (default 1; raised if the clip would "
                              "exceed --max-frames)")
-    parser.add_argument("--max-frames", type=int, default=400,
-                        help="frame cap (default 400; GIF frames are held in memory)")
+    parser.add_argument("--max-frames", type=int, default=None,
+                        help="frame cap (default 400, MuJoCo: 600 for MP4 and 300 for GIF, "
+                             "whose frames are held in memory)")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from triswerve.errors import ConfigError
 
-    if not (args.fps > 0 and args.speed > 0 and args.max_frames >= 2):
+    if not (args.fps > 0 and args.speed > 0
+            and (args.max_frames is None or args.max_frames >= 2)):
         raise ConfigError("--fps and --speed must be > 0 and --max-frames >= 2, got "
                           f"{args.fps}, {args.speed}, {args.max_frames}")
     from triswerve.analysis.animate import animate_run, load_track
@@ -61,6 +63,6 @@ def run(args: argparse.Namespace) -> int:
                      progress=progress)
     else:
         animate_run(track, params, args.out, reference=reference, fps=args.fps,
-                    speed=args.speed, max_frames=args.max_frames, progress=progress)
+                    speed=args.speed, max_frames=args.max_frames or 400, progress=progress)
     print(f"wrote {args.out}", file=sys.stderr)
     return 0
