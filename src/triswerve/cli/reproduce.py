@@ -24,8 +24,8 @@ def register(parser: argparse.ArgumentParser) -> None:
         "--plant", choices=PLANT_NAMES, default=None,
         help="simulated robot (default: mujoco, the physics plant, when it builds — a run "
              "costs about as much as on 'actuated', so the time budget holds; otherwise "
-             "actuated: module lags, rate limits, latency, noise). 'kinematic' has no lag: "
-             "there the horizon barely matters")
+             "actuated: module lags, rate limits, latency, noise). 'kinematic' integrates the "
+             "command exactly: no lag, latency or noise")
     parser.add_argument("--quick", action="store_true",
                         help="fewer curvatures, horizons and weights, shorter arcs "
                              "(about a minute; same files and columns)")

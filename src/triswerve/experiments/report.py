@@ -220,6 +220,21 @@ def _tradeoff_findings(res: ReproductionResult) -> list[str]:
             parts.append(f"{_pct(gain)} against DMPC without look-ahead")
         if parts:
             out.append(f"**Tuned ('{sem}'), positive = DMPC better:** " + "; ".join(parts) + ".")
+        dn = _tuned(rows, sem, "DMPC Nc=Np")
+        family = [r for r in rows if r.tuned and r.increments == sem and r.kind == "mpc"
+                  and not math.isfinite(r.nc)]
+        if dn is not None and family:
+            near = min(family, key=lambda r: abs(r.compute_mean_us - dn.compute_mean_us))
+            better = [r for r in family if r.lateral_rmse_m <= dn.lateral_rmse_m]
+            cheapest = min(better, key=lambda r: r.compute_mean_us) if better else None
+            out.append(
+                f"**Nc = Np family ('{sem}'):** DMPC Nc=Np {1e3 * dn.lateral_rmse_m:.2f} mm at "
+                f"{dn.compute_mean_us:.0f} µs; the fixed Nc = Np horizon of nearest compute, "
+                f"{near.controller}, {1e3 * near.lateral_rmse_m:.2f} mm at "
+                f"{near.compute_mean_us:.0f} µs; "
+                + (f"the cheapest fixed one at least as accurate, {cheapest.controller}, needs "
+                   f"{cheapest.compute_mean_us:.0f} µs." if cheapest is not None else
+                   "no fixed Nc = Np horizon is as accurate."))
     if len(cfg.r_scales) > 1:
         tuned = [r for r in rows if r.tuned]
         lo = sum(1 for r in tuned if r.r_scale == min(cfg.r_scales))

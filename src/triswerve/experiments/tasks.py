@@ -144,6 +144,9 @@ class RunResult:
     """The pose the tracker was given at each step [m, m, rad], shape (K, 3): replaying
     it through a fresh tracker repeats the run's controller computations exactly
     (:func:`triswerve.experiments.timing.replay_timing`)."""
+    cmd_twist: FloatArray | None = None
+    """The commanded body twist at each step [m/s, m/s, rad/s], shape (K, 3) (what a
+    replay must reproduce)."""
     trace: RunTrace | None = None
     """Per-step record when the task asked for it."""
 
@@ -171,7 +174,8 @@ def run_task(task: RunTask) -> RunResult:
                          horizon=log.horizon.astype(float), compute_us=log.compute_us.copy())
     mean_us = float(np.mean(log.compute_us)) if len(log.compute_us) else math.nan
     return RunResult(key=task.key, controller=spec, metrics=m, compute_mean_us=mean_us,
-                     meas_pose=log.meas_pose.copy(), trace=trace)
+                     meas_pose=log.meas_pose.copy(), cmd_twist=log.cmd_twist.copy(),
+                     trace=trace)
 
 
 def accuracy_view(result: RunResult) -> dict[str, Any]:
@@ -180,6 +184,8 @@ def accuracy_view(result: RunResult) -> dict[str, Any]:
     for name in TIMING_FIELDS:
         d.pop(name)
     out: dict[str, Any] = {"key": result.key, "controller": asdict(result.controller), **d}
+    if result.cmd_twist is not None:
+        out["cmd_twist"] = np.asarray(result.cmd_twist).tolist()
     if result.trace is not None:
         tr = result.trace
         for name in ("t", "true_pose", "lateral", "heading", "kappa", "kappa_lookahead",

@@ -39,14 +39,15 @@ class TimingStats:
 
 
 class ReplayMismatch(RuntimeError):
-    """A replay did not reproduce the run's horizons (the tracker is not deterministic)."""
+    """A replay did not reproduce the run's commands (the tracker is not deterministic)."""
 
 
-def replay_timing(task: RunTask, meas_pose: FloatArray, horizons: FloatArray | None = None
+def replay_timing(task: RunTask, meas_pose: FloatArray, commands: FloatArray | None = None
                   ) -> FloatArray:
     """Compute time per step [µs] of ``task``'s controller fed ``meas_pose`` (K, 3).
 
-    ``horizons`` (the Np the run used per step), when given, must be reproduced.
+    ``commands`` (the body twists the run commanded, (K, 3)), when given, must be
+    reproduced exactly, or :class:`ReplayMismatch` is raised.
     """
     from triswerve.control.factory import make_tracker
 
@@ -56,13 +57,13 @@ def replay_timing(task: RunTask, meas_pose: FloatArray, horizons: FloatArray | N
     poses = [Pose.from_array(p) for p in np.asarray(meas_pose, dtype=float)]
     tracker.reset(task.trajectory, poses[0])
     out = np.empty(len(poses))
-    used = np.empty(len(poses))
+    cmds = np.empty((len(poses), 3))
     for k, pose in enumerate(poses):
-        _, info = tracker.compute(k, pose)
+        cmd, info = tracker.compute(k, pose)
         out[k] = info.compute_time_s * 1e6
-        used[k] = info.horizon
-    if horizons is not None and not np.array_equal(used, np.asarray(horizons)[: len(used)]):
-        raise ReplayMismatch(f"{task.key}: the replay chose other horizons than the run")
+        cmds[k] = cmd.twist.as_array()
+    if commands is not None and not np.array_equal(cmds, np.asarray(commands)):
+        raise ReplayMismatch(f"{task.key}: the replay commanded other twists than the run")
     return out
 
 
@@ -75,8 +76,7 @@ def timing_pass(tasks: Sequence[RunTask], results: dict[str, RunResult], repeats
         for t in tasks:
             r = results[t.key]
             if r.meas_pose is not None and len(r.meas_pose):
-                hz = r.trace.horizon if r.trace is not None else None
-                pooled[t.key].append(replay_timing(t, r.meas_pose, hz))
+                pooled[t.key].append(replay_timing(t, r.meas_pose, r.cmd_twist))
             done += 1
             progress(done, total, "timing replays")
     out = {}
