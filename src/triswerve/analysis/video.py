@@ -266,11 +266,13 @@ def render_video_frames(track: RobotTrack, params: RobotParams, *,
             # Shadows and reflections double the frame time of a software renderer.
             scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
             scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+            # The trail wide and first, the reference thin on top: where the robot is on
+            # the path the trail shows as an orange rim around the blue line.
+            _add_polyline(mujoco, scene, _polyline(trail_all[: k + 1], 300), 2.5 * width_line,
+                          np.array([1.0, 0.5, 0.05, 1.0]), 0.002)
             if ref_pts is not None:
                 _add_polyline(mujoco, scene, ref_pts, width_line,
-                              np.array([0.1, 0.4, 1.0, 0.9]), 0.002)
-            _add_polyline(mujoco, scene, _polyline(trail_all[: k + 1], 300), 0.7 * width_line,
-                          np.array([1.0, 0.5, 0.05, 0.9]), 0.003)
+                              np.array([0.1, 0.4, 1.0, 1.0]), 0.003)
             yield renderer.render().copy()
             progress(i + 1, total, "frames")
     finally:
