@@ -4,7 +4,8 @@ The video is a *replay*: each frame places the generated robot model
 (:mod:`triswerve.sim.mujoco_model`) at the logged pose with the logged steering angles
 and wheel rotation (integrated from the logged wheel speeds), so a log from any plant
 (kinematic, actuated, mujoco, or a real robot with module columns) can be rendered.
-The reference path and the robot's own trail are drawn as extra capsules in the scene.
+The reference path (blue) and the robot's own trail (orange) are drawn as extra line
+geoms in the scene (``mjv_connector``).
 
 The OpenGL backend is MuJoCo's ``MUJOCO_GL``, fixed when ``mujoco`` is first imported:
 :func:`triswerve.sim.mujoco_model.import_mujoco` defaults it to ``egl`` on a Linux
