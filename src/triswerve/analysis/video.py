@@ -163,7 +163,7 @@ def _add_polyline(mujoco: Any, scene: Any, pts: FloatArray, width: float,
     Lines (``width`` in pixels) rather than capsules: a software GL renders a few
     hundred tessellated capsules ten times slower than the whole robot.
     """
-    cap = mujoco.mjtGeom.mjGEOM_LINE
+    line = mujoco.mjtGeom.mjGEOM_LINE
     ident = np.eye(3).ravel()
     zero = np.zeros(3)
     for a, b in itertools.pairwise(pts):
@@ -172,8 +172,8 @@ def _add_polyline(mujoco: Any, scene: Any, pts: FloatArray, width: float,
         if a[0] == b[0] and a[1] == b[1]:
             continue
         g = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(g, cap, zero, zero, ident, rgba.astype(np.float32))
-        mujoco.mjv_connector(g, cap, width, np.array([a[0], a[1], z]), np.array([b[0], b[1], z]))
+        mujoco.mjv_initGeom(g, line, zero, zero, ident, rgba.astype(np.float32))
+        mujoco.mjv_connector(g, line, width, np.array([a[0], a[1], z]), np.array([b[0], b[1], z]))
         scene.ngeom += 1
 
 
