@@ -5,8 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import assert_dense_collision_free, door_map
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from triswerve.errors import GoalOccupied, NoValidPathCouldBeFound, OutsideMap, StartOccupied
+from triswerve.errors import (
+    GoalOccupied,
+    NoValidPathCouldBeFound,
+    OutsideMap,
+    PlanningError,
+    StartOccupied,
+)
 from triswerve.planning.builtin import complex_path_poses
 from triswerve.planning.collision import footprint_width
 from triswerve.planning.maps import load_map
@@ -39,8 +47,10 @@ def test_paper_path_is_collision_free_and_curvature_about_4(paper_path):
     d = np.diff(p.poses[:, :2], axis=0)
     ds = np.hypot(d[:, 0], d[:, 1])
     turn = np.diff(np.unwrap(np.arctan2(d[:, 1], d[:, 0])))
-    k_discrete = turn / (0.5 * (ds[1:] + ds[:-1]))
-    assert np.abs(k_discrete - p.kappa[1:-1]).max() < 0.1
+    moving = (ds[1:] > 1e-4) & (ds[:-1] > 1e-4)  # not where it turns in place
+    k_discrete = turn[moving] / (0.5 * (ds[1:] + ds[:-1]))[moving]
+    assert moving.mean() > 0.99
+    assert np.abs(k_discrete - p.kappa[1:-1][moving]).max() < 0.1
     # Arc length agrees with the poses.
     seg = np.hypot(*np.diff(p.poses[:, :2], axis=0).T)
     assert p.s[-1] == pytest.approx(seg.sum(), rel=1e-3)
@@ -89,3 +99,36 @@ def test_triangulation_planner_turns_through_doorway_without_fallback():
     in_door = np.abs(p.poses[:, 0] - 1.0) < 0.025
     across = footprint_width(ROBOT.footprint, np.pi / 2 - p.poses[in_door, 2])
     assert in_door.any() and np.all(across < door)
+
+
+CLUTTER = None
+
+
+def _clutter():
+    global CLUTTER
+    if CLUTTER is None:
+        from triswerve.benchmarks.planning import cluttered_map
+        from triswerve.planning.collision import CollisionChecker
+
+        m = cluttered_map(1)
+        CLUTTER = (m, CollisionChecker(m, ROBOT.footprint))
+    return CLUTTER
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from(["se2", "triangulation"]))
+def test_random_queries_give_verified_paths_or_a_planning_error(seed, planner):
+    m, ck = _clutter()
+    rng = np.random.default_rng(seed)
+    ends = []
+    while len(ends) < 2:
+        p = np.array([rng.uniform(0.3, 5.7), rng.uniform(0.3, 3.7), rng.uniform(-np.pi, np.pi)])
+        if ck.clearance(p[None])[0] > 0.02:
+            ends.append(p)
+    try:
+        path = plan(m, ROBOT, ends[0], ends[1], planner=planner, resolution=0.1)
+    except PlanningError:
+        return  # a named planning failure is an acceptable answer; a bad path is not
+    assert_dense_collision_free(m, ROBOT.footprint, path.poses)
+    np.testing.assert_allclose(path.poses[0, :2], ends[0][:2], atol=1e-6)
+    np.testing.assert_allclose(path.poses[-1, :2], ends[1][:2], atol=1e-6)

@@ -48,7 +48,7 @@ def test_route_edges_wider_than_smallest_width_and_funnel_stays_inside(paper):
     assert corridor.buffer(1e-9).contains(LineString(route.polyline))
     np.testing.assert_allclose(route.polyline[[0, -1]], [[0.0, 0.0], [0.0, 3.0]])
     # String pulling shortens the path a lot relative to the triangle chain.
-    assert np.sum(np.linalg.norm(np.diff(route.polyline, axis=0), axis=1)) < 20.0
+    assert np.sum(np.linalg.norm(np.diff(route.polyline, axis=0), axis=1)) < 21.0
 
 
 def test_route_rejects_door_narrower_than_smallest_width():

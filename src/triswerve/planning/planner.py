@@ -128,10 +128,25 @@ def _triangulation_raw(world_map: Map, footprint: FloatArray, checker: Collision
                 b2 = b + off * normal
                 if off and last:  # the goal is fixed: rejoin it diagonally too
                     b2 = b2 - min(3.0 * abs(off), 0.3 * length) * d / length
-                seg = np.array([[cur[0], cur[1], th], [a2[0], a2[1], th], [a2[0], a2[1], c],
-                                [b2[0], b2[1], c]])
-                if not checker.collides(densify(seg)).any():
-                    chosen = (c, seg)
+                # Prefer turning while moving (a stop to rotate in place leaves the
+                # smoothed path a point of near-zero speed and huge curvature): over the
+                # whole segment, over its first part, and only then in place.
+                early = cur + min(0.5 * length, 0.3) * d / length
+                if off:
+                    options = [[[*cur, th], [*a2, c], [*b2, c]],
+                               [[*cur, th], [*a2, th], [*a2, c], [*b2, c]]]
+                else:
+                    options = [[[*cur, th], [*b2, c]], [[*cur, th], [*early, c], [*b2, c]],
+                               [[*cur, th], [*cur, c], [*b2, c]]]
+                    if last:  # arrive with the goal heading: no turn in place at the goal
+                        g_th = c + math.remainder(float(goal[2]) - c, 2 * math.pi)
+                        options = [[[*cur, th], [*b2, g_th]], [[*cur, th], [*early, g_th],
+                                                               [*b2, g_th]], *options]
+                for seg in map(np.array, options):
+                    if not checker.collides(densify(seg)).any():
+                        chosen = (c, seg)
+                        break
+                if chosen is not None:
                     break
             if chosen is not None:
                 break
@@ -140,12 +155,15 @@ def _triangulation_raw(world_map: Map, footprint: FloatArray, checker: Collision
                                           "cannot follow at any heading")
         c, seg = chosen
         poses += list(seg[1:])
-        th, cur = c, seg[-1, :2]
+        th, cur = float(seg[-1, 2]), seg[-1, :2]
     end = goal.copy()
     end[2] = th + math.remainder(goal[2] - th, 2 * math.pi)
-    back = np.array([poses[-1], [end[0], end[1], th], end])
+    back = np.array([poses[-1], end])  # turning to the goal heading while arriving
     if checker.collides(densify(back)).any():
-        raise NoValidPathCouldBeFound("cannot reach the goal pose from the triangulation route")
+        back = np.array([poses[-1], [end[0], end[1], th], end])
+        if checker.collides(densify(back)).any():
+            raise NoValidPathCouldBeFound("cannot reach the goal pose from the triangulation "
+                                          "route")
     poses += list(back[1:])
     out = np.array(poses)
     keep = np.ones(len(out), dtype=bool)

@@ -235,9 +235,12 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
     segments (the planners guarantee it).  ``heading="planner"`` smooths the raw path's
     headings; ``"tangent"`` points the footprint's apex along the smoothed path wherever
     that fits (blending into the planner's headings elsewhere and into the start and goal
-    headings at the ends).  The result is verified at <= 1 cm and <= 1 degree spacing:
-    every returned pose has clearance >= ``min(cfg.min_clearance, c_raw / 2)`` where
-    ``c_raw`` is the smallest clearance of the raw path (densely sampled).
+    headings at the ends).  Where the (shortcut) path rotates in place it is split: the
+    pieces between are smoothed separately and the rotation is kept as a stop-and-turn
+    (constant position, curvature 0), rather than a near-stop of huge curvature.
+    The result is verified at <= 1 cm and <= 1 degree spacing: every returned pose has
+    clearance >= ``min(cfg.min_clearance, c_raw / 2)`` where ``c_raw`` is the smallest
+    clearance of the raw path (densely sampled).
 
     Raises
     ------
@@ -249,32 +252,66 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
     cfg = cfg or SmoothingConfig()
     raw = np.asarray(raw, dtype=float).copy()
     raw[:, 2] = np.unwrap(raw[:, 2])
-    r = max(checker.radius, 1e-3)
     c_raw = float(checker.clearance(densify(raw, DENSE_STEP_M, DENSE_STEP_RAD)).min())
     need = max(min(cfg.min_clearance, 0.5 * c_raw), 0.0)
     short = shortcut(raw, checker, cfg.shortcut_margin)
     if checker.collides(densify(short, DENSE_STEP_M, DENSE_STEP_RAD), need).any():
         short = raw  # the margin-keeping shortcut failed: fall back on the raw path itself
+    # Split at rotations in place.
+    d = np.diff(short, axis=0)
+    spin = np.hypot(d[:, 0], d[:, 1]) < 1e-9
+    parts: list[SmoothedPath] = []
+    i = 0
+    n = len(short)
+    while i < n - 1:
+        j = i
+        if spin[i]:
+            while j < n - 1 and spin[j]:
+                j += 1
+            rot = densify(short[i:j + 1], DENSE_STEP_M, 0.9 * DENSE_STEP_RAD)
+            parts.append(SmoothedPath(rot, np.zeros(len(rot)), np.zeros(len(rot)),
+                                      checker.clearance(rot)))
+        else:
+            while j < n - 1 and not spin[j]:
+                j += 1
+            parts.append(_smooth_piece(short[i:j + 1], checker, cfg, heading, need))
+        i = j
+    if not parts:
+        poses = short[:1]
+        return SmoothedPath(poses, np.zeros(1), np.zeros(1), checker.clearance(poses))
+    poses_l, s_l, k_l, c_l = [], [], [], []
+    s0 = 0.0
+    for k, part in enumerate(parts):
+        first = 0 if k == 0 else 1  # consecutive parts share their joint pose
+        pp = part.poses.copy()
+        if poses_l:  # keep theta continuous across the joint
+            pp[:, 2] += 2.0 * math.pi * round((poses_l[-1][-1, 2] - pp[0, 2]) / (2.0 * math.pi))
+        poses_l.append(pp[first:])
+        s_l.append(part.s[first:] + s0)
+        k_l.append(part.kappa[first:])
+        c_l.append(part.clearance[first:])
+        s0 += float(part.s[-1])
+    return SmoothedPath(np.vstack(poses_l), np.concatenate(s_l), np.concatenate(k_l),
+                        np.concatenate(c_l))
+
+
+def _smooth_piece(short: FloatArray, checker: CollisionChecker, cfg: SmoothingConfig,
+                  heading: str, need: float) -> SmoothedPath:
+    """Spline-smooth one piece of the shortcut path that moves at every step."""
+    r = max(checker.radius, 1e-3)
     # Straight lead-in and lead-out (along the first and last moves, never output or
     # checked) make the path's ends interior points of the spline: the fit then ends
     # straight instead of curling into the pinned end points.
-    ext = [short]
     lead = 0.3
     d0, d1 = short[1, :2] - short[0, :2], short[-1, :2] - short[-2, :2]
-    if np.hypot(*d0) > 1e-6:
-        ext.insert(0, np.append(short[0, :2] - lead * d0 / np.hypot(*d0), short[0, 2])[None])
-    if np.hypot(*d1) > 1e-6:
-        ext.append(np.append(short[-1, :2] + lead * d1 / np.hypot(*d1), short[-1, 2])[None])
-    i0 = len(ext[0]) if len(ext) > 1 and ext[0] is not short else 0
-    ext_path = np.vstack(ext)
-    i1 = i0 + len(short) - 1
+    pre = np.append(short[0, :2] - lead * d0 / np.hypot(*d0), short[0, 2])[None]
+    post = np.append(short[-1, :2] + lead * d1 / np.hypot(*d1), short[-1, 2])[None]
+    ext_path = np.vstack([pre, short, post])
+    i0, i1 = 1, len(short)
     samples, u, (u0, u1) = _resample(ext_path, cfg.sample_step, r, (i0, i1))
-    if u1 - u0 <= 1e-9:
-        poses = short[:1]
-        return SmoothedPath(poses, np.zeros(1), np.zeros(1), checker.clearance(poses))
     data = [samples[:, 0], samples[:, 1], r * samples[:, 2]]
     w = np.ones(len(u))
-    w[np.isin(u, [u0, u1])] = 1e4  # pin the start and goal (to well under a micrometre)
+    w[np.isin(u, [u0, u1])] = 1e4  # pin the piece's ends (to well under a micrometre)
     tol = cfg.tolerance
     k = 5 if len(u) > 6 else min(3, len(u) - 1)
     for _tighten in range(6):
@@ -293,7 +330,11 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
             clear = checker.clearance(poses)
             bad = clear < need
             if not bad.any():
-                return SmoothedPath(poses, cols[:, 3], cols[:, 4], clear)
+                # Exact piece end positions, so that pieces join without a gap (headings
+                # agree modulo 2 pi; the caller aligns the turns).
+                poses[0, :2], poses[-1, :2] = short[0, :2], short[-1, :2]
+                clear[[0, -1]] = checker.clearance(poses[[0, -1]])
+                return SmoothedPath(poses, cols[:, 3] - cols[0, 3], cols[:, 4], clear)
             # Pull the fit back towards the shortcut path around the failing poses.
             near = np.zeros(len(u), dtype=bool)
             for hu in np.unique(np.round(cols[bad, 5] / cfg.sample_step)):

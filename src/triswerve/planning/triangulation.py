@@ -10,8 +10,8 @@ than the footprint's **smallest width** (its minimum over headings) plus twice t
 margin -- a necessary condition for the robot to pass, not a sufficient one: the route
 is a guide, and every path built from it is verified with the real footprint.  The
 string-pulled route (simple stupid funnel algorithm) uses portals shrunk at both ends by
-the footprint's circumradius plus the margin (at most to the edge's midpoint), so it
-keeps off obstacle corners.
+the footprint's circumradius plus the margin plus 5 cm (at most to the edge's midpoint),
+so it keeps off obstacle corners.
 """
 
 from __future__ import annotations
@@ -161,9 +161,12 @@ def _funnel(start: FloatArray, goal: FloatArray, portals: list[tuple[FloatArray,
 
 
 def find_route(ft: FreeSpaceTriangulation, start: FloatArray, goal: FloatArray,
-               footprint: FloatArray, margin: float = 0.01) -> TriangleRoute:
+               footprint: FloatArray, margin: float = 0.01,
+               corner_clearance: float = 0.05) -> TriangleRoute:
     """A* over the free triangles from ``start`` to ``goal`` (x, y) with the passage-width
-    check, then string pulling.
+    check, then string pulling.  The string-pulled path keeps the footprint's
+    circumradius + ``margin`` + ``corner_clearance`` [m] from obstacle corners where the
+    crossed edges are long enough.
 
     Raises
     ------
@@ -218,9 +221,10 @@ def find_route(ft: FreeSpaceTriangulation, start: FloatArray, goal: FloatArray,
     edges.reverse()
     portals = []
     widths = []
-    # Keep the circumradius off obstacle corners where the edge allows (any heading fits
-    # there), else pass through the edge's middle.
-    r = float(np.max(np.linalg.norm(footprint, axis=1))) + margin
+    # Keep the circumradius plus margin and ``corner_clearance`` off obstacle corners where
+    # the edge allows (any heading fits there, and the smoother has room to round the
+    # turn), else pass through the edge's middle.
+    r = float(np.max(np.linalg.norm(footprint, axis=1))) + margin + corner_clearance
     for t, j in edges:
         # Triangle t is CCW; walking out across edge (v[j+1], v[j+2]), v[j+2] is on the left.
         right, left = pts[tris[t, (j + 1) % 3]], pts[tris[t, (j + 2) % 3]]
