@@ -90,3 +90,19 @@ def test_cosine_scaling_slows_misaligned_wheels() -> None:
     m = ModuleCommander(p, ModuleCommandConfig(cosine_scaling=True))
     cmd = m.command(BodyTwist(0.0, 1.0, 0.0))  # wheels at 0 rad asked to point at 90 deg
     np.testing.assert_allclose(cmd.modules.speeds, 0.0, atol=1e-12)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(speed, speed, st.floats(-20, 20)), st.lists(angle, min_size=3, max_size=3))
+def test_commander_desaturates_and_realises_the_twist(u: tuple, start: list) -> None:
+    """Without the rate limit, the setpoints realise exactly the desaturated twist."""
+    p = RobotParams.paper()
+    m = ModuleCommander(p, ModuleCommandConfig(rate_limit=False, rest_speed=0.0))
+    m.reset(start)
+    cmd = m.command(np.array(u))
+    np.testing.assert_allclose(cmd.twist.as_array(), desaturate_twists(p, np.array(u)), atol=1e-12)
+    assert np.max(np.abs(cmd.modules.speeds)) <= p.limits.max_wheel_speed * (1 + 1e-12)
+    assert np.all(np.abs(cmd.modules.angles - np.array(start)) <= np.pi / 2 + 1e-9)
+    w = p.module_matrix @ cmd.twist.as_array()
+    np.testing.assert_allclose(cmd.modules.speeds * np.cos(cmd.modules.angles), w[0::2], atol=1e-9)
+    np.testing.assert_allclose(cmd.modules.speeds * np.sin(cmd.modules.angles), w[1::2], atol=1e-9)

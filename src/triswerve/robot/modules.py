@@ -17,7 +17,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from triswerve.errors import ConfigError
-from triswerve.geometry import wrap_angle
 from triswerve.robot.kinematics import inverse_kinematics_many
 from triswerve.robot.params import RobotParams
 from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates
@@ -34,10 +33,12 @@ def optimize_modules(
     """
     v = np.asarray(speeds, dtype=float)
     cur = np.asarray(current_angles, dtype=float)
-    d = wrap_angle(np.asarray(angles, dtype=float) - cur)
+    # Wrap to [-pi, pi): the (-pi, pi] convention does not matter here, since both ends
+    # flip to the same angle.  Written without np.where: this runs every control period.
+    d = np.remainder(np.asarray(angles, dtype=float) - cur + np.pi, 2.0 * np.pi) - np.pi
     flip = np.abs(d) > np.pi / 2
-    d = np.where(flip, d - np.copysign(np.pi, d), d)
-    return np.where(flip, -v, v), cur + d
+    sign = 1.0 - 2.0 * flip
+    return v * sign, cur + d - flip * np.copysign(np.pi, d)
 
 
 def desaturate_speeds(speeds: ArrayLike, max_speed: float) -> tuple[FloatArray, float]:
@@ -115,8 +116,16 @@ class ModuleCommander:
     def command(self, twist: BodyTwist | ArrayLike) -> ControlCommand:
         """Module setpoints for ``twist`` (body frame); updates the remembered angles."""
         u = twist.as_array() if isinstance(twist, BodyTwist) else np.asarray(twist, dtype=float)
-        u = desaturate_twists(self.params, u)
-        speeds, raw = inverse_kinematics_many(self.params, u)
+        # Inverse kinematics once; desaturation scales speeds and twist by one factor
+        # (angles are unchanged by a positive scale).
+        w = self.params.module_matrix @ u
+        speeds = np.hypot(w[0::2], w[1::2])
+        raw = np.arctan2(w[1::2], w[0::2])
+        peak = float(speeds.max())
+        lim = self.params.limits.max_wheel_speed
+        if peak > lim:
+            u = u * (lim / peak)
+            speeds = speeds * (lim / peak)
         cur = self._angles
         speeds, angles = optimize_modules(speeds, raw, cur)
         at_rest = np.abs(speeds) < self.config.rest_speed
