@@ -142,7 +142,8 @@ def _triangulation_raw(world_map: Map, footprint: FloatArray, checker: Collision
                         g_th = c + math.remainder(float(goal[2]) - c, 2 * math.pi)
                         options = [[[*cur, th], [*b2, g_th]], [[*cur, th], [*early, g_th],
                                                                [*b2, g_th]], *options]
-                for seg in map(np.array, options):
+                for opt in options:
+                    seg = np.array(opt, dtype=float)
                     if not checker.collides(densify(seg)).any():
                         chosen = (c, seg)
                         break

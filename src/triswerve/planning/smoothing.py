@@ -279,7 +279,10 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
     if not parts:
         poses = short[:1]
         return SmoothedPath(poses, np.zeros(1), np.zeros(1), checker.clearance(poses))
-    poses_l, s_l, k_l, c_l = [], [], [], []
+    poses_l: list[FloatArray] = []
+    s_l: list[FloatArray] = []
+    k_l: list[FloatArray] = []
+    c_l: list[FloatArray] = []
     s0 = 0.0
     for k, part in enumerate(parts):
         first = 0 if k == 0 else 1  # consecutive parts share their joint pose
