@@ -15,6 +15,8 @@ import numpy as np
 import pytest
 
 from triswerve.cli import main
+from triswerve.control.config import DmpcConfig
+from triswerve.control.horizon import HorizonLaw
 from triswerve.experiments.executor import DaskExecutor, ProcessExecutor, SerialExecutor
 from triswerve.experiments.reproduce import TRACE_COLUMNS, reproduce
 from triswerve.experiments.settings import tiny_settings
@@ -107,7 +109,13 @@ def test_dmpc_horizon_follows_the_curvature_ahead(quick_out: Path) -> None:
     straight = look < 0.15  # law(0.15) rounds to Np_min
     assert straight.sum() > 100
     assert np.all(np_[straight] == 5)
-    assert np_.max() == 15 and np.all((np_ >= 5) & (np_ <= 15))
+    assert np_.max() > 8 and np.all((np_ >= 5) & (np_ <= 15))
+    # Step by step it is the law of the library default at the look-ahead curvature
+    # (the CSV rounds kappa to 1e-5 1/m, which may move a step across a rounding edge).
+    d = DmpcConfig()
+    law = HorizonLaw(b0=d.b0, b1=d.b1, np_min=d.np_min, np_max=d.np_max, kappa_max=d.kappa_max)
+    diff = np.abs(np_ - law.horizon(look))
+    assert diff.max() <= 1 and np.mean(diff == 0) > 0.99
     # Fixed-horizon MPC keeps its horizon.
     mpc = [float(r["np"]) for r in rows if r["experiment"] == "complex"
            and r["controller"] == "MPC"]

@@ -164,11 +164,15 @@ def _findings(res: ReproductionResult) -> list[str]:
         fixed = [r for r in tuned if r.kind == "mpc"]
         best = min(fixed, key=lambda r: r.lateral_rmse_m) if fixed else None
         if dom:
-            names = ", ".join(sorted({d.controller for d in dom}))
+            top = min(dom, key=lambda r: r.lateral_rmse_m)
+            cheap = min(dom, key=lambda r: r.compute_mean_us)
             out.append(f"**Trade-off ('{sem}'):** tuned DMPC ({1e3 * me.lateral_rmse_m:.2f} mm, "
                        f"{me.compute_mean_us:.0f} µs) is matched or beaten on accuracy, at "
                        f"a compute within {100 * COMPUTE_TOLERANCE:.0f} % of DMPC's or less, "
-                       f"by fixed-horizon MPC: {names}.")
+                       f"by {len(dom)} tuned fixed-horizon MPCs; the most accurate of them is "
+                       f"{top.controller} ({1e3 * top.lateral_rmse_m:.2f} mm, "
+                       f"{top.compute_mean_us:.0f} µs), the cheapest {cheap.controller} "
+                       f"({1e3 * cheap.lateral_rmse_m:.2f} mm, {cheap.compute_mean_us:.0f} µs).")
         elif best is not None:
             out.append(f"**Trade-off ('{sem}'):** no tuned fixed-horizon MPC is both as "
                        f"accurate and as cheap (within {100 * COMPUTE_TOLERANCE:.0f} %) as "
@@ -236,14 +240,38 @@ def _tradeoff_findings(res: ReproductionResult) -> list[str]:
                    f"{cheapest.compute_mean_us:.0f} µs." if cheapest is not None else
                    "no fixed Nc = Np horizon is as accurate."))
     if len(cfg.r_scales) > 1:
-        tuned = [r for r in rows if r.tuned]
-        lo = sum(1 for r in tuned if r.r_scale == min(cfg.r_scales))
-        hi = sum(1 for r in tuned if r.r_scale == max(cfg.r_scales))
-        if lo or hi:
-            out.append(f"**R sweep:** {lo} of {len(tuned)} controllers are best at the smallest "
-                       f"R factor tried ({min(cfg.r_scales):g}) and {hi} at the largest "
-                       f"({max(cfg.r_scales):g}): their optimum may lie beyond the sweep.")
+        out.extend(_r_sweep_findings(rows, sorted(cfg.r_scales)))
     return out
+
+
+def _r_sweep_findings(rows: list[TradeoffRow], scales: list[float]) -> list[str]:
+    """Where the tuned R lies in the sweep, and whether the sweep's edge is flat there."""
+    tuned = [r for r in rows if r.tuned]
+    edge, steep = 0, []
+    for t in tuned:
+        if t.r_scale not in (scales[0], scales[-1]):
+            continue
+        edge += 1
+        nb = scales[1] if t.r_scale == scales[0] else scales[-2]
+        other = next(r for r in rows if r.controller == t.controller
+                     and r.increments == t.increments and r.r_scale == nb)
+        if other.lateral_rmse_m > t.lateral_rmse_m * 1.01:
+            steep.append(f"{t.controller} ({t.increments})")
+    worst: dict[float, list[float]] = {r.r_scale: [] for r in rows}
+    for r in rows:
+        best = next(t for t in tuned if t.controller == r.controller
+                    and t.increments == r.increments)
+        worst[r.r_scale].append(r.lateral_rmse_m / best.lateral_rmse_m - 1.0)
+    spread = ", ".join(f"R×{s:g}: +{100 * float(np.median(worst[s])):.0f} %" for s in scales)
+    text = (f"**R sweep:** {edge} of {len(tuned)} controllers are best at an end of the sweep "
+            f"({scales[0]:g} or {scales[-1]:g}); "
+            + (f"for {len(steep)} of them ({', '.join(steep[:4])}"
+               f"{', ...' if len(steep) > 4 else ''}) the error still falls by more than 1 % "
+               f"towards that end, so their optimum may lie beyond it"
+               if steep else "for all of them the error changes by less than 1 % from the "
+                             "next factor: the sweep has reached the plateau")
+            + f". Median lateral-RMSE penalty against each controller's own best: {spread}.")
+    return [text]
 
 
 def _complex_kappa_max(res: ReproductionResult) -> float:

@@ -293,7 +293,8 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     tuned = tradeoff.tuned_specs(trade_specs, runs)
     tuned_tasks = _tradeoff_tasks(params, choice.name, trajs["complex"], list(tuned.values()),
                                   cfg.seed)
-    timings.update(timing_pass(tuned_tasks, runs, 1, _staged(progress, "timing, trade-off")))
+    timings.update(timing_pass(tuned_tasks, runs, cfg.tradeoff_timing_repeats,
+                               _staged(progress, "timing, trade-off")))
     trade_compute = {k: timings[tradeoff.tradeoff_key(s)].mean_us for k, s in tuned.items()}
 
     t2 = _table2_rows(runs, timings, specs)

@@ -68,7 +68,9 @@ class ReproductionSettings:
     seed: int = 0
     """Seed of every run's plant noise (each task carries its own)."""
     timing_repeats: int = 3
-    """Serial repetitions of each Table-2 run for the compute-time columns."""
+    """Serial replays of each Table-2 run for the compute-time columns."""
+    tradeoff_timing_repeats: int = 2
+    """Serial replays of each tuned trade-off controller for its compute time."""
     complex_steps: int | None = None
     """Truncate the complex curve to this many samples (None: the whole curve)."""
     straight_length: float | None = None
@@ -89,8 +91,9 @@ class ReproductionSettings:
             raise ConfigError(f"r_scales: expected positive factors, got {self.r_scales}")
         if self.threshold_m <= 0:
             raise ConfigError(f"threshold_m: expected > 0, got {self.threshold_m}")
-        if self.timing_repeats < 1:
-            raise ConfigError(f"timing_repeats: expected >= 1, got {self.timing_repeats}")
+        if min(self.timing_repeats, self.tradeoff_timing_repeats) < 1:
+            raise ConfigError(f"timing_repeats: expected >= 1, got {self.timing_repeats}, "
+                              f"{self.tradeoff_timing_repeats}")
 
     @property
     def thresholds_m(self) -> tuple[float, ...]:
@@ -108,7 +111,7 @@ def quick_settings() -> ReproductionSettings:
     return replace(ReproductionSettings(), name="quick", kappas=(0.0, 2.0, 4.0, 5.0),
                    table1_horizons=(5, 7, 9, 11, 13, 15), arc_length=1.0,
                    tradeoff_horizons=(5, 10, 15), r_scales=(1.0,), timing_repeats=1,
-                   dmpc_variants=("DMPC", "DMPC own law"))
+                   tradeoff_timing_repeats=1, dmpc_variants=("DMPC", "DMPC own law"))
 
 
 def tiny_settings() -> ReproductionSettings:
@@ -116,8 +119,8 @@ def tiny_settings() -> ReproductionSettings:
     return replace(ReproductionSettings(), name="tiny", kappas=(0.0, 4.0),
                    table1_horizons=(5, 15), arc_lead_in=0.5, arc_length=0.8,
                    tradeoff_horizons=(5, 15), r_scales=(1.0,), timing_repeats=1,
-                   dmpc_variants=("DMPC", "DMPC own law"), complex_steps=750,
-                   straight_length=1.5)
+                   tradeoff_timing_repeats=1, dmpc_variants=("DMPC", "DMPC own law"),
+                   complex_steps=750, straight_length=1.5)
 
 
 PRESETS = {"default": default_settings, "quick": quick_settings, "tiny": tiny_settings}
