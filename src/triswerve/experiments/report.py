@@ -127,8 +127,8 @@ def _findings(res: ReproductionResult) -> list[str]:
             f"**Complex curve, the paper's error-increment bounds:** DMPC changes lateral "
             f"RMSE by {_pct(dmpc_e.improvement_pct[1])} and heading RMSE by "
             f"{_pct(dmpc_e.improvement_pct[3])}. Under these bounds the feedforward passes "
-            f"unbounded (SPEC §5), the plant's own rate limits do the limiting, and the "
-            f"preview a long horizon gives matters less.")
+            f"unbounded (SPEC §5) and only the plant's own rate limits slow the command."
+            + _preview_gain(res))
     if mpc_c and dmpc_c:
         out.append(
             f"**Magnitude:** our complex-curve lateral errors are "
@@ -197,6 +197,23 @@ def _findings(res: ReproductionResult) -> list[str]:
     return out
 
 
+def _preview_gain(res: ReproductionResult) -> str:
+    """How much the longest fixed horizon gains over the shortest (tuned, Nc = Np), per
+    semantics: the value of preview that any adaptive horizon can at best recover."""
+    lo, hi = min(res.settings.tradeoff_horizons), max(res.settings.tradeoff_horizons)
+    parts = []
+    for sem in ("total", "error"):
+        a = _tuned(res.tradeoff, sem, f"MPC Np={lo} Nc=Np")
+        b = _tuned(res.tradeoff, sem, f"MPC Np={hi} Nc=Np")
+        if a is not None and b is not None:
+            gain = t2mod.relative_improvement(a.lateral_rmse_m, b.lateral_rmse_m)
+            parts.append(f"{_pct(gain)} under '{sem}'")
+    if not parts:
+        return ""
+    return (f" Going from Np = {lo} to Np = {hi} (tuned, Nc = Np) changes the lateral RMSE by "
+            + " and ".join(parts) + ".")
+
+
 def _tuned(rows: list[TradeoffRow], sem: str, name: str) -> TradeoffRow | None:
     return next((r for r in rows if r.tuned and r.increments == sem and r.controller == name),
                 None)
@@ -239,8 +256,34 @@ def _tradeoff_findings(res: ReproductionResult) -> list[str]:
                 + (f"the cheapest fixed one at least as accurate, {cheapest.controller}, needs "
                    f"{cheapest.compute_mean_us:.0f} µs." if cheapest is not None else
                    "no fixed Nc = Np horizon is as accurate."))
+    out.extend(_why_adaptive_findings(res))
     if len(cfg.r_scales) > 1:
         out.extend(_r_sweep_findings(rows, sorted(cfg.r_scales)))
+    return out
+
+
+def _why_adaptive_findings(res: ReproductionResult) -> list[str]:
+    """Does accuracy keep rising with Np, and does compute depend on Np at fixed Nc?"""
+    cfg, out = res.settings, []
+    for sem in ("total",):
+        fam = sorted((r for r in res.tradeoff if r.tuned and r.increments == sem
+                      and r.kind == "mpc" and (r.nc == cfg.small_nc or r.np == cfg.small_nc)),
+                     key=lambda r: r.np)
+        if len(fam) < 2:
+            continue
+        errs = [r.lateral_rmse_m for r in fam]
+        falling = sum(1 for a, b in itertools.pairwise(errs) if b < a)
+        us = [r.compute_mean_us for r in fam]
+        flat = max(us) <= 1.25 * min(us)
+        out.append(
+            f"**Accuracy and compute against Np ('{sem}', Nc = {cfg.small_nc}):** "
+            f"the tuned lateral RMSE falls with Np in {falling} of {len(fam) - 1} steps from "
+            f"Np = {fam[0].np:g} ({1e3 * errs[0]:.2f} mm) to Np = {fam[-1].np:g} "
+            f"({1e3 * errs[-1]:.2f} mm), while the mean compute goes from {us[0]:.0f} to "
+            f"{us[-1]:.0f} µs (range over the family {min(us):.0f}–{max(us):.0f} µs)"
+            + (": with Nc fixed the QP has the same size for every Np, so a shorter horizon "
+               "on gentle parts gives up accuracy and saves almost no time."
+               if flat and errs[-1] < errs[0] else "."))
     return out
 
 
