@@ -180,6 +180,14 @@ def _findings(res: ReproductionResult) -> list[str]:
                        f"{me.compute_mean_us:.0f} µs); the most accurate fixed one is "
                        f"{best.controller} ({1e3 * best.lateral_rmse_m:.2f} mm, "
                        f"{best.compute_mean_us:.0f} µs).")
+    if res.settings.extra_seeds:
+        from triswerve.experiments.reproduce import seed_spread
+
+        spread = seed_spread(res.runs, res.settings)
+        seeds = ", ".join(str(s) for s in (res.settings.seed, *res.settings.extra_seeds))
+        parts = [f"'{sem}' {min(v):+.1f} % to {max(v):+.1f} %" for sem, v in spread.items() if v]
+        out.append(f"**Noise seeds {seeds}:** DMPC's lateral-RMSE change against the MPC "
+                   f"baseline on the complex curve ranges " + "; ".join(parts) + ".")
     out.extend(_tradeoff_findings(res))
     t1 = [r for r in res.table1 if math.isfinite(r.np_star_paper)]
     if t1:

@@ -163,6 +163,36 @@ def _experiment_tasks(params: RobotParams, plant: str, trajs: dict[str, Trajecto
     return tasks
 
 
+def seed_key(sem: str, name: str, seed: int) -> str:
+    """Task key of one extra-seed complex-curve run."""
+    return f"seed/complex/{sem}/{name}/s{seed}"
+
+
+def _seed_tasks(params: RobotParams, plant: str, traj: Trajectory,
+                specs: list[ControllerSpec], seeds: tuple[int, ...]) -> list[RunTask]:
+    return [RunTask(key=seed_key(sem, spec.name, sd), params=params, trajectory=traj,
+                    plant=plant, controller=replace(spec, increments=sem), seed=sd + 10)
+            for sd in seeds for sem in tradeoff.SEMANTICS for spec in specs]
+
+
+def seed_spread(runs: dict[str, RunResult], settings: ReproductionSettings
+                ) -> dict[str, list[float]]:
+    """Semantics -> DMPC's lateral-RMSE improvement over the MPC baseline [%] for the
+    main seed and every extra seed (complex curve, default weights)."""
+    out: dict[str, list[float]] = {}
+    for sem in tradeoff.SEMANTICS:
+        vals = []
+        keys = [(experiment_key("complex", sem, "MPC"), experiment_key("complex", sem, "DMPC"))]
+        keys += [(seed_key(sem, "MPC", s), seed_key(sem, "DMPC", s))
+                 for s in settings.extra_seeds]
+        for km, kd in keys:
+            if km in runs and kd in runs:
+                vals.append(table2.relative_improvement(
+                    runs[km].metrics.lateral_error_rmse_m, runs[kd].metrics.lateral_error_rmse_m))
+        out[sem] = vals
+    return out
+
+
 def _tradeoff_tasks(params: RobotParams, plant: str, traj: Trajectory,
                     specs: list[ControllerSpec], seed: int) -> list[RunTask]:
     return [RunTask(key=tradeoff.tradeoff_key(s), params=params, trajectory=traj, plant=plant,
@@ -267,7 +297,8 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     trade_specs = tradeoff.sweep(tradeoff.tradeoff_controllers(cfg, None), cfg)
     tasks = (table1.table1_tasks(params, choice.name, cfg)
              + _experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed)
-             + _tradeoff_tasks(params, choice.name, trajs["complex"], trade_specs, cfg.seed))
+             + _tradeoff_tasks(params, choice.name, trajs["complex"], trade_specs, cfg.seed)
+             + _seed_tasks(params, choice.name, trajs["complex"], base_specs, cfg.extra_seeds))
     runs = _run(ex, tasks, progress, "table 1, experiments, trade-off")
 
     # 2. Table 1, the fits, and DMPC with the law fitted to our Table 1.

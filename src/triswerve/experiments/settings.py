@@ -67,6 +67,9 @@ class ReproductionSettings:
     # -- runs ------------------------------------------------------------------------
     seed: int = 0
     """Seed of every run's plant noise (each task carries its own)."""
+    extra_seeds: tuple[int, ...] = (1, 2)
+    """Further noise seeds of the complex-curve MPC-vs-DMPC comparison (default weights,
+    both semantics): how much of Table 2's difference is noise."""
     timing_repeats: int = 3
     """Serial replays of each Table-2 run for the compute-time columns."""
     tradeoff_timing_repeats: int = 2
@@ -111,7 +114,8 @@ def quick_settings() -> ReproductionSettings:
     return replace(ReproductionSettings(), name="quick", kappas=(0.0, 2.0, 4.0, 5.0),
                    table1_horizons=(5, 7, 9, 11, 13, 15), arc_length=1.0,
                    tradeoff_horizons=(5, 10, 15), r_scales=(1.0,), timing_repeats=1,
-                   tradeoff_timing_repeats=1, dmpc_variants=("DMPC", "DMPC own law"))
+                   tradeoff_timing_repeats=1, dmpc_variants=("DMPC", "DMPC own law"),
+                   extra_seeds=())
 
 
 def tiny_settings() -> ReproductionSettings:
@@ -120,7 +124,7 @@ def tiny_settings() -> ReproductionSettings:
                    table1_horizons=(5, 15), arc_lead_in=0.5, arc_length=0.8,
                    tradeoff_horizons=(5, 15), r_scales=(1.0,), timing_repeats=1,
                    tradeoff_timing_repeats=1, dmpc_variants=("DMPC", "DMPC own law"),
-                   complex_steps=750, straight_length=1.5)
+                   complex_steps=750, straight_length=1.5, extra_seeds=())
 
 
 PRESETS = {"default": default_settings, "quick": quick_settings, "tiny": tiny_settings}
