@@ -57,5 +57,7 @@ def test_controls_and_increments_stay_in_bounds(name: str, model: str, controlle
         tw = cmd.twist.as_array()
         assert np.all(np.isfinite(tw)) and np.all(np.isfinite(cmd.modules.speeds))
         assert np.max(np.abs(cmd.modules.speeds)) <= lim.max_wheel_speed + 1e-9
+        if model == "body":  # the body speed is a norm limit, not a box on vx and vy
+            assert np.hypot(tw[0], tw[1]) <= lim.max_body_speed + 1e-9
         u_prev = u
         x = se2_exp_step(x, tw, traj.dt)

@@ -24,7 +24,11 @@ Each control period k:
    ``"error"`` (paper): |Δu_e(k+j)| <= rate·T, which lets the feedforward jump freely.
 4. Apply the first increment u(k) = u_r(k) + u_e(k-1) + Δu*(0), after a final guard
    that clips it into the bounds (never active in the normal case; it keeps the command
-   inside the limits whatever the solver returned).
+   inside the limits whatever the solver returned).  The body model's speed limit is a
+   norm, |(vx, vy)| <= max_body_speed, which the QP's box on vx and vy over-approximates;
+   the guard pulls a control in the box's corners back onto the circle (along its
+   increment under total-increment bounds, so that bound still holds).  The module
+   model bounds each wheel's speed, not the body speed.
 
 Fallback on a solver failure (or a non-finite pose): the next increment of the last
 optimal plan (``"fallback_shifted"``); when the plan is used up, a controlled stop that
@@ -351,7 +355,38 @@ class LtvMpc:
         u = np.clip(u, lo, hi)
         if not np.all(np.isfinite(u)):
             return self._stop()
-        return u
+        return self._limit_speed(u)
+
+    def _limit_speed(self, u: FloatArray) -> FloatArray:
+        """Keep the body model's speed |(vx, vy)| <= max_body_speed.
+
+        The QP bounds vx and vy as a box, whose corners reach sqrt(2) times the limit.
+        Under total-increment bounds an over-fast control is pulled back along its
+        increment from the previous control, so the increment bound still holds (the
+        segment from a point inside the circle to one outside crosses it once);
+        otherwise, or if the previous control was itself too fast, the translation is
+        scaled down radially.  The module model bounds wheel speeds (the paper's
+        constraint) and is left as the QP returned it: there the twist is not linear
+        along the increment, and a pull-back can stall the controller at top speed.
+        """
+        if isinstance(self.model, ModuleModel):
+            return u
+        vmax = self.params.limits.max_body_speed
+        if u[0] * u[0] + u[1] * u[1] <= vmax * vmax:
+            return u
+        out = u.copy()
+        p = self._u_prev[:2]
+        c = float(p @ p) - vmax * vmax
+        # The previous control normally lies on or inside the circle; 1e-9 absorbs the
+        # round-off of one that was itself put on the circle by this guard.
+        if self._total and c <= 1e-9:
+            d = u[:2] - p
+            a, b = float(d @ d), float(p @ d)
+            t = (-b + np.sqrt(max(b * b - a * c, 0.0))) / a
+            out[:2] = p + min(max(t, 0.0), 1.0) * d
+        else:
+            out[:2] *= vmax / float(np.hypot(u[0], u[1]))
+        return out
 
     def _stop(self) -> FloatArray:
         """One period of a controlled stop from the last control, within the bounds."""
