@@ -7,13 +7,13 @@ with the field named, so a typo never silently falls back to a default.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from triswerve.control.config import TrackerConfig
 from triswerve.errors import ConfigError
+from triswerve.io import read_document
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.faults import FaultConfig
 
@@ -67,10 +67,4 @@ def load_run_config(path: str | Path | None) -> RunConfig:
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"{p}: no such config file")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{p}: invalid TOML: {e}") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{p}: cannot read: {e}") from None
-    return RunConfig.from_dict(data, source=str(p))
+    return RunConfig.from_dict(read_document(p, ConfigError), source=str(p))

@@ -14,6 +14,8 @@ from typing import IO, Any
 
 import numpy as np
 
+from triswerve.errors import TriswerveError
+
 
 @contextmanager
 def atomic_path(target: str | Path, suffix: str = "") -> Iterator[Path]:
@@ -77,6 +79,32 @@ def save_figure(fig: Any, target: str | Path, **kw: Any) -> None:
     with atomic_path(target) as tmp:
         fig.savefig(tmp, **kw)
     plt.close(fig)
+
+
+def read_document(path: Path, error: type[TriswerveError]) -> dict[str, Any]:
+    """Parse a TOML file (JSON when its name ends in ``.json``) into a dict.
+
+    Unreadable files and syntax errors raise ``error`` with a message naming the file
+    (and, for syntax errors, the line).
+    """
+    import tomllib
+
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise error(f"{path}: cannot read: {e}") from None
+    try:
+        if path.suffix.lower() == ".json":
+            data = json.loads(text)
+        else:
+            data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise error(f"{path}: invalid TOML: {e}") from None
+    except json.JSONDecodeError as e:
+        raise error(f"{path}: invalid JSON: line {e.lineno}: {e.msg}") from None
+    if not isinstance(data, dict):
+        raise error(f"{path}: expected a table (object) at the top level")
+    return data
 
 
 ProgressFn = Callable[[int, int, str], None]

@@ -9,7 +9,6 @@ and the field.
 
 from __future__ import annotations
 
-import json
 import math
 import tomllib
 from dataclasses import dataclass
@@ -21,6 +20,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 from triswerve.errors import MapError
+from triswerve.io import read_document
 from triswerve.types import FloatArray
 
 BUILTIN_MAPS = ("paper", "doorway")
@@ -341,14 +341,5 @@ def load_map(name_or_path: str | Path) -> Map:
     path = Path(key)
     if not path.is_file():
         raise MapError(f"map '{key}': not a built-in ({', '.join(BUILTIN_MAPS)}) and no such file")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise MapError(f"{path}: cannot read: {e}") from None
-    try:
-        data = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise MapError(f"{path}: invalid TOML: {e}") from None
-    except json.JSONDecodeError as e:
-        raise MapError(f"{path}: invalid JSON: line {e.lineno}: {e.msg}") from None
+    data = read_document(path, MapError)
     return map_from_dict(data, source=str(path))

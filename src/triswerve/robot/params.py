@@ -19,7 +19,20 @@ from typing import Any
 import numpy as np
 
 from triswerve.errors import ConfigError
+from triswerve.io import read_document
 from triswerve.types import FloatArray
+
+
+def _require_positive_numbers(obj: Any, section: str) -> None:
+    """Check that every field of a frozen dataclass is a positive finite number (stored
+    as float); the error names ``section.field``."""
+    for f in fields(obj):
+        v = getattr(obj, f.name)
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+            raise ConfigError(f"{section}.{f.name}: expected a finite number, got {v!r}")
+        if v <= 0:
+            raise ConfigError(f"{section}.{f.name}: expected a positive number, got {v!r}")
+        object.__setattr__(obj, f.name, float(v))
 
 
 @dataclass(frozen=True)
@@ -53,13 +66,7 @@ class Limits:
     on the actuated plant at f = 1)."""
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
-                raise ConfigError(f"limits.{f.name}: expected a finite number, got {v!r}")
-            if v <= 0:
-                raise ConfigError(f"limits.{f.name}: expected a positive number, got {v!r}")
-            object.__setattr__(self, f.name, float(v))
+        _require_positive_numbers(self, "limits")
         if self.reference_fraction > 1.0:
             raise ConfigError(
                 "limits.reference_fraction: expected a fraction in (0, 1], "
@@ -85,13 +92,7 @@ class PhysicalParams:
     """First-order lag of the drive velocity loop [s]."""
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
-                raise ConfigError(f"physical.{f.name}: expected a finite number, got {v!r}")
-            if v <= 0:
-                raise ConfigError(f"physical.{f.name}: expected a positive number, got {v!r}")
-            object.__setattr__(self, f.name, float(v))
+        _require_positive_numbers(self, "physical")
 
 
 def _as_points(value: Any, name: str, min_count: int) -> FloatArray:
@@ -283,10 +284,4 @@ def load_robot(name_or_path: str | Path) -> RobotParams:
         raise ConfigError(
             f"robot '{key}': not a built-in ({', '.join(BUILTIN_ROBOTS)}) and no such file"
         )
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: invalid TOML: {e}") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{path}: cannot read: {e}") from None
-    return robot_from_dict(data, source=str(path))
+    return robot_from_dict(read_document(path, ConfigError), source=str(path))
