@@ -74,16 +74,12 @@ class ActuatedPlant:
         self.n_substeps = n_sub
         h = self.dt / n_sub
         self.substep = h
-        self.steer_time_constant = (params.physical.steer_time_constant
-                                    if cfg.steer_time_constant is None else cfg.steer_time_constant)
-        self.drive_time_constant = (params.physical.drive_time_constant
-                                    if cfg.drive_time_constant is None else cfg.drive_time_constant)
-        self.max_steer_rate = (params.limits.max_steer_rate
-                               if cfg.max_steer_rate is None else cfg.max_steer_rate)
-        self.max_wheel_accel = (params.limits.max_wheel_accel
-                                if cfg.max_wheel_accel is None else cfg.max_wheel_accel)
-        self.max_wheel_speed = (params.limits.max_wheel_speed
-                                if cfg.max_wheel_speed is None else cfg.max_wheel_speed)
+        act = cfg.actuators(params)
+        self.steer_time_constant = act.steer_time_constant
+        self.drive_time_constant = act.drive_time_constant
+        self.max_steer_rate = act.max_steer_rate
+        self.max_wheel_accel = act.max_wheel_accel
+        self.max_wheel_speed = act.max_wheel_speed
         self._alpha_s = _lag_alpha(h, self.steer_time_constant)
         self._alpha_d = _lag_alpha(h, self.drive_time_constant)
         self._max_dsteer = self.max_steer_rate * h

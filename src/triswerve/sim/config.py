@@ -13,6 +13,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from triswerve.errors import ConfigError
+from triswerve.robot.params import RobotParams
 
 
 def _number(value: Any, where: str, *, minimum: float = 0.0, strict: bool = False,
@@ -117,6 +118,22 @@ class SensorConfig:
 
 
 @dataclass(frozen=True)
+class Actuators:
+    """The servo lags and limits a plant applies, after the config's overrides."""
+
+    steer_time_constant: float
+    """Steering servo lag [s]."""
+    drive_time_constant: float
+    """Drive speed-loop lag [s]."""
+    max_steer_rate: float
+    """Steering-rate limit [rad/s]."""
+    max_wheel_accel: float
+    """Wheel ground-acceleration limit [m/s^2]."""
+    max_wheel_speed: float
+    """Wheel ground-speed saturation [m/s]."""
+
+
+@dataclass(frozen=True)
 class PlantConfig:
     """How the simulated robot deviates from the controller's ideal model.
 
@@ -155,6 +172,21 @@ class PlantConfig:
     sensors: SensorConfig | None = None
     """Sensor model; None = the plant's default: ideal sensors for ``kinematic``,
     ``SensorConfig()`` (noisy, like the real robot) for ``actuated`` and ``mujoco``."""
+
+    def actuators(self, params: RobotParams) -> Actuators:
+        """The lags and limits to simulate: each override, or the robot's own value."""
+
+        def pick(override: float | None, robot_value: float) -> float:
+            return robot_value if override is None else override
+
+        ph, lim = params.physical, params.limits
+        return Actuators(
+            steer_time_constant=pick(self.steer_time_constant, ph.steer_time_constant),
+            drive_time_constant=pick(self.drive_time_constant, ph.drive_time_constant),
+            max_steer_rate=pick(self.max_steer_rate, lim.max_steer_rate),
+            max_wheel_accel=pick(self.max_wheel_accel, lim.max_wheel_accel),
+            max_wheel_speed=pick(self.max_wheel_speed, lim.max_wheel_speed),
+        )
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "substep", _number(self.substep, "plant.substep", strict=True))

@@ -557,10 +557,8 @@ def make_faulty_plant(name: str, params: RobotParams, config: PlantConfig | None
         if payload:
             m = robot_mass(params)
             ratio = (m + payload[0].mass) / m
-            accel = (params.limits.max_wheel_accel if cfg.max_wheel_accel is None
-                     else cfg.max_wheel_accel)
-            tau = (params.physical.drive_time_constant if cfg.drive_time_constant is None
-                   else cfg.drive_time_constant)
-            cfg = replace(cfg, max_wheel_accel=accel / ratio, drive_time_constant=tau * ratio)
+            act = cfg.actuators(params)
+            cfg = replace(cfg, max_wheel_accel=act.max_wheel_accel / ratio,
+                          drive_time_constant=act.drive_time_constant * ratio)
         plant = make_plant(name, params, cfg, dt=dt)
     return FaultyPlant(plant, faults, params)

@@ -89,18 +89,14 @@ class MujocoPlant:
         self.n_substeps = n_sub
         ph = params.physical
         floor_tau = 2.0 * opt.timestep
-        steer_tau = (ph.steer_time_constant if cfg.steer_time_constant is None
-                     else cfg.steer_time_constant)
-        drive_tau = (ph.drive_time_constant if cfg.drive_time_constant is None
-                     else cfg.drive_time_constant)
+        act = cfg.actuators(params)
+        steer_tau, drive_tau = act.steer_time_constant, act.drive_time_constant
         # The model's servos are generated from params.physical: fold the overrides in.
         self.params = replace(params, physical=replace(
             ph, steer_time_constant=max(steer_tau, floor_tau),
             drive_time_constant=max(drive_tau, floor_tau)))
-        self.max_steer_rate = (params.limits.max_steer_rate
-                               if cfg.max_steer_rate is None else cfg.max_steer_rate)
-        self.max_wheel_accel = (params.limits.max_wheel_accel
-                                if cfg.max_wheel_accel is None else cfg.max_wheel_accel)
+        self.max_steer_rate = act.max_steer_rate
+        self.max_wheel_accel = act.max_wheel_accel
         self.robot: RobotModel = compile_model(self.params, opt)
         self._mj = import_mujoco()
         self.model = self.robot.model
