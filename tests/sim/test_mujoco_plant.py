@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from triswerve.robot.modules import ModuleCommander
@@ -245,10 +245,15 @@ def test_physics_runs_when_the_gl_backend_is_broken(tmp_path) -> None:  # type: 
        seed=st.integers(0, 10_000))
 def test_any_robot_that_can_stand_drives_at_the_commanded_speed(
         n: int, radius: float, jitter: float, seed: int) -> None:
-    """N modules on a circle, angles jittered (the centre stays inside their polygon):
-    the model compiles, stands on all N wheels and drives 0.8 m/s within 1 %."""
+    """N modules on a circle, angles jittered: the model compiles, stands on all N wheels
+    and drives 0.8 m/s within 1 %.  Only layouts that can stand count: the centre must lie
+    inside the wheels' polygon with a margin (its distance to every edge, r cos(gap / 2),
+    at least 0.35 r); a 3-module robot with two wheels 170 degrees apart tips over."""
     rng = np.random.default_rng(seed)
     ang = 2 * np.pi * (np.arange(n) + rng.uniform(-jitter, jitter, n)) / n
+    gaps = np.diff(np.concatenate([np.sort(ang % (2 * np.pi)), [np.sort(ang % (2 * np.pi))[0]
+                                                               + 2 * np.pi]]))
+    assume(np.cos(gaps.max() / 2) >= 0.35)
     pos = radius * np.column_stack([np.cos(ang), np.sin(ang)])
     half = radius + 0.05
     p = RobotParams(name="random", module_positions=pos, wheel_radius=0.04,
