@@ -17,6 +17,8 @@ Each control period k:
    The slack ε softens only the total-control (state-like) bounds, which a large
    error or an out-of-limit reference could make infeasible; the increment bounds stay
    hard: they are a box that always contains a point, so the QP is always feasible.
+   Each period first solves the QP with the total-control bounds hard (no ε: a much
+   cheaper QP for DAQP) and falls back to the softened one only when that is infeasible.
    Increment semantics:
    ``"total"`` (default): |u(k+j) - u(k+j-1)| <= rate·T, i.e. the box
    -rate·T - Δu_r(k+j) <= Δu_e(k+j) <= rate·T - Δu_r(k+j) (the robot's acceleration and
@@ -91,6 +93,10 @@ class _QpShape:
         a[nt:, :nu] = lower_tri
         a[nt:, nu] = self.slack_scale  # u + ε >= U_min
         self.A = a
+        # The same total-control bounds as hard two-sided rows, without the slack: DAQP
+        # solves that form 4-5x faster (measured at Np = Nc = 15: 15 us against 72 us),
+        # and it is feasible whenever the previous control is within the bounds.
+        self.A_hard = np.ascontiguousarray(lower_tri)
         self.max_idx = np.maximum.outer(np.arange(nc), np.arange(nc))
         # Σ_{j<Np} u_e(j)ᵀ S u_e(j) with u_e(j) = u_e(-1) + Σ_{i<=min(j, Nc-1)} Δu(i): Δu(a)
         # and Δu(b) share the Np - max(a, b) steps from max(a, b) on.
@@ -276,12 +282,22 @@ class LtvMpc:
                                      ref.c[kk], xe0, ue_prev, sh.cond)
             H, g, lower, upper = self._qp(kk, sh, aug, ue_prev)
             t_build = time.perf_counter()
-            res = self.solver.solve(H, g, sh.A, lower, upper)
+            # Hard total-control bounds first; only when they cannot all hold (a large
+            # error, an out-of-limit reference) is the softened QP solved.
+            nu, o, nt = sh.nu, sh.nz, sh.ntot
+            res = self.solver.solve(
+                H[:nu, :nu], g[:nu], sh.A_hard,
+                np.concatenate((lower[:nu], lower[o + nt :])),
+                np.concatenate((upper[:nu], upper[o : o + nt])),
+            )
+            # Interior-point backends may report an infeasible QP as out of iterations.
+            if res.status in ("infeasible", "max_iterations"):
+                res = self.solver.solve(H, g, sh.A, lower, upper)
             solver_time = time.perf_counter() - t_build
             iters, qp_status = res.iterations, res.status
             if res.success and res.x is not None:
-                plan = res.x[: sh.nu].reshape(nc, m)
-                slack = float(res.x[sh.nu]) * sh.slack_scale
+                plan = res.x[:nu].reshape(nc, m)
+                slack = float(res.x[nu]) * sh.slack_scale if res.x.shape[0] > nu else 0.0
                 self._plan, self._plan_k = plan, kk
                 du0 = plan[0]
         else:

@@ -109,7 +109,9 @@ class DaqpSolver:
         self, H: FloatArray, g: FloatArray, A: FloatArray, lower: FloatArray, upper: FloatArray
     ) -> QpResult:
         # DAQP reads +-inf (and magnitudes >= 1e30) as "no bound": no conversion needed.
+        # Its wrapper rejects non-contiguous views (e.g. a slice of a larger H).
         t0 = time.perf_counter()
+        H, g, A = np.ascontiguousarray(H), np.ascontiguousarray(g), np.ascontiguousarray(A)
         key = (H.shape[0], upper.shape[0])
         lam = self._duals.get(key) if self.warm_start else None
         x: FloatArray | None = None
