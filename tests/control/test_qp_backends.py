@@ -59,7 +59,8 @@ def random_problems(model: str, increments: str, count: int, seed: int):
         aug = predict_window(ref.e[k:k + np_], ref.c[k + 1:k + 1 + np_], ref.c[k], xe0, ue,
                              sh.cond)
         H, g, lower, upper = mpc._qp(k, sh, aug, ue)
-        out.append((H, g, sh.A, lower, upper))
+        out.append(("hard", H, g, sh.A_hard, lower, upper))  # what the controller solves first
+        out.append(("soft", *mpc._soft_qp(sh, H, g, lower, upper)))  # its fallback
     return out
 
 
@@ -68,8 +69,18 @@ def random_problems(model: str, increments: str, count: int, seed: int):
 def test_backends_match_quadprog(model: str, increments: str) -> None:
     daqp_cold, daqp_warm, piqp_s = DaqpSolver(warm_start=False), DaqpSolver(), PiqpSolver()
     active = 0
-    for H, g, A, lower, upper in random_problems(model, increments, 25, seed=len(model)):
-        x_ref = quadprog_solve(H, g, A, lower, upper)
+    hard_infeasible = 0
+    for form, H, g, A, lower, upper in random_problems(model, increments, 25,
+                                                       seed=len(model)):
+        try:
+            x_ref = quadprog_solve(H, g, A, lower, upper)
+        except ValueError:  # quadprog: "constraints are inconsistent"
+            # Only the hard form can be infeasible, and DAQP must say so (the controller
+            # then solves the soft form).
+            assert form == "hard"
+            assert daqp_cold.solve(H, g, A, lower, upper).status == "infeasible"
+            hard_infeasible += 1
+            continue
         scale = max(1.0, float(np.max(np.abs(x_ref))))
         for solver in (daqp_cold, daqp_warm, piqp_s):
             res = solver.solve(H, g, A, lower, upper)
@@ -80,11 +91,12 @@ def test_backends_match_quadprog(model: str, increments: str) -> None:
         nb = lower.shape[0] - A.shape[0]
         ax = np.concatenate([x_ref[:nb], A @ x_ref])
         active += int(np.any(np.isclose(ax, lower, atol=1e-9) | np.isclose(ax, upper, atol=1e-9)))
-    assert active >= 10  # the comparison exercised active constraints
+    assert active >= 20  # the comparison exercised active constraints (measured: 50 of 50)
+    assert hard_infeasible < 25  # most hard problems were compared, not skipped
 
 
 def test_failing_solver_fails_on_chosen_calls() -> None:
-    H, g, A, lower, upper = random_problems("body", "total", 1, seed=3)[0]
+    _, H, g, A, lower, upper = random_problems("body", "total", 1, seed=3)[0]
     s = FailingSolver(DaqpSolver(), {1, 2})
     st = [s.solve(H, g, A, lower, upper).status for _ in range(4)]
     assert st == ["optimal", "failed", "failed", "optimal"]

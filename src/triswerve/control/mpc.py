@@ -108,10 +108,9 @@ class _QpShape:
         self.has_s = bool(np.any(s > 0))
         self.u_lo = np.tile(lower, nc)[self.sel]
         self.u_hi = np.tile(upper, nc)[self.sel]
-        # Bound templates: [ΔU box; ε >= 0; upper rows (u - ε <= U_max); lower rows].
-        bt = np.tile(bound, nc)
-        self.lower0 = np.concatenate([-bt, [0.0], np.full(nt, -INF), np.zeros(nt)])
-        self.upper0 = np.concatenate([bt, [INF], np.zeros(nt), np.full(nt, INF)])
+        # The ΔU box (before the total-increment shift).
+        self.box_hi = np.tile(bound, nc)
+        self.box_lo = -self.box_hi
 
 
 class LtvMpc:
@@ -284,15 +283,11 @@ class LtvMpc:
             t_build = time.perf_counter()
             # Hard total-control bounds first; only when they cannot all hold (a large
             # error, an out-of-limit reference) is the softened QP solved.
-            nu, o, nt = sh.nu, sh.nz, sh.ntot
-            res = self.solver.solve(
-                H[:nu, :nu], g[:nu], sh.A_hard,
-                np.concatenate((lower[:nu], lower[o + nt :])),
-                np.concatenate((upper[:nu], upper[o : o + nt])),
-            )
+            nu = sh.nu
+            res = self.solver.solve(H, g, sh.A_hard, lower, upper)
             # Interior-point backends may report an infeasible QP as out of iterations.
             if res.status in ("infeasible", "max_iterations"):
-                res = self.solver.solve(H, g, sh.A, lower, upper)
+                res = self.solver.solve(*self._soft_qp(sh, H, g, lower, upper))
             solver_time = time.perf_counter() - t_build
             iters, qp_status = res.iterations, res.status
             if res.success and res.x is not None:
@@ -323,43 +318,58 @@ class LtvMpc:
 
     def _qp(self, kk: int, sh: _QpShape, aug: FloatArray,
             ue_prev: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """H, g and the bound vectors (DAQP layout) of this period's QP."""
+        """H, g and the bound vectors (DAQP layout: the ΔU box, then the total-control
+        rows of ``sh.A_hard``) of this period's QP with hard total-control bounds."""
         ref = self.reference
         nu, nc, m = sh.nu, sh.nc, sh.m
         # One product of [Θ | Ψξ]ᵀ 2Q [Θ | Ψξ] gives 2ΘᵀQΘ and g = 2ΘᵀQΨξ together.
-        H = aug.T @ (sh.q2 * aug)
-        g = H[:, nu].copy()
-        # A linear term on σ makes σ = 0 a strictly complementary optimum: without it the
-        # bound σ >= 0 is degenerate and interior-point solvers stop at σ ~ 1e-5.
-        g[nu] = 1.0
-        H[:nu, nu] = 0.0
-        H[nu, :nu] = 0.0
-        H[nu, nu] = sh.rho2
-        H[:nu, :nu] += sh.h_const
+        full = aug.T @ (sh.q2 * aug)
+        H = full[:nu, :nu] + sh.h_const  # a new, contiguous array
+        g = full[:nu, nu].copy()
         if sh.has_s:
-            g[:nu] += sh.s_gmat @ ue_prev
+            g += sh.s_gmat @ ue_prev
         if self._wc > 0.0 and ref.compat is not None:
             w = ref.compat[kk : kk + sh.np] if not self._frozen else \
                 np.broadcast_to(ref.compat[kk], (sh.np, m, m))
             wc = w[:nc].copy()
             wc[nc - 1] = w[nc - 1 :].sum(axis=0)  # Δu = 0 after Nc: the tail shares u_e
             sw = np.cumsum(wc[::-1], axis=0)[::-1]
-            H[:nu, :nu] += (2.0 * self._wc) * sw[sh.max_idx].transpose(0, 2, 1, 3).reshape(nu, nu)
-            g[:nu] += (2.0 * self._wc) * (sw @ ue_prev).reshape(-1)
-        lower = sh.lower0.copy()
-        upper = sh.upper0.copy()
+            H += (2.0 * self._wc) * sw[sh.max_idx].transpose(0, 2, 1, 3).reshape(nu, nu)
+            g += (2.0 * self._wc) * (sw @ ue_prev).reshape(-1)
+        nt = sh.ntot
+        lower = np.empty(nu + nt)
+        upper = np.empty(nu + nt)
         if self._total:
             shift = ref.increments[kk : kk + nc].reshape(-1).copy()
             shift[:m] = ref.controls[kk] - self._ur_prev
-            lower[:nu] -= shift
-            upper[:nu] -= shift
+            np.subtract(sh.box_lo, shift, out=lower[:nu])
+            np.subtract(sh.box_hi, shift, out=upper[:nu])
+        else:
+            lower[:nu], upper[:nu] = sh.box_lo, sh.box_hi
         base = (ref.controls[kk : kk + nc] + ue_prev).reshape(-1)
         if not sh.all_finite:
             base = base[sh.sel]
-        o, nt = sh.nz, sh.ntot
-        np.subtract(sh.u_hi, base, out=upper[o : o + nt])
-        np.subtract(sh.u_lo, base, out=lower[o + nt :])
+        np.subtract(sh.u_lo, base, out=lower[nu:])
+        np.subtract(sh.u_hi, base, out=upper[nu:])
         return H, g, lower, upper
+
+    @staticmethod
+    def _soft_qp(sh: _QpShape, H: FloatArray, g: FloatArray, lower: FloatArray,
+                 upper: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray,
+                                             FloatArray]:
+        """The softened QP over z = [ΔU; σ] from the hard one (rows of ``sh.A``: upper
+        bounds u - ε <= U_max, then lower bounds u + ε >= U_min)."""
+        nu, nt = sh.nu, sh.ntot
+        hs = np.zeros((nu + 1, nu + 1))
+        hs[:nu, :nu] = H
+        hs[nu, nu] = sh.rho2
+        # A linear term on σ makes σ = 0 a strictly complementary optimum: without it the
+        # bound σ >= 0 is degenerate and interior-point solvers stop at σ ~ 1e-5.
+        gs = np.append(g, 1.0)
+        free = np.full(nt, INF)
+        ls = np.concatenate([lower[:nu], [0.0], -free, lower[nu:]])
+        us = np.concatenate([upper[:nu], [INF], upper[nu:], free])
+        return hs, gs, sh.A, ls, us
 
     def _guard(self, u: FloatArray, du_e: FloatArray) -> FloatArray:
         """Clip into the increment box, then into the total bounds (see module doc)."""
