@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from triswerve.errors import TrajectoryError
@@ -30,9 +30,18 @@ def _circle(r, n, start, sweep, rng=None, uneven=False):
     seed=st.integers(0, 2**31 - 1),
 )
 def test_circle_curvature_is_one_over_r(r, n, start, sweep, ccw, uneven, seed):
-    """Sampled circles of any radius, density, start and spacing: kappa = +-1/r to 1e-3."""
+    """Sampled circles of any radius, density, start and spacing: kappa = +-1/r to 1e-3.
+
+    Samples more than half a turn apart are excluded: from the points alone, such a gap
+    is the shorter arc the other way round (the turn direction is then ambiguous; CI
+    drew 5 uneven samples over 344 degrees).
+    """
     rng = np.random.default_rng(seed)
     xy = _circle(r, n, start, sweep if ccw else -sweep, rng, uneven)
+    # The same draw as _circle's: the angular steps between consecutive samples.
+    a = np.sort(np.random.default_rng(seed).uniform(0.0, 1.0, n)) if uneven else \
+        np.linspace(0.0, 1.0, n)
+    assume(sweep * np.max(np.diff(a)) / (a[-1] - a[0]) < 0.9 * np.pi)
     k = curvature(xy)
     sign = 1.0 if ccw else -1.0
     # The circle fit is exact, ends included; 1e-3 is the brief's tolerance.
