@@ -7,8 +7,10 @@ import csv
 import json
 import os
 import tempfile
+import tomllib
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from importlib import resources
 from pathlib import Path
 from typing import IO, Any
 
@@ -87,8 +89,6 @@ def read_document(path: Path, error: type[TriswerveError]) -> dict[str, Any]:
     Unreadable files and syntax errors raise ``error`` with a message naming the file
     (and, for syntax errors, the line).
     """
-    import tomllib
-
     try:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as e:
@@ -105,6 +105,23 @@ def read_document(path: Path, error: type[TriswerveError]) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise error(f"{path}: expected a table (object) at the top level")
     return data
+
+
+def read_named_document(
+    key: str, builtins: Sequence[str], folder: str, kind: str, error: type[TriswerveError]
+) -> tuple[dict[str, Any], str]:
+    """A built-in document by name (package data ``data/<folder>/<key>.toml``) or a file.
+
+    Returns the parsed document and its source for error messages (``"robot 'paper'"``
+    or the file path).  Neither a built-in nor a file: ``error`` naming both options.
+    """
+    if key in builtins:
+        text = resources.files("triswerve.data").joinpath(f"{folder}/{key}.toml").read_text()
+        return tomllib.loads(text), f"{kind} '{key}'"
+    path = Path(key)
+    if not path.is_file():
+        raise error(f"{kind} '{key}': not a built-in ({', '.join(builtins)}) and no such file")
+    return read_document(path, error), str(path)
 
 
 ProgressFn = Callable[[int, int, str], None]

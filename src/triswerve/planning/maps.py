@@ -10,9 +10,7 @@ and the field.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +18,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 from triswerve.errors import MapError
-from triswerve.io import read_document
+from triswerve.io import read_named_document
 from triswerve.types import FloatArray
 
 BUILTIN_MAPS = ("paper", "doorway")
@@ -334,12 +332,5 @@ def map_from_dict(data: Any, source: str = "<dict>") -> Map:
 
 def load_map(name_or_path: str | Path) -> Map:
     """Load a built-in map by name (``paper``, ``doorway``) or a TOML / JSON map file."""
-    key = str(name_or_path)
-    if key in BUILTIN_MAPS:
-        text = resources.files("triswerve.data").joinpath(f"maps/{key}.toml").read_text()
-        return map_from_dict(tomllib.loads(text), source=f"map '{key}'")
-    path = Path(key)
-    if not path.is_file():
-        raise MapError(f"map '{key}': not a built-in ({', '.join(BUILTIN_MAPS)}) and no such file")
-    data = read_document(path, MapError)
-    return map_from_dict(data, source=str(path))
+    data, source = read_named_document(str(name_or_path), BUILTIN_MAPS, "maps", "map", MapError)
+    return map_from_dict(data, source=source)

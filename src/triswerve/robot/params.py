@@ -9,17 +9,15 @@ README) and are validated on construction.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from triswerve.errors import ConfigError
-from triswerve.io import read_document
+from triswerve.io import read_named_document
 from triswerve.types import FloatArray
 
 
@@ -275,13 +273,7 @@ def robot_from_dict(data: dict[str, Any], source: str = "<dict>") -> RobotParams
 
 def load_robot(name_or_path: str | Path) -> RobotParams:
     """Load a built-in robot by name (``paper``, ``swerve4``) or a robot TOML file."""
-    key = str(name_or_path)
-    if key in BUILTIN_ROBOTS:
-        text = resources.files("triswerve.data").joinpath(f"robots/{key}.toml").read_text()
-        return robot_from_dict(tomllib.loads(text), source=f"robot '{key}'")
-    path = Path(key)
-    if not path.is_file():
-        raise ConfigError(
-            f"robot '{key}': not a built-in ({', '.join(BUILTIN_ROBOTS)}) and no such file"
-        )
-    return robot_from_dict(read_document(path, ConfigError), source=str(path))
+    data, source = read_named_document(
+        str(name_or_path), BUILTIN_ROBOTS, "robots", "robot", ConfigError
+    )
+    return robot_from_dict(data, source=source)
