@@ -104,6 +104,19 @@ def _check_weights(obj: Any, where: str) -> None:
         object.__setattr__(obj, name, _vector(list(vals), n, f"{where}.{name}", positive=strict))
 
 
+def _qrs_weights(d: dict[str, Any], n_control: int, where: str) -> dict[str, Any]:
+    """The ``q`` (3 state errors), ``r`` and ``s`` (``n_control`` each) weights present
+    in a validated table, as keyword arguments."""
+    kw: dict[str, Any] = {}
+    if "q" in d:
+        kw["q"] = _vector(d["q"], 3, f"{where}.q")
+    if "r" in d:
+        kw["r"] = _vector(d["r"], n_control, f"{where}.r", positive=True)
+    if "s" in d:
+        kw["s"] = _vector(d["s"], n_control, f"{where}.s")
+    return kw
+
+
 @dataclass(frozen=True)
 class BodyWeights:
     """Cost weights of the body-twist model, J = Σ eᵀ Q e + Σ Δuᵀ R Δu.
@@ -135,15 +148,7 @@ class BodyWeights:
     @classmethod
     def from_dict(cls, d: Any, where: str = "tracker.body") -> BodyWeights:
         """Validate a ``[tracker.body]`` table."""
-        d = _table(d, cls, where)
-        kw: dict[str, Any] = {}
-        if "q" in d:
-            kw["q"] = _vector(d["q"], 3, f"{where}.q")
-        if "r" in d:
-            kw["r"] = _vector(d["r"], 3, f"{where}.r", positive=True)
-        if "s" in d:
-            kw["s"] = _vector(d["s"], 3, f"{where}.s")
-        return cls(**kw)
+        return cls(**_qrs_weights(_table(d, cls, where), 3, where))
 
 
 @dataclass(frozen=True)
@@ -172,13 +177,7 @@ class ModuleWeights:
     def from_dict(cls, d: Any, where: str = "tracker.module") -> ModuleWeights:
         """Validate a ``[tracker.module]`` table."""
         d = _table(d, cls, where)
-        kw: dict[str, Any] = {}
-        if "q" in d:
-            kw["q"] = _vector(d["q"], 3, f"{where}.q")
-        if "r" in d:
-            kw["r"] = _vector(d["r"], 2, f"{where}.r", positive=True)
-        if "s" in d:
-            kw["s"] = _vector(d["s"], 2, f"{where}.s")
+        kw = _qrs_weights(d, 2, where)
         if "compatibility" in d:
             kw["compatibility"] = _number(d["compatibility"], f"{where}.compatibility")
         return cls(**kw)
