@@ -76,6 +76,19 @@ class ModuleStates:
         object.__setattr__(self, "speeds", speeds)
         object.__setattr__(self, "angles", angles)
 
+    @classmethod
+    def wrap(cls, speeds: FloatArray, angles: FloatArray) -> ModuleStates:
+        """Wrap two fresh float64 arrays of shape (N,) as they are: no copy, no checks.
+
+        For the per-period paths of plants and controllers, whose arrays are new and of
+        the right shape by construction; the checking constructor costs several times
+        more, and a 100 Hz loop builds a few of these every period.
+        """
+        obj = object.__new__(cls)
+        object.__setattr__(obj, "speeds", speeds)
+        object.__setattr__(obj, "angles", angles)
+        return obj
+
     @property
     def n(self) -> int:
         """Number of modules."""

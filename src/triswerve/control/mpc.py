@@ -164,6 +164,7 @@ class LtvMpc:
             self._wc = 0.0
         self._rho = float(cfg.slack_weight)
         self._frozen = cfg.linearisation == "frozen"
+        self._is_module = isinstance(self.model, ModuleModel)
         self._total = cfg.increments == "total"
         self._lower = np.maximum(self.model.lower, -INF)
         self._upper = np.minimum(self.model.upper, INF)
@@ -372,16 +373,22 @@ class LtvMpc:
         return hs, gs, sh.A, ls, us
 
     def _guard(self, u: FloatArray, du_e: FloatArray) -> FloatArray:
-        """Clip into the increment box, then into the total bounds (see module doc)."""
-        lo, hi = self.model.lower, self.model.upper
+        """Clip into the increment box, then into the total bounds (see module doc).
+
+        ``u`` is a fresh array and is clipped in place (np.clip's wrapper costs more
+        than the two ufuncs it calls; this runs every period).
+        """
         if self._total:
-            u = np.clip(u, self._u_prev - self._bound, self._u_prev + self._bound)
+            prev = self._u_prev
+            np.maximum(u, prev - self._bound, out=u)
+            np.minimum(u, prev + self._bound, out=u)
         else:
             u = u - du_e + np.clip(du_e, -self._bound, self._bound)
-        u = np.clip(u, lo, hi)
-        if not np.all(np.isfinite(u)):
+        np.maximum(u, self.model.lower, out=u)
+        np.minimum(u, self.model.upper, out=u)
+        if not math.isfinite(float(u.sum())):  # a NaN or inf anywhere makes the sum one
             return self._stop()
-        return self._limit_speed(u)
+        return u if self._is_module else self._limit_speed(u)
 
     def _limit_speed(self, u: FloatArray) -> FloatArray:
         """Keep the body model's speed |(vx, vy)| <= max_body_speed.
@@ -395,23 +402,23 @@ class LtvMpc:
         constraint) and is left as the QP returned it: there the twist is not linear
         along the increment, and a pull-back can stall the controller at top speed.
         """
-        if isinstance(self.model, ModuleModel):
-            return u
         vmax = self.params.limits.max_body_speed
-        if u[0] * u[0] + u[1] * u[1] <= vmax * vmax:
+        ux, uy = float(u[0]), float(u[1])
+        if ux * ux + uy * uy <= vmax * vmax:
             return u
         out = u.copy()
-        p = self._u_prev[:2]
-        c = float(p @ p) - vmax * vmax
+        px, py = float(self._u_prev[0]), float(self._u_prev[1])
+        c = px * px + py * py - vmax * vmax
         # The previous control normally lies on or inside the circle; 1e-9 absorbs the
         # round-off of one that was itself put on the circle by this guard.
         if self._total and c <= 1e-9:
-            d = u[:2] - p
-            a, b = float(d @ d), float(p @ d)
-            t = (-b + np.sqrt(max(b * b - a * c, 0.0))) / a
-            out[:2] = p + min(max(t, 0.0), 1.0) * d
+            dx, dy = ux - px, uy - py
+            a, b = dx * dx + dy * dy, px * dx + py * dy
+            t = min(max((-b + math.sqrt(max(b * b - a * c, 0.0))) / a, 0.0), 1.0)
+            out[0], out[1] = px + t * dx, py + t * dy
         else:
-            out[:2] *= vmax / float(np.hypot(u[0], u[1]))
+            scale = vmax / math.hypot(ux, uy)
+            out[0], out[1] = ux * scale, uy * scale
         return out
 
     def _stop(self) -> FloatArray:
@@ -437,6 +444,4 @@ class LtvMpc:
         if self._commander is None:
             raise RuntimeError("reset() must be called before compute()")
         cmd = self._commander.command(u)
-        norm_u = float(np.linalg.norm(u))
-        scale = float(np.linalg.norm(cmd.twist.as_array())) / max(norm_u, 1e-300)
-        return cmd, {"desaturation": min(scale, 1.0)}
+        return cmd, {"desaturation": self._commander.last_scale}

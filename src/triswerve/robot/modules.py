@@ -11,6 +11,7 @@ the wrong way does not push the robot sideways.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +21,9 @@ from triswerve.errors import ConfigError
 from triswerve.robot.kinematics import inverse_kinematics_many
 from triswerve.robot.params import RobotParams
 from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates
+
+_TWO_PI = 2.0 * math.pi
+_HALF_PI = 0.5 * math.pi
 
 
 def optimize_modules(
@@ -100,6 +104,8 @@ class ModuleCommander:
         self.config = config or ModuleCommandConfig()
         self.dt = float(dt)
         self._angles = np.zeros(params.n_modules)
+        self.last_scale = 1.0
+        """The desaturation factor of the last command (1.0: no wheel was over its limit)."""
 
     @property
     def angles(self) -> FloatArray:
@@ -112,27 +118,50 @@ class ModuleCommander:
         self._angles = np.zeros(n) if angles is None else np.asarray(angles, dtype=float).copy()
         if self._angles.shape != (n,):
             raise ValueError(f"angles: expected shape ({n},), got {self._angles.shape}")
+        self.last_scale = 1.0
 
     def command(self, twist: BodyTwist | ArrayLike) -> ControlCommand:
-        """Module setpoints for ``twist`` (body frame); updates the remembered angles."""
+        """Module setpoints for ``twist`` (body frame); updates the remembered angles.
+
+        The same steps as :func:`optimize_modules`, the rest hold and
+        :func:`rate_limit_angles`, written on plain floats module by module: this runs
+        every control period, and for a few modules Python arithmetic is several times
+        cheaper than the numpy calls.
+        """
         u = twist.as_array() if isinstance(twist, BodyTwist) else np.asarray(twist, dtype=float)
         # Inverse kinematics once; desaturation scales speeds and twist by one factor
         # (angles are unchanged by a positive scale).
-        w = self.params.module_matrix @ u
-        speeds = np.hypot(w[0::2], w[1::2])
-        raw = np.arctan2(w[1::2], w[0::2])
-        peak = float(speeds.max())
+        w = (self.params.module_matrix @ u).tolist()
+        wx, wy = w[0::2], w[1::2]
+        speeds = [math.hypot(x, y) for x, y in zip(wx, wy, strict=True)]
+        peak = max(speeds)
         lim = self.params.limits.max_wheel_speed
+        self.last_scale = 1.0
         if peak > lim:
-            u = u * (lim / peak)
-            speeds = speeds * (lim / peak)
-        cur = self._angles
-        speeds, angles = optimize_modules(speeds, raw, cur)
-        at_rest = np.abs(speeds) < self.config.rest_speed
-        angles = np.where(at_rest, cur, angles)
-        if self.config.cosine_scaling:
-            speeds = speeds * np.cos(angles - cur)
-        if self.config.rate_limit:
-            angles = rate_limit_angles(angles, cur, self.params.limits.max_steer_rate, self.dt)
+            self.last_scale = factor = lim / peak
+            u = u * factor
+            speeds = [v * factor for v in speeds]
+        cfg = self.config
+        step = self.params.limits.max_steer_rate * self.dt
+        cur = self._angles.tolist()
+        out_v: list[float] = []
+        out_a: list[float] = []
+        for v, x, y, c in zip(speeds, wx, wy, cur, strict=True):
+            # Nearer of delta and delta + pi (optimize_modules): d wrapped to [-pi, pi).
+            d = (math.atan2(y, x) - c + math.pi) % _TWO_PI - math.pi
+            if abs(d) > _HALF_PI:
+                v, a = -v, c + d - math.copysign(math.pi, d)
+            else:
+                a = c + d
+            if abs(v) < cfg.rest_speed:
+                a = c  # at rest: hold the angle
+            if cfg.cosine_scaling:
+                v *= math.cos(a - c)
+            if cfg.rate_limit:
+                a = c + min(max(a - c, -step), step)
+            out_v.append(v)
+            out_a.append(a)
+        angles = np.array(out_a)
         self._angles = angles
-        return ControlCommand(twist=BodyTwist.from_array(u), modules=ModuleStates(speeds, angles))
+        return ControlCommand(twist=BodyTwist.from_array(u),
+                              modules=ModuleStates.wrap(np.array(out_v), angles))

@@ -119,6 +119,13 @@ class MujocoPlant:
         self._max_dsteer = self.max_steer_rate * self.dt
         self._max_dspeed = self.max_wheel_accel * self.dt
         self._inv_radius = 1.0 / params.wheel_radius
+        # Python-side copies for the per-period reads of step and _result.
+        self._n = int(params.n_modules)
+        self._radius = float(params.wheel_radius)
+        self._positions = [(float(x), float(y)) for x, y in params.module_positions]
+        self._drive_qvel = self.robot.drive_qvel.tolist()
+        self._steer_qpos = self.robot.steer_qpos.tolist()
+        self._chassis = int(self.robot.chassis_body)
 
     # -- hooks used by faults ------------------------------------------------------
     @property
@@ -186,13 +193,14 @@ class MujocoPlant:
 
     def step(self, command: ControlCommand) -> PlantStep:
         """Send ``command``; advance one period with the set point due now."""
-        n = self.params.n_modules
-        if command.modules.n != n:
-            raise ValueError(f"command has {command.modules.n} modules; the robot has {n}")
+        mods = command.modules
+        n = self._n
+        if mods.speeds.shape[0] != n:
+            raise ValueError(f"command has {mods.n} modules; the robot has {n}")
         if self._last is not None and self._last.terminated:
             return self._last
         m, d, rb = self.model, self.data, self.robot
-        self._pending.append((command.modules.speeds.copy(), command.modules.angles.copy()))
+        self._pending.append((mods.speeds.copy(), mods.angles.copy()))
         set_speed, set_angle = self._pending.popleft()
         prev = self._steer_set
         if not math.isfinite(float(set_speed.sum() + set_angle.sum())):
@@ -221,17 +229,20 @@ class MujocoPlant:
         d.qvel[:] = 0.0
 
     def _result(self) -> PlantStep:
-        d, rb, p = self.data, self.robot, self.params
-        state_ok = math.isfinite(float(d.qpos.sum() + d.qvel.sum()))  # NaN / inf propagate
-        if not state_ok and self._last is not None:
-            # Keep the last good truth and stop: the controller must not see NaN.
-            self._diverged = True
-            last = self._last
-            self._last = PlantStep(last.observation, last.true_pose, last.true_twist,
-                                   last.true_modules, terminated=True,
-                                   info={**last.info, "diverged": 1.0})
-            return self._last
+        # Runs every period: plain Python floats from one ``tolist`` per array are
+        # cheaper here than numpy operations on arrays of 3 to 16 numbers.
+        d = self.data
         qpos = d.qpos.tolist()
+        qvel = d.qvel.tolist()
+        if not math.isfinite(sum(qpos) + sum(qvel)):  # NaN / inf propagate into the sum
+            if self._last is not None:
+                # Keep the last good truth and stop: the controller must not see NaN.
+                self._diverged = True
+                last = self._last
+                self._last = PlantStep(last.observation, last.true_pose, last.true_twist,
+                                       last.true_modules, terminated=True,
+                                       info={**last.info, "diverged": 1.0})
+                return self._last
         qw, qx, qy, qz = qpos[3:7]
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         # Continuous heading: unwrap the yaw next to the previous one.
@@ -241,37 +252,40 @@ class MujocoPlant:
         # of the substep's start, whose orientation d.xmat still holds: expressing the
         # velocity in that frame is what the wheels produced (the end-of-step heading is
         # omega * timestep further on and would tilt the twist by that angle).
-        rot = d.xmat[rb.chassis_body].tolist()  # row-major 3x3
+        rot = d.xmat[self._chassis].tolist()  # row-major 3x3
         c, s = rot[0], rot[3]
         norm = math.hypot(c, s)
         c, s = c / norm, s / norm
-        qvel = d.qvel[:6].tolist()
         vwx, vwy = qvel[0], qvel[1]
         # Free-joint angular velocity is in the body frame: the world yaw rate is the
         # third row of R times it.
         omega = rot[6] * qvel[3] + rot[7] * qvel[4] + rot[8] * qvel[5]
-        twist = BodyTwist(c * vwx + s * vwy, -s * vwx + c * vwy, omega)
-        speeds = d.qvel[rb.drive_qvel] * p.wheel_radius
-        angles = d.qpos[rb.steer_qpos].copy()
+        vx, vy = c * vwx + s * vwy, -s * vwx + c * vwy
+        twist = BodyTwist(vx, vy, omega)
+        radius = self._radius
+        speeds = [qvel[i] * radius for i in self._drive_qvel]
+        angles = [qpos[i] for i in self._steer_qpos]
         # Slip: rim velocity of each wheel vs. the ground velocity of its module point.
-        rim = np.empty(2 * p.n_modules)
-        rim[0::2] = speeds * np.cos(angles)
-        rim[1::2] = speeds * np.sin(angles)
-        diff = rim - self._module_matrix @ np.array([twist.vx, twist.vy, omega])
-        slip = np.sqrt(diff[0::2] ** 2 + diff[1::2] ** 2)
-        misfit = self._misfit @ rim
+        rim: list[float] = []
+        slip_max = slip_sum = 0.0
+        for v, a, (mx, my) in zip(speeds, angles, self._positions, strict=True):
+            rx, ry = v * math.cos(a), v * math.sin(a)
+            slip = math.hypot(rx - (vx - omega * my), ry - (vy + omega * mx))
+            slip_max = max(slip_max, slip)
+            slip_sum += slip
+            rim += (rx, ry)
+        misfit = self._misfit @ np.array(rim)
         resid = math.sqrt(float(misfit @ misfit) / misfit.shape[0])
         # The chassis z axis's world z component is cos(tilt).
         tilt = math.acos(max(-1.0, min(1.0, rot[8])))
-        terminated = tilt > TIP_LIMIT
-        modules = ModuleStates(speeds, angles)
+        modules = ModuleStates.wrap(np.array(speeds), np.array(angles))
         # The sensor model returns new arrays (truth + noise), so nothing is shared.
         obs = self.sensors.measure(self._steps * self.dt, pose, twist, modules)
         self._last = PlantStep(
             observation=obs, true_pose=pose, true_twist=twist,
-            true_modules=modules, terminated=terminated,
-            info={"fk_residual": resid, "slip_max": float(slip.max()),
-                  "slip_mean": float(slip.sum()) / slip.shape[0], "tilt": tilt,
+            true_modules=modules, terminated=tilt > TIP_LIMIT,
+            info={"fk_residual": resid, "slip_max": slip_max,
+                  "slip_mean": slip_sum / len(speeds), "tilt": tilt,
                   "contacts": float(d.ncon)},
         )
         return self._last

@@ -44,21 +44,21 @@ def initial_pose(trajectory: Trajectory, offset: Sequence[float] = (0.0, 0.0, 0.
     raise ConfigError(f"initial offset frame: expected 'reference' or 'world', got {frame!r}")
 
 
-def _estimate(obs: Observation, last: np.ndarray, params: RobotParams | None, dt: float
-              ) -> tuple[np.ndarray, bool]:
+def _estimate(obs: Observation, last: Pose, params: RobotParams | None, dt: float
+              ) -> tuple[Pose, bool]:
     """The pose to give the tracker: the measurement, or dead reckoning when it is lost.
 
     Dead reckoning integrates the encoders' least-squares twist (forward kinematics)
     with the gyro's yaw rate over one period from the last estimate.
     """
     if obs.pose is not None:
-        return obs.pose.as_array(), True
+        return obs.pose, True
     if params is not None and obs.modules.n == params.n_modules:
         u, _ = forward_kinematics_many(params, obs.modules.speeds, obs.modules.angles)
         twist = np.array([u[0], u[1], obs.yaw_rate])
     else:
         twist = np.array([0.0, 0.0, obs.yaw_rate])
-    return se2_exp_step(last, twist, dt), False
+    return Pose.from_array(se2_exp_step(last.as_array(), twist, dt)), False
 
 
 def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
@@ -107,8 +107,8 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
         params = getattr(plant, "params", None)
     start = initial_pose(trajectory, initial_offset, offset_frame)
     ps = plant.reset(seed=seed, initial_state=start)
-    est, valid = _estimate(ps.observation, start.as_array(), params, plant.dt)
-    tracker.reset(trajectory, Pose.from_array(est))
+    est, valid = _estimate(ps.observation, start, params, plant.dt)
+    tracker.reset(trajectory, est)
 
     total = len(trajectory)
     n = ps.true_modules.n
@@ -120,15 +120,17 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
     steps = 0
     for k in range(total):
         t0 = time.perf_counter()
-        cmd, info = tracker.compute(k, Pose.from_array(est))
+        cmd, info = tracker.compute(k, est)
         call = time.perf_counter() - t0
         if cmd.modules.n != n:
             raise ValueError(f"tracker returned {cmd.modules.n} module setpoints; plant has {n}")
-        rows["true_pose"].append(ps.true_pose.as_array())
-        rows["meas_pose"].append(est)
+        # Rows as tuples (np.array stacks them at the end): cheaper than arrays per step.
+        tp, tw, ct = ps.true_pose, ps.true_twist, cmd.twist
+        rows["true_pose"].append((tp.x, tp.y, tp.theta))
+        rows["meas_pose"].append((est.x, est.y, est.theta))
         rows["pose_valid"].append(1.0 if valid else 0.0)
-        rows["cmd_twist"].append(cmd.twist.as_array())
-        rows["true_twist"].append(ps.true_twist.as_array())
+        rows["cmd_twist"].append((ct.vx, ct.vy, ct.omega))
+        rows["true_twist"].append((tw.vx, tw.vy, tw.omega))
         rows["set_speed"].append(cmd.modules.speeds)
         rows["set_angle"].append(cmd.modules.angles)
         rows["act_speed"].append(ps.true_modules.speeds)
