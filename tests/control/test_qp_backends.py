@@ -7,7 +7,6 @@ import pytest
 import quadprog
 from ctl_helpers import builtin
 
-from triswerve.control.condensing import predict_window
 from triswerve.control.config import TrackerConfig
 from triswerve.control.mpc import LtvMpc
 from triswerve.control.qp import DaqpSolver, FailingSolver, PiqpSolver
@@ -56,9 +55,8 @@ def random_problems(model: str, increments: str, count: int, seed: int):
             u_prev[0] = hi[0]
         mpc._u_prev, mpc._ur_prev = u_prev, ref.controls[max(k - 1, 0)].copy()
         ue = u_prev - mpc._ur_prev
-        aug = predict_window(ref.e[k:k + np_], ref.c[k + 1:k + 1 + np_], ref.c[k], xe0, ue,
-                             sh.cond)
-        H, g, lower, upper = mpc._qp(k, sh, aug, ue)
+        H, g = mpc._cost(k, sh, xe0, ue)
+        lower, upper = mpc._bounds(k, sh, ue)
         out.append(("hard", H, g, sh.A_hard, lower, upper))  # what the controller solves first
         out.append(("soft", *mpc._soft_qp(sh, H, g, lower, upper)))  # its fallback
     return out

@@ -54,6 +54,7 @@ from triswerve.control.models import (
     linearise,
     make_model,
 )
+from triswerve.control.prebuilt import PrebuiltCosts
 from triswerve.control.qp import QpSolver, make_solver
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.modules import ModuleCommander
@@ -169,6 +170,7 @@ class LtvMpc:
         self._lower = np.maximum(self.model.lower, -INF)
         self._upper = np.minimum(self.model.upper, INF)
         self._shapes: dict[tuple[int, int], _QpShape] = {}
+        self._prebuilt: PrebuiltCosts | None = None
         self._ref: LinearisedReference | None = None
         self._commander: ModuleCommander | None = None
         self.dt = 0.01
@@ -250,8 +252,10 @@ class LtvMpc:
         self._horizons = list(zip(self.np_table.tolist(), self.nc_table.tolist(), strict=True))
         self._states = self._ref.states.tolist()
         self.solver.reset()
-        for np_, nc in set(zip(self.np_table.tolist(), self.nc_table.tolist(), strict=True)):
+        for np_, nc in set(self._horizons):
             self.shape(np_, nc)  # build every shape this run needs up front
+        self._prebuilt = None if self._frozen else PrebuiltCosts(
+            self._ref, self._horizons[: self._ref.length], self.shape, self._wc)
 
     # -- one control period -----------------------------------------------------
     def compute(self, k: int, pose: Pose) -> tuple[ControlCommand, SolveInfo]:
@@ -273,14 +277,12 @@ class LtvMpc:
         du0: FloatArray | None = None
         if math.isfinite(ex) and math.isfinite(ey) and math.isfinite(eth):
             xe0 = np.array((ex, ey, eth))
-            if self._frozen:
-                a = np.broadcast_to(ref.a_theta[kk], (np_, 2))
-                b = np.broadcast_to(ref.b[kk], (np_, 3, m))
-                aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
+            if self._prebuilt is not None:
+                H, gx, gu = self._prebuilt.at(kk)
+                g = gx @ xe0 + gu @ ue_prev
             else:
-                aug = predict_window(ref.e[kk : kk + np_], ref.c[kk + 1 : kk + 1 + np_],
-                                     ref.c[kk], xe0, ue_prev, sh.cond)
-            H, g, lower, upper = self._qp(kk, sh, aug, ue_prev)
+                H, g = self._cost(kk, sh, xe0, ue_prev)
+            lower, upper = self._bounds(kk, sh, ue_prev)
             t_build = time.perf_counter()
             # Hard total-control bounds first; only when they cannot all hold (a large
             # error, an out-of-limit reference) is the softened QP solved.
@@ -317,12 +319,19 @@ class LtvMpc:
                          iterations=iters, extra=extra)
         return cmd, info
 
-    def _qp(self, kk: int, sh: _QpShape, aug: FloatArray,
-            ue_prev: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """H, g and the bound vectors (DAQP layout: the ΔU box, then the total-control
-        rows of ``sh.A_hard``) of this period's QP with hard total-control bounds."""
+    def _cost(self, kk: int, sh: _QpShape, xe0: FloatArray, ue_prev: FloatArray
+              ) -> tuple[FloatArray, FloatArray]:
+        """H and g of this period's QP, condensed now (the frozen linearisation; the
+        reference linearisation looks them up in :class:`PrebuiltCosts`)."""
         ref = self.reference
         nu, nc, m = sh.nu, sh.nc, sh.m
+        if self._frozen:
+            a = np.broadcast_to(ref.a_theta[kk], (sh.np, 2))
+            b = np.broadcast_to(ref.b[kk], (sh.np, 3, m))
+            aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
+        else:
+            aug = predict_window(ref.e[kk : kk + sh.np], ref.c[kk + 1 : kk + 1 + sh.np],
+                                 ref.c[kk], xe0, ue_prev, sh.cond)
         # One product of [Θ | Ψξ]ᵀ 2Q [Θ | Ψξ] gives 2ΘᵀQΘ and g = 2ΘᵀQΨξ together.
         full = aug.T @ (sh.q2 * aug)
         H = full[:nu, :nu] + sh.h_const  # a new, contiguous array
@@ -337,6 +346,14 @@ class LtvMpc:
             sw = np.cumsum(wc[::-1], axis=0)[::-1]
             H += (2.0 * self._wc) * sw[sh.max_idx].transpose(0, 2, 1, 3).reshape(nu, nu)
             g += (2.0 * self._wc) * (sw @ ue_prev).reshape(-1)
+        return H, g
+
+    def _bounds(self, kk: int, sh: _QpShape, ue_prev: FloatArray
+                ) -> tuple[FloatArray, FloatArray]:
+        """The bound vectors of this period's QP with hard total-control bounds (DAQP
+        layout: the ΔU box, then the total-control rows of ``sh.A_hard``)."""
+        ref = self.reference
+        nu, nc, m = sh.nu, sh.nc, sh.m
         nt = sh.ntot
         lower = np.empty(nu + nt)
         upper = np.empty(nu + nt)
@@ -352,7 +369,7 @@ class LtvMpc:
             base = base[sh.sel]
         np.subtract(sh.u_lo, base, out=lower[nu:])
         np.subtract(sh.u_hi, base, out=upper[nu:])
-        return H, g, lower, upper
+        return lower, upper
 
     @staticmethod
     def _soft_qp(sh: _QpShape, H: FloatArray, g: FloatArray, lower: FloatArray,

@@ -31,6 +31,9 @@ TIP_LIMIT = 0.6
 """Roll or pitch beyond which the run is ``terminated`` (the robot fell over) [rad]."""
 
 
+_TWO_PI = 2.0 * math.pi
+
+
 def yaw_of_quaternion(q: ArrayLike) -> float:
     """Yaw [rad] of a MuJoCo quaternion ``[w, x, y, z]`` (z-y-x Euler convention)."""
     w, x, y, z = (float(v) for v in np.asarray(q, dtype=float)[:4])
@@ -105,9 +108,9 @@ class MujocoPlant:
         self.sensors = SensorSuite(cfg.sensors_for(self.name), n)
         self._rng: np.random.Generator | None = None
         self._base_friction = self.model.geom_friction[self.robot.wheel_geoms, 0].copy()
-        self._pending: deque[tuple[FloatArray, FloatArray]] = deque()
-        self._speed_set = np.zeros(n)
-        self._steer_set = np.zeros(n)
+        self._pending: deque[tuple[list[float], list[float]]] = deque()
+        self._speed_set = [0.0] * n
+        self._steer_set = [0.0] * n
         self._steps = 0
         self._theta = 0.0
         self._last: PlantStep | None = None
@@ -126,6 +129,8 @@ class MujocoPlant:
         self._drive_qvel = self.robot.drive_qvel.tolist()
         self._steer_qpos = self.robot.steer_qpos.tolist()
         self._chassis = int(self.robot.chassis_body)
+        self._steer_act = self.robot.steer_act.tolist()
+        self._drive_act = self.robot.drive_act.tolist()
 
     # -- hooks used by faults ------------------------------------------------------
     @property
@@ -182,10 +187,10 @@ class MujocoPlant:
         mj.mj_forward(m, d)
         self._theta = float(start.theta)
         self._pending = deque(
-            (np.zeros(n), np.zeros(n)) for _ in range(self.config.latency_steps)
+            ([0.0] * n, [0.0] * n) for _ in range(self.config.latency_steps)
         )
-        self._speed_set = np.zeros(n)
-        self._steer_set = np.zeros(n)
+        self._speed_set = [0.0] * n
+        self._steer_set = [0.0] * n
         self._steps = 0
         self._diverged = False
         self._last = None
@@ -199,25 +204,31 @@ class MujocoPlant:
             raise ValueError(f"command has {mods.n} modules; the robot has {n}")
         if self._last is not None and self._last.terminated:
             return self._last
-        m, d, rb = self.model, self.data, self.robot
-        self._pending.append((mods.speeds.copy(), mods.angles.copy()))
+        d = self.data
+        # Set points as plain floats (``tolist`` copies): a few modules' worth of
+        # arithmetic is cheaper in Python than in numpy calls, every period.
+        self._pending.append((mods.speeds.tolist(), mods.angles.tolist()))
         set_speed, set_angle = self._pending.popleft()
-        prev = self._steer_set
-        if not math.isfinite(float(set_speed.sum() + set_angle.sum())):
+        ds, dv = self._max_dsteer, self._max_dspeed
+        steer: list[float] = []
+        speed: list[float] = []
+        for v, a, a_prev, v_prev in zip(set_speed, set_angle, self._steer_set,
+                                        self._speed_set, strict=True):
             # A non-finite set point is not a command: stop that wheel, hold that angle.
-            set_speed = np.where(np.isfinite(set_speed), set_speed, 0.0)
-            set_angle = np.where(np.isfinite(set_angle), set_angle, prev)
-        # Unwrap next to the previous set point (the servo turns the short way), then
-        # rate limit: the servo's filter input moves at most max_steer_rate * dt.
-        diff = (set_angle - prev + np.pi) % (2.0 * np.pi) - np.pi
-        ds = self._max_dsteer
-        self._steer_set = prev + np.minimum(np.maximum(diff, -ds), ds)
-        d.ctrl[rb.steer_act] = self._steer_set
-        dv = self._max_dspeed
-        self._speed_set = self._speed_set + np.minimum(np.maximum(set_speed - self._speed_set,
-                                                                  -dv), dv)
-        d.ctrl[rb.drive_act] = self._speed_set * self._inv_radius
-        self._mj.mj_step(m, d, nstep=self.n_substeps)
+            if not math.isfinite(a):
+                a = a_prev
+            if not math.isfinite(v):
+                v = 0.0
+            # Unwrap next to the previous set point (the servo turns the short way), then
+            # rate limit: the servo's filter input moves at most max_steer_rate * dt.
+            diff = (a - a_prev + math.pi) % _TWO_PI - math.pi
+            steer.append(a_prev + min(max(diff, -ds), ds))
+            speed.append(v_prev + min(max(v - v_prev, -dv), dv))
+        self._steer_set, self._speed_set = steer, speed
+        d.ctrl[self._steer_act] = steer
+        inv_r = self._inv_radius
+        d.ctrl[self._drive_act] = [v * inv_r for v in speed]
+        self._mj.mj_step(self.model, d, nstep=self.n_substeps)
         self._steps += 1
         return self._result()
 

@@ -1,0 +1,142 @@
+"""The QP cost of every reference sample, built in batches ahead of the control periods.
+
+With the error model linearised along the reference (the default ``linearisation =
+"reference"``), the condensed prediction Θ_k of the window starting at sample k depends
+only on k and on its (Np, Nc), which the horizon policy fixes per sample at reset: nothing
+the robot measures enters it.  The measurements enter the cost linearly, through the free
+response Ψξ = F_k X_e(0) + Θ_k[:, :m] u_e(-1) (:mod:`triswerve.control.condensing`), so
+
+    H_k = Θ_kᵀ 2Q Θ_k + H_const,k
+    g   = G_x,k X_e(0) + G_u,k u_e(-1),   G_x,k = Θ_kᵀ 2Q F_k,
+                                          G_u,k = (Θ_kᵀ 2Q Θ_k)[:, :m] + (S and
+                                                  compatibility terms)
+
+and a control period only looks up H_k and does two small products, instead of
+condensing and multiplying out the horizon (a dozen numpy calls whose fixed cost, not
+their arithmetic, dominated the step).  The samples are built vectorised, all samples of
+one (Np, Nc) at once, in blocks of :data:`BLOCK_BYTES` at most: one block holds the whole
+run for ordinary references (the complex curve's 1626 samples at Nc = 5 take ~4 MB) and is
+built at reset; longer runs build the next block when they reach it.
+
+The identity with the online build (:func:`~triswerve.control.condensing.predict_window`
+and the cost assembly of :class:`~triswerve.control.mpc.LtvMpc`) is checked in the tests.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from triswerve.control.models import LinearisedReference
+from triswerve.types import FloatArray
+
+if TYPE_CHECKING:  # the MPC module imports this one
+    from triswerve.control.mpc import _QpShape as CostShape
+
+BLOCK_BYTES = 32 * 2**20
+"""Most memory one block of prebuilt costs may take [bytes]."""
+
+
+class PrebuiltCosts:
+    """H_k, G_x,k and G_u,k of every sample of one run (see the module docstring).
+
+    Parameters
+    ----------
+    ref : LinearisedReference
+        The linearised reference (padded so that every window fits).
+    horizons : sequence of (Np, Nc)
+        The horizon of each real sample k = 0..K-1.
+    shape : callable
+        ``shape(np_, nc)``: the cached QP constants of that horizon.
+    compat_weight : float
+        Weight of the module model's compatibility term (0 for the body model).
+    """
+
+    def __init__(self, ref: LinearisedReference, horizons: Sequence[tuple[int, int]],
+                 shape: Callable[[int, int], CostShape], compat_weight: float = 0.0) -> None:
+        self._ref = ref
+        self._horizons = list(horizons)
+        self._shape = shape
+        self._wc = float(compat_weight)
+        m = ref.controls.shape[1]
+        nu_max = max((nc * m for _, nc in self._horizons), default=m)
+        per_sample = 8 * nu_max * (nu_max + 3 + m)
+        self.block = max(1, min(len(self._horizons), BLOCK_BYTES // per_sample))
+        """Samples per block."""
+        self._start = -1
+        self._h: list[FloatArray] = []
+        self._gx: list[FloatArray] = []
+        self._gu: list[FloatArray] = []
+        self.blocks_built = 0
+        """How many blocks were built so far (for diagnostics and tests)."""
+        if self._horizons:
+            self._build(0)
+
+    def at(self, k: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(H_k, G_x,k, G_u,k)`` of sample k, shapes (nu, nu), (nu, 3), (nu, m).
+
+        The arrays belong to the cache: read them, do not write to them.
+        """
+        i = k - self._start
+        if not 0 <= i < len(self._h):
+            self._build(k - k % self.block)
+            i = k - self._start
+        return self._h[i], self._gx[i], self._gu[i]
+
+    def _build(self, start: int) -> None:
+        stop = min(start + self.block, len(self._horizons))
+        count = stop - start
+        h: list[FloatArray | None] = [None] * count
+        gx: list[FloatArray | None] = [None] * count
+        gu: list[FloatArray | None] = [None] * count
+        groups: dict[tuple[int, int], list[int]] = {}
+        for k in range(start, stop):
+            groups.setdefault(self._horizons[k], []).append(k)
+        for (np_, nc), ks in groups.items():
+            hs, gxs, gus = self._group(np.array(ks), self._shape(np_, nc))
+            for j, k in enumerate(ks):
+                h[k - start], gx[k - start], gu[k - start] = hs[j], gxs[j], gus[j]
+        self._h, self._gx, self._gu = h, gx, gu  # type: ignore[assignment]
+        self._start = start
+        self.blocks_built += 1
+
+    def _group(self, ks: np.ndarray, sh: CostShape
+               ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The costs of the samples ``ks`` (all of horizon ``sh``), stacked on axis 0."""
+        ref = self._ref
+        np_, nc, m, nu = sh.np, sh.nc, sh.m, sh.nu
+        count = ks.shape[0]
+        steps = ks[:, None] + np.arange(np_)  # sample of each horizon step, (G, Np)
+        e = ref.e[steps].reshape(count, np_, 3 * m)
+        c_next = ref.c[steps + 1]  # (G, Np, 2)
+        # Θ exactly as predict_window builds it: windowed sums of E, then the c ⊗ theta
+        # row correction of the x, y rows.
+        s = (sh.cond.window @ e).reshape(count, np_, nc, 3, m)
+        theta = np.ascontiguousarray(s.transpose(0, 1, 3, 2, 4))  # (G, Np, 3, Nc, m)
+        theta[:, :, :2] += c_next[:, :, :, None, None] * theta[:, :, 2:3]
+        theta = theta.reshape(count, 3 * np_, nu)
+        # F_k: the free response's dependence on X_e(0) = (ex, ey, etheta): identity plus
+        # the local prefix sums c[k + j + 1] - c[k] on the x, y rows' theta column.
+        f = np.zeros((count, np_, 3, 3))
+        f[:, :, 0, 0] = f[:, :, 1, 1] = f[:, :, 2, 2] = 1.0
+        f[:, :, :2, 2] = c_next - ref.c[ks][:, None, :]
+        q_theta = sh.q2 * theta  # 2Q Θ, (G, 3 Np, nu)
+        theta_t = theta.transpose(0, 2, 1)
+        tqt = theta_t @ q_theta  # Θᵀ 2Q Θ
+        h = tqt + sh.h_const
+        gx = theta_t @ (sh.q2 * f.reshape(count, 3 * np_, 3))
+        gu = tqt[:, :, :m].copy()
+        if sh.has_s:
+            gu += sh.s_gmat
+        if self._wc > 0.0 and ref.compat is not None:
+            # The compatibility term of LtvMpc._cost, for all samples at once.
+            w = ref.compat[steps]  # (G, Np, m, m)
+            wc = w[:, :nc].copy()
+            wc[:, nc - 1] = w[:, nc - 1:].sum(axis=1)  # Δu = 0 after Nc: the tail shares u_e
+            sw = np.cumsum(wc[:, ::-1], axis=1)[:, ::-1]
+            h += (2.0 * self._wc) * sw[:, sh.max_idx].transpose(0, 1, 3, 2, 4).reshape(
+                count, nu, nu)
+            gu += (2.0 * self._wc) * sw.reshape(count, nu, m)
+        return h, gx, gu

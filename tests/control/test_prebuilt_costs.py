@@ -1,0 +1,89 @@
+"""The prebuilt per-sample costs equal the cost condensed online, sample by sample."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from ctl_helpers import builtin
+
+from triswerve.control import prebuilt
+from triswerve.control.config import TrackerConfig
+from triswerve.control.dmpc import Dmpc
+from triswerve.control.mpc import LtvMpc
+from triswerve.robot.params import RobotParams
+from triswerve.types import Pose
+
+
+def _tracker(model: str, controller: str, np_: int, nc: int) -> LtvMpc:
+    params = RobotParams.paper()
+    cfg = TrackerConfig(model=model, prediction_horizon=np_, control_horizon=nc)
+    return Dmpc(params, cfg) if controller == "dmpc" else LtvMpc(params, cfg)
+
+
+@pytest.mark.parametrize("model", ["body", "module"])
+@pytest.mark.parametrize("controller, np_, nc", [("mpc", 10, 5), ("mpc", 15, 15),
+                                                 ("mpc", 6, 1), ("dmpc", 10, 5)])
+def test_prebuilt_cost_equals_online_condensing(model: str, controller: str, np_: int,
+                                                nc: int) -> None:
+    # H and g of random errors at random samples (the end of the run included, where the
+    # window runs into the padding), from the lookup and from predict_window: equal to
+    # 1e-9 relative (round-off of a different summation order).
+    mpc = _tracker(model, controller, np_, nc)
+    traj = builtin("figure-eight")
+    mpc.reset(traj, Pose(*traj.states[0]))
+    costs = mpc._prebuilt
+    assert costs is not None
+    rng = np.random.default_rng(7)
+    ks = [0, len(traj) - 1, *rng.integers(0, len(traj), 30).tolist()]
+    for k in ks:
+        sh = mpc.shape(*mpc._horizons[k])
+        xe0 = rng.normal(0.0, 0.05, 3)
+        ue = rng.normal(0.0, 0.3, mpc.model.m)
+        H_ref, g_ref = mpc._cost(k, sh, xe0, ue)
+        H, gx, gu = costs.at(k)
+        g = gx @ xe0 + gu @ ue
+        scale_h = np.abs(H_ref).max()
+        assert np.abs(H - H_ref).max() <= 1e-9 * scale_h, k
+        assert np.abs(g - g_ref).max() <= 1e-9 * max(np.abs(g_ref).max(), scale_h * 1e-6), k
+
+
+def test_dmpc_run_mixes_horizons_in_one_block() -> None:
+    # The figure-eight's curvature makes DMPC use several Np; all come from one block.
+    mpc = _tracker("body", "dmpc", 10, 5)
+    traj = builtin("figure-eight")
+    mpc.reset(traj, Pose(*traj.states[0]))
+    assert len(set(mpc._horizons[: len(traj)])) >= 3
+    costs = mpc._prebuilt
+    assert costs is not None and costs.block == len(traj) and costs.blocks_built == 1
+    for k in range(len(traj)):
+        nc = mpc._horizons[k][1]
+        assert costs.at(k)[0].shape == (3 * nc, 3 * nc)
+    assert costs.blocks_built == 1
+
+
+def test_small_blocks_are_built_on_demand(monkeypatch: pytest.MonkeyPatch) -> None:
+    # With a block budget of a few samples, a run builds its blocks as it reaches them
+    # and a lookup behind the current block rebuilds that block: same numbers either way.
+    traj = builtin("straight")
+    whole = _tracker("body", "mpc", 10, 5)
+    whole.reset(traj, Pose(*traj.states[0]))
+    monkeypatch.setattr(prebuilt, "BLOCK_BYTES", 8 * 15 * (15 + 3 + 3) * 7)
+    small = _tracker("body", "mpc", 10, 5)
+    small.reset(traj, Pose(*traj.states[0]))
+    costs, ref_costs = small._prebuilt, whole._prebuilt
+    assert costs is not None and ref_costs is not None
+    assert costs.block == 7
+    for k in [*range(len(traj)), 3]:
+        for a, b in zip(costs.at(k), ref_costs.at(k), strict=True):
+            np.testing.assert_array_equal(a, b)
+    assert costs.blocks_built == -(-len(traj) // 7) + 1
+
+
+def test_frozen_linearisation_condenses_online() -> None:
+    params = RobotParams.paper()
+    mpc = LtvMpc(params, TrackerConfig(linearisation="frozen"))
+    traj = builtin("straight")
+    mpc.reset(traj, Pose(*traj.states[0]))
+    assert mpc._prebuilt is None
+    cmd, info = mpc.compute(0, Pose(*traj.states[0]))
+    assert info.success and np.all(np.isfinite(cmd.modules.speeds))
