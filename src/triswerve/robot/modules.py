@@ -106,6 +106,10 @@ class ModuleCommander:
         self._angles = np.zeros(params.n_modules)
         self.last_scale = 1.0
         """The desaturation factor of the last command (1.0: no wheel was over its limit)."""
+        # Plain-float copies for the per-period arithmetic of command().
+        self._positions = [(float(x), float(y)) for x, y in params.module_positions]
+        self._max_speed = float(params.limits.max_wheel_speed)
+        self._max_steer_rate = float(params.limits.max_steer_rate)
 
     @property
     def angles(self) -> FloatArray:
@@ -128,40 +132,43 @@ class ModuleCommander:
         every control period, and for a few modules Python arithmetic is several times
         cheaper than the numpy calls.
         """
-        u = twist.as_array() if isinstance(twist, BodyTwist) else np.asarray(twist, dtype=float)
-        # Inverse kinematics once; desaturation scales speeds and twist by one factor
-        # (angles are unchanged by a positive scale).
-        w = (self.params.module_matrix @ u).tolist()
-        wx, wy = w[0::2], w[1::2]
+        if isinstance(twist, BodyTwist):
+            vx, vy, om = twist.vx, twist.vy, twist.omega
+        else:
+            vx, vy, om = np.asarray(twist, dtype=float).reshape(3).tolist()
+        # Inverse kinematics once (module i moves at (vx - om y_i, vy + om x_i)), then
+        # desaturation scales speeds and twist by one factor (angles are unchanged by a
+        # positive scale).
+        wx = [vx - om * py for _, py in self._positions]
+        wy = [vy + om * px for px, _ in self._positions]
         speeds = [math.hypot(x, y) for x, y in zip(wx, wy, strict=True)]
         peak = max(speeds)
-        lim = self.params.limits.max_wheel_speed
         self.last_scale = 1.0
-        if peak > lim:
-            self.last_scale = factor = lim / peak
-            u = u * factor
-            speeds = [v * factor for v in speeds]
+        if peak > self._max_speed:
+            self.last_scale = f = self._max_speed / peak
+            vx, vy, om = vx * f, vy * f, om * f
+            speeds = [v * f for v in speeds]
         cfg = self.config
-        step = self.params.limits.max_steer_rate * self.dt
-        cur = self._angles.tolist()
+        rest, cosine, limit = cfg.rest_speed, cfg.cosine_scaling, cfg.rate_limit
+        step = self._max_steer_rate * self.dt
         out_v: list[float] = []
         out_a: list[float] = []
-        for v, x, y, c in zip(speeds, wx, wy, cur, strict=True):
+        for v, x, y, c in zip(speeds, wx, wy, self._angles.tolist(), strict=True):
             # Nearer of delta and delta + pi (optimize_modules): d wrapped to [-pi, pi).
             d = (math.atan2(y, x) - c + math.pi) % _TWO_PI - math.pi
             if abs(d) > _HALF_PI:
                 v, a = -v, c + d - math.copysign(math.pi, d)
             else:
                 a = c + d
-            if abs(v) < cfg.rest_speed:
+            if abs(v) < rest:
                 a = c  # at rest: hold the angle
-            if cfg.cosine_scaling:
+            if cosine:
                 v *= math.cos(a - c)
-            if cfg.rate_limit:
+            if limit:
                 a = c + min(max(a - c, -step), step)
             out_v.append(v)
             out_a.append(a)
         angles = np.array(out_a)
         self._angles = angles
-        return ControlCommand(twist=BodyTwist.from_array(u),
+        return ControlCommand(twist=BodyTwist(vx, vy, om),
                               modules=ModuleStates.wrap(np.array(out_v), angles))

@@ -112,10 +112,11 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
 
     total = len(trajectory)
     n = ps.true_modules.n
-    rows: dict[str, list] = {k: [] for k in (
-        "true_pose", "meas_pose", "pose_valid", "cmd_twist", "true_twist", "set_speed",
-        "set_angle", "act_speed", "act_angle", "fk_residual", "horizon", "control_horizon",
-        "compute_us", "call_us", "status")}
+    # One tuple of numbers, one of module arrays and one status per step (stacked by
+    # np.array at the end): cheaper in the loop than a list per column.
+    numbers: list[tuple[float, ...]] = []
+    modules: list[tuple[np.ndarray, ...]] = []
+    statuses: list[str] = []
     every = max(1, math.ceil(total / 100))
     steps = 0
     for k in range(total):
@@ -124,23 +125,13 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
         call = time.perf_counter() - t0
         if cmd.modules.n != n:
             raise ValueError(f"tracker returned {cmd.modules.n} module setpoints; plant has {n}")
-        # Rows as tuples (np.array stacks them at the end): cheaper than arrays per step.
-        tp, tw, ct = ps.true_pose, ps.true_twist, cmd.twist
-        rows["true_pose"].append((tp.x, tp.y, tp.theta))
-        rows["meas_pose"].append((est.x, est.y, est.theta))
-        rows["pose_valid"].append(1.0 if valid else 0.0)
-        rows["cmd_twist"].append((ct.vx, ct.vy, ct.omega))
-        rows["true_twist"].append((tw.vx, tw.vy, tw.omega))
-        rows["set_speed"].append(cmd.modules.speeds)
-        rows["set_angle"].append(cmd.modules.angles)
-        rows["act_speed"].append(ps.true_modules.speeds)
-        rows["act_angle"].append(ps.true_modules.angles)
-        rows["fk_residual"].append(float(ps.info.get("fk_residual", math.nan)))
-        rows["horizon"].append(info.horizon)
-        rows["control_horizon"].append(info.control_horizon)
-        rows["compute_us"].append(info.compute_time_s * 1e6)
-        rows["call_us"].append(call * 1e6)
-        rows["status"].append(info.status)
+        tp, tw, ct, mc, ma = ps.true_pose, ps.true_twist, cmd.twist, cmd.modules, ps.true_modules
+        numbers.append((tp.x, tp.y, tp.theta, est.x, est.y, est.theta, 1.0 if valid else 0.0,
+                        ct.vx, ct.vy, ct.omega, tw.vx, tw.vy, tw.omega,
+                        float(ps.info.get("fk_residual", math.nan)), info.horizon,
+                        info.control_horizon, info.compute_time_s * 1e6, call * 1e6))
+        modules.append((mc.speeds, mc.angles, ma.speeds, ma.angles))
+        statuses.append(info.status)
         steps = k + 1
         if progress is not None and (steps % every == 0 or steps == total):
             progress(steps, total, "steps")
@@ -151,20 +142,15 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
             break
         est, valid = _estimate(ps.observation, est, params, plant.dt)
 
+    num = np.array(numbers, dtype=float).reshape(-1, 18)
+    mod = np.array(modules, dtype=float).reshape(-1, 4, n)
     return RunLog(
         t=trajectory.t[:steps], ref_pose=trajectory.states[:steps],
         ref_twist=trajectory.controls[:steps], kappa_ref=trajectory.kappa[:steps],
-        true_pose=np.array(rows["true_pose"]).reshape(-1, 3),
-        meas_pose=np.array(rows["meas_pose"]).reshape(-1, 3),
-        pose_valid=np.array(rows["pose_valid"]),
-        cmd_twist=np.array(rows["cmd_twist"]).reshape(-1, 3),
-        true_twist=np.array(rows["true_twist"]).reshape(-1, 3),
-        set_speed=np.array(rows["set_speed"]).reshape(-1, n),
-        set_angle=np.array(rows["set_angle"]).reshape(-1, n),
-        act_speed=np.array(rows["act_speed"]).reshape(-1, n),
-        act_angle=np.array(rows["act_angle"]).reshape(-1, n),
-        fk_residual=np.array(rows["fk_residual"]), horizon=np.array(rows["horizon"], dtype=int),
-        control_horizon=np.array(rows["control_horizon"], dtype=int),
-        compute_us=np.array(rows["compute_us"]), call_us=np.array(rows["call_us"]),
-        status=tuple(rows["status"]),
+        true_pose=num[:, 0:3], meas_pose=num[:, 3:6], pose_valid=num[:, 6],
+        cmd_twist=num[:, 7:10], true_twist=num[:, 10:13],
+        set_speed=mod[:, 0], set_angle=mod[:, 1], act_speed=mod[:, 2], act_angle=mod[:, 3],
+        fk_residual=num[:, 13], horizon=num[:, 14].astype(int),
+        control_horizon=num[:, 15].astype(int), compute_us=num[:, 16], call_us=num[:, 17],
+        status=tuple(statuses),
     )
