@@ -119,7 +119,8 @@ class SolveInfo:
     control_horizon: int
     """Control horizon Nc used this step [steps]."""
     compute_time_s: float
-    """Wall time of linearise + build + solve for this step [s]."""
+    """Wall time of build + solve for this step (the controller's own work before the
+    module commands) [s]."""
     solver: str = ""
     """Name of the QP backend that produced the answer."""
     iterations: int = 0

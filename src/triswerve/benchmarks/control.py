@@ -6,9 +6,10 @@ exactly with :func:`triswerve.geometry.se2_exp_step`) is run for the fixed-horiz
 at Np = 5..15 with Nc = Np and Nc = min(5, Np), and for DMPC, with the body and the
 module model.  Reported per configuration (microseconds):
 
-* ``step``: linearise + build + solve (``SolveInfo.compute_time_s``) median and p99 — the
-  linearisation along the reference is done once per trajectory at reset, so a step only
-  slices it (the reset cost is reported separately);
+* ``step``: build + solve (``SolveInfo.compute_time_s``) median and p99 — the
+  linearisation along the reference and the condensed cost of every sample are built
+  once per trajectory at reset, so a step looks the cost up and assembles the bounds
+  (the reset cost is reported separately, ``reset_ms``);
 * ``build`` and ``solve``: the split of that time (median);
 * ``call``: the whole ``compute()`` call incl. the module commands (median), and the p99
   of its CPU time (``time.thread_time``), which leaves out the time the OS gave to other
@@ -178,5 +179,5 @@ def format_table(result: dict[str, Any]) -> str:
     t = result["targets_body_us"]
     lines.append(f"targets (body): median <= {t['median_nc_le_5']} us at Nc <= 5, "
                  f"<= {t['median_np_nc_15']} us at Np = Nc = 15, p99 <= {t['p99']} us; "
-                 "step = linearise + build + solve")
+                 "step = build + solve (cost prebuilt at reset)")
     return "\n".join(lines)

@@ -8,11 +8,12 @@ tracker split every control step into
 * ``physics``: ``plant.step`` — MuJoCo's five 2 ms steps (``mj_step``, timed inside
   the loop) plus the plant's own Python (``plant_python``: set points, ground truth,
   sensors);
-* ``controller``: ``tracker.compute`` (linearise, build, solve, module commands);
+* ``controller``: ``tracker.compute`` (cost lookup, bounds, solve, module commands);
 * ``logging``: everything else in the runner's loop (pose estimate, recording the row).
 
-Reported: real-time factor (simulated time / wall time; target >= 50x) and the median
-and p99 of each part per step [µs].  Wall time is the machine's, shared with whatever
+Reported: real-time factor (simulated time / wall time of the whole run, the plant's and
+the tracker's resets included, which prebuild the QP costs; target >= 50x) and the
+median and p99 of each part per step [µs].  Wall time is the machine's, shared with whatever
 else runs: read the table with that in mind; tests never assert it.
 """
 

@@ -5,7 +5,11 @@ Each control period k:
 1. X_e = X - X_r(k) (heading wrapped), u_e(k-1) = u(k-1) - u_r(k-1).
 2. Condense the Δu-augmented model over Np steps with Nc free increments
    (:mod:`triswerve.control.condensing`); A_j, B_j come from a linearisation of the
-   whole reference done once at :meth:`LtvMpc.reset`, so a step only slices it.
+   whole reference done once at :meth:`LtvMpc.reset`.  Along the reference the
+   condensed cost of every sample is prebuilt there too
+   (:class:`~triswerve.control.prebuilt.PrebuiltCosts`), so a step looks up H and two
+   small matrices that turn the measured error into g; the ``"frozen"`` linearisation
+   condenses each step.
 3. Solve the QP over z = [ΔU; ε] (stored scaled, σ = sqrt(ρ)·ε, for conditioning)::
 
        min ½ zᵀ H z + gᵀ z,  H = 2 blkdiag(Θᵀ Q Θ + R (+ S, compatibility), ρ),
@@ -133,7 +137,8 @@ class LtvMpc:
     Notes
     -----
     ``SolveInfo.extra`` of every step holds ``slack`` (ε, in control units),
-    ``build_time_s`` (linearisation lookup + condensing + QP assembly) and
+    ``build_time_s`` (cost lookup, or condensing for the frozen linearisation, + QP
+    assembly) and
     ``solve_time_s`` (the backend call) [s], ``qp_failed`` = 1.0 when the QP failed (the
     status then names the fallback) and, for the body model, ``desaturation`` (the factor
     the module commander scaled the twist by, 1.0 when the wheels were within limits).
