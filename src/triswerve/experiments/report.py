@@ -152,9 +152,9 @@ def _findings(res: ReproductionResult) -> list[str]:
         out.append(
             f"**Compute:** median per step {mpc_c.compute_median_us:.0f} µs (MPC) vs "
             f"{dmpc_c.compute_median_us:.0f} µs (DMPC), ratio {ratio:.2f}; p99 "
-            f"{mpc_c.compute_p99_us:.0f} vs {dmpc_c.compute_p99_us:.0f} µs. Building the QP "
-            f"costs more than solving it at these sizes, and with Nc fixed at 5 the QP size "
-            f"hardly depends on Np, so a shorter horizon saves little time.")
+            f"{mpc_c.compute_p99_us:.0f} vs {dmpc_c.compute_p99_us:.0f} µs. The condensed cost of "
+            f"every sample is prebuilt at reset, and with Nc fixed at 5 the QP has the same "
+            f"size for every Np, so a shorter horizon saves little time.")
     for sem in ("total", "error"):
         dom = _dominating(res.tradeoff, sem, "DMPC")
         tuned = [r for r in res.tradeoff if r.tuned and r.increments == sem]
