@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from triswerve import BodyTwist, RobotParams
@@ -14,6 +14,7 @@ from triswerve.robot.modules import (
     desaturate_speeds,
     desaturate_twists,
     optimize_modules,
+    rate_limit_angles,
 )
 
 angle = st.floats(-20.0, 20.0, allow_nan=False)
@@ -106,3 +107,36 @@ def test_commander_desaturates_and_realises_the_twist(u: tuple, start: list) -> 
     w = p.module_matrix @ cmd.twist.as_array()
     np.testing.assert_allclose(cmd.modules.speeds * np.cos(cmd.modules.angles), w[0::2], atol=1e-9)
     np.testing.assert_allclose(cmd.modules.speeds * np.sin(cmd.modules.angles), w[1::2], atol=1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(speed, speed, st.floats(-20, 20)), st.lists(angle, min_size=3, max_size=3),
+       st.booleans(), st.booleans())
+def test_commander_equals_the_vectorised_module_functions(u: tuple, start: list, cosine: bool,
+                                                           limit: bool) -> None:
+    """The commander's per-module float code is the composition of the public numpy
+    functions: desaturate, optimize_modules, hold at rest, cosine scaling, rate limit."""
+    p = RobotParams.paper()
+    cfg = ModuleCommandConfig(cosine_scaling=cosine, rate_limit=limit)
+    m = ModuleCommander(p, cfg)
+    m.reset(start)
+    cmd = m.command(np.array(u))
+    tw = desaturate_twists(p, np.array(u))
+    w = p.module_matrix @ tw
+    cur = np.array(start)
+    raw = np.arctan2(w[1::2], w[0::2])
+    d = np.remainder(raw - cur + np.pi, 2 * np.pi) - np.pi
+    # Round-off may tip a module lying exactly on a decision boundary either way.
+    assume(np.all(np.abs(np.abs(d) - np.pi / 2) > 1e-9))
+    assume(np.all(np.abs(np.hypot(w[0::2], w[1::2]) - cfg.rest_speed) > 1e-12))
+    v, a = optimize_modules(np.hypot(w[0::2], w[1::2]), raw, cur)
+    a = np.where(np.abs(v) < cfg.rest_speed, cur, a)
+    if cosine:
+        v = v * np.cos(a - cur)
+    if limit:
+        a = rate_limit_angles(a, cur, p.limits.max_steer_rate, m.dt)
+    np.testing.assert_allclose(cmd.twist.as_array(), tw, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(cmd.modules.speeds, v, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(cmd.modules.angles, a, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(m.last_scale * np.linalg.norm(u), np.linalg.norm(tw),
+                               rtol=1e-12, atol=1e-12)
