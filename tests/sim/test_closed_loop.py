@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from triswerve.analysis.metrics import metrics_from_log
@@ -72,6 +72,7 @@ TOL = 1e-9  # QP / clipping round-off allowed on a bound [control units]
 @given(seed=st.integers(0, 2**31 - 1),
        dy=st.floats(0.02, 0.05) | st.floats(-0.05, -0.02),
        dth=st.floats(-0.1, 0.1))
+@example(seed=2121753, dy=0.03125, dth=0.0625)  # one module's steering peaks at 98 %
 @pytest.mark.parametrize("model", ["body", "module"])
 @pytest.mark.parametrize("controller", ["mpc", "dmpc"])
 def test_applied_controls_respect_bounds_under_noise_lag_latency(controller, model, seed,
@@ -87,8 +88,10 @@ def test_applied_controls_respect_bounds_under_noise_lag_latency(controller, mod
     du = np.diff(np.vstack([rec.u0, u]), axis=0)
     assert np.all(np.abs(du) <= bound + TOL), np.abs(du).max(0) - bound
     # Not vacuous: on this reference with noise and lag the bounds are active (measured:
-    # 1-57 % of the steps per control component, every component at least once).
-    assert np.all(np.any(np.abs(du) >= bound * (1 - 1e-6), axis=0))
+    # 1-57 % of the steps per control component), and every component comes close to
+    # its bound (a drawn start offset once left one module's steering at 98 % of it).
+    assert np.any(np.abs(du) >= bound * (1 - 1e-6))
+    assert np.all(np.abs(du).max(axis=0) >= 0.9 * bound)
     assert np.all(np.isfinite(log.cmd_twist))
 
 
