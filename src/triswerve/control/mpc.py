@@ -326,8 +326,12 @@ class LtvMpc:
 
     def _cost(self, kk: int, sh: _QpShape, xe0: FloatArray, ue_prev: FloatArray
               ) -> tuple[FloatArray, FloatArray]:
-        """H and g of this period's QP, condensed now (the frozen linearisation; the
-        reference linearisation looks them up in :class:`PrebuiltCosts`)."""
+        """H and g of this period's QP, condensed now.
+
+        The frozen linearisation's path.  Along the reference, :meth:`compute` looks the
+        cost up in :class:`PrebuiltCosts` instead; this online build is the definition
+        that lookup is tested against.
+        """
         ref = self.reference
         nu, nc, m = sh.nu, sh.nc, sh.m
         if self._frozen:

@@ -20,7 +20,7 @@ import numpy as np
 from triswerve.errors import ConfigError
 from triswerve.geometry import wrap_angle
 from triswerve.robot.params import RobotParams
-from triswerve.sim.base import PlantStep
+from triswerve.sim.base import PlantStep, substep_count
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.sensors import SensorSuite
 from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
@@ -65,12 +65,7 @@ class ActuatedPlant:
         self.config = cfg
         self.dt = float(dt)
         n = params.n_modules
-        n_sub = max(1, round(self.dt / cfg.substep))
-        if abs(n_sub * cfg.substep - self.dt) > 1e-9 * self.dt:
-            raise ConfigError(
-                f"plant.substep: the control period {self.dt:g} s is not a whole multiple of "
-                f"{cfg.substep:g} s"
-            )
+        n_sub = substep_count(self.dt, cfg.substep, "plant.substep")
         self.n_substeps = n_sub
         h = self.dt / n_sub
         self.substep = h

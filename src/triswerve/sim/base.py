@@ -10,7 +10,21 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from triswerve.errors import ConfigError
 from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
+
+
+def substep_count(period: float, step: float, field_name: str) -> int:
+    """How many internal steps of ``step`` [s] make one control ``period`` [s].
+
+    Raises ConfigError naming ``field_name`` unless the period is a whole multiple of
+    the step (to 1e-9 relative).
+    """
+    n = max(1, round(period / step))
+    if abs(n * step - period) > 1e-9 * period:
+        raise ConfigError(f"{field_name}: the control period {period:g} s is not a whole "
+                          f"multiple of {step:g} s")
+    return n
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 
 from triswerve.errors import ConfigError
 from triswerve.robot.params import RobotParams
-from triswerve.sim.base import PlantStep
+from triswerve.sim.base import PlantStep, substep_count
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.mujoco_model import ModelOptions, RobotModel, compile_model, import_mujoco
 from triswerve.sim.sensors import SensorSuite
@@ -83,13 +83,7 @@ class MujocoPlant:
         self.config = cfg
         self.options = opt
         self.dt = float(dt)
-        n_sub = max(1, round(self.dt / opt.timestep))
-        if abs(n_sub * opt.timestep - self.dt) > 1e-9 * self.dt:
-            raise ConfigError(
-                f"mujoco.timestep: the control period {self.dt:g} s is not a whole multiple of "
-                f"{opt.timestep:g} s"
-            )
-        self.n_substeps = n_sub
+        self.n_substeps = substep_count(self.dt, opt.timestep, "mujoco.timestep")
         ph = params.physical
         floor_tau = 2.0 * opt.timestep
         act = cfg.actuators(params)
