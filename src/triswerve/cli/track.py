@@ -22,6 +22,8 @@ ORDER = 20
 
 CONTROLLERS = ("dmpc", "mpc")
 PLANT_NAMES = ("kinematic", "actuated", "mujoco")
+EXIT_UNHEALTHY = 4
+"""Exit status of a run that did not complete: safety stop, tip-over, divergence."""
 
 
 def register(parser: argparse.ArgumentParser) -> None:
@@ -56,6 +58,10 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--video", type=Path, default=None, metavar="FILE.mp4|FILE.gif",
                         help="also render the run offscreen with MuJoCo (needs an OpenGL "
                              "backend; skipped with a one-line note when there is none)")
+    parser.add_argument("--max-deviation", type=float, default=0.5, metavar="M",
+                        help="divergence threshold [m]: the run fails (exit 4) when the robot "
+                             "gets this much further from the reference than it started "
+                             "(default 0.5)")
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
@@ -67,25 +73,19 @@ def _check_args(args: argparse.Namespace) -> tuple[float, float, float]:
         raise ConfigError(f"--horizon: expected an integer >= 1, got {args.horizon}")
     if args.speed is not None and not (args.speed > 0 and args.speed != float("inf")):
         raise ConfigError(f"--speed: expected a positive number [m/s], got {args.speed}")
+    if not (args.max_deviation > 0 and args.max_deviation != float("inf")):
+        raise ConfigError(f"--max-deviation: expected a positive number [m], "
+                          f"got {args.max_deviation}")
     return offset  # type: ignore[return-value]
 
 
-def build_plant(args: argparse.Namespace, params: Any, run_config: Any, dt: float) -> Any:
-    """The plant ``--plant`` names, with the config's ``[faults]`` and ``--fault`` faults."""
-    from triswerve.sim.faults import FaultConfig, make_faulty_plant
-
-    faults = run_config.faults.merged(FaultConfig.from_cli(getattr(args, "fault", None)))
-    return make_faulty_plant(args.plant, params, run_config.plant, faults, dt=dt)
-
-
 def run(args: argparse.Namespace) -> int:
-    from triswerve.analysis.metrics import metrics_from_log, summary_dict
     from triswerve.analysis.plots import plot_tracking
     from triswerve.config import load_run_config
-    from triswerve.control.factory import make_tracker
     from triswerve.io import write_json
     from triswerve.reference import load_trajectory
-    from triswerve.sim.runner import run_closed_loop
+    from triswerve.sim.faults import FaultConfig
+    from triswerve.tracking import track
 
     offset = _check_args(args)
     if args.video is not None:
@@ -95,41 +95,29 @@ def run(args: argparse.Namespace) -> int:
     params = robot_from_args(args)
     cfg = load_run_config(args.config)
     traj = load_trajectory(args.trajectory, params, speed=args.speed, dt=0.01)
-    tracker = make_tracker(params, cfg.tracker, args.controller, horizon=args.horizon,
-                           model=args.model)
-    plant = build_plant(args, params, cfg, traj.dt)
-    log = run_closed_loop(plant, tracker, traj, seed=args.seed, initial_offset=offset,
-                          offset_frame=args.offset_frame, params=params,
-                          progress=progress_printer(f"track {traj.name}"))
-    m = metrics_from_log(log, traj)
-    model = args.model or cfg.tracker.model
-    summary = summary_dict(
-        m, controller=args.controller, plant=args.plant, model=model, robot=params.name,
-        trajectory=traj.name, seed=args.seed, initial_offset=list(offset),
-        offset_frame=args.offset_frame,
-        horizon=(args.horizon if args.controller == "mpc" else None),
-        config=(str(args.config) if args.config else None),
-        fk_residual_max_mps=_finite_max(log.fk_residual),
-        pose_updates_missing=int(len(log) - log.pose_valid.sum()),
-        faults=[f.kind for f in plant.faults.faults] if hasattr(plant, "faults") else [],
-        safety_stop_time_s=getattr(plant, "stop_time", None),
-        safety_stop_reason=getattr(plant, "stop_reason", None),
-        completed=len(log) == len(traj),
-    )
+    result = track(params, traj, controller=args.controller, plant=args.plant,
+                   model=args.model, config=cfg, horizon=args.horizon,
+                   faults=FaultConfig.from_cli(args.fault), seed=args.seed,
+                   initial_offset=offset, offset_frame=args.offset_frame,
+                   max_deviation_m=args.max_deviation,
+                   progress=progress_printer(f"track {traj.name}"),
+                   meta={"config": str(args.config) if args.config else None})
+    summary, log = result.summary, result.log
     out: Path = args.out
     write_json(out / "summary.json", summary)
     log.to_csv(out / "log.csv")
     plot_tracking(log, traj, out / "tracking.png",
-                  title=f"{args.controller} ({model} model) on {args.plant}: {traj.name}")
+                  title=f"{args.controller} ({summary['model']} model) on {args.plant}: "
+                        f"{traj.name}")
     print(_format(summary))
     print(f"wrote {out / 'summary.json'}, {out / 'log.csv'}, {out / 'tracking.png'}",
           file=sys.stderr)
-    if summary["safety_stop_time_s"] is not None:
-        print(f"  safety stop at t = {summary['safety_stop_time_s']:.2f} s "
-              f"({summary['safety_stop_reason']} watchdog); "
-              f"run ended after {len(log)} of {len(traj)} steps")
     if args.video is not None:
         _render_video(args.video, log, params)
+    if not result.healthy:
+        print(f"triswerve track: run failed: {'; '.join(result.health.reasons)}",
+              file=sys.stderr)
+        return EXIT_UNHEALTHY
     return 0
 
 
@@ -145,14 +133,6 @@ def _render_video(path: Path, log: Any, params: Any) -> None:
         print(f"triswerve track: video skipped: {e}", file=sys.stderr)
         return
     print(f"wrote {path}", file=sys.stderr)
-
-
-def _finite_max(a: Any) -> float | None:
-    import numpy as np
-
-    x = np.asarray(a, dtype=float)
-    x = x[np.isfinite(x)]
-    return float(np.max(x)) if x.size else None
 
 
 def _format(s: dict[str, Any]) -> str:
@@ -171,5 +151,9 @@ def _format(s: dict[str, Any]) -> str:
         f"  solve    median {num(s['solve_time_median_us'], '.0f')} us, "
         f"p99 {num(s['solve_time_p99_us'], '.0f')} us; "
         f"horizon {s['horizon_min']}..{s['horizon_max']} "
-        f"(mean {num(s['horizon_mean'], '.1f')}); solver failures {s['solver_failures']}"
+        f"(mean {num(s['horizon_mean'], '.1f')}); solver failures {s['solver_failures']}\n"
+        f"  health   {'healthy' if s['healthy'] else 'FAILED'}; deviation max "
+        f"{1e3 * s['max_deviation_m']:.1f} mm; guard {s['guard_activations']} steps, "
+        f"constraints active {s['constrained_steps']} steps; step max "
+        f"{num(s['step_time_max_us'], '.0f')} us"
     )

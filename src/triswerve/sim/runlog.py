@@ -21,8 +21,13 @@ numbered 1..N):
 ``np, nc``             prediction / control horizon used [steps]
 ``compute_us``         the tracker's own compute time (SolveInfo.compute_time_s) [µs]
 ``call_us``            wall time of the whole ``tracker.compute`` call [µs]
+``guard``              1 if the final guard (or the module commander's rate limit, clip or
+                       desaturation) changed the QP's command this step, else 0
+``active``             number of inequality constraints active at the QP's solution
 ``status``             solver status (``optimal`` or the fallback applied)
 =====================  =====================================================================
+
+Logs written before the ``guard`` and ``active`` columns existed still read (both 0).
 """
 
 from __future__ import annotations
@@ -80,9 +85,16 @@ class RunLog:
     """Wall time of ``tracker.compute`` [µs], shape (K,)."""
     status: tuple[str, ...]
     """Solver status per step."""
+    guard: FloatArray | None = None
+    """1.0 where a post-solve guard changed the command, else 0.0, (K,); zeros if absent."""
+    active: FloatArray | None = None
+    """Inequality constraints active at the QP's solution per step, (K,); zeros if absent."""
 
     def __post_init__(self) -> None:
         k = self.t.shape[0]
+        for name in ("guard", "active"):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.zeros(k))
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name == "status":
@@ -131,7 +143,7 @@ class RunLog:
                 row[7] = str(int(floats[i, 7]))  # pose_valid
                 row += [str(int(self.horizon[i])), str(int(self.control_horizon[i])),
                         repr(float(self.compute_us[i])), repr(float(self.call_us[i])),
-                        self.status[i]]
+                        str(int(self.guard[i])), str(int(self.active[i])), self.status[i]]
                 w.writerow(row)
 
     @classmethod
@@ -154,12 +166,14 @@ class RunLog:
         header = rows[0]
         n = sum(1 for h in header if h.startswith("v_set_"))
         expected = _columns(n)
-        if header != expected:
+        legacy = [c for c in expected if c not in ("guard", "active")]
+        has_health = header != legacy
+        if has_health and header != expected:
             missing = [c for c in expected if c not in header]
             raise LogError(f"{path}: unexpected columns; missing {missing[:5]} "
                            f"(expected the RunLog layout with {n} modules)")
         body = rows[1:]
-        nf = len(expected) - 1
+        nf = len(expected if has_health else legacy) - 1
         try:
             num = np.array([[float(v) for v in r[:nf]] for r in body], dtype=float).reshape(-1, nf)
         except ValueError as e:
@@ -178,7 +192,8 @@ class RunLog:
                    true_twist=take(3), set_speed=take(n), set_angle=take(n), act_speed=take(n),
                    act_angle=take(n), fk_residual=take(1), horizon=take(1).astype(int),
                    control_horizon=take(1).astype(int), compute_us=take(1), call_us=take(1),
-                   status=status)
+                   guard=take(1) if has_health else None,
+                   active=take(1) if has_health else None, status=status)
 
 
 def _columns(n: int) -> list[str]:
@@ -189,4 +204,4 @@ def _columns(n: int) -> list[str]:
             "x_ref", "y_ref", "theta_ref", "vx_ref", "vy_ref", "omega_ref", "kappa_ref",
             "vx_cmd", "vy_cmd", "omega_cmd", "vx_true", "vy_true", "omega_true",
             *mod("v_set"), *mod("delta_set"), *mod("v_act"), *mod("delta_act"),
-            "fk_residual", "np", "nc", "compute_us", "call_us", "status"]
+            "fk_residual", "np", "nc", "compute_us", "call_us", "guard", "active", "status"]

@@ -129,7 +129,8 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
         numbers.append((tp.x, tp.y, tp.theta, est.x, est.y, est.theta, 1.0 if valid else 0.0,
                         ct.vx, ct.vy, ct.omega, tw.vx, tw.vy, tw.omega,
                         float(ps.info.get("fk_residual", math.nan)), info.horizon,
-                        info.control_horizon, info.compute_time_s * 1e6, call * 1e6))
+                        info.control_horizon, info.compute_time_s * 1e6, call * 1e6,
+                        info.extra.get("guard", 0.0), info.extra.get("active", 0.0)))
         modules.append((mc.speeds, mc.angles, ma.speeds, ma.angles))
         statuses.append(info.status)
         steps = k + 1
@@ -142,7 +143,7 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
             break
         est, valid = _estimate(ps.observation, est, params, plant.dt)
 
-    num = np.array(numbers, dtype=float).reshape(-1, 18)
+    num = np.array(numbers, dtype=float).reshape(-1, 20)
     mod = np.array(modules, dtype=float).reshape(-1, 4, n)
     return RunLog(
         t=trajectory.t[:steps], ref_pose=trajectory.states[:steps],
@@ -152,5 +153,5 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
         set_speed=mod[:, 0], set_angle=mod[:, 1], act_speed=mod[:, 2], act_angle=mod[:, 3],
         fk_residual=num[:, 13], horizon=num[:, 14].astype(int),
         control_horizon=num[:, 15].astype(int), compute_us=num[:, 16], call_us=num[:, 17],
-        status=tuple(statuses),
+        guard=num[:, 18], active=num[:, 19], status=tuple(statuses),
     )
