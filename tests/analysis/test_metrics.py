@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from triswerve.analysis.metrics import compute_metrics, path_errors, summary_dict
+from triswerve.analysis.metrics import RELOCATE_M, compute_metrics, path_errors, summary_dict
 from triswerve.geometry import se2_log_step
 from triswerve.reference.trajectory import Trajectory
 
@@ -27,6 +27,32 @@ def straight(phi: float, length: float = 4.0, n: int = 401, x0=(0.3, -0.2)) -> T
     r = np.linspace(0.0, length, n)
     st_ = np.stack([x0[0] + r * math.cos(phi), x0[1] + r * math.sin(phi), np.full(n, phi)], 1)
     return traj_from_states(st_)
+
+
+def arc() -> Trajectory:
+    """Three quarters of a circle of radius 2 m, counter-clockwise, 1200 samples."""
+    a = np.linspace(0.0, 1.5 * math.pi, 1200)
+    return traj_from_states(np.stack([2 * np.sin(a), 2 * (1 - np.cos(a)), a], 1))
+
+
+def arc_length(ref: Trajectory) -> np.ndarray:
+    """Arc length of every reference sample along its polyline [m]."""
+    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ref.states[:, :2], axis=0).T))])
+
+
+def on_path(ref: Trajectory, s, lateral: float = 0.0) -> np.ndarray:
+    """Poses ON the reference polyline at arc lengths s (linear between vertices, the
+    first/last segment extended beyond the ends), moved ``lateral`` to the left of
+    their segment, with the path's heading there."""
+    s = np.asarray(s, dtype=float)
+    ss, st_ = arc_length(ref), ref.states
+    j = np.clip(np.searchsorted(ss, s, side="right") - 1, 0, len(ss) - 2)
+    f = (s - ss[j]) / (ss[j + 1] - ss[j])
+    p = st_[j] + f[:, None] * (st_[j + 1] - st_[j])
+    d = st_[j + 1, :2] - st_[j, :2]
+    left = np.stack([-d[:, 1], d[:, 0]], 1) / np.hypot(*d.T)[:, None]
+    p[:, :2] += lateral * left
+    return p
 
 
 @settings(max_examples=100, deadline=None)
@@ -97,8 +123,9 @@ def test_self_crossing_path_uses_the_current_pass():
     e = path_errors(ref.t[k:k + 1], pose, ref)
     assert abs(e.lateral[0]) == pytest.approx(0.01, abs=1e-4)
     assert abs(e.heading[0]) < 1e-3
-    # A global search snaps to the first pass: heading "error" of 90 degrees.
-    e_all = path_errors(ref.t[k:k + 1], pose, ref, window=None)
+    # A pure whole-path search (window=inf; window=None was that before the continuous
+    # search became the default) snaps to the first pass: heading "error" of 90 degrees.
+    e_all = path_errors(ref.t[k:k + 1], pose, ref, window=math.inf)
     assert abs(e_all.lateral[0]) < 1e-4
     assert abs(e_all.heading[0]) == pytest.approx(math.pi / 2, abs=1e-2)
 
@@ -127,15 +154,17 @@ def test_summary_numbers_on_synthetic_errors():
     assert next(iter(d)) == "controller" and d["lateral_error_max_m"] == m.lateral_error_max_m
 
 
-def test_windowed_search_equals_global_search_on_a_simple_path():
-    # Where the path does not come back near itself, the window only saves time.
-    a = np.linspace(0.0, 1.5 * math.pi, 1200)
-    ref = traj_from_states(np.stack([2 * np.sin(a), 2 * (1 - np.cos(a)), a], 1))
+def test_all_searches_agree_on_a_simple_path_without_lag():
+    # Where the path does not come back near itself and the robot keeps up, the
+    # continuous (default), time-windowed and whole-path searches find the same points.
+    ref = arc()
     rng = np.random.default_rng(1)
     poses = ref.states + rng.normal(0.0, [0.02, 0.02, 0.05], ref.states.shape)
-    e, g = path_errors(ref.t, poses, ref), path_errors(ref.t, poses, ref, window=None)
-    for name in ("lateral", "heading", "along_track", "s_nearest"):
-        np.testing.assert_array_equal(getattr(e, name), getattr(g, name))
+    e = path_errors(ref.t, poses, ref)
+    for window in (1.0, math.inf):
+        g = path_errors(ref.t, poses, ref, window=window)
+        for name in ("lateral", "heading", "along_track", "s_nearest"):
+            np.testing.assert_array_equal(getattr(e, name), getattr(g, name))
 
 
 def test_metrics_of_a_recorded_pose_log_match_the_run(tmp_path):
@@ -161,3 +190,182 @@ def test_metrics_of_a_recorded_pose_log_match_the_run(tmp_path):
     assert m_log.lateral_error_max_m == m_run.lateral_error_max_m
     assert m_log.heading_error_rmse_deg == m_run.heading_error_rmse_deg
     assert m_log.along_track_error_rmse_m == m_run.along_track_error_rmse_m
+
+
+# --- Lag, late logs and crossings: the continuous nearest-point search -------------
+
+
+@pytest.fixture(scope="module")
+def eight() -> Trajectory:
+    from triswerve.reference import load_trajectory
+    from triswerve.robot.params import RobotParams
+
+    return load_trajectory("figure-eight", RobotParams.paper())
+
+
+@pytest.mark.parametrize("lag", [0.5, 2.0, 3.0])
+@pytest.mark.parametrize("shape", ["straight", "arc"])
+def test_lag_is_along_track_error_not_lateral(shape, lag):
+    ref = straight(0.3, length=8.0, n=801) if shape == "straight" else arc()
+    ss = arc_length(ref)
+    # The robot is `lag` behind the time-indexed reference point all along (behind the
+    # start on the straight's backward ray at first; from the start on, on the arc).
+    k = slice(None) if shape == "straight" else ss >= lag
+    poses = on_path(ref, ss[k] - lag)
+    e = path_errors(ref.t[k], poses, ref)
+    np.testing.assert_allclose(e.lateral, 0.0, atol=1e-9)
+    np.testing.assert_allclose(e.heading, 0.0, atol=1e-9)
+    np.testing.assert_allclose(e.along_track, -lag, atol=1e-9)
+    np.testing.assert_allclose(e.s_nearest, ss[k] - lag, atol=1e-9)
+    if lag > 1.0:  # the old 1 m time window read the lag as metres of lateral error
+        old = path_errors(ref.t[k], poses, ref, window=1.0)
+        assert np.max(np.abs(old.lateral)) > 0.5 * (lag - 1.0)
+
+
+@pytest.mark.parametrize("d", [0.1, -0.1])
+def test_lagging_robot_offset_left_is_positive_lateral(d):
+    ref = straight(-1.1, length=8.0, n=801)
+    ss = arc_length(ref)
+    e = path_errors(ref.t, on_path(ref, ss - 2.0, d), ref)
+    np.testing.assert_allclose(e.lateral, d, atol=1e-9)
+    np.testing.assert_allclose(e.along_track, -2.0, atol=1e-9)
+    # On a curve the polyline's chords bend away by at most their sagitta (here 7 µm).
+    ref = arc()
+    ss = arc_length(ref)
+    k = ss >= 2.0
+    e = path_errors(ref.t[k], on_path(ref, ss[k] - 2.0, d), ref)
+    np.testing.assert_allclose(e.lateral, d, atol=1e-5)
+    np.testing.assert_allclose(e.along_track, -2.0, atol=1e-5)
+
+
+def test_log_starting_2s_late_measures_lateral_and_reads_ahead():
+    from triswerve.analysis.evaluate import evaluate_log
+    from triswerve.analysis.pose_log import PoseLog
+
+    ref = arc()
+    ss = arc_length(ref)
+    k0 = 200  # the log starts 2 s into the run, but its first sample is taken as t = 0
+    poses = on_path(ref, ss[k0:], 0.02)
+    t_log = ref.t[k0:] - ref.t[k0]
+    e = path_errors(t_log, poses, ref)
+    np.testing.assert_allclose(e.lateral, 0.02, atol=1e-5)
+    # Poses at the vertices moved 2 cm inward project onto the previous chord, d x the
+    # chord's turn (4 mrad) = 8e-5 m back along the path.
+    np.testing.assert_allclose(e.s_nearest, ss[k0:], atol=1e-4)
+    ahead = ss[k0:] - np.interp(t_log, ref.t, ss)  # 2 s worth of arc length
+    np.testing.assert_allclose(e.along_track, ahead, atol=1e-4)
+    assert np.min(e.along_track) > 0.5
+    log = PoseLog(t=t_log + 100.0, poses=poses, source="late.csv", duplicates_dropped=0,
+                  reordered=False, gaps=(), median_dt=ref.dt)
+    m = evaluate_log(log, ref).metrics
+    assert m.lateral_error_max_m == pytest.approx(0.02, abs=1e-5)
+    assert m.along_track_error_rmse_m == pytest.approx(math.sqrt(np.mean(ahead**2)), abs=1e-4)
+
+
+@pytest.mark.parametrize("lag", [0.5, 3.0])
+def test_figure_eight_crossing_keeps_the_pass(eight, lag):
+    ss = arc_length(eight)
+    total = ss[-1]
+    # The robot drives the whole lap `lag` behind the reference, whose clock runs on
+    # past its end (where the time-indexed point stays at the end).
+    s_robot = ss
+    s_ref = s_robot + lag
+    t = np.where(s_ref <= total, np.interp(s_ref, ss, eight.t), eight.t[-1] + s_ref - total)
+    poses = on_path(eight, s_robot, 0.03)
+    e = path_errors(t, poses, eight)
+    # Continuity: the nearest point moves with the robot, no jump to the other pass.
+    assert np.max(np.abs(np.diff(e.s_nearest))) < 0.05
+    np.testing.assert_allclose(e.s_nearest, s_robot, atol=0.01)
+    np.testing.assert_allclose(e.lateral, 0.03, atol=2e-3)
+    np.testing.assert_allclose(e.along_track, s_robot - np.minimum(s_ref, total), atol=0.01)
+    # At the crossing on the second pass the robot is 3 cm from the first pass's line
+    # along its own: it stays on the second pass.
+    i = int(np.argmin(np.abs(s_robot - total / 2)))
+    assert np.hypot(*poses[i, :2]) < 0.05
+    assert e.s_nearest[i] == pytest.approx(total / 2, abs=0.02)
+    # The whole-path search without continuity jumps passes there.
+    g = path_errors(t, poses, eight, window=math.inf)
+    assert np.max(np.abs(np.diff(g.s_nearest))) > 1.0
+
+
+def test_figure_eight_start_at_the_crossing(eight):
+    ss = arc_length(eight)
+    total = ss[-1]
+    # A run with an initial offset at the crossing starts on the first pass (the clock
+    # says so), though the offset points along the second pass.
+    pose = on_path(eight, [0.0], 0.05)
+    pose[0, 2] += 0.1
+    e = path_errors([0.0], pose, eight)
+    assert e.s_nearest[0] == pytest.approx(0.0, abs=0.01)
+    assert e.lateral[0] == pytest.approx(0.05, abs=1e-3)
+    # A log that starts late, at the crossing on the second pass, with its first sample
+    # taken as t = 0: the pose's heading picks the second pass.
+    i = int(np.argmin(np.abs(ss - total / 2)))
+    e = path_errors(eight.t[i:] - eight.t[i], on_path(eight, ss[i:], 0.05), eight)
+    np.testing.assert_allclose(e.s_nearest, ss[i:], atol=0.01)
+    np.testing.assert_allclose(e.lateral, 0.05, atol=2e-3)
+
+
+def test_a_stray_pose_does_not_move_the_search(eight):
+    ss = arc_length(eight)
+    poses = on_path(eight, ss)
+    poses[300, :2] += [0.6, 0.0]  # one glitch of the pose source
+    e = path_errors(eight.t, poses, eight)
+    ok = np.arange(len(ss)) != 300
+    np.testing.assert_allclose(e.s_nearest[ok], ss[ok], atol=1e-9)
+    np.testing.assert_allclose(e.lateral[ok], 0.0, atol=1e-9)
+    assert abs(e.lateral[300]) > RELOCATE_M
+
+
+def test_search_recovers_from_a_jump_of_the_log(eight):
+    ss = arc_length(eight)
+    # The pose source jumps 1.5 m along the path (a relocalised laser scan) and stays.
+    s_robot = np.where(np.arange(len(ss)) < 200, ss, ss + 1.5)[:-150]
+    e = path_errors(eight.t[:-150], on_path(eight, s_robot), eight)
+    np.testing.assert_allclose(e.s_nearest, s_robot, atol=1e-9)
+    np.testing.assert_allclose(e.lateral, 0.0, atol=1e-9)
+
+
+def test_non_finite_poses_get_nan_and_are_skipped():
+    ref = straight(0.0, x0=(0.0, 0.0))
+    poses = ref.states.copy()
+    poses[:, 1] += 0.01
+    poses[50] = np.nan
+    e = path_errors(ref.t, poses, ref)
+    assert np.isnan(e.lateral[50]) and np.isnan(e.s_nearest[50])
+    ok = np.arange(len(ref)) != 50
+    np.testing.assert_allclose(e.lateral[ok], 0.01, atol=1e-12)
+    with pytest.raises(ValueError, match="window"):
+        path_errors(ref.t, poses, ref, window=0.0)
+
+
+_REFS: dict[str, Trajectory] = {}
+
+
+def _ref(name: str) -> Trajectory:
+    if name not in _REFS:
+        if name == "figure-eight":
+            from triswerve.reference import load_trajectory
+            from triswerve.robot.params import RobotParams
+
+            _REFS[name] = load_trajectory(name, RobotParams.paper())
+        else:
+            _REFS[name] = straight(0.7, length=8.0, n=801) if name == "straight" else arc()
+    return _REFS[name]
+
+
+@settings(max_examples=60, deadline=None)
+@given(name=st.sampled_from(["straight", "arc", "figure-eight"]),
+       seed=st.integers(0, 2**32 - 1), n=st.integers(40, 300),
+       max_lag=st.floats(0.0, 3.0))
+def test_poses_on_the_path_in_order_have_zero_lateral_error(name, seed, n, max_lag):
+    ref = _ref(name)
+    ss = arc_length(ref)
+    rng = np.random.default_rng(seed)
+    t = np.sort(rng.uniform(0.0, ref.t[-1], n))
+    lag = rng.uniform(-max_lag, max_lag, n)  # random along-track lags, ahead or behind
+    s = np.sort(np.clip(np.interp(t, ref.t, ss) - lag, 0.05, ss[-1] - 0.05))
+    e = path_errors(t, on_path(ref, s), ref)
+    np.testing.assert_allclose(e.lateral, 0.0, atol=1e-9)
+    np.testing.assert_allclose(e.s_nearest, s, atol=1e-9)
+    np.testing.assert_allclose(e.along_track, s - np.interp(t, ref.t, ss), atol=1e-9)

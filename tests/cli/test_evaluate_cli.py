@@ -173,3 +173,49 @@ def test_log_outside_the_reference_time_is_rejected(
     )
     assert rc == 2
     assert "no sample falls within" in capsys.readouterr().err
+
+
+def test_log_that_starts_late_keeps_its_lateral_error(
+    run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    header, data = _rows(run_dir)
+    late = _write(tmp_path / "late.csv", header, data[200:])  # recording began 2 s in
+    assert data[0, 0] == 0.0  # the run's clock is the reference's: offset 0 aligns it
+    aligned = _evaluate(late, tmp_path / "aligned", "--time-offset", "0")
+    ev = _evaluate(late, tmp_path / "ev")  # first sample taken as t = 0: 2 s off
+    # The nearest path point does not depend on the clock: same lateral and heading.
+    for k in ("lateral_error_max_m", "lateral_error_rmse_m", "heading_error_max_deg"):
+        assert ev[k] == pytest.approx(aligned[k], rel=1e-9, abs=1e-12), k
+    assert aligned["along_track_error_max_m"] < 0.1
+    assert ev["along_track_error_rmse_m"] > 1.0  # the clock offset shows as "ahead"
+    same = _evaluate(late, tmp_path / "gs", "--global-search")  # kept: the default
+    assert same["lateral_error_rmse_m"] == ev["lateral_error_rmse_m"]
+    # The old time-windowed search reads the 2 s (~2.8 m) offset as lateral error.
+    old = _evaluate(late, tmp_path / "old", "--window", "1")
+    assert old["lateral_error_max_m"] > 0.5
+
+
+def test_log_far_from_the_path_is_refused(
+    run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    header, data = _rows(run_dir)
+    moved = data.copy()
+    moved[:, 1] += 5.0  # e.g. logged in another frame: nowhere near the circle
+    f = _write(tmp_path / "elsewhere.csv", header, moved)
+    out = tmp_path / "o"
+    rc = main(["evaluate", "--log", str(f), "--reference", "circle", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    assert "elsewhere.csv" in err[0] and "more than 1 m from the path" in err[0]
+    assert "Traceback" not in err[0]
+    assert not out.exists()
+
+
+def test_bad_window_exits_2_with_one_line(
+    run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as exc:  # argparse's usage error
+        main(["evaluate", "--log", str(run_dir / "log.csv"), "--reference", "circle",
+              "--window", "0", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exc.value.code == 2 and len(err) == 1 and "--window" in err[0]

@@ -86,6 +86,7 @@ def test_horizon_change_does_not_jump_the_command(model: str, nc: int | None) ->
     h = np.array([i.horizon for i in infos])
     changes = np.nonzero(np.diff(h))[0] + 1
     assert len(changes) >= 2
-    jumps = np.abs(u[changes] - u[changes - 1])
+    jumps = np.abs(np.array([tracker.applied_increment(k, u[k], u[k - 1])  # type: ignore
+                             for k in changes]))
     assert np.all(jumps <= bound + 1e-9)
     assert all(i.status == "optimal" for i in infos)

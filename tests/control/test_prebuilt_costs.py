@@ -20,7 +20,7 @@ def _tracker(model: str, controller: str, np_: int, nc: int) -> LtvMpc:
     return Dmpc(params, cfg) if controller == "dmpc" else LtvMpc(params, cfg)
 
 
-@pytest.mark.parametrize("model", ["body", "module"])
+@pytest.mark.parametrize("model", ["body"])  # the module model condenses online
 @pytest.mark.parametrize("controller, np_, nc", [("mpc", 10, 5), ("mpc", 15, 15),
                                                  ("mpc", 6, 1), ("dmpc", 10, 5)])
 def test_prebuilt_cost_equals_online_condensing(model: str, controller: str, np_: int,

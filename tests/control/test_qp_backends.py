@@ -55,10 +55,12 @@ def random_problems(model: str, increments: str, count: int, seed: int):
             u_prev[0] = hi[0]
         mpc._u_prev, mpc._ur_prev = u_prev, ref.controls[max(k - 1, 0)].copy()
         ue = u_prev - mpc._ur_prev
-        H, g = mpc._cost(k, sh, xe0, ue)
-        lower, upper = mpc._bounds(k, sh, ue)
-        out.append(("hard", H, g, sh.A_hard, lower, upper))  # what the controller solves first
-        out.append(("soft", *mpc._soft_qp(sh, H, g, lower, upper)))  # its fallback
+        ubar = mpc._operating_point(k, np_, ue)
+        H, g = mpc._cost(k, sh, xe0, ue, ubar)
+        lower, upper, A = mpc._bounds(k, sh, ue, ubar)
+        A = A.copy()  # the body model's rows live in a buffer reused every period
+        out.append(("hard", H, g, A, lower, upper))  # what the controller solves first
+        out.append(("soft", *mpc._soft_qp(sh, H, g, A, lower, upper)))  # its fallback
     return out
 
 
@@ -84,8 +86,16 @@ def test_backends_match_quadprog(model: str, increments: str) -> None:
             res = solver.solve(H, g, A, lower, upper)
             assert res.status == "optimal", solver.name
             assert res.x is not None
-            np.testing.assert_allclose(res.x, x_ref, atol=1e-8 * scale, rtol=0,
+            # The module model's H is ill-conditioned (cond ~1e7: steering barely acts
+            # at low wheel speed), so its minimiser is determined to ~1e-4 only while the
+            # optimal value agrees to round-off (measured: DAQP and PIQP both 8e-5 from
+            # quadprog on one problem); the body model's to 1e-8.
+            tol = 2e-4 if model == "module" else 1e-8
+            np.testing.assert_allclose(res.x, x_ref, atol=tol * scale, rtol=0,
                                        err_msg=solver.name)
+            f_ref = 0.5 * x_ref @ H @ x_ref + g @ x_ref
+            f = 0.5 * res.x @ H @ res.x + g @ res.x
+            assert abs(f - f_ref) <= 1e-7 * (1.0 + abs(f_ref)), solver.name
         nb = lower.shape[0] - A.shape[0]
         ax = np.concatenate([x_ref[:nb], A @ x_ref])
         active += int(np.any(np.isclose(ax, lower, atol=1e-9) | np.isclose(ax, upper, atol=1e-9)))
@@ -94,7 +104,7 @@ def test_backends_match_quadprog(model: str, increments: str) -> None:
 
 
 def test_failing_solver_fails_on_chosen_calls() -> None:
-    _, H, g, A, lower, upper = random_problems("body", "total", 1, seed=3)[0]
+    _, H, g, A, lower, upper = random_problems("body", "total", 1, seed=3)[1]  # soft form
     s = FailingSolver(DaqpSolver(), {1, 2})
     st = [s.solve(H, g, A, lower, upper).status for _ in range(4)]
     assert st == ["optimal", "failed", "failed", "optimal"]

@@ -115,12 +115,14 @@ def test_commander_desaturates_and_realises_the_twist(u: tuple, start: list) -> 
 def test_commander_equals_the_vectorised_module_functions(u: tuple, start: list, cosine: bool,
                                                            limit: bool) -> None:
     """The commander's per-module float code is the composition of the public numpy
-    functions: desaturate, optimize_modules, hold at rest, cosine scaling, rate limit."""
+    functions: desaturate, optimize_modules, hold at rest, cosine scaling, rate limits
+    (steering rate, and wheel acceleration from the wheels' last set points)."""
     p = RobotParams.paper()
     cfg = ModuleCommandConfig(cosine_scaling=cosine, rate_limit=limit)
     m = ModuleCommander(p, cfg)
     m.reset(start)
     cmd = m.command(np.array(u))
+    prev_speeds = np.zeros(3)  # reset() starts the wheels at rest
     tw = desaturate_twists(p, np.array(u))
     w = p.module_matrix @ tw
     cur = np.array(start)
@@ -135,6 +137,8 @@ def test_commander_equals_the_vectorised_module_functions(u: tuple, start: list,
         v = v * np.cos(a - cur)
     if limit:
         a = rate_limit_angles(a, cur, p.limits.max_steer_rate, m.dt)
+        dv = p.limits.max_wheel_accel * m.dt
+        v = np.clip(v, prev_speeds - dv, prev_speeds + dv)  # the wheel-acceleration limit
     np.testing.assert_allclose(cmd.twist.as_array(), tw, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(cmd.modules.speeds, v, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(cmd.modules.angles, a, rtol=1e-9, atol=1e-9)

@@ -85,7 +85,9 @@ def test_applied_controls_respect_bounds_under_noise_lag_latency(controller, mod
     assert np.all(u >= lo - TOL) and np.all(u <= hi + TOL)
     # Total-increment semantics: the applied control never changes by more than its
     # bound in one period, from the first step (the robot starts at rest) on.
-    du = np.diff(np.vstack([rec.u0, u]), axis=0)
+    prev = np.vstack([rec.u0, u[:-1]])
+    du = np.array([tr.applied_increment(k, u[k], prev[k])  # type: ignore[attr-defined]
+                   for k in range(len(u))])
     assert np.all(np.abs(du) <= bound + TOL), np.abs(du).max(0) - bound
     # Not vacuous: on this reference with noise and lag the bounds are active (measured:
     # 1-57 % of the steps per control component), and every component comes close to

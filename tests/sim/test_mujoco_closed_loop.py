@@ -60,13 +60,14 @@ def test_track_cli_with_mujoco_faults_and_video(tmp_path: Path,
     video = tmp_path / "run.gif"
     rc = main(["track", "--trajectory", "circle", "--plant", "mujoco", "--out", str(out),
                "--fault", "stuck_module:module=1,angle=0.5,start=1", "--video", str(video)])
-    assert rc == 0
+    assert rc == 4  # the run did not complete: a failed run, with one line saying why
     summary = json.loads((out / "summary.json").read_text())
     assert summary["plant"] == "mujoco" and summary["faults"] == ["stuck_module"]
     assert summary["completed"] is False and summary["safety_stop_reason"] == "steering"
     assert 1.0 < summary["safety_stop_time_s"] < 1.6
     captured = capsys.readouterr()
-    assert "safety stop at t =" in captured.out
+    assert "run failed: safety stop at t =" in captured.err
+    assert summary["healthy"] is False
     ok, _ = rendering_available()
     if ok:
         assert video.stat().st_size > 0

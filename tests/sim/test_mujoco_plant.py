@@ -9,7 +9,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from triswerve.robot.modules import ModuleCommander
+from triswerve.robot.modules import ModuleCommandConfig, ModuleCommander
 from triswerve.robot.params import RobotParams
 from triswerve.sim.check import check_plant
 from triswerve.sim.config import PlantConfig, SensorConfig
@@ -194,7 +194,9 @@ def test_no_friction_no_motion() -> None:
     plant = MujocoPlant(p, IDEAL)
     plant.reset(seed=0)
     plant.set_wheel_friction(0.0)
-    cmd = ModuleCommander(p).command(np.array([1.0, 0.0, 0.0]))
+    # A step command held (no rate limits: the plant's own servos take the step).
+    cmd = ModuleCommander(p, ModuleCommandConfig(rate_limit=False)).command(
+        np.array([1.0, 0.0, 0.0]))
     for _ in range(50):
         ps = plant.step(cmd)
     assert abs(ps.true_pose.x) < 1e-3  # the wheels spin, the robot stays
@@ -225,11 +227,12 @@ def test_physics_runs_when_the_gl_backend_is_broken(tmp_path) -> None:  # type: 
     code = (
         "import numpy as np\n"
         "from triswerve.robot.params import RobotParams\n"
-        "from triswerve.robot.modules import ModuleCommander\n"
+        "from triswerve.robot.modules import ModuleCommandConfig, ModuleCommander\n"
         "from triswerve.sim.mujoco_plant import MujocoPlant\n"
         "from triswerve.analysis.video import rendering_available\n"
         "p = RobotParams.paper(); pl = MujocoPlant(p); pl.reset(seed=0)\n"
-        "c = ModuleCommander(p).command(np.array([0.5, 0.0, 0.0]))\n"
+        "c = ModuleCommander(p, ModuleCommandConfig(rate_limit=False)).command(\n"
+        "    np.array([0.5, 0.0, 0.0]))\n"
         "for _ in range(50): ps = pl.step(c)\n"
         "print(round(ps.true_pose.x, 2)); print(rendering_available()[1])\n"
     )

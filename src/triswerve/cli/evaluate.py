@@ -47,20 +47,41 @@ def register(parser: argparse.ArgumentParser) -> None:
         help="log time + S = reference time [s] (default: the log's first "
         "sample is the reference's start)",
     )
-    parser.add_argument(
+    search = parser.add_mutually_exclusive_group()
+    search.add_argument(
         "--global-search",
         action="store_true",
-        help="find the nearest path point over the whole path, not near the "
-        "time-indexed point (for logs whose clock does not match)",
+        help="kept for old scripts: the default search already finds the nearest path "
+        "point over the whole path, following the robot along it (right for any clock "
+        "offset, keeps the pass at a crossing)",
+    )
+    search.add_argument(
+        "--window",
+        type=_window,
+        default=None,
+        metavar="M",
+        help="instead, search only within M metres of arc length of the time-indexed "
+        "reference point (the old behaviour: lag beyond M reads as lateral error); "
+        "'inf' = the whole path per sample, without continuity",
     )
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
 
 
+def _window(text: str) -> float:
+    try:
+        w = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected metres, got '{text}'") from None
+    if not w > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of metres, got {text}")
+    return w
+
+
 def run(args: argparse.Namespace) -> int:
     from triswerve.analysis.evaluate import evaluate_log
-    from triswerve.analysis.metrics import DEFAULT_WINDOW_M, summary_dict
+    from triswerve.analysis.metrics import summary_dict
     from triswerve.analysis.plots import plot_tracking
     from triswerve.analysis.pose_log import load_pose_log
     from triswerve.io import write_json
@@ -69,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     params = robot_from_args(args)
     pose_log = load_pose_log(args.log, sort=args.sort)
     reference = load_trajectory(args.reference, params, speed=args.speed)
-    window = None if args.global_search else DEFAULT_WINDOW_M
+    window: float | None = args.window  # None (also with --global-search): continuous
     ev = evaluate_log(pose_log, reference, time_offset=args.time_offset, window=window)
     summary = summary_dict(
         ev.metrics, reference=reference.name, robot=params.name, **ev.report(pose_log)

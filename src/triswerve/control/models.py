@@ -18,11 +18,18 @@ condensing in :mod:`triswerve.control.condensing` a matter of cumulative sums.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from triswerve.control.condensing import global_sums
+from triswerve.control.constraints import (
+    BodyLimitRows,
+    StepRows,
+    module_rows_matrix,
+    polygon_normals,
+)
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.kinematics import (
     compatibility_matrix,
@@ -55,6 +62,9 @@ class LinearisedReference:
     compatibility residual's quadratic form, shape (K + pad, m, m)."""
     length: int
     """Number of real (unpadded) samples K."""
+    course_turn: FloatArray
+    """Turn of the reference's direction of travel in {W} from sample k-1 to k [rad],
+    zero at k = 0, in the padding and where the reference stands, shape (K + pad,)."""
     c: FloatArray
     """Global prefix sums of ``a_theta`` (see :func:`condensing.global_sums`), (K + pad + 1, 2)."""
     e: FloatArray
@@ -90,6 +100,114 @@ class BodyModel:
 
     def compat_weights(self, controls: FloatArray) -> FloatArray | None:
         return None
+
+    prebuilt = True
+    """The cost does not depend on the operating point (f is linear in u): prebuild it."""
+
+    def increment(self, u: FloatArray, u_prev: FloatArray, course_turn: float = 0.0
+                  ) -> FloatArray:
+        """The change the increment bounds limit.
+
+        The translation's change is taken in a frame that turns with the reference path's
+        direction of travel (its course angle turns by ``course_turn`` [rad] this
+        period): u - Rot(-(omega_prev T - course_turn)) u_prev for (vx, vy), plain for
+        omega.  Then a robot that keeps its heading tangent to a curve (body velocity
+        constant) and one that spins while it translates along a line (world velocity
+        constant) both change their control by nothing, as a real robot that does either
+        need not accelerate its wheels along the path; bounding the body-frame change
+        would make the spin infeasible, bounding the world-frame change would make a
+        tangent curve's centripetal acceleration count against the drive limit.
+        """
+        phi = float(u_prev[2]) * self._dt - course_turn
+        c, s_ = math.cos(phi), math.sin(phi)
+        out = np.asarray(u, dtype=float) - u_prev
+        out[0] = u[0] - (c * u_prev[0] + s_ * u_prev[1])
+        out[1] = u[1] - (-s_ * u_prev[0] + c * u_prev[1])
+        return out
+
+    def set_period(self, dt: float) -> None:
+        """The control period T [s] the rotation of :meth:`increment` uses."""
+        self._dt = float(dt)
+
+    _dt = 0.01
+
+    def increment_shift(self, prev: FloatArray, course_turn: FloatArray) -> FloatArray:
+        """What the frame's rotation adds to the plain increment u(j) - u(j-1) for the
+        previous controls ``prev`` (Nc, 3) and the reference's course turns (Nc,) (see
+        :meth:`increment`): (I - Rot(-phi_j)) u(j-1)."""
+        th = prev[:, 2] * self._dt - course_turn
+        c, s_ = np.cos(th), np.sin(th)
+        out = np.zeros_like(prev)
+        out[:, 0] = prev[:, 0] - (c * prev[:, 0] + s_ * prev[:, 1])
+        out[:, 1] = prev[:, 1] - (-s_ * prev[:, 0] + c * prev[:, 1])
+        return out
+
+    def rows(self, ubar: FloatArray, u_prev: FloatArray, angles: FloatArray, nc: int,
+             dt: float) -> list[StepRows]:
+        """The limits of u(0..Nc-1) as QP rows (see :mod:`triswerve.control.constraints`;
+        :class:`~triswerve.control.constraints.BodyLimitRows` builds the same rows
+        faster, and is what the MPC uses).
+
+        ``ubar`` (>= Nc, 3) is the operating point (the shifted previous plan), ``u_prev``
+        the last applied twist and ``angles`` the last command's steering angles.
+        """
+        lim = self.params.limits
+        n = self.params.n_modules
+        normals, face = polygon_normals()
+        pcoef = np.zeros((nc, normals.shape[0], 3))
+        pcoef[:, :, :2] = normals
+        vcap = lim.max_body_speed * face
+        one = np.ones((nc, normals.shape[0]))
+        rows = [StepRows("body_speed", pcoef, -vcap * one, vcap * one)]
+        ycoef = np.zeros((nc, 1, 3))
+        ycoef[:, 0, 2] = 1.0
+        yone = np.ones((nc, 1))
+        rows.append(StepRows("yaw_rate", ycoef, -lim.max_yaw_rate * yone,
+                             lim.max_yaw_rate * yone))
+        prev = np.vstack([u_prev[None], ubar[: nc - 1]])
+        d = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (N, 2)
+        nrm = np.stack([-d[:, 1], d[:, 0]], axis=1)
+        a = np.broadcast_to(np.einsum("na,nab->nb", d, self._wmat), (nc, n, 3))
+        b = np.broadcast_to(np.einsum("na,nab->nb", nrm, self._wmat), (nc, n, 3))
+        steps = np.arange(1, nc + 1, dtype=float)[:, None]
+        srt = lim.max_steer_rate * dt
+        awt = lim.max_wheel_accel * dt
+        vw = np.full((nc, n), lim.max_wheel_speed)
+        vw[0] *= math.cos(srt)
+        v_prev = np.abs(np.einsum("jnb,jb->jn", a, prev))
+        steer = (v_prev + steps * awt) * np.sin(steps * srt)
+        acc = np.full((nc, n), awt)
+        rows += [StepRows("wheel_speed", a, -vw, vw),
+                 StepRows("steer_rate", b, -steer, steer),
+                 StepRows("wheel_accel", a, -acc, acc, increment=True)]
+        return rows
+
+    def fast_rows(self, nc: int, dt: float) -> BodyLimitRows:
+        """The preallocated builder of :meth:`rows` for one Nc."""
+        return BodyLimitRows(np.asarray(self.params.module_positions, dtype=float),
+                             self.params.limits, nc, dt)
+
+    @property
+    def _wmat(self) -> FloatArray:
+        w = self.__dict__.get("_wmat_cache")
+        if w is None:
+            w = module_rows_matrix(np.asarray(self.params.module_positions, dtype=float))
+            self.__dict__["_wmat_cache"] = w
+        return w
+
+    _rest = 1e-3
+
+    def limit_twist(self, u: FloatArray, u_prev: FloatArray) -> FloatArray:
+        """The guard's last step: scale the translation radially onto the speed circle if
+        the QP's answer left it (the 16-gon rows keep it inside; round-off or the softened
+        QP may not)."""
+        vmax = self.params.limits.max_body_speed
+        ux, uy = float(u[0]), float(u[1])
+        if ux * ux + uy * uy <= vmax * vmax:
+            return u
+        scale = vmax / math.hypot(ux, uy)
+        u[0], u[1] = ux * scale, uy * scale
+        return u
 
 
 class ModuleModel:
@@ -168,6 +286,106 @@ class ModuleModel:
         mk = self._C[None] @ jw
         return np.transpose(mk, (0, 2, 1)) @ mk
 
+    prebuilt = False
+    """The cost is linearised at the operating point each period: condensed online."""
+
+    def set_period(self, dt: float) -> None:
+        """The control period T [s] (the guard's acceleration bound)."""
+        self._dt = float(dt)
+
+    def increment(self, u: FloatArray, u_prev: FloatArray, course_turn: float = 0.0
+                  ) -> FloatArray:
+        """The change the increment bounds limit: each wheel speed and steering angle."""
+        return np.asarray(u, dtype=float) - u_prev
+
+    def increment_shift(self, prev: FloatArray, course_turn: FloatArray) -> FloatArray:
+        """Zero: the module controls' increments are plain differences."""
+        return np.zeros_like(prev)
+
+    def window(self, states: FloatArray, ur: FloatArray, ubar: FloatArray, dt: float
+               ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The error model of one horizon window linearised at the operating point.
+
+        With X_dot = R(theta) tw(u) expanded about (X_r, u_bar) instead of (X_r, u_r)::
+
+            X_e(j+1) = X_e(j) + a_j theta_e(j) + B_j u_e(j) + c_j
+            B_j = T R(theta_r) J(u_bar_j),
+            c_j = T R(theta_r) [tw(u_bar_j) - tw(u_r,j) - J(u_bar_j)(u_bar_j - u_r,j)]
+
+        (SPEC §10: linearised at u_r the model's twist differs from the real one by metres
+        per second once the wheels turn far from the reference's angles).  The
+        compatibility residual C w(u) is linearised at the same point: M_j u_e(j) + r0_j.
+
+        Returns
+        -------
+        a_theta (Np, 2), b (Np, 3, m), affine (Np, 3), M (Np, 2N, m), r0 (Np, 2N)
+        """
+        n = self.n
+        jac = self.module_jacobian_many(ubar)  # (Np, 3, m)
+        tw_bar = self.twists(ubar)
+        tw_r = self.twists(ur)
+        th = states[:, 2]
+        a, rot = twist_jacobians(th, tw_bar)
+        b = dt * (rot @ jac)
+        lin = tw_bar - tw_r - np.einsum("jab,jb->ja", jac, ubar - ur)
+        affine = dt * np.einsum("jab,jb->ja", rot, lin)
+        v, d = ubar[:, :n], ubar[:, n:]
+        c, s_ = np.cos(d), np.sin(d)
+        jw = np.zeros((ubar.shape[0], 2 * n, 2 * n))
+        i = np.arange(n)
+        jw[:, 2 * i, i], jw[:, 2 * i + 1, i] = c, s_
+        jw[:, 2 * i, n + i], jw[:, 2 * i + 1, n + i] = -v * s_, v * c
+        mk = self._C[None] @ jw
+        w = np.empty((ubar.shape[0], 2 * n))
+        w[:, 0::2], w[:, 1::2] = v * c, v * s_
+        r0 = np.einsum("ab,jb->ja", self._C, w) + np.einsum("jab,jb->ja", mk, ur - ubar)
+        return a[:, :2, 2] * dt, b, affine, mk, r0
+
+    def limit_twist(self, u: FloatArray, u_prev: FloatArray) -> FloatArray:
+        """The guard's last step: if the wheels' exact twist breaks the body-speed or
+        yaw-rate limit (the QP saw it linearised), scale every wheel speed by one factor
+        (at fixed angles the twist is linear in the speeds), then keep each wheel's speed
+        change within the acceleration bound."""
+        lim = self.params.limits
+        n = self.n
+        tw = self.twists(u)
+        sp, wz = math.hypot(float(tw[0]), float(tw[1])), abs(float(tw[2]))
+        f = 1.0
+        if sp > lim.max_body_speed:
+            f = lim.max_body_speed / sp
+        if wz > lim.max_yaw_rate:
+            f = min(f, lim.max_yaw_rate / wz)
+        if f < 1.0:
+            u[:n] *= f
+            dv = self.rate[:n] * self._dt
+            np.clip(u[:n], u_prev[:n] - dv, u_prev[:n] + dv, out=u[:n])
+        return u
+
+    _dt = 0.01
+
+    def rows(self, ubar: FloatArray, u_prev: FloatArray, angles: FloatArray, nc: int,
+             dt: float) -> list[StepRows]:
+        """Wheel speeds (exact), and the body speed polygon and yaw rate of the twist
+        linearised at the operating point ``ubar`` (>= Nc, m)."""
+        lim = self.params.limits
+        n, m = self.n, self.m
+        wcoef = np.zeros((nc, n, m))
+        wcoef[:, np.arange(n), np.arange(n)] = 1.0
+        vw = lim.max_wheel_speed * np.ones((nc, n))
+        ub = ubar[:nc]
+        jac = self.module_jacobian_many(ub)  # (Nc, 3, m)
+        off = self.twists(ub) - np.einsum("jab,jb->ja", jac, ub)  # tw ≈ off + J u
+        normals, face = polygon_normals()
+        pcoef = np.einsum("ra,jam->jrm", normals, jac[:, :2])
+        poff = np.einsum("ra,ja->jr", normals, off[:, :2])
+        vcap = lim.max_body_speed * face
+        ycoef = jac[:, 2:3]
+        yoff = off[:, 2:3]
+        wr = lim.max_yaw_rate
+        return [StepRows("wheel_speed", wcoef, -vw, vw),
+                StepRows("body_speed", pcoef, -vcap - poff, vcap - poff),
+                StepRows("yaw_rate", ycoef, -wr - yoff, wr - yoff)]
+
 
 ControlModel = BodyModel | ModuleModel
 
@@ -204,7 +422,17 @@ def linearise(model: ControlModel, traj: Trajectory, pad: int,
     compat = model.compat_weights(controls)
     a_theta = a[:, :2, 2] * dt
     c, e = global_sums(a_theta, b)
+    tw = twists[:, :2]
+    th = states[:, 2]
+    wx = np.cos(th) * tw[:, 0] - np.sin(th) * tw[:, 1]
+    wy = np.sin(th) * tw[:, 0] + np.cos(th) * tw[:, 1]
+    course = np.arctan2(wy, wx)
+    moving = np.hypot(wx, wy) > 1e-6
+    turn = np.zeros(states.shape[0])
+    both = moving[1:] & moving[:-1]
+    turn[1:] = np.where(both, np.remainder(np.diff(course) + np.pi, 2 * np.pi) - np.pi, 0.0)
     return LinearisedReference(
         states=states, controls=controls, increments=inc, a_theta=a_theta,
         b=np.ascontiguousarray(b), compat=compat, length=len(traj), c=c, e=e,
+        course_turn=turn,
     )

@@ -15,26 +15,37 @@ Each control period k:
        min ½ zᵀ H z + gᵀ z,  H = 2 blkdiag(Θᵀ Q Θ + R (+ S, compatibility), ρ),
                              g = [2 Θᵀ Q Ψ ξ (+ S, compatibility); √ρ]
        increments (hard):   ΔU bounds, see below
-       total controls (soft): U_min - ε <= u_r(k+j) + u_e(k-1) + Σ_{i<=j} Δu(i) <= U_max + ε,
-                              j = 0..Nc-1,   ε >= 0
+       robot limits (soft): lo - ε <= C_j u(j) <= hi + ε,  j = 0..Nc-1,   ε >= 0
 
-   The slack ε softens only the total-control (state-like) bounds, which a large
-   error or an out-of-limit reference could make infeasible; the increment bounds stay
-   hard: they are a box that always contains a point, so the QP is always feasible.
-   Each period first solves the QP with the total-control bounds hard (no ε: a much
-   cheaper QP for DAQP) and falls back to the softened one only when that is infeasible.
+   The robot's limits are rows of the QP (:mod:`triswerve.control.constraints`), not
+   clips after it: the body speed as an inscribed 16-gon, the yaw rate, and every
+   module's wheel speed, wheel acceleration and steering rate — for the body model
+   linearised about each wheel's direction one step earlier, for the module model the
+   body speed and yaw rate of the twist linearised at the operating point.  The slack ε
+   softens only these rows, which a large error or an out-of-limit reference could make
+   infeasible; the increment bounds stay hard (a box always contains a point).  Each
+   period first solves the QP with the rows hard (no ε: a much cheaper QP for DAQP) and
+   falls back to the softened one only when that is infeasible.
    Increment semantics:
    ``"total"`` (default): |u(k+j) - u(k+j-1)| <= rate·T, i.e. the box
    -rate·T - Δu_r(k+j) <= Δu_e(k+j) <= rate·T - Δu_r(k+j) (the robot's acceleration and
-   steering-rate limits; Δu_r is the reference's own increment);
+   steering-rate limits; Δu_r is the reference's own increment).  For the body model the
+   translation's change is taken in the world frame (the previous body velocity rotated
+   by the heading change, :meth:`BodyModel.increment`), so a robot may spin while it
+   translates at a constant world velocity;
    ``"error"`` (paper): |Δu_e(k+j)| <= rate·T, which lets the feedforward jump freely.
 4. Apply the first increment u(k) = u_r(k) + u_e(k-1) + Δu*(0), after a final guard
-   that clips it into the bounds (never active in the normal case; it keeps the command
-   inside the limits whatever the solver returned).  The body model's speed limit is a
-   norm, |(vx, vy)| <= max_body_speed, which the QP's box on vx and vy over-approximates;
-   the guard pulls a control in the box's corners back onto the circle (along its
-   increment under total-increment bounds, so that bound still holds).  The module
-   model bounds each wheel's speed, not the body speed.
+   that clips it into the bounds and the module commands' limits.  It is a safety net:
+   every period it changes the QP's command is counted (``SolveInfo.extra["guard"]``),
+   and ``extra["active"]`` counts the limit rows active at the solution.
+
+The operating point of each period is the previous period's plan shifted by one step
+(u_e held after its end); it is where the module model is linearised (SPEC §10: at u_r
+its predicted twist differs from the real one by metres per second once the wheels turn
+away from the reference's angles) and where the body model's wheel rows take their
+directions.  The module model's cost is therefore condensed each period; the body
+model's does not depend on it and is prebuilt ahead of use, a bounded amount per period
+(:class:`~triswerve.control.prebuilt.PrebuiltCosts`).
 
 Fallback on a solver failure (or a non-finite pose): the next increment of the last
 optimal plan (``"fallback_shifted"``); when the plan is used up, a controlled stop that
@@ -51,8 +62,10 @@ import numpy as np
 
 from triswerve.control.condensing import HorizonShape, predict, predict_window
 from triswerve.control.config import TrackerConfig
+from triswerve.control.constraints import BodyLimitRows, assemble
 from triswerve.control.horizon import FixedHorizon, HorizonPolicy
 from triswerve.control.models import (
+    BodyModel,
     LinearisedReference,
     ModuleModel,
     linearise,
@@ -68,14 +81,15 @@ from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates,
 _TWO_PI = 2.0 * math.pi
 INF = 1e30
 """Bound magnitude meaning "no bound" (DAQP's and PIQP's own infinity)."""
+GUARD_TOL = 1e-9
+"""A guard that moves a control by less than this [control units] has not acted."""
 
 
 class _QpShape:
     """Constants of the QP that depend only on (Np, Nc), the model, the config and T."""
 
     def __init__(self, np_: int, nc: int, m: int, q: FloatArray, r: FloatArray,
-                 s: FloatArray, lower: FloatArray, upper: FloatArray, bound: FloatArray,
-                 rho: float) -> None:
+                 s: FloatArray, bound: FloatArray, rho: float) -> None:
         self.cond = HorizonShape(np_, nc, m)
         self.np, self.nc, self.m = np_, nc, m
         self.nu = nu = m * nc
@@ -86,22 +100,6 @@ class _QpShape:
         # no 1e6 entry (PIQP then agrees with exact solvers to 1e-8 on ε as well).
         self.slack_scale = 1.0 / math.sqrt(rho)  # ε = slack_scale·σ; cost σ² + σ
         self.rho2 = 2.0
-        self.diag = np.diag_indices(nu)
-        finite = (lower > -INF) & (upper < INF)
-        self.sel = np.tile(finite, nc)
-        self.all_finite = bool(np.all(finite))
-        lower_tri = np.kron(np.tril(np.ones((nc, nc))), np.eye(m))[self.sel]
-        self.ntot = nt = lower_tri.shape[0]
-        a = np.zeros((2 * nt, self.nz))
-        a[:nt, :nu] = lower_tri
-        a[:nt, nu] = -self.slack_scale  # u - ε <= U_max
-        a[nt:, :nu] = lower_tri
-        a[nt:, nu] = self.slack_scale  # u + ε >= U_min
-        self.A = a
-        # The same total-control bounds as hard two-sided rows, without the slack: DAQP
-        # solves that form 4-5x faster (measured at Np = Nc = 15: 15 us against 72 us),
-        # and it is feasible whenever the previous control is within the bounds.
-        self.A_hard = np.ascontiguousarray(lower_tri)
         self.max_idx = np.maximum.outer(np.arange(nc), np.arange(nc))
         # Σ_{j<Np} u_e(j)ᵀ S u_e(j) with u_e(j) = u_e(-1) + Σ_{i<=min(j, Nc-1)} Δu(i): Δu(a)
         # and Δu(b) share the Np - max(a, b) steps from max(a, b) on.
@@ -111,11 +109,13 @@ class _QpShape:
         # Its gradient: g_a += 2 (Np - a) S u_e(-1), as one (nu, m) matrix.
         self.s_gmat = 2.0 * np.kron((np_ - np.arange(nc, dtype=float))[:, None], np.diag(s))
         self.has_s = bool(np.any(s > 0))
-        self.u_lo = np.tile(lower, nc)[self.sel]
-        self.u_hi = np.tile(upper, nc)[self.sel]
         # The ΔU box (before the total-increment shift).
         self.box_hi = np.tile(bound, nc)
         self.box_lo = -self.box_hi
+        self.affine = HorizonShape(np_, 1, 1)
+        """Condenses the module model's affine term (a known input of one component)."""
+        self.rows: BodyLimitRows | None = None
+        """The body model's limit rows of this Nc (built on first use)."""
 
 
 class LtvMpc:
@@ -124,7 +124,7 @@ class LtvMpc:
     Parameters
     ----------
     params : RobotParams
-        The robot (limits become QP bounds).
+        The robot (limits become QP rows and bounds).
     config : TrackerConfig
         Weights, semantics, linearisation, solver.
     policy : HorizonPolicy, optional
@@ -137,14 +137,15 @@ class LtvMpc:
     Notes
     -----
     ``SolveInfo.extra`` of every step holds ``slack`` (ε, in control units),
-    ``build_time_s`` (cost lookup, or condensing for the frozen linearisation, + QP
-    assembly) and
-    ``solve_time_s`` (the backend call) [s], ``qp_failed`` = 1.0 when the QP failed (the
-    status then names the fallback) and, for the body model, ``desaturation`` (the factor
-    the module commander scaled the twist by, 1.0 when the wheels were within limits).
-    The body model's module setpoints come from
-    :class:`triswerve.robot.modules.ModuleCommander` (flip, hold at rest, steering rate
-    limit, desaturation); the controller's own state is the twist it chose.
+    ``build_time_s`` (cost lookup or condensing + constraint rows) and ``solve_time_s``
+    (the backend calls) [s], ``guard`` (1.0 when the final guard or the module commands
+    changed the QP's command), ``active`` (limit rows active at the solution),
+    ``qp_failed`` = 1.0 when the QP failed (the status then names the fallback) and, for
+    the body model, ``desaturation`` (the factor the module commander scaled the twist
+    by, 1.0 when the wheels were within limits).  The body model's module setpoints come
+    from :class:`triswerve.robot.modules.ModuleCommander` (flip, hold at rest, steering
+    rate and wheel acceleration limits, desaturation); the controller's own state is the
+    twist it chose.
     """
 
     def __init__(self, params: RobotParams, config: TrackerConfig | None = None, *,
@@ -170,10 +171,8 @@ class LtvMpc:
             self._wc = 0.0
         self._rho = float(cfg.slack_weight)
         self._frozen = cfg.linearisation == "frozen"
-        self._is_module = isinstance(self.model, ModuleModel)
+        self._online = self._frozen or not self.model.prebuilt
         self._total = cfg.increments == "total"
-        self._lower = np.maximum(self.model.lower, -INF)
-        self._upper = np.minimum(self.model.upper, INF)
         self._shapes: dict[tuple[int, int], _QpShape] = {}
         self._prebuilt: PrebuiltCosts | None = None
         self._ref: LinearisedReference | None = None
@@ -183,6 +182,8 @@ class LtvMpc:
         self._u_prev = np.zeros(self.model.m)
         self._ur_prev = np.zeros(self.model.m)
         self._plan: FloatArray | None = None
+        """Error controls u_e(0..Np-1) of the last optimal plan, (Np, m)."""
+        self._plan_du: FloatArray | None = None
         self._plan_k = -1
         self.np_table = np.zeros(0, dtype=int)
         """Np used at each reference sample of the current run [steps]."""
@@ -190,6 +191,9 @@ class LtvMpc:
         """Nc used at each reference sample of the current run [steps]."""
         self._horizons: list[tuple[int, int]] = []
         self._states: list[list[float]] = []
+        self._turn = 0.0
+        self.guard_count = 0
+        """Periods of the current run whose command the final guard changed."""
 
     # -- state ------------------------------------------------------------------
     @property
@@ -209,8 +213,20 @@ class LtvMpc:
             raise RuntimeError("reset() must be called before the reference exists")
         return self._ref
 
+    def course_turn(self, k: int) -> float:
+        """The reference's course turn into sample k [rad] (see ``BodyModel.increment``)."""
+        ref = self.reference
+        return float(ref.course_turn[min(max(int(k), 0), ref.length - 1)])
+
+    def applied_increment(self, k: int, u: FloatArray, u_prev: FloatArray) -> FloatArray:
+        """The change from ``u_prev`` (period k-1) to ``u`` (period k) as the total
+        increment bounds measure it (``model.increment`` with the course turn into k)."""
+        return self.model.increment(np.asarray(u, dtype=float), np.asarray(u_prev, float),
+                                    self.course_turn(k))
+
     def increment_bounds(self) -> FloatArray:
-        """Per-period bound on |u(k) - u(k-1)| (total) or |Δu_e| (error), shape (m,)."""
+        """Per-period bound on the control's change (total semantics, as
+        ``model.increment(u, u_prev)`` measures it) or on |Δu_e| (error), shape (m,)."""
         return self._bound.copy()
 
     def shape(self, np_: int, nc: int) -> _QpShape:
@@ -218,8 +234,8 @@ class LtvMpc:
         key = (np_, nc)
         sh = self._shapes.get(key)
         if sh is None:
-            sh = _QpShape(np_, nc, self.model.m, self._q, self._r, self._s, self._lower,
-                          self._upper, self._bound, self._rho)
+            sh = _QpShape(np_, nc, self.model.m, self._q, self._r, self._s, self._bound,
+                          self._rho)
             self._shapes[key] = sh
         return sh
 
@@ -234,10 +250,13 @@ class LtvMpc:
         if float(trajectory.dt) != self.dt:
             self._shapes.clear()  # increment bounds scale with T
         self.dt = float(trajectory.dt)
+        self.model.set_period(self.dt)
         self._bound = self.model.rate * self.dt
         self.np_table, self.nc_table = self.policy.tables(trajectory)
         angles = None if initial_modules is None else np.asarray(initial_modules.angles, float)
         self._ref = linearise(self.model, trajectory, self.policy.np_max + 1, angles)
+        n = self.params.n_modules
+        self._angles = np.zeros(n) if angles is None else angles.copy()
         if isinstance(self.model, ModuleModel):
             if initial_modules is not None:
                 u0 = np.concatenate([initial_modules.speeds, initial_modules.angles])
@@ -247,19 +266,22 @@ class LtvMpc:
             u0 = np.zeros(3) if initial_twist is None else initial_twist.as_array()
             self._commander = ModuleCommander(self.params, dt=self.dt)
             self._commander.reset(angles)
+            if initial_modules is not None:
+                self._commander.reset(angles, initial_modules.speeds)
         self._u_prev = np.asarray(u0, dtype=float).copy()
         # u_r(-1) := u_r(0): the reference is taken to have held its first value before
         # the start, so u_e(-1) = u(-1) - u_r(0) is the real control error at the start
         # (e.g. at rest while the reference already moves).
         self._ur_prev = self._ref.controls[0].copy()
-        self._plan, self._plan_k = None, -1
+        self._plan, self._plan_du, self._plan_k = None, None, -1
+        self.guard_count = 0
         # Python-side copies for the per-step lookups (cheaper than numpy scalar access).
         self._horizons = list(zip(self.np_table.tolist(), self.nc_table.tolist(), strict=True))
         self._states = self._ref.states.tolist()
         self.solver.reset()
         for np_, nc in set(self._horizons):
             self.shape(np_, nc)  # build every shape this run needs up front
-        self._prebuilt = None if self._frozen else PrebuiltCosts(
+        self._prebuilt = None if self._online else PrebuiltCosts(
             self._ref, self._horizons[: self._ref.length], self.shape, self._wc)
 
     # -- one control period -----------------------------------------------------
@@ -270,6 +292,7 @@ class LtvMpc:
         if ref is None:
             raise RuntimeError("reset() must be called before compute()")
         kk = min(max(int(k), 0), ref.length - 1)
+        self._turn = float(ref.course_turn[kk])
         np_, nc = self._horizons[kk]
         sh = self._shapes.get((np_, nc)) or self.shape(np_, nc)
         m = self.model.m
@@ -279,44 +302,58 @@ class LtvMpc:
         ex, ey = pose.x - xr, pose.y - yr
         eth = math.remainder(pose.theta - thr, _TWO_PI) if math.isfinite(pose.theta) else math.nan
         status, iters, slack, solver_time, qp_status = "optimal", 0, 0.0, 0.0, "optimal"
+        active = 0
         du0: FloatArray | None = None
         if math.isfinite(ex) and math.isfinite(ey) and math.isfinite(eth):
             xe0 = np.array((ex, ey, eth))
+            ubar = self._operating_point(kk, np_, ue_prev)
             if self._prebuilt is not None:
                 H, gx, gu = self._prebuilt.at(kk)
                 g = gx @ xe0 + gu @ ue_prev
             else:
-                H, g = self._cost(kk, sh, xe0, ue_prev)
-            lower, upper = self._bounds(kk, sh, ue_prev)
+                H, g = self._cost(kk, sh, xe0, ue_prev, ubar)
+            lower, upper, A = self._bounds(kk, sh, ue_prev, ubar)
             t_build = time.perf_counter()
-            # Hard total-control bounds first; only when they cannot all hold (a large
-            # error, an out-of-limit reference) is the softened QP solved.
             nu = sh.nu
-            res = self.solver.solve(H, g, sh.A_hard, lower, upper)
+            res = self.solver.solve(H, g, A, lower, upper)
             # Interior-point backends may report an infeasible QP as out of iterations.
             if res.status in ("infeasible", "max_iterations"):
-                res = self.solver.solve(*self._soft_qp(sh, H, g, lower, upper))
+                res = self.solver.solve(*self._soft_qp(sh, H, g, A, lower, upper))
             solver_time = time.perf_counter() - t_build
             iters, qp_status = res.iterations, res.status
             if res.success and res.x is not None:
-                plan = res.x[:nu].reshape(nc, m)
+                dU = res.x[:nu]
                 slack = float(res.x[nu]) * sh.slack_scale if res.x.shape[0] > nu else 0.0
-                self._plan, self._plan_k = plan, kk
+                plan = dU.reshape(nc, m)
+                self._store_plan(plan, ue_prev, np_, kk)
                 du0 = plan[0]
+                ax = A @ dU
+                tol = 1e-7 * (1.0 + np.abs(ax))
+                active = int(np.count_nonzero((ax <= lower[nu:] + tol)
+                                              | (ax >= upper[nu:] - tol)))
         else:
             t_build = time.perf_counter()
             qp_status = "bad_pose"
         if du0 is None:
             s = kk - self._plan_k
-            if self._plan is not None and 1 <= s < self._plan.shape[0]:
-                du0, status = self._plan[s], "fallback_shifted"
+            if self._plan_du is not None and 1 <= s < self._plan_du.shape[0]:
+                du0, status = self._plan_du[s], "fallback_shifted"
             else:
                 status = "fallback_stop"
         t_end = time.perf_counter()
-        u = self._stop() if du0 is None else self._guard(ur[kk] + ue_prev + du0, du0)
+        if du0 is None:
+            u, guard = self._stop(), 0.0
+        else:
+            u_qp = ur[kk] + ue_prev + du0
+            u = self._guard(u_qp.copy(), du0)
+            guard = 1.0 if np.max(np.abs(u - u_qp)) > GUARD_TOL else 0.0
         self._u_prev, self._ur_prev = u, ur[kk].copy()
         cmd, extra = self._command(u)
-        extra.update(slack=slack, build_time_s=t_build - t0, solve_time_s=solver_time)
+        if extra.pop("limited", 0.0):
+            guard = 1.0
+        self.guard_count += int(guard)
+        extra.update(slack=slack, build_time_s=t_build - t0, solve_time_s=solver_time,
+                     guard=guard, active=float(active))
         if qp_status != "optimal":
             extra["qp_failed"] = 1.0
         info = SolveInfo(status=status, horizon=np_, control_horizon=nc,
@@ -324,20 +361,50 @@ class LtvMpc:
                          iterations=iters, extra=extra)
         return cmd, info
 
-    def _cost(self, kk: int, sh: _QpShape, xe0: FloatArray, ue_prev: FloatArray
-              ) -> tuple[FloatArray, FloatArray]:
+    def _operating_point(self, kk: int, np_: int, ue_prev: FloatArray) -> FloatArray:
+        """u_bar(0..Np-1): the last plan shifted to this period (its error controls held
+        after its end), or u_e(k-1) held when there is no plan."""
+        ur = self.reference.controls[kk : kk + np_]
+        plan = self._plan
+        s = kk - self._plan_k
+        if plan is None or s < 1 or s >= plan.shape[0]:
+            return ur + ue_prev
+        ue = plan[s:]
+        if ue.shape[0] < np_:
+            ue = np.vstack([ue, np.repeat(ue[-1:], np_ - ue.shape[0], axis=0)])
+        return ur + ue[:np_]
+
+    def _store_plan(self, plan: FloatArray, ue_prev: FloatArray, np_: int, kk: int) -> None:
+        """Keep the plan's increments and its error controls over the whole horizon."""
+        ue = ue_prev + np.cumsum(plan, axis=0)
+        if ue.shape[0] < np_:
+            ue = np.vstack([ue, np.repeat(ue[-1:], np_ - ue.shape[0], axis=0)])
+        self._plan, self._plan_du, self._plan_k = ue, plan, kk
+
+    def _cost(self, kk: int, sh: _QpShape, xe0: FloatArray, ue_prev: FloatArray,
+              ubar: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
         """H and g of this period's QP, condensed now.
 
-        The frozen linearisation's path.  Along the reference, :meth:`compute` looks the
-        cost up in :class:`PrebuiltCosts` instead; this online build is the definition
-        that lookup is tested against.
+        The path of the frozen linearisation and of models linearised at the operating
+        point ``ubar`` (the module model).  For the body model along the reference,
+        :meth:`compute` looks the cost up in :class:`PrebuiltCosts` instead; this online
+        build (``ubar=None``: at the reference) is the definition that lookup is tested
+        against.
         """
         ref = self.reference
         nu, nc, m = sh.nu, sh.nc, sh.m
+        compat_m: FloatArray | None = None
+        r0: FloatArray | None = None
         if self._frozen:
             a = np.broadcast_to(ref.a_theta[kk], (sh.np, 2))
             b = np.broadcast_to(ref.b[kk], (sh.np, 3, m))
             aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
+        elif ubar is not None and isinstance(self.model, ModuleModel):
+            a, b, aff, compat_m, r0 = self.model.window(
+                ref.states[kk : kk + sh.np], ref.controls[kk : kk + sh.np], ubar, self.dt)
+            aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
+            aug[:, nu] += predict(a, aff[:, :, None], np.zeros(3), np.ones(1),
+                                  sh.affine).free
         else:
             aug = predict_window(ref.e[kk : kk + sh.np], ref.c[kk + 1 : kk + 1 + sh.np],
                                  ref.c[kk], xe0, ue_prev, sh.cond)
@@ -348,104 +415,90 @@ class LtvMpc:
         if sh.has_s:
             g += sh.s_gmat @ ue_prev
         if self._wc > 0.0 and ref.compat is not None:
-            w = ref.compat[kk : kk + sh.np] if not self._frozen else \
-                np.broadcast_to(ref.compat[kk], (sh.np, m, m))
+            if compat_m is not None and r0 is not None:
+                w = np.transpose(compat_m, (0, 2, 1)) @ compat_m
+                lin = np.einsum("jab,ja->jb", compat_m, r0)  # M_jᵀ r0_j
+            else:
+                w = ref.compat[kk : kk + sh.np] if not self._frozen else \
+                    np.broadcast_to(ref.compat[kk], (sh.np, m, m))
+                lin = None
             wc = w[:nc].copy()
             wc[nc - 1] = w[nc - 1 :].sum(axis=0)  # Δu = 0 after Nc: the tail shares u_e
             sw = np.cumsum(wc[::-1], axis=0)[::-1]
             H += (2.0 * self._wc) * sw[sh.max_idx].transpose(0, 2, 1, 3).reshape(nu, nu)
             g += (2.0 * self._wc) * (sw @ ue_prev).reshape(-1)
+            if lin is not None:
+                lc = lin[:nc].copy()
+                lc[nc - 1] = lin[nc - 1 :].sum(axis=0)
+                g += (2.0 * self._wc) * np.cumsum(lc[::-1], axis=0)[::-1].reshape(-1)
         return H, g
 
-    def _bounds(self, kk: int, sh: _QpShape, ue_prev: FloatArray
-                ) -> tuple[FloatArray, FloatArray]:
-        """The bound vectors of this period's QP with hard total-control bounds (DAQP
-        layout: the ΔU box, then the total-control rows of ``sh.A_hard``)."""
+    def _bounds(self, kk: int, sh: _QpShape, ue_prev: FloatArray, ubar: FloatArray
+                ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Bounds and rows of this period's QP with hard limit rows (DAQP layout: the ΔU
+        box, then the rows of the returned matrix)."""
         ref = self.reference
-        nu, nc, m = sh.nu, sh.nc, sh.m
-        nt = sh.ntot
-        lower = np.empty(nu + nt)
-        upper = np.empty(nu + nt)
+        nc = sh.nc
+        base = ref.controls[kk : kk + nc] + ue_prev
         if self._total:
-            shift = ref.increments[kk : kk + nc].reshape(-1).copy()
-            shift[:m] = ref.controls[kk] - self._ur_prev
-            np.subtract(sh.box_lo, shift, out=lower[:nu])
-            np.subtract(sh.box_hi, shift, out=upper[:nu])
+            shift = ref.increments[kk : kk + nc].copy()
+            shift[0] = ref.controls[kk] - self._ur_prev
+            prev = np.vstack([self._u_prev[None], base[:-1]])
+            shift += self.model.increment_shift(prev, ref.course_turn[kk : kk + nc])
+            box_lo = sh.box_lo - shift.reshape(-1)
+            box_hi = sh.box_hi - shift.reshape(-1)
         else:
-            lower[:nu], upper[:nu] = sh.box_lo, sh.box_hi
-        base = (ref.controls[kk : kk + nc] + ue_prev).reshape(-1)
-        if not sh.all_finite:
-            base = base[sh.sel]
-        np.subtract(sh.u_lo, base, out=lower[nu:])
-        np.subtract(sh.u_hi, base, out=upper[nu:])
-        return lower, upper
+            box_lo, box_hi = sh.box_lo, sh.box_hi
+        if isinstance(self.model, BodyModel):
+            fast = sh.rows
+            if fast is None:
+                fast = sh.rows = self.model.fast_rows(nc, self.dt)
+            prev = np.vstack([self._u_prev[None], ubar[: nc - 1]])
+            A, lo, hi = fast.build(base, prev, self._angles)
+        else:
+            rows = self.model.rows(ubar, self._u_prev, self._angles, nc, self.dt)
+            A, lo, hi = assemble(rows, base, self._u_prev, nc)
+        return np.concatenate([box_lo, lo]), np.concatenate([box_hi, hi]), A
 
     @staticmethod
-    def _soft_qp(sh: _QpShape, H: FloatArray, g: FloatArray, lower: FloatArray,
-                 upper: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray,
-                                             FloatArray]:
-        """The softened QP over z = [ΔU; σ] from the hard one (rows of ``sh.A``: upper
-        bounds u - ε <= U_max, then lower bounds u + ε >= U_min)."""
-        nu, nt = sh.nu, sh.ntot
+    def _soft_qp(sh: _QpShape, H: FloatArray, g: FloatArray, A: FloatArray,
+                 lower: FloatArray, upper: FloatArray
+                 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The softened QP over z = [ΔU; σ] from the hard one: every limit row becomes
+        ``row - ε <= hi`` and ``row + ε >= lo``."""
+        nu, nt = sh.nu, A.shape[0]
         hs = np.zeros((nu + 1, nu + 1))
         hs[:nu, :nu] = H
         hs[nu, nu] = sh.rho2
         # A linear term on σ makes σ = 0 a strictly complementary optimum: without it the
         # bound σ >= 0 is degenerate and interior-point solvers stop at σ ~ 1e-5.
         gs = np.append(g, 1.0)
+        a = np.zeros((2 * nt, nu + 1))
+        a[:nt, :nu] = A
+        a[:nt, nu] = -sh.slack_scale
+        a[nt:, :nu] = A
+        a[nt:, nu] = sh.slack_scale
         free = np.full(nt, INF)
         ls = np.concatenate([lower[:nu], [0.0], -free, lower[nu:]])
         us = np.concatenate([upper[:nu], [INF], upper[nu:], free])
-        return hs, gs, sh.A, ls, us
+        return hs, gs, a, ls, us
 
     def _guard(self, u: FloatArray, du_e: FloatArray) -> FloatArray:
         """Clip into the increment box, then into the total bounds (see module doc).
 
-        ``u`` is a fresh array and is clipped in place (np.clip's wrapper costs more
-        than the two ufuncs it calls; this runs every period).
+        ``u`` is a fresh array and is clipped in place.
         """
         if self._total:
-            prev = self._u_prev
-            np.maximum(u, prev - self._bound, out=u)
-            np.minimum(u, prev + self._bound, out=u)
+            inc = self.model.increment(u, self._u_prev, self._turn)
+            clipped = np.clip(inc, -self._bound, self._bound)
+            u += clipped - inc
         else:
             u = u - du_e + np.clip(du_e, -self._bound, self._bound)
         np.maximum(u, self.model.lower, out=u)
         np.minimum(u, self.model.upper, out=u)
         if not math.isfinite(float(u.sum())):  # a NaN or inf anywhere makes the sum one
             return self._stop()
-        return u if self._is_module else self._limit_speed(u)
-
-    def _limit_speed(self, u: FloatArray) -> FloatArray:
-        """Keep the body model's speed |(vx, vy)| <= max_body_speed.
-
-        The QP bounds vx and vy as a box, whose corners reach sqrt(2) times the limit.
-        Under total-increment bounds an over-fast control is pulled back along its
-        increment from the previous control, so the increment bound still holds (the
-        segment from a point inside the circle to one outside crosses it once);
-        otherwise, or if the previous control was itself too fast, the translation is
-        scaled down radially.  The module model bounds wheel speeds (the paper's
-        constraint) and is left as the QP returned it: there the twist is not linear
-        along the increment, and a pull-back can stall the controller at top speed.
-        """
-        vmax = self.params.limits.max_body_speed
-        ux, uy = float(u[0]), float(u[1])
-        if ux * ux + uy * uy <= vmax * vmax:
-            return u
-        out = u.copy()
-        px, py = float(self._u_prev[0]), float(self._u_prev[1])
-        c = px * px + py * py - vmax * vmax
-        # The previous control normally lies on or inside the circle; 1e-9 absorbs the
-        # round-off of one that was itself put on the circle by this guard.
-        if self._total and c <= 1e-9:
-            dx, dy = ux - px, uy - py
-            a, b = dx * dx + dy * dy, px * dx + py * dy
-            t = min(max((-b + math.sqrt(max(b * b - a * c, 0.0))) / a, 0.0), 1.0)
-            out[0], out[1] = px + t * dx, py + t * dy
-        else:
-            scale = vmax / math.hypot(ux, uy)
-            out[0], out[1] = ux * scale, uy * scale
-        return out
+        return self.model.limit_twist(u, self._u_prev)
 
     def _stop(self) -> FloatArray:
         """One period of a controlled stop from the last control, within the bounds."""
@@ -454,7 +507,12 @@ class LtvMpc:
             n = self.model.n
             u[:n] -= np.clip(u[:n], -self._bound[:n], self._bound[:n])  # angles held
         else:
-            # Shrink the translation along its direction so the twist keeps its heading.
+            # The last translation as seen in this period's increment frame (see
+            # BodyModel.increment), shrunk along its direction: the twist keeps its
+            # heading and the change stays within the bound.
+            phi = float(u[2]) * self.dt - self._turn
+            c, s_ = math.cos(phi), math.sin(phi)
+            u[0], u[1] = c * u[0] + s_ * u[1], -s_ * u[0] + c * u[1]
             speed = float(np.hypot(u[0], u[1]))
             if speed > 0.0:
                 u[:2] *= max(0.0, 1.0 - self._bound[0] / speed)
@@ -466,8 +524,11 @@ class LtvMpc:
             n = self.model.n
             tw = self.model.twists(u)
             modules = ModuleStates(u[:n].copy(), u[n:].copy())
+            self._angles = u[n:].copy()
             return ControlCommand(BodyTwist.from_array(tw), modules), {}
         if self._commander is None:
             raise RuntimeError("reset() must be called before compute()")
         cmd = self._commander.command(u)
-        return cmd, {"desaturation": self._commander.last_scale}
+        self._angles = cmd.modules.angles
+        return cmd, {"desaturation": self._commander.last_scale,
+                     "limited": 1.0 if self._commander.limited else 0.0}

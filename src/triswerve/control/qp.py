@@ -14,9 +14,13 @@ Backends
 --------
 ``daqp``  DAQP, dual active set (MIT), warm-started from the previous multipliers of a
           problem of the same shape; a failed warm solve is retried cold.
-``piqp``  PIQP dense interior point (BSD), a fallback of a different kind; tolerances
-          are tightened to 1e-14 (and its preconditioner off) so that it agrees with
-          exact solvers to 1e-8 on the MPC's QPs (measured: <= 5e-9).
+``piqp``  PIQP dense interior point (BSD), a backend of a different kind for
+          cross-checks; not the default anywhere.  Tolerances 1e-12 (its preconditioner
+          off), at most 500 iterations: measured against quadprog on the MPC's QPs with
+          the limit rows, it converges on all of them and agrees to 4e-12 (body model)
+          and 8e-5 relative (module model, whose compatibility penalty makes H
+          ill-conditioned, cond ~1e7); at 1e-14 it ran out of iterations on 70 % of the
+          body model's QPs.  It is several times slower than DAQP.
 """
 
 from __future__ import annotations
@@ -142,7 +146,7 @@ class PiqpSolver:
 
     name = "piqp"
 
-    def __init__(self, eps: float = 1e-14, max_iter: int = 250) -> None:
+    def __init__(self, eps: float = 1e-12, max_iter: int = 500) -> None:
         import piqp
 
         self._piqp = piqp
@@ -170,7 +174,8 @@ class PiqpSolver:
             s.settings.eps_duality_gap_rel = self.eps
             s.settings.max_iter = self.max_iter
             # Measured on the module model's QPs (cond(H) ~ 1e7): Ruiz preconditioning
-            # cost accuracy (1.7e-8 vs 5e-9 against quadprog at eps 1e-14).
+            # cost accuracy (1.7e-8 vs 5e-9 against quadprog at eps 1e-14, before the
+            # limit rows existed).
             s.settings.preconditioner_iter = 0
             s.setup(np.asfortranarray(H), g, None, None, np.asfortranarray(A),
                     lower[nb:], upper[nb:], xl, xu)

@@ -82,7 +82,8 @@ class ModuleCommandConfig:
     rest_speed: float = 1e-3
     """Wheel speed below which a module holds its current steering angle [m/s]."""
     rate_limit: bool = True
-    """Limit steering to ``limits.max_steer_rate``."""
+    """Limit steering to ``limits.max_steer_rate`` and each wheel speed's change to
+    ``limits.max_wheel_accel`` (per period)."""
     cosine_scaling: bool = False
     """Scale each wheel speed by cos(steering error) while it turns (WPILib's option);
     off by default because it makes the realised twist differ from the MPC's model."""
@@ -104,25 +105,37 @@ class ModuleCommander:
         self.config = config or ModuleCommandConfig()
         self.dt = float(dt)
         self._angles = np.zeros(params.n_modules)
+        self._speeds = [0.0] * params.n_modules
         self.last_scale = 1.0
         """The desaturation factor of the last command (1.0: no wheel was over its limit)."""
+        self.limited = False
+        """True when the last command was changed by a limit: desaturation, the steering
+        rate limit or the wheel-acceleration limit (a tracker that respects the limits
+        itself never triggers them; this is the safety net's activation flag)."""
         # Plain-float copies for the per-period arithmetic of command().
         self._positions = [(float(x), float(y)) for x, y in params.module_positions]
         self._max_speed = float(params.limits.max_wheel_speed)
         self._max_steer_rate = float(params.limits.max_steer_rate)
+        self._max_accel = float(params.limits.max_wheel_accel)
 
     @property
     def angles(self) -> FloatArray:
         """Steering setpoints of the last command [rad], continuous."""
         return self._angles.copy()
 
-    def reset(self, angles: ArrayLike | None = None) -> None:
-        """Forget history; start from ``angles`` (default: all modules at 0 rad)."""
+    def reset(self, angles: ArrayLike | None = None, speeds: ArrayLike | None = None) -> None:
+        """Forget history; start from ``angles`` (default: all modules at 0 rad) and wheel
+        speeds ``speeds`` (default: at rest)."""
         n = self.params.n_modules
         self._angles = np.zeros(n) if angles is None else np.asarray(angles, dtype=float).copy()
         if self._angles.shape != (n,):
             raise ValueError(f"angles: expected shape ({n},), got {self._angles.shape}")
+        sp = np.zeros(n) if speeds is None else np.asarray(speeds, dtype=float).reshape(-1)
+        if sp.shape != (n,):
+            raise ValueError(f"speeds: expected shape ({n},), got {sp.shape}")
+        self._speeds = sp.tolist()
         self.last_scale = 1.0
+        self.limited = False
 
     def command(self, twist: BodyTwist | ArrayLike) -> ControlCommand:
         """Module setpoints for ``twist`` (body frame); updates the remembered angles.
@@ -144,16 +157,20 @@ class ModuleCommander:
         speeds = [math.hypot(x, y) for x, y in zip(wx, wy, strict=True)]
         peak = max(speeds)
         self.last_scale = 1.0
+        limited = False
         if peak > self._max_speed:
+            limited = True
             self.last_scale = f = self._max_speed / peak
             vx, vy, om = vx * f, vy * f, om * f
             speeds = [v * f for v in speeds]
         cfg = self.config
         rest, cosine, limit = cfg.rest_speed, cfg.cosine_scaling, cfg.rate_limit
         step = self._max_steer_rate * self.dt
+        dv = self._max_accel * self.dt
         out_v: list[float] = []
         out_a: list[float] = []
-        for v, x, y, c in zip(speeds, wx, wy, self._angles.tolist(), strict=True):
+        for v, x, y, c, vp in zip(speeds, wx, wy, self._angles.tolist(), self._speeds,
+                                  strict=True):
             # Nearer of delta and delta + pi (optimize_modules): d wrapped to [-pi, pi).
             d = (math.atan2(y, x) - c + math.pi) % _TWO_PI - math.pi
             if abs(d) > _HALF_PI:
@@ -165,10 +182,19 @@ class ModuleCommander:
             if cosine:
                 v *= math.cos(a - c)
             if limit:
+                if abs(a - c) > step * (1.0 + 1e-9):
+                    limited = True
                 a = c + min(max(a - c, -step), step)
+                # The wheel's speed set point changes by at most the acceleration limit
+                # (a flip or a tracker that ignored the limit would jump it).
+                if abs(v - vp) > dv * (1.0 + 1e-9):
+                    limited = True
+                    v = vp + min(max(v - vp, -dv), dv)
             out_v.append(v)
             out_a.append(a)
         angles = np.array(out_a)
         self._angles = angles
+        self._speeds = out_v
+        self.limited = limited
         return ControlCommand(twist=BodyTwist(vx, vy, om),
                               modules=ModuleStates.wrap(np.array(out_v), angles))

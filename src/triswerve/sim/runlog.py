@@ -135,6 +135,7 @@ class RunLog:
                   self.true_twist, self.set_speed, self.set_angle, self.act_speed,
                   self.act_angle, self.fk_residual[:, None]]
         floats = np.hstack(blocks)
+        guard, active = np.asarray(self.guard), np.asarray(self.active)
         with atomic_open(path, newline="") as f:
             w = csv.writer(f)
             w.writerow(self.columns())
@@ -143,7 +144,7 @@ class RunLog:
                 row[7] = str(int(floats[i, 7]))  # pose_valid
                 row += [str(int(self.horizon[i])), str(int(self.control_horizon[i])),
                         repr(float(self.compute_us[i])), repr(float(self.call_us[i])),
-                        str(int(self.guard[i])), str(int(self.active[i])), self.status[i]]
+                        str(int(guard[i])), str(int(active[i])), self.status[i]]
                 w.writerow(row)
 
     @classmethod

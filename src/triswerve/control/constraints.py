@@ -1,0 +1,232 @@
+"""The robot's limits as linear rows of the MPC's QP (SPEC §4; the trackers issue).
+
+Each control model states its limits per predicted step j = 0..Nc-1 as rows on the total
+control u(j) (*level* rows, ``lo <= C_j u(j) <= hi``) or on its change
+u(j) - u(j-1) (*increment* rows).  :func:`assemble` turns them into rows on the QP's
+increments ΔU, with u(j) = base(j) + Σ_{l<=j} Δu(l) and base(j) = u_r(k+j) + u_e(k-1).
+
+Norm limits become polygons: the body speed |(vx, vy)| <= v_max is the regular 16-gon
+inscribed in the circle (its vertices on the circle, directions 0 and 90 degrees among
+them), so every point it admits is within the limit and it cuts at most
+1 - cos(pi/16) = 1.9 % off the circle.  Module limits of the body model are linearised
+about the wheel's direction one step earlier (the last command's steering angle for j = 0,
+the shifted previous plan after that), with the sign of each wheel's direction carried
+along the horizon so that the delta / delta + pi choice stays consistent:
+
+- wheel speed      |d·w_i(u)| <= v_wheel cos(srT)   (with the steering row below this
+                                                    bounds |w_i| by v_wheel exactly)
+- steering rate    |n·w_i(u)| <= (|v_i,prev| + a_w T) sin(srT)
+- wheel accel      |d·(w_i(u(j)) - w_i(u(j-1)))| <= a_w T
+
+with w_i(u) = (vx - ω y_i, vy + ω x_i) the module velocity, d the wheel's unit direction,
+n its normal, s_r the steering-rate limit and a_w the wheel-acceleration limit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from triswerve.robot.params import Limits
+from triswerve.types import FloatArray
+
+POLYGON_SIDES = 16
+"""Sides of the polygon that stands for a norm limit (inscribed: never above the limit)."""
+
+
+@dataclass(frozen=True)
+class StepRows:
+    """Rows ``lo <= coef_j · v_j <= hi`` for every predicted step j of the control horizon,
+    with v_j = u(j) (``increment=False``) or u(j) - u(j-1) (``increment=True``)."""
+
+    name: str
+    """What the rows limit (``body_speed``, ``yaw_rate``, ``wheel_speed``, ...)."""
+    coef: FloatArray
+    """Row coefficients, shape (Nc, r, m)."""
+    lo: FloatArray
+    """Lower bounds, shape (Nc, r)."""
+    hi: FloatArray
+    """Upper bounds, shape (Nc, r)."""
+    increment: bool = False
+    """Rows on the change of the control rather than on its level."""
+
+
+def polygon_normals(sides: int = POLYGON_SIDES) -> tuple[FloatArray, float]:
+    """Unit normals of half the faces of the regular ``sides``-gon inscribed in the unit
+    circle with a vertex at angle 0 (each row is two-sided, so half suffice), and the
+    faces' distance from the centre, cos(pi / sides)."""
+    if sides < 4 or sides % 2:
+        raise ValueError(f"sides: expected an even number >= 4, got {sides}")
+    ang = (np.arange(sides // 2) + 0.5) * (2.0 * math.pi / sides)
+    return np.stack([np.cos(ang), np.sin(ang)], axis=1), math.cos(math.pi / sides)
+
+
+def assemble(rows: list[StepRows], base: FloatArray, u_prev: FloatArray, nc: int
+             ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Rows on ΔU (stacked Δu(0), ..., Δu(Nc-1)) of every ``StepRows``.
+
+    Parameters
+    ----------
+    rows : list of StepRows
+        The limits, each of Nc steps.
+    base : array (Nc, m)
+        u(j) with ΔU = 0: u_r(k+j) + u_e(k-1).
+    u_prev : array (m,)
+        The control applied last period, u(-1).
+    nc : int
+        Control horizon.
+
+    Returns
+    -------
+    A : array (R, Nc m), lo, hi : arrays (R,)
+    """
+    m = base.shape[1]
+    nu = nc * m
+    if not rows:
+        return np.zeros((0, nu)), np.zeros(0), np.zeros(0)
+    tril = np.tri(nc)
+    eye = np.eye(nc)
+    prev = np.vstack([u_prev[None], base[:-1]])
+    blocks, los, his = [], [], []
+    for r in rows:
+        c = r.coef
+        k = c.shape[1]
+        mask = eye if r.increment else tril
+        a = (c[:, :, None, :] * mask[:, None, :, None]).reshape(nc * k, nu)
+        level = base - prev if r.increment else base
+        off = np.einsum("jrm,jm->jr", c, level)
+        blocks.append(a)
+        los.append((r.lo - off).reshape(-1))
+        his.append((r.hi - off).reshape(-1))
+    return np.vstack(blocks), np.concatenate(los), np.concatenate(his)
+
+
+def module_rows_matrix(positions: FloatArray) -> FloatArray:
+    """W (N, 2, 3): module velocity w_i = W_i @ (vx, vy, omega), w_i = (vx - ω y_i, vy + ω x_i)."""
+    n = positions.shape[0]
+    w = np.zeros((n, 2, 3))
+    w[:, 0, 0] = w[:, 1, 1] = 1.0
+    w[:, 0, 2] = -positions[:, 1]
+    w[:, 1, 2] = positions[:, 0]
+    return w
+
+
+class BodyLimitRows:
+    """The body model's limit rows for one control horizon Nc, assembled fast.
+
+    The same rows as :func:`body_step_rows` through :func:`assemble` (a test checks it),
+    written into one preallocated matrix: the polygon and yaw-rate blocks are constant,
+    the wheel blocks are a few broadcast products per period.  Every wheel's rows are
+    linearised about its steering direction in the last command, over the whole horizon
+    (the δ / δ + π choice is the last command's, so it cannot flip inside the horizon);
+    at step j the steering row's slab widens to what j + 1 periods of steering can
+    reach, ``(|v_i(j-1)| + (j+1) a_w T) sin((j+1) s_r T)``, and the wheel-speed row is
+    tightened by cos(s_r T) at step 0 only (where the command is sent).
+    """
+
+    def __init__(self, positions: FloatArray, limits: Limits, nc: int, dt: float) -> None:
+        lim = limits
+        self.nc = nc
+        self.wmat = module_rows_matrix(np.asarray(positions, dtype=float))
+        n = self.n = self.wmat.shape[0]
+        normals, face = polygon_normals()
+        p = np.zeros((normals.shape[0], 3))
+        p[:, :2] = normals
+        self.p = p
+        npoly = p.shape[0]
+        tril = np.tri(nc)
+        self._tril = tril[:, None, :, None]
+        self._eye = np.eye(nc)[:, None, :, None]
+        self.n_rows = nc * (npoly + 1 + 3 * n)
+        a = np.zeros((self.n_rows, 3 * nc))
+        a[: nc * npoly] = np.kron(tril, p)
+        yaw = np.zeros((1, 3))
+        yaw[0, 2] = 1.0
+        a[nc * npoly : nc * (npoly + 1)] = np.kron(tril, yaw)
+        self._a = a
+        o = nc * (npoly + 1)
+        self._speed = slice(o, o + nc * n)
+        self._steer = slice(o + nc * n, o + 2 * nc * n)
+        self._accel = slice(o + 2 * nc * n, o + 3 * nc * n)
+        self._npoly = npoly
+        vcap = lim.max_body_speed * face
+        srt = lim.max_steer_rate * dt
+        self.awt = awt = lim.max_wheel_accel * dt
+        vw = lim.max_wheel_speed
+        self.vcap, self.yaw = vcap, lim.max_yaw_rate
+        steps = np.arange(1, nc + 1, dtype=float)
+        self._sin = np.sin(steps * srt)[:, None]
+        self._reach = (steps * awt)[:, None]
+        pos = np.asarray(positions, dtype=float)
+        self._px, self._py = pos[:, 0].copy(), pos[:, 1].copy()
+        # Step-major work arrays: column blocks polygon (npoly), yaw (1), wheel speed (N),
+        # steering (N), wheel acceleration (N); _perm reorders them into the row layout
+        # of the matrix (block-major, step-major inside a block, as assemble() does).
+        ncol = npoly + 1 + 3 * n
+        self._cmat = np.zeros((3, npoly + 1 + 2 * n))
+        self._cmat[:, :npoly] = p.T
+        self._cmat[2, npoly] = 1.0
+        self._ca = slice(npoly + 1, npoly + 1 + n)
+        self._cb = slice(npoly + 1 + n, npoly + 1 + 2 * n)
+        self._off = np.zeros((nc, ncol))
+        cap = np.zeros((nc, ncol))
+        cap[:, :npoly] = vcap
+        cap[:, npoly] = self.yaw
+        cap[:, self._ca] = vw
+        cap[0, self._ca] = vw * math.cos(srt)
+        cap[:, npoly + 1 + 2 * n :] = awt
+        self._cap = cap
+        blocks = [(0, npoly), (npoly, 1), (npoly + 1, n), (npoly + 1 + n, n),
+                  (npoly + 1 + 2 * n, n)]
+        self._perm = np.concatenate([(np.arange(nc)[:, None] * ncol + c0
+                                      + np.arange(w)[None, :]).reshape(-1)
+                                     for c0, w in blocks])
+
+    def build(self, base: FloatArray, prev: FloatArray, angles: FloatArray
+              ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Rows on ΔU and their bounds.
+
+        Parameters
+        ----------
+        base : array (Nc, 3)
+            u(j) with ΔU = 0.
+        prev : array (Nc, 3)
+            u(j-1) of the operating point (``prev[0]`` the last applied twist).
+        angles : array (N,)
+            Steering angles of the last command [rad].
+
+        Notes
+        -----
+        Written for a 100 Hz loop: a dozen numpy calls, the offsets of every row from one
+        product with ``base``.
+        """
+        nc, n = self.nc, self.n
+        c, s = np.cos(angles), np.sin(angles)
+        cm = self._cmat  # columns: polygon normals, yaw, d_i·w_i, n_i·w_i (as rows on u)
+        cm[0, self._ca], cm[1, self._ca] = c, s
+        cm[2, self._ca] = s * self._px - c * self._py
+        cm[0, self._cb], cm[1, self._cb] = -s, c
+        cm[2, self._cb] = c * self._px + s * self._py
+        av = cm[:, self._ca].T  # (N, 3): d_i·w_i(u) = av_i·u
+        bv = cm[:, self._cb].T
+        a = self._a
+        np.multiply(self._tril, av[None, :, None, :],
+                    out=a[self._speed].reshape(nc, n, nc, 3))
+        np.multiply(self._tril, bv[None, :, None, :],
+                    out=a[self._steer].reshape(nc, n, nc, 3))
+        np.multiply(self._eye, av[None, :, None, :],
+                    out=a[self._accel].reshape(nc, n, nc, 3))
+        off = self._off
+        np.matmul(base, cm, out=off[:, : cm.shape[1]])
+        dbase = base - prev
+        dbase[1:] = base[1:] - base[:-1]
+        np.matmul(dbase, av.T, out=off[:, cm.shape[1]:])
+        cap = self._cap
+        np.matmul(prev, av.T, out=cap[:, self._cb])
+        np.abs(cap[:, self._cb], out=cap[:, self._cb])
+        cap[:, self._cb] += self._reach
+        cap[:, self._cb] *= self._sin
+        flat_off, flat_cap = off.reshape(-1)[self._perm], cap.reshape(-1)[self._perm]
+        return a, -flat_cap - flat_off, flat_cap - flat_off

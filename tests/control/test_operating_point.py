@@ -1,0 +1,108 @@
+"""The module model linearised at the operating point, and the body model's fast limit
+rows, against their definitions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from ctl_helpers import builtin
+
+from triswerve.control.config import TrackerConfig
+from triswerve.control.constraints import assemble
+from triswerve.control.mpc import LtvMpc
+from triswerve.robot.params import RobotParams, load_robot
+from triswerve.types import Pose
+
+
+def _module_mpc(robot: str = "paper") -> tuple[LtvMpc, object]:
+    mpc = LtvMpc(load_robot(robot), TrackerConfig(model="module"))
+    traj = builtin("figure-eight")
+    mpc.reset(traj, Pose(*traj.states[0]))
+    return mpc, traj
+
+
+def test_operating_point_at_the_reference_gives_the_reference_linearisation() -> None:
+    # With u_bar = u_r the affine term and the compatibility residual vanish and B is the
+    # reference's: the online cost equals the reference-linearised condensing to 1e-9.
+    mpc, traj = _module_mpc()
+    rng = np.random.default_rng(3)
+    for k in [0, len(traj) - 1, *rng.integers(0, len(traj), 10).tolist()]:
+        sh = mpc.shape(*mpc._horizons[k])
+        xe0 = rng.normal(0.0, 0.05, 3)
+        ue = rng.normal(0.0, 0.3, mpc.model.m)
+        ubar = mpc.reference.controls[k : k + sh.np]
+        H1, g1 = mpc._cost(k, sh, xe0, ue, ubar)
+        H0, g0 = mpc._cost(k, sh, xe0, ue, None)
+        scale = np.abs(H0).max()
+        assert np.abs(H1 - H0).max() <= 1e-9 * scale
+        assert np.abs(g1 - g0).max() <= 1e-9 * max(np.abs(g0).max(), 1e-6 * scale)
+
+
+@pytest.mark.parametrize("robot", ["paper", "swerve4"])
+def test_window_model_is_the_first_order_expansion_of_the_kinematics(robot: str) -> None:
+    # Roll the exact Euler kinematics X+ = X + T R(theta) tw(u) out over the horizon with
+    # u = u_bar + eps * w and compare with the linear window model: the error is second
+    # order in the distance from both linearisation points (halving eps quarters it).
+    mpc, _ = _module_mpc(robot)
+    model = mpc.model
+    ref = mpc.reference
+    dt, k, npz = mpc.dt, 120, 10
+    rng = np.random.default_rng(5)
+    ur = ref.controls[k : k + npz]
+    # The reference rolled out with the same Euler step as the model (the built-in's own
+    # poses follow the exact SE(2) exponential, which differs by O(T^2)).
+    states = np.empty((npz, 3))
+    states[0] = ref.states[k]
+    for j in range(npz - 1):
+        tw, th = model.twists(ur[j]), states[j, 2]
+        states[j + 1] = states[j] + dt * np.array([np.cos(th) * tw[0] - np.sin(th) * tw[1],
+                                                   np.sin(th) * tw[0] + np.cos(th) * tw[1],
+                                                   tw[2]])
+    ubar = ur + rng.normal(0.0, 0.3, ur.shape)  # far from the reference, as after a kick
+    a, b, aff, _, _ = model.window(states, ur, ubar, dt)  # type: ignore[attr-defined]
+    dirs = rng.normal(0.0, 1.0, ur.shape)
+    x0e = rng.normal(0.0, 1.0, 3)
+
+    def errors(eps: float) -> float:
+        worst = 0.0
+        for j in range(npz - 1):
+            xe = eps * x0e
+            x = states[j] + xe
+            u = ubar[j] + eps * dirs[j]
+            tw = model.twists(u)
+            c, s = np.cos(x[2]), np.sin(x[2])
+            x_next = x + dt * np.array([c * tw[0] - s * tw[1], s * tw[0] + c * tw[1], tw[2]])
+            # the window model: X_e+ = X_e + a theta_e + B u_e + c
+            lin = xe + np.array([a[j, 0] * xe[2], a[j, 1] * xe[2], 0.0]) \
+                + b[j] @ (u - ur[j]) + aff[j]
+            worst = max(worst, float(np.max(np.abs(x_next - states[j + 1] - lin))))
+        return worst
+
+    # Exact at the linearisation point (X_r, u_bar) although u_bar is far from u_r, and
+    # second order around it: halving the distance quarters the error.
+    assert errors(0.0) <= 1e-15
+    e1, e2 = errors(1e-2), errors(5e-3)
+    assert 0.0 < e1 < 1e-5
+    assert e2 <= 0.26 * e1
+
+
+def test_fast_body_rows_equal_their_definition() -> None:
+    params = RobotParams.paper()
+    mpc = LtvMpc(params, TrackerConfig())
+    traj = builtin("figure-eight")
+    mpc.reset(traj, Pose(*traj.states[0]))
+    rng = np.random.default_rng(11)
+    for nc in (1, 3, 5):
+        fast = mpc.model.fast_rows(nc, mpc.dt)  # type: ignore[attr-defined]
+        for _ in range(5):
+            base = rng.normal(0.0, 0.5, (nc, 3))
+            ubar = rng.normal(0.0, 0.5, (nc, 3))
+            u_prev = rng.normal(0.0, 0.5, 3)
+            angles = rng.uniform(-4.0, 4.0, params.n_modules)
+            rows = mpc.model.rows(ubar, u_prev, angles, nc, mpc.dt)
+            a0, lo0, hi0 = assemble(rows, base, u_prev, nc)
+            prev = np.vstack([u_prev[None], ubar[: nc - 1]])
+            a1, lo1, hi1 = fast.build(base, prev, angles)
+            np.testing.assert_allclose(a1, a0, atol=1e-12)
+            np.testing.assert_allclose(lo1, lo0, atol=1e-12)
+            np.testing.assert_allclose(hi1, hi0, atol=1e-12)
