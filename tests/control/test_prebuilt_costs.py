@@ -47,24 +47,49 @@ def test_prebuilt_cost_equals_online_condensing(model: str, controller: str, np_
         assert np.abs(g - g_ref).max() <= 1e-9 * max(np.abs(g_ref).max(), scale_h * 1e-6), k
 
 
-def test_dmpc_run_mixes_horizons_in_one_block() -> None:
-    # The figure-eight's curvature makes DMPC use several Np; all come from one block.
+def test_dmpc_run_mixes_horizons_in_a_block() -> None:
+    # The figure-eight's curvature makes DMPC use several Np, mixed inside blocks.
     mpc = _tracker("body", "dmpc", 10, 5)
     traj = builtin("figure-eight")
     mpc.reset(traj, Pose(*traj.states[0]))
     assert len(set(mpc._horizons[: len(traj)])) >= 3
     costs = mpc._prebuilt
-    assert costs is not None and costs.block == len(traj) and costs.blocks_built == 1
+    assert costs is not None and costs.blocks_built == 2  # blocks 0 and 1 at reset
     for k in range(len(traj)):
         nc = mpc._horizons[k][1]
         assert costs.at(k)[0].shape == (3 * nc, 3 * nc)
-    assert costs.blocks_built == 1
+    assert costs.blocks_built == -(-len(traj) // costs.block)  # each block once
 
 
-def test_small_blocks_are_built_on_demand(monkeypatch: pytest.MonkeyPatch) -> None:
-    # With a block budget of a few samples, a run builds its blocks as it reaches them
-    # and a lookup behind the current block rebuilds that block: same numbers either way.
+@pytest.mark.parametrize("np_, nc", [(10, 5), (20, 20)])
+def test_blocks_are_built_ahead_one_per_period_within_budget(np_: int, nc: int) -> None:
+    # A long reference: walking it builds at most one block per lookup, every block
+    # once, ahead of the period that needs it, and holds two blocks at most; the block
+    # size follows the time budget (the estimate of sample_cost_us).
     traj = builtin("straight")
+    mpc = _tracker("body", "mpc", np_, nc)
+    mpc.reset(traj, Pose(*traj.states[0]))
+    costs = mpc._prebuilt
+    assert costs is not None
+    nu = 3 * nc
+    assert costs.block == max(1, min(len(traj), int(prebuilt.BLOCK_BUDGET_US
+                                                    // prebuilt.sample_cost_us(np_, nu))))
+    assert costs.block < len(traj)
+    built = costs.blocks_built
+    for k in range(len(traj)):
+        costs.at(k)
+        assert costs.blocks_built - built <= 1
+        assert len(costs._blocks) <= 2
+        built = costs.blocks_built
+    assert costs.blocks_built == -(-len(traj) // costs.block)
+
+
+def test_small_blocks_equal_one_whole_block(monkeypatch: pytest.MonkeyPatch) -> None:
+    # With a budget of a few samples a block, the looked-up costs are those of one
+    # block holding the whole run, also after a jump back to an earlier block.
+    traj = builtin("straight")
+    monkeypatch.setattr(prebuilt, "BLOCK_BUDGET_US", 1e12)
+    monkeypatch.setattr(prebuilt, "BLOCK_BYTES", 2**40)
     whole = _tracker("body", "mpc", 10, 5)
     whole.reset(traj, Pose(*traj.states[0]))
     monkeypatch.setattr(prebuilt, "BLOCK_BYTES", 8 * 15 * (15 + 3 + 3) * 7)
@@ -72,11 +97,10 @@ def test_small_blocks_are_built_on_demand(monkeypatch: pytest.MonkeyPatch) -> No
     small.reset(traj, Pose(*traj.states[0]))
     costs, ref_costs = small._prebuilt, whole._prebuilt
     assert costs is not None and ref_costs is not None
-    assert costs.block == 7
+    assert costs.block == 7 and ref_costs.block == len(traj)
     for k in [*range(len(traj)), 3]:
         for a, b in zip(costs.at(k), ref_costs.at(k), strict=True):
             np.testing.assert_array_equal(a, b)
-    assert costs.blocks_built == -(-len(traj) // 7) + 1
 
 
 def test_frozen_linearisation_condenses_online() -> None:

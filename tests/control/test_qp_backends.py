@@ -54,10 +54,13 @@ def random_problems(model: str, increments: str, count: int, seed: int):
         if i % 3 == 0:  # ride a total bound so the slack matters
             u_prev[0] = hi[0]
         mpc._u_prev, mpc._ur_prev = u_prev, ref.controls[max(k - 1, 0)].copy()
-        ue = u_prev - mpc._ur_prev
-        ubar = mpc._operating_point(k, np_, ue)
-        H, g = mpc._cost(k, sh, xe0, ue, ubar)
-        lower, upper, A = mpc._bounds(k, sh, ue, ubar)
+        mpc._update_branch(k - 1)
+        urw = mpc._reference_window(k, np_)
+        ur_prev = mpc._in_branch(mpc._ur_prev)
+        ue = u_prev - ur_prev
+        ubar = mpc._operating_point(k, np_, urw, ue)
+        H, g = mpc._cost(k, sh, xe0, ue, ubar, urw)
+        lower, upper, A = mpc._bounds(k, sh, ue, ubar, urw, ur_prev)
         A = A.copy()  # the body model's rows live in a buffer reused every period
         out.append(("hard", H, g, A, lower, upper))  # what the controller solves first
         out.append(("soft", *mpc._soft_qp(sh, H, g, A, lower, upper)))  # its fallback
@@ -89,8 +92,10 @@ def test_backends_match_quadprog(model: str, increments: str) -> None:
             # The module model's H is ill-conditioned (cond ~1e7: steering barely acts
             # at low wheel speed), so its minimiser is determined to ~1e-4 only while the
             # optimal value agrees to round-off (measured: DAQP and PIQP both 8e-5 from
-            # quadprog on one problem); the body model's to 1e-8.
-            tol = 2e-4 if model == "module" else 1e-8
+            # quadprog on one problem); the body model's to 1e-8 for the active-set
+            # solvers.  PIQP's interior point stops 1.4e-5 short of an active bound on
+            # one softened body QP with a large slack (qp.py: a cross-check backend).
+            tol = 2e-4 if (model == "module" or solver is piqp_s) else 1e-8
             np.testing.assert_allclose(res.x, x_ref, atol=tol * scale, rtol=0,
                                        err_msg=solver.name)
             f_ref = 0.5 * x_ref @ H @ x_ref + g @ x_ref

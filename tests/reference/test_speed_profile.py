@@ -72,19 +72,54 @@ def test_profile_grid_respects_caps_and_acceleration(path, robot):
 
 
 def test_lateral_limit_sets_circle_speed():
-    """r = 1 m: v = sqrt(a_lat r) = sqrt(2) m/s on the paper robot (yaw 1.41 < 4 rad/s)."""
+    """r = 1 m: v = sqrt(a_lat r) = sqrt(2) m/s on the paper robot (yaw 1.41 < 4 rad/s)
+    when the body-speed cap allows it (an explicit 1.5 m/s); by default the reference
+    keeps the fraction f of the body speed for the tracker (1.2 m/s)."""
     a = np.linspace(0, 2 * np.pi, 1001)
-    traj = trajectory_from_path(PAPER, np.column_stack([np.sin(a), 1 - np.cos(a)]))
+    path = np.column_stack([np.sin(a), 1 - np.cos(a)])
+    traj = trajectory_from_path(PAPER, path, speed=1.5)
     assert np.max(traj.speed) == pytest.approx(np.sqrt(2.0), rel=1e-3)
+    lim = PAPER.limits
+    default = trajectory_from_path(PAPER, path)
+    assert np.max(default.speed) == pytest.approx(lim.reference_fraction * lim.max_body_speed,
+                                                  rel=1e-3)
+
+
+def test_steering_rate_cap_keeps_the_modules_within_their_steering_rate():
+    """A wavy path whose heading turns 4 rad per metre makes the modules steer fast: the
+    profile keeps every module's steering rate (modulo pi) within f * the limit.  Not
+    vacuous: without the cap (a robot with an unlimited steering rate) the same path
+    asks for 12.6 rad/s, above the 10 rad/s limit."""
+    import dataclasses
+
+    from triswerve.robot.kinematics import inverse_kinematics_many
+
+    s = np.linspace(0.0, 2.0, 801)
+    path = np.column_stack([s, 0.3 * np.sin(3.0 * s)])
+    heading = 4.0 * s
+    lim = PAPER.limits
+
+    def steering_rate(traj) -> float:
+        speeds, ang = inverse_kinematics_many(PAPER, traj.controls)
+        d = np.diff(np.unwrap(ang, period=np.pi, axis=0), axis=0) / traj.dt
+        moving = (speeds[1:] > 1e-3) & (speeds[:-1] > 1e-3)
+        return float(np.max(np.abs(d[moving])))
+
+    free = dataclasses.replace(PAPER, limits=dataclasses.replace(lim, max_steer_rate=1e6))
+    assert steering_rate(trajectory_from_path(free, path, heading=heading)) > \
+        lim.max_steer_rate
+    rate = steering_rate(trajectory_from_path(PAPER, path, heading=heading))
+    # The cap holds at the grid nodes, between samples to first order (1 % here).
+    assert rate <= 1.01 * lim.reference_fraction * lim.max_steer_rate
 
 
 def test_yaw_rate_limit_binds_when_spinning_while_driving():
     """Heading turning 2 rad per metre: at 0.8 x 4 rad/s the speed is capped at 1.6 m/s
-    -> at the body limit 1.5 m/s; at 8 rad/m, 0.4 m/s (wheel speeds permitting)."""
+    -> at the body cap f x 1.5 = 1.2 m/s; at 8 rad/m, 0.4 m/s (wheel speeds permitting)."""
     x = np.linspace(0.0, 4.0, 41)
     xy = np.column_stack([x, np.zeros_like(x)])
     f = PAPER.limits.reference_fraction
-    for rate, expect in ((2.0, 1.5), (8.0, 0.4)):
+    for rate, expect in ((2.0, 1.2), (8.0, 0.4)):
         # Headings per point change by < pi (consecutive headings are unwrapped).
         traj = trajectory_from_path(PAPER, xy, heading=rate * x)
         v = traj.speed

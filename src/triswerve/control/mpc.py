@@ -182,7 +182,7 @@ class LtvMpc:
         self._u_prev = np.zeros(self.model.m)
         self._ur_prev = np.zeros(self.model.m)
         self._plan: FloatArray | None = None
-        """Error controls u_e(0..Np-1) of the last optimal plan, (Np, m)."""
+        """Controls u(0..Np-1) of the last optimal plan, (Np, m)."""
         self._plan_du: FloatArray | None = None
         self._plan_k = -1
         self.np_table = np.zeros(0, dtype=int)
@@ -192,6 +192,8 @@ class LtvMpc:
         self._horizons: list[tuple[int, int]] = []
         self._states: list[list[float]] = []
         self._turn = 0.0
+        self._branch: FloatArray | None = None
+        self._branch_sign = np.ones(0)
         self.guard_count = 0
         """Periods of the current run whose command the final guard changed."""
 
@@ -275,6 +277,10 @@ class LtvMpc:
         self._ur_prev = self._ref.controls[0].copy()
         self._plan, self._plan_du, self._plan_k = None, None, -1
         self.guard_count = 0
+        if isinstance(self.model, ModuleModel):
+            n = self.model.n
+            self._branch, self._branch_sign = np.zeros(n), np.ones(n)
+            self._update_branch(-1)
         # Python-side copies for the per-step lookups (cheaper than numpy scalar access).
         self._horizons = list(zip(self.np_table.tolist(), self.nc_table.tolist(), strict=True))
         self._states = self._ref.states.tolist()
@@ -296,8 +302,9 @@ class LtvMpc:
         np_, nc = self._horizons[kk]
         sh = self._shapes.get((np_, nc)) or self.shape(np_, nc)
         m = self.model.m
-        ur = ref.controls
-        ue_prev = self._u_prev - self._ur_prev
+        urw = self._reference_window(kk, np_)
+        ur_prev = self._in_branch(self._ur_prev)
+        ue_prev = self._u_prev - ur_prev
         xr, yr, thr = self._states[kk]
         ex, ey = pose.x - xr, pose.y - yr
         eth = math.remainder(pose.theta - thr, _TWO_PI) if math.isfinite(pose.theta) else math.nan
@@ -306,13 +313,13 @@ class LtvMpc:
         du0: FloatArray | None = None
         if math.isfinite(ex) and math.isfinite(ey) and math.isfinite(eth):
             xe0 = np.array((ex, ey, eth))
-            ubar = self._operating_point(kk, np_, ue_prev)
+            ubar = self._operating_point(kk, np_, urw, ue_prev)
             if self._prebuilt is not None:
                 H, gx, gu = self._prebuilt.at(kk)
                 g = gx @ xe0 + gu @ ue_prev
             else:
-                H, g = self._cost(kk, sh, xe0, ue_prev, ubar)
-            lower, upper, A = self._bounds(kk, sh, ue_prev, ubar)
+                H, g = self._cost(kk, sh, xe0, ue_prev, ubar, urw)
+            lower, upper, A = self._bounds(kk, sh, ue_prev, ubar, urw, ur_prev)
             t_build = time.perf_counter()
             nu = sh.nu
             res = self.solver.solve(H, g, A, lower, upper)
@@ -325,7 +332,7 @@ class LtvMpc:
                 dU = res.x[:nu]
                 slack = float(res.x[nu]) * sh.slack_scale if res.x.shape[0] > nu else 0.0
                 plan = dU.reshape(nc, m)
-                self._store_plan(plan, ue_prev, np_, kk)
+                self._store_plan(plan, ue_prev, urw, kk)
                 du0 = plan[0]
                 ax = A @ dU
                 tol = 1e-7 * (1.0 + np.abs(ax))
@@ -344,10 +351,11 @@ class LtvMpc:
         if du0 is None:
             u, guard = self._stop(), 0.0
         else:
-            u_qp = ur[kk] + ue_prev + du0
+            u_qp = urw[0] + ue_prev + du0
             u = self._guard(u_qp.copy(), du0)
             guard = 1.0 if np.max(np.abs(u - u_qp)) > GUARD_TOL else 0.0
-        self._u_prev, self._ur_prev = u, ur[kk].copy()
+        self._u_prev, self._ur_prev = u, ref.controls[kk].copy()
+        self._update_branch(kk)
         cmd, extra = self._command(u)
         if extra.pop("limited", 0.0):
             guard = 1.0
@@ -361,28 +369,69 @@ class LtvMpc:
                          iterations=iters, extra=extra)
         return cmd, info
 
-    def _operating_point(self, kk: int, np_: int, ue_prev: FloatArray) -> FloatArray:
-        """u_bar(0..Np-1): the last plan shifted to this period (its error controls held
-        after its end), or u_e(k-1) held when there is no plan."""
-        ur = self.reference.controls[kk : kk + np_]
+    def _operating_point(self, kk: int, np_: int, urw: FloatArray, ue_prev: FloatArray
+                         ) -> FloatArray:
+        """u_bar(0..Np-1): the last plan's controls shifted to this period (its error
+        control held after its end), or u_e(k-1) held when there is no plan."""
         plan = self._plan
         s = kk - self._plan_k
         if plan is None or s < 1 or s >= plan.shape[0]:
-            return ur + ue_prev
-        ue = plan[s:]
-        if ue.shape[0] < np_:
-            ue = np.vstack([ue, np.repeat(ue[-1:], np_ - ue.shape[0], axis=0)])
-        return ur + ue[:np_]
+            return urw + ue_prev
+        ub = plan[s : s + np_]
+        if ub.shape[0] < np_:
+            last = min(self._plan_k + plan.shape[0] - 1, self.reference.controls.shape[0] - 1)
+            ue_last = plan[-1] - self._in_branch(self.reference.controls[last])
+            ub = np.vstack([ub, urw[ub.shape[0]:] + ue_last])
+        return ub
 
-    def _store_plan(self, plan: FloatArray, ue_prev: FloatArray, np_: int, kk: int) -> None:
-        """Keep the plan's increments and its error controls over the whole horizon."""
+    def _store_plan(self, plan: FloatArray, ue_prev: FloatArray, urw: FloatArray,
+                    kk: int) -> None:
+        """Keep the plan's increments and its controls over the whole horizon."""
         ue = ue_prev + np.cumsum(plan, axis=0)
+        np_ = urw.shape[0]
         if ue.shape[0] < np_:
             ue = np.vstack([ue, np.repeat(ue[-1:], np_ - ue.shape[0], axis=0)])
-        self._plan, self._plan_du, self._plan_k = ue, plan, kk
+        self._plan, self._plan_du, self._plan_k = urw + ue, plan, kk
+
+    # -- the module model's reference branch --------------------------------------
+    def _reference_window(self, kk: int, length: int) -> FloatArray:
+        """The reference controls u_r(k .. k+length-1), for the module model in the
+        branch of the wheels' present angles (see :meth:`_update_branch`)."""
+        return self._in_branch(self.reference.controls[kk : kk + length])
+
+    def _in_branch(self, controls: FloatArray) -> FloatArray:
+        """Module controls (..., 2N) with angle delta_i + n_i pi and speed (-1)^n_i v_i:
+        the same wheel velocities, written near the wheels' angles (identity for the
+        body model)."""
+        if self._branch is None:
+            return controls
+        n = self.model.m // 2
+        out = np.array(controls, dtype=float, copy=True)
+        out[..., :n] *= self._branch_sign
+        out[..., n:] += self._branch * math.pi
+        return out
+
+    def _update_branch(self, kk: int) -> None:
+        """Which representation of the reference each wheel is nearest now.
+
+        The module model's controls are the wheels' signed speeds and continuous angles;
+        a wheel that turned the other way round (delta + pi, driving backwards) or wound
+        a full turn describes the same motion as the reference with error controls of
+        metres per second and pi radians, which the cost would then fight.  So the
+        reference is re-expressed, per wheel, as delta_r + n pi and (-1)^n v_r with n the
+        nearest multiple of pi between the wheel's last angle and the reference's.
+        """
+        if self._branch is None:
+            return
+        n = self.model.m // 2
+        nxt = min(kk + 1, self.reference.length - 1)
+        d = self._u_prev[n:] - self.reference.controls[nxt, n:]
+        self._branch = np.round(d / math.pi)
+        self._branch_sign = np.where(np.remainder(self._branch, 2.0) == 0.0, 1.0, -1.0)
 
     def _cost(self, kk: int, sh: _QpShape, xe0: FloatArray, ue_prev: FloatArray,
-              ubar: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
+              ubar: FloatArray | None = None, urw: FloatArray | None = None
+              ) -> tuple[FloatArray, FloatArray]:
         """H and g of this period's QP, condensed now.
 
         The path of the frozen linearisation and of models linearised at the operating
@@ -400,8 +449,10 @@ class LtvMpc:
             b = np.broadcast_to(ref.b[kk], (sh.np, 3, m))
             aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
         elif ubar is not None and isinstance(self.model, ModuleModel):
+            if urw is None:
+                urw = self._reference_window(kk, sh.np)
             a, b, aff, compat_m, r0 = self.model.window(
-                ref.states[kk : kk + sh.np], ref.controls[kk : kk + sh.np], ubar, self.dt)
+                ref.states[kk : kk + sh.np], urw, ubar, self.dt)
             aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
             aug[:, nu] += predict(a, aff[:, :, None], np.zeros(3), np.ones(1),
                                   sh.affine).free
@@ -433,16 +484,16 @@ class LtvMpc:
                 g += (2.0 * self._wc) * np.cumsum(lc[::-1], axis=0)[::-1].reshape(-1)
         return H, g
 
-    def _bounds(self, kk: int, sh: _QpShape, ue_prev: FloatArray, ubar: FloatArray
+    def _bounds(self, kk: int, sh: _QpShape, ue_prev: FloatArray, ubar: FloatArray,
+                urw: FloatArray, ur_prev: FloatArray
                 ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Bounds and rows of this period's QP with hard limit rows (DAQP layout: the ΔU
         box, then the rows of the returned matrix)."""
         ref = self.reference
         nc = sh.nc
-        base = ref.controls[kk : kk + nc] + ue_prev
+        base = urw[:nc] + ue_prev
         if self._total:
-            shift = ref.increments[kk : kk + nc].copy()
-            shift[0] = ref.controls[kk] - self._ur_prev
+            shift = np.diff(urw[:nc], axis=0, prepend=ur_prev[None])
             prev = np.vstack([self._u_prev[None], base[:-1]])
             shift += self.model.increment_shift(prev, ref.course_turn[kk : kk + nc])
             box_lo = sh.box_lo - shift.reshape(-1)

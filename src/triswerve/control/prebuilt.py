@@ -14,9 +14,12 @@ response Ψξ = F_k X_e(0) + Θ_k[:, :m] u_e(-1) (:mod:`triswerve.control.conden
 and a control period only looks up H_k and does two small products, instead of
 condensing and multiplying out the horizon (a dozen numpy calls whose fixed cost, not
 their arithmetic, dominated the step).  The samples are built vectorised, all samples of
-one (Np, Nc) at once, in blocks of :data:`BLOCK_BYTES` at most: one block holds the whole
-run for ordinary references (the complex curve's 1626 samples at Nc = 5 take ~4 MB) and is
-built at reset; longer runs build the next block when they reach it.
+one (Np, Nc) at once, in blocks sized so that building one takes about
+:data:`BLOCK_BUDGET_US` (and at most :data:`BLOCK_BYTES`): measured here, 4 µs a sample
+at Np = 10, Nc = 5 and 43 µs at Np = Nc = 20, plus ~50 µs per block.  Blocks 0 and 1 are
+built at reset; a period that enters block b builds block b + 1, so no period builds more
+than one block (the trackers issue measured 72-181 ms periods when a 32 MB block was built
+mid-run) and at most two blocks are held, whatever the reference's length.
 
 The identity with the online build (:func:`~triswerve.control.condensing.predict_window`
 and the cost assembly of :class:`~triswerve.control.mpc.LtvMpc`) is checked in the tests.
@@ -35,8 +38,18 @@ from triswerve.types import FloatArray
 if TYPE_CHECKING:  # the MPC module imports this one
     from triswerve.control.mpc import _QpShape as CostShape
 
-BLOCK_BYTES = 32 * 2**20
+BLOCK_BYTES = 8 * 2**20
 """Most memory one block of prebuilt costs may take [bytes]."""
+BLOCK_BUDGET_US = 250.0
+"""Target time to build one block [µs] (estimated from the QP size, see
+:func:`sample_cost_us`)."""
+
+
+def sample_cost_us(np_: int, nu: int) -> float:
+    """Estimated time to prebuild one sample's cost [µs]: the Θᵀ2QΘ product (3 Np rows,
+    nu columns) at ~5 Gflop/s plus ~2 µs of per-sample overhead (measured on 2 cores:
+    4 µs at Np = 10, nu = 15; 43 µs at Np = 20, nu = 60)."""
+    return 2.0 + 2e-4 * 3 * np_ * nu * nu
 
 
 class PrebuiltCosts:
@@ -62,30 +75,50 @@ class PrebuiltCosts:
         self._wc = float(compat_weight)
         m = ref.controls.shape[1]
         nu_max = max((nc * m for _, nc in self._horizons), default=m)
+        np_max = max((np_ for np_, _ in self._horizons), default=1)
         per_sample = 8 * nu_max * (nu_max + 3 + m)
-        self.block = max(1, min(len(self._horizons), BLOCK_BYTES // per_sample))
+        by_time = int(BLOCK_BUDGET_US // sample_cost_us(np_max, nu_max))
+        self.block = max(1, min(len(self._horizons), BLOCK_BYTES // per_sample, by_time))
         """Samples per block."""
-        self._start = -1
-        self._h: list[FloatArray] = []
-        self._gx: list[FloatArray] = []
-        self._gu: list[FloatArray] = []
+        self._blocks: dict[int, tuple[list[FloatArray], list[FloatArray],
+                                      list[FloatArray]]] = {}
+        self._cur = -1
+        self._cur_block: tuple[list[FloatArray], list[FloatArray], list[FloatArray]] = \
+            ([], [], [])
         self.blocks_built = 0
         """How many blocks were built so far (for diagnostics and tests)."""
         if self._horizons:
             self._build(0)
+            self._ahead(0)
 
     def at(self, k: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(H_k, G_x,k, G_u,k)`` of sample k, shapes (nu, nu), (nu, 3), (nu, m).
 
         The arrays belong to the cache: read them, do not write to them.
         """
-        i = k - self._start
-        if not 0 <= i < len(self._h):
-            self._build(k - k % self.block)
-            i = k - self._start
-        return self._h[i], self._gx[i], self._gu[i]
+        start = k - k % self.block
+        if start != self._cur:
+            blk = self._blocks.get(start)
+            if blk is None:  # not built ahead: a jump, or the first lookup
+                blk = self._build(start)
+            self._cur, self._cur_block = start, blk
+            # Hold this block and the next only, and build the next now: one block at
+            # most per period, ahead of the period that needs it.
+            keep = (start, start + self.block)
+            for old in [s for s in self._blocks if s not in keep]:
+                del self._blocks[old]
+            self._ahead(start)
+        h, gx, gu = self._cur_block
+        i = k - start
+        return h[i], gx[i], gu[i]
 
-    def _build(self, start: int) -> None:
+    def _ahead(self, start: int) -> None:
+        nxt = start + self.block
+        if nxt < len(self._horizons) and nxt not in self._blocks:
+            self._build(nxt)
+
+    def _build(self, start: int
+               ) -> tuple[list[FloatArray], list[FloatArray], list[FloatArray]]:
         stop = min(start + self.block, len(self._horizons))
         count = stop - start
         h: list[FloatArray | None] = [None] * count
@@ -98,9 +131,10 @@ class PrebuiltCosts:
             hs, gxs, gus = self._group(np.array(ks), self._shape(np_, nc))
             for j, k in enumerate(ks):
                 h[k - start], gx[k - start], gu[k - start] = hs[j], gxs[j], gus[j]
-        self._h, self._gx, self._gu = h, gx, gu  # type: ignore[assignment]
-        self._start = start
+        blk = (h, gx, gu)
+        self._blocks[start] = blk  # type: ignore[assignment]
         self.blocks_built += 1
+        return blk  # type: ignore[return-value]
 
     def _group(self, ks: np.ndarray, sh: CostShape
                ) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -19,8 +19,10 @@ Backends
           off), at most 500 iterations: measured against quadprog on the MPC's QPs with
           the limit rows, it converges on all of them and agrees to 4e-12 (body model)
           and 8e-5 relative (module model, whose compatibility penalty makes H
-          ill-conditioned, cond ~1e7); at 1e-14 it ran out of iterations on 70 % of the
-          body model's QPs.  It is several times slower than DAQP.
+          ill-conditioned, cond ~1e7; DAQP too is 8e-5 from quadprog there, at an
+          equal optimal value), and to 1.4e-5 on a softened QP with a large slack; at
+          1e-14 it ran out of iterations on 70 % of the body model's QPs.  It is
+          several times slower than DAQP.
 """
 
 from __future__ import annotations

@@ -5,12 +5,18 @@ The robot moves along the path at speed ``v(s)`` [m/s] with heading ``theta(s)``
 (``t_B`` the path tangent in {B}): every velocity-type quantity is linear in ``v``, so
 each limit is a closed-form cap per sample:
 
-* body speed ``v <= max_body_speed`` (and the user's ``speed``),
+* body speed ``v <= f max_body_speed``, or the user's ``speed`` when given (capped by
+  ``max_body_speed``: the paper's straight runs at its full 1.5 m/s on purpose),
 * lateral acceleration ``v^2 |kappa| <= max_lateral_accel``,
 * yaw rate ``v |theta'| <= f max_yaw_rate``,
 * wheel speed ``v |c_i| <= f max_wheel_speed`` for every module,
+* steering rate ``v |psi_i'| <= f max_steer_rate`` for every module, with ``psi_i`` the
+  direction of ``c_i`` taken modulo pi (a module may reverse instead of turning),
 
-with ``f = limits.reference_fraction`` (default 0.8) leaving the tracker room to correct.
+with ``f = limits.reference_fraction`` (default 0.8) leaving the tracker room to correct
+(a reference at the full body speed leaves a tracker that starts behind no way to catch
+up; one at the full steering rate — a tight spiral asked for 12.6 rad/s of 10 — cannot
+be followed at all).
 
 Acceleration-type limits are linear in ``(a, x)`` with ``a = dv/dt`` and ``x = v^2``
 (``dx/ds = 2a``): longitudinal ``|a| <= f max_body_accel``, yaw acceleration
@@ -115,8 +121,9 @@ def speed_profile(
     SpeedProfile
     """
     lim = params.limits
-    # Rate and acceleration limits leave the tracker room for corrections; body speed
-    # (the paper's 1.5 m/s) and lateral acceleration (traction) apply in full.
+    # Rate, speed and acceleration limits leave the tracker room for corrections; an
+    # explicit speed (the paper's 1.5 m/s straight) and lateral acceleration (traction)
+    # apply in full.
     frac = lim.reference_fraction
     s = np.asarray(s, dtype=float)
     phi = np.asarray(tangent_angle, dtype=float)
@@ -135,12 +142,18 @@ def speed_profile(
     cn = np.hypot(c[..., 0], c[..., 1])  # (K, N)
     dcn_back, dcn_fwd = _one_sided(cn, s)
 
+    # Each module's direction modulo pi along the path, and how fast it turns per metre.
+    psi = np.unwrap(np.arctan2(c[..., 1], c[..., 0]), period=np.pi, axis=0)
+    dpsi = np.gradient(psi, s, axis=0) if k > 2 else np.diff(psi, axis=0).repeat(2, 0) / (
+        s[1] - s[0])
+    body = frac * lim.max_body_speed if speed is None else min(speed, lim.max_body_speed)
     with np.errstate(divide="ignore", over="ignore"):
         caps = [
-            np.full(k, lim.max_body_speed if speed is None else min(speed, lim.max_body_speed)),
+            np.full(k, body),
             np.sqrt(lim.max_lateral_accel / np.abs(kap)),
             frac * lim.max_yaw_rate / np.abs(dth),
             frac * lim.max_wheel_speed / np.max(cn, axis=1),
+            frac * lim.max_steer_rate / np.max(np.abs(dpsi), axis=1),
         ]
 
     # Acceleration-type constraints |g a + h x| <= A, one column each.  The second
