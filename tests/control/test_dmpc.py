@@ -66,6 +66,7 @@ def test_horizon_change_does_not_jump_the_command(model: str, nc: int | None) ->
     tracker = make_tracker(PAPER, cfg, "dmpc")
     bound = None
     controls = []
+    incs = []
 
     class Probe:
         """Records the applied control after every step."""
@@ -74,19 +75,19 @@ def test_horizon_change_does_not_jump_the_command(model: str, nc: int | None) ->
             tracker.reset(trajectory, initial_pose)
 
         def compute(self, k, pose):
+            prev = tracker.last_control  # type: ignore[attr-defined]
             out = tracker.compute(k, pose)
             controls.append(tracker.last_control)  # type: ignore[attr-defined]
+            incs.append(tracker.applied_increment(controls[-1], prev))  # type: ignore
             return out
 
     # Noise and lag keep the error non-zero, so the QP works at every horizon change.
     _, _, infos = run_loop(Probe(), traj, Pose.from_array(traj.states[0] + [0.02, -0.02, 0.05]),
                            noise=0.001, lag=0.03, seed=4)
     bound = tracker.increment_bounds()  # type: ignore[attr-defined]
-    u = np.array(controls)
     h = np.array([i.horizon for i in infos])
     changes = np.nonzero(np.diff(h))[0] + 1
     assert len(changes) >= 2
-    jumps = np.abs(np.array([tracker.applied_increment(k, u[k], u[k - 1])  # type: ignore
-                             for k in changes]))
+    jumps = np.abs(np.array(incs)[changes])
     assert np.all(jumps <= bound + 1e-9)
     assert all(i.status == "optimal" for i in infos)

@@ -39,7 +39,7 @@ def test_failure_falls_back_to_shifted_plan_then_stop(model: str) -> None:
         statuses.append(info.status)
         assert np.all(np.isfinite(u)) and np.all(np.isfinite(cmd.twist.as_array()))
         assert np.all(u >= lo - 1e-12) and np.all(u <= hi + 1e-12)
-        inc = tracker.applied_increment(k, u, u_prev)  # type: ignore[attr-defined]
+        inc = tracker.applied_increment(u, u_prev)  # type: ignore[attr-defined]
         assert np.all(np.abs(inc) <= bound + 1e-12)
         if k in fail:
             assert info.extra.get("qp_failed") == 1.0

@@ -53,7 +53,7 @@ def test_controls_and_increments_stay_in_bounds(name: str, model: str, controlle
         assert np.all(u >= lo - TOL) and np.all(u <= hi + TOL)
         if increments == "total":
             # The physical bound: the applied control changes by at most limit * T.
-            inc = tracker.applied_increment(k, u, u_prev)  # type: ignore[attr-defined]
+            inc = tracker.applied_increment(u, u_prev)  # type: ignore[attr-defined]
             assert np.all(np.abs(inc) <= bound + TOL)
         tw = cmd.twist.as_array()
         assert np.all(np.isfinite(tw)) and np.all(np.isfinite(cmd.modules.speeds))

@@ -10,6 +10,7 @@ from ctl_helpers import builtin
 from triswerve.control.config import TrackerConfig
 from triswerve.control.mpc import LtvMpc
 from triswerve.control.qp import DaqpSolver, FailingSolver, PiqpSolver
+from triswerve.robot.kinematics import inverse_kinematics_many
 from triswerve.robot.params import RobotParams
 from triswerve.types import Pose
 
@@ -54,6 +55,9 @@ def random_problems(model: str, increments: str, count: int, seed: int):
         if i % 3 == 0:  # ride a total bound so the slack matters
             u_prev[0] = hi[0]
         mpc._u_prev, mpc._ur_prev = u_prev, ref.controls[max(k - 1, 0)].copy()
+        if model == "body":  # the wheels point where the last command drove them
+            mpc._u_body = u_prev.copy()
+            mpc._angles = inverse_kinematics_many(params, u_prev[None])[1][0]
         mpc._update_branch(k - 1)
         urw = mpc._reference_window(k, np_)
         ur_prev = mpc._in_branch(mpc._ur_prev)
@@ -85,22 +89,26 @@ def test_backends_match_quadprog(model: str, increments: str) -> None:
             hard_infeasible += 1
             continue
         scale = max(1.0, float(np.max(np.abs(x_ref))))
+        nb = lower.shape[0] - A.shape[0]
+        f_ref = 0.5 * x_ref @ H @ x_ref + g @ x_ref
         for solver in (daqp_cold, daqp_warm, piqp_s):
             res = solver.solve(H, g, A, lower, upper)
             assert res.status == "optimal", solver.name
             assert res.x is not None
-            # The module model's H is ill-conditioned (cond ~1e7: steering barely acts
-            # at low wheel speed), so its minimiser is determined to ~1e-4 only while the
-            # optimal value agrees to round-off (measured: DAQP and PIQP both 8e-5 from
-            # quadprog on one problem); the body model's to 1e-8 for the active-set
-            # solvers.  PIQP's interior point stops 1.4e-5 short of an active bound on
-            # one softened body QP with a large slack (qp.py: a cross-check backend).
-            tol = 2e-4 if (model == "module" or solver is piqp_s) else 1e-8
-            np.testing.assert_allclose(res.x, x_ref, atol=tol * scale, rtol=0,
-                                       err_msg=solver.name)
-            f_ref = 0.5 * x_ref @ H @ x_ref + g @ x_ref
+            # Feasible, and at least as good as the exact reference (on the module
+            # model's ill-conditioned H, cond ~2e6, quadprog itself once stopped 0.16
+            # above the optimum that DAQP and PIQP both found).
+            ax = np.concatenate([res.x[:nb], A @ res.x])
+            assert np.all(ax >= lower - 1e-8) and np.all(ax <= upper + 1e-8), solver.name
             f = 0.5 * res.x @ H @ res.x + g @ res.x
-            assert abs(f - f_ref) <= 1e-7 * (1.0 + abs(f_ref)), solver.name
+            assert f <= f_ref + 1e-7 * (1.0 + abs(f_ref)), solver.name
+            if model == "body":
+                # A well-conditioned H: the minimiser is unique to round-off.  PIQP's
+                # interior point stops 1.4e-5 short of an active bound on one softened
+                # QP with a large slack (qp.py: a cross-check backend).
+                tol = 2e-4 if solver is piqp_s else 1e-8
+                np.testing.assert_allclose(res.x, x_ref, atol=tol * scale, rtol=0,
+                                           err_msg=solver.name)
         nb = lower.shape[0] - A.shape[0]
         ax = np.concatenate([x_ref[:nb], A @ x_ref])
         active += int(np.any(np.isclose(ax, lower, atol=1e-9) | np.isclose(ax, upper, atol=1e-9)))

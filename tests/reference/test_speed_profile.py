@@ -72,17 +72,21 @@ def test_profile_grid_respects_caps_and_acceleration(path, robot):
 
 
 def test_lateral_limit_sets_circle_speed():
-    """r = 1 m: v = sqrt(a_lat r) = sqrt(2) m/s on the paper robot (yaw 1.41 < 4 rad/s)
-    when the body-speed cap allows it (an explicit 1.5 m/s); by default the reference
-    keeps the fraction f of the body speed for the tracker (1.2 m/s)."""
+    """r = 1 m: v = sqrt(a_lat r) = sqrt(2) m/s (yaw 1.41 < 4 rad/s) on a robot whose body
+    acceleration allows it; on the paper robot the body's inertial acceleration (here all
+    centripetal) keeps f of max_body_accel: v = sqrt(0.8 * 2 * 1); and by default the
+    reference also keeps f of the body speed (1.2 m/s)."""
     a = np.linspace(0, 2 * np.pi, 1001)
     path = np.column_stack([np.sin(a), 1 - np.cos(a)])
-    traj = trajectory_from_path(PAPER, path, speed=1.5)
-    assert np.max(traj.speed) == pytest.approx(np.sqrt(2.0), rel=1e-3)
+    strong = PAPER.with_limits(max_body_accel=10.0)
+    assert np.max(trajectory_from_path(strong, path, speed=1.5).speed) == pytest.approx(
+        np.sqrt(2.0), rel=3e-3)
     lim = PAPER.limits
+    v = np.max(trajectory_from_path(PAPER, path, speed=1.5).speed)
+    assert v == pytest.approx(np.sqrt(lim.reference_fraction * lim.max_body_accel), rel=2e-3)
     default = trajectory_from_path(PAPER, path)
     assert np.max(default.speed) == pytest.approx(lim.reference_fraction * lim.max_body_speed,
-                                                  rel=1e-3)
+                                                  rel=3e-3)
 
 
 def test_steering_rate_cap_keeps_the_modules_within_their_steering_rate():

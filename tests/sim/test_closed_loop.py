@@ -43,11 +43,16 @@ class Recorder:
     def reset(self, trajectory: Trajectory, initial_pose: Pose) -> None:
         self.tracker.reset(trajectory, initial_pose)  # type: ignore[attr-defined]
         self.u0 = self.tracker.last_control.copy()  # type: ignore[attr-defined]
-        self.applied, self.ref = [], []
+        self.applied, self.ref, self.increments = [], [], []
 
     def compute(self, k: int, pose: Pose) -> tuple[ControlCommand, SolveInfo]:
+        prev = self.tracker.last_control.copy()  # type: ignore[attr-defined]
         out = self.tracker.compute(k, pose)  # type: ignore[attr-defined]
-        self.applied.append(self.tracker.last_control.copy())  # type: ignore[attr-defined]
+        u = self.tracker.last_control.copy()  # type: ignore[attr-defined]
+        self.applied.append(u)
+        # The change as the tracker's increment bounds measure it (for the body model
+        # in the world frame, which turns between periods).
+        self.increments.append(self.tracker.applied_increment(u, prev))  # type: ignore
         ref = self.tracker.reference.controls  # type: ignore[attr-defined]
         self.ref.append(ref[min(k, len(ref) - 1)].copy())
         return out
@@ -85,15 +90,20 @@ def test_applied_controls_respect_bounds_under_noise_lag_latency(controller, mod
     assert np.all(u >= lo - TOL) and np.all(u <= hi + TOL)
     # Total-increment semantics: the applied control never changes by more than its
     # bound in one period, from the first step (the robot starts at rest) on.
-    prev = np.vstack([rec.u0, u[:-1]])
-    du = np.array([tr.applied_increment(k, u[k], prev[k])  # type: ignore[attr-defined]
-                   for k in range(len(u))])
+    du = np.array(rec.increments)
     assert np.all(np.abs(du) <= bound + TOL), np.abs(du).max(0) - bound
     # Not vacuous: on this reference with noise and lag the bounds are active (measured:
     # 1-57 % of the steps per control component), and every component comes close to
     # its bound (a drawn start offset once left one module's steering at 98 % of it).
     assert np.any(np.abs(du) >= bound * (1 - 1e-6))
-    assert np.all(np.abs(du).max(axis=0) >= 0.9 * bound)
+    if model == "body":
+        # The body's acceleration is a norm limit (a 16-gon, inscribed in the box's
+        # circle): its translation and the yaw come close to their bounds.
+        trans = np.hypot(du[:, 0], du[:, 1]).max()
+        assert trans >= 0.9 * bound[0] and np.abs(du[:, 2]).max() >= 0.9 * bound[2]
+        assert np.all(np.hypot(du[:, 0], du[:, 1]) <= bound[0] + TOL)
+    else:
+        assert np.all(np.abs(du).max(axis=0) >= 0.9 * bound)
     assert np.all(np.isfinite(log.cmd_twist))
 
 

@@ -10,6 +10,7 @@ Layout of the TOML (every key optional; defaults below)::
     linearisation = "reference"    # "reference" (along the horizon) or "frozen" (paper)
     solver = "daqp"                # "daqp" or "piqp"
     slack_weight = 1e6             # rho
+    error_cap = 0.1                # longest position error shown to the QP [m]
 
     [tracker.body]                 # weights of the body-twist model
     q = [1000.0, 1000.0, 100.0]    # on x, y, theta errors
@@ -273,7 +274,15 @@ class TrackerConfig:
     solver: str = "daqp"
     """QP backend: ``"daqp"`` (default) or ``"piqp"``."""
     slack_weight: float = 1e6
-    """rho, weight of the squared slack that softens the total-control bounds."""
+    """rho, weight of the squared slack that softens the limit rows."""
+    error_cap: float = 0.1
+    """Longest position error the QP is shown [m]; a longer one is shortened along its
+    direction.  With a horizon of a tenth of a second and the acceleration limits in the
+    QP, the full error of a start half a metre off a curve made the controller chase the
+    reference at its acceleration limit and fall further behind (figure-eight, 0.5 m to
+    the side: 1.04 m away after 3 s); capped at 0.1 m it closes the error at a pace it
+    can brake from (0.5 m -> 0 with no growth, both models; errors below the cap, i.e.
+    all of normal tracking, are unaffected)."""
     body: BodyWeights = field(default_factory=BodyWeights)
     """Weights of the body model."""
     module: ModuleWeights = field(default_factory=ModuleWeights)
@@ -282,6 +291,8 @@ class TrackerConfig:
     """Horizon law of DMPC."""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "error_cap", _number(self.error_cap, "tracker.error_cap",
+                                                      positive=True))
         nc = self.control_horizon
         if nc is not None and nc > self.prediction_horizon:
             raise ConfigError(
@@ -317,6 +328,8 @@ class TrackerConfig:
         if "slack_weight" in d:
             kw["slack_weight"] = _number(d["slack_weight"], f"{where}.slack_weight",
                                          positive=True)
+        if "error_cap" in d:
+            kw["error_cap"] = _number(d["error_cap"], f"{where}.error_cap", positive=True)
         if "body" in d:
             kw["body"] = BodyWeights.from_dict(d["body"], f"{where}.body")
         if "module" in d:

@@ -51,6 +51,12 @@ class StepRows:
     """Upper bounds, shape (Nc, r)."""
     increment: bool = False
     """Rows on the change of the control rather than on its level."""
+    prev_coef: FloatArray | None = None
+    """Rows ``lo <= coef_j · u(j) - prev_coef_j · u(j-1) <= hi`` instead, (Nc, r, m): a
+    change measured in a moving frame (``increment=True`` is ``prev_coef = coef``)."""
+    prev0: FloatArray | None = None
+    """u(-1) of these rows, (m,), when it is not the QP's last applied control (the
+    wheels' last command seen in another frame)."""
 
 
 def polygon_normals(sides: int = POLYGON_SIDES) -> tuple[FloatArray, float]:
@@ -86,18 +92,21 @@ def assemble(rows: list[StepRows], base: FloatArray, u_prev: FloatArray, nc: int
     nu = nc * m
     if not rows:
         return np.zeros((0, nu)), np.zeros(0), np.zeros(0)
-    tril = np.tri(nc)
-    eye = np.eye(nc)
+    tril = np.tri(nc)[:, None, :, None]  # u(j) holds Δu(l) for l <= j
+    stril = np.tri(nc, k=-1)[:, None, :, None]  # u(j-1) holds those for l < j
     prev = np.vstack([u_prev[None], base[:-1]])
     blocks, los, his = [], [], []
     for r in rows:
         c = r.coef
         k = c.shape[1]
-        mask = eye if r.increment else tril
-        a = (c[:, :, None, :] * mask[:, None, :, None]).reshape(nc * k, nu)
-        level = base - prev if r.increment else base
-        off = np.einsum("jrm,jm->jr", c, level)
-        blocks.append(a)
+        pc = c if r.increment else r.prev_coef
+        a = c[:, :, None, :] * tril
+        off = np.einsum("jrm,jm->jr", c, base)
+        if pc is not None:
+            a = a - pc[:, :, None, :] * stril
+            p_ = prev if r.prev0 is None else np.vstack([r.prev0[None], base[:-1]])
+            off = off - np.einsum("jrm,jm->jr", pc, p_)
+        blocks.append(a.reshape(nc * k, nu))
         los.append((r.lo - off).reshape(-1))
         his.append((r.hi - off).reshape(-1))
     return np.vstack(blocks), np.concatenate(los), np.concatenate(his)
@@ -123,7 +132,9 @@ class BodyLimitRows:
     (the δ / δ + π choice is the last command's, so it cannot flip inside the horizon);
     at step j the steering row's slab widens to what j + 1 periods of steering can
     reach, ``(|v_i(j-1)| + (j+1) a_w T) sin((j+1) s_r T)``, and the wheel-speed row is
-    tightened by cos(s_r T) at step 0 only (where the command is sent).
+    tightened by cos(s_r T) at step 0 only (where the command is sent).  The body's
+    acceleration is a 16-gon on the world-frame change of the translation,
+    ``v(j) - Rot(-omega(j-1) T) v(j-1)``, with omega(j-1) of the operating point.
     """
 
     def __init__(self, positions: FloatArray, limits: Limits, nc: int, dt: float) -> None:
@@ -139,7 +150,7 @@ class BodyLimitRows:
         tril = np.tri(nc)
         self._tril = tril[:, None, :, None]
         self._eye = np.eye(nc)[:, None, :, None]
-        self.n_rows = nc * (npoly + 1 + 3 * n)
+        self.n_rows = nc * (2 * npoly + 1 + 3 * n)
         a = np.zeros((self.n_rows, 3 * nc))
         a[: nc * npoly] = np.kron(tril, p)
         yaw = np.zeros((1, 3))
@@ -150,6 +161,10 @@ class BodyLimitRows:
         self._speed = slice(o, o + nc * n)
         self._steer = slice(o + nc * n, o + 2 * nc * n)
         self._accel = slice(o + 2 * nc * n, o + 3 * nc * n)
+        self._baccel = slice(o + 3 * nc * n, o + 3 * nc * n + nc * npoly)
+        self._stril = np.tri(nc, k=-1)[:, None, :, None]
+        self._diag = np.arange(nc)
+        self._dt = dt
         self._npoly = npoly
         vcap = lim.max_body_speed * face
         srt = lim.max_steer_rate * dt
@@ -162,9 +177,10 @@ class BodyLimitRows:
         pos = np.asarray(positions, dtype=float)
         self._px, self._py = pos[:, 0].copy(), pos[:, 1].copy()
         # Step-major work arrays: column blocks polygon (npoly), yaw (1), wheel speed (N),
-        # steering (N), wheel acceleration (N); _perm reorders them into the row layout
-        # of the matrix (block-major, step-major inside a block, as assemble() does).
-        ncol = npoly + 1 + 3 * n
+        # steering (N), wheel acceleration (N), body acceleration (npoly); _perm reorders
+        # them into the row layout of the matrix (block-major, step-major inside a
+        # block, as assemble() does).
+        ncol = 2 * npoly + 1 + 3 * n
         self._cmat = np.zeros((3, npoly + 1 + 2 * n))
         self._cmat[:, :npoly] = p.T
         self._cmat[2, npoly] = 1.0
@@ -176,26 +192,37 @@ class BodyLimitRows:
         cap[:, npoly] = self.yaw
         cap[:, self._ca] = vw
         cap[0, self._ca] = vw * math.cos(srt)
-        cap[:, npoly + 1 + 2 * n :] = awt
+        cap[:, npoly + 1 + 2 * n : npoly + 1 + 3 * n] = awt
+        cap[:, npoly + 1 + 3 * n :] = lim.max_body_accel * dt * face
         self._cap = cap
+        self._cacc = slice(npoly + 1 + 2 * n, npoly + 1 + 3 * n)
+        self._cbody = slice(npoly + 1 + 3 * n, ncol)
+        self._pr = np.zeros((nc, npoly, 3))
         blocks = [(0, npoly), (npoly, 1), (npoly + 1, n), (npoly + 1 + n, n),
-                  (npoly + 1 + 2 * n, n)]
+                  (npoly + 1 + 2 * n, n), (npoly + 1 + 3 * n, npoly)]
         self._perm = np.concatenate([(np.arange(nc)[:, None] * ncol + c0
                                       + np.arange(w)[None, :]).reshape(-1)
                                      for c0, w in blocks])
 
-    def build(self, base: FloatArray, prev: FloatArray, angles: FloatArray
+    def build(self, base: FloatArray, prev: FloatArray, angles: FloatArray,
+              turns: FloatArray, heading_error: float, wheel_prev: FloatArray
               ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Rows on ΔU and their bounds.
+        """Rows on ΔU and their bounds (the arguments of ``BodyModel.rows``).
 
         Parameters
         ----------
         base : array (Nc, 3)
             u(j) with ΔU = 0.
         prev : array (Nc, 3)
-            u(j-1) of the operating point (``prev[0]`` the last applied twist).
+            u(j-1) of the operating point (``prev[0]`` the last applied control).
         angles : array (N,)
             Steering angles of the last command [rad].
+        turns : array (Nc,)
+            How far the controls' frame turns into each step [rad].
+        heading_error : float
+            The controls' frame is the body frame turned by this angle [rad].
+        wheel_prev : array (3,)
+            The last command as the wheels saw it, in the controls' frame.
 
         Notes
         -----
@@ -205,9 +232,13 @@ class BodyLimitRows:
         nc, n = self.nc, self.n
         c, s = np.cos(angles), np.sin(angles)
         cm = self._cmat  # columns: polygon normals, yaw, d_i·w_i, n_i·w_i (as rows on u)
-        cm[0, self._ca], cm[1, self._ca] = c, s
+        # d_i·w_i(body) = c vx_b + s vy_b + (s x_i - c y_i) omega, and the body xy is the
+        # controls' xy turned by -heading_error.
+        he_c, he_s = math.cos(heading_error), math.sin(heading_error)
+        cr, sr = c * he_c - s * he_s, c * he_s + s * he_c
+        cm[0, self._ca], cm[1, self._ca] = cr, sr
         cm[2, self._ca] = s * self._px - c * self._py
-        cm[0, self._cb], cm[1, self._cb] = -s, c
+        cm[0, self._cb], cm[1, self._cb] = -sr, cr
         cm[2, self._cb] = c * self._px + s * self._py
         av = cm[:, self._ca].T  # (N, 3): d_i·w_i(u) = av_i·u
         bv = cm[:, self._cb].T
@@ -218,13 +249,27 @@ class BodyLimitRows:
                     out=a[self._steer].reshape(nc, n, nc, 3))
         np.multiply(self._eye, av[None, :, None, :],
                     out=a[self._accel].reshape(nc, n, nc, 3))
+        # Body acceleration: P v(j) - P Rot_j v(j-1), i.e. P on Δu(j), P (I - Rot_j) on
+        # the earlier increments.
+        rc, rs = np.cos(turns)[:, None], np.sin(turns)[:, None]
+        p0, p1 = self.p[:, 0], self.p[:, 1]
+        pr = self._pr
+        pr[..., 0] = p0 * rc - p1 * rs
+        pr[..., 1] = p0 * rs + p1 * rc
+        blk = a[self._baccel].reshape(nc, self._npoly, nc, 3)
+        np.multiply(self._stril, (self.p - pr)[:, :, None, :], out=blk)
+        blk[self._diag, :, self._diag, :] += self.p
         off = self._off
         np.matmul(base, cm, out=off[:, : cm.shape[1]])
-        dbase = base - prev
-        dbase[1:] = base[1:] - base[:-1]
-        np.matmul(dbase, av.T, out=off[:, cm.shape[1]:])
+        bprev = np.vstack([prev[:1], base[:-1]])
+        wbprev = bprev.copy()
+        wbprev[0] = wheel_prev
+        np.matmul(base - wbprev, av.T, out=off[:, self._cacc])
+        off[:, self._cbody] = base @ self.p.T - np.einsum("jrm,jm->jr", pr, bprev)
         cap = self._cap
-        np.matmul(prev, av.T, out=cap[:, self._cb])
+        wprev = prev.copy()
+        wprev[0] = wheel_prev
+        np.matmul(wprev, av.T, out=cap[:, self._cb])
         np.abs(cap[:, self._cb], out=cap[:, self._cb])
         cap[:, self._cb] += self._reach
         cap[:, self._cb] *= self._sin

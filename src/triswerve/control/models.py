@@ -62,9 +62,6 @@ class LinearisedReference:
     compatibility residual's quadratic form, shape (K + pad, m, m)."""
     length: int
     """Number of real (unpadded) samples K."""
-    course_turn: FloatArray
-    """Turn of the reference's direction of travel in {W} from sample k-1 to k [rad],
-    zero at k = 0, in the padding and where the reference stands, shape (K + pad,)."""
     c: FloatArray
     """Global prefix sums of ``a_theta`` (see :func:`condensing.global_sums`), (K + pad + 1, 2)."""
     e: FloatArray
@@ -104,21 +101,22 @@ class BodyModel:
     prebuilt = True
     """The cost does not depend on the operating point (f is linear in u): prebuild it."""
 
-    def increment(self, u: FloatArray, u_prev: FloatArray, course_turn: float = 0.0
+    def increment(self, u: FloatArray, u_prev: FloatArray, turn: float | None = None
                   ) -> FloatArray:
-        """The change the increment bounds limit.
+        """The change the increment bounds limit: the translation's change in the world
+        frame, seen in the current frame of u, u - Rot(-turn) u_prev for (vx, vy) (the
+        body's inertial acceleration times T), and omega's plain change.
 
-        The translation's change is taken in a frame that turns with the reference path's
-        direction of travel (its course angle turns by ``course_turn`` [rad] this
-        period): u - Rot(-(omega_prev T - course_turn)) u_prev for (vx, vy), plain for
-        omega.  Then a robot that keeps its heading tangent to a curve (body velocity
-        constant) and one that spins while it translates along a line (world velocity
-        constant) both change their control by nothing, as a real robot that does either
-        need not accelerate its wheels along the path; bounding the body-frame change
-        would make the spin infeasible, bounding the world-frame change would make a
-        tangent curve's centripetal acceleration count against the drive limit.
+        ``turn`` [rad] is how far the frame the controls are written in turned since
+        u_prev: omega_prev T for body-frame twists (the default), the reference
+        heading's change for twists in the reference frame (what the MPC uses, see
+        :class:`~triswerve.control.mpc.LtvMpc`).  A robot that spins while it translates
+        at a constant world velocity has a body velocity that rotates; bounding its
+        body-frame change would call that motion an acceleration and make the reference
+        infeasible.  The centripetal acceleration of a curve is a real acceleration and
+        counts.
         """
-        phi = float(u_prev[2]) * self._dt - course_turn
+        phi = float(u_prev[2]) * self._dt if turn is None else float(turn)
         c, s_ = math.cos(phi), math.sin(phi)
         out = np.asarray(u, dtype=float) - u_prev
         out[0] = u[0] - (c * u_prev[0] + s_ * u_prev[1])
@@ -131,25 +129,49 @@ class BodyModel:
 
     _dt = 0.01
 
-    def increment_shift(self, prev: FloatArray, course_turn: FloatArray) -> FloatArray:
+    @staticmethod
+    def rotations(turns: FloatArray) -> FloatArray:
+        """Rot(-turn_j), which writes a vector of the previous frame in the current one,
+        for frame turns (Nc,) [rad]: (Nc, 2, 2)."""
+        c, s_ = np.cos(turns), np.sin(turns)
+        rot = np.empty((np.shape(turns)[0], 2, 2))
+        rot[:, 0, 0], rot[:, 0, 1] = c, s_
+        rot[:, 1, 0], rot[:, 1, 1] = -s_, c
+        return rot
+
+    def increment_shift(self, prev: FloatArray, turns: FloatArray) -> FloatArray:
         """What the frame's rotation adds to the plain increment u(j) - u(j-1) for the
-        previous controls ``prev`` (Nc, 3) and the reference's course turns (Nc,) (see
-        :meth:`increment`): (I - Rot(-phi_j)) u(j-1)."""
-        th = prev[:, 2] * self._dt - course_turn
-        c, s_ = np.cos(th), np.sin(th)
+        previous controls ``prev`` (Nc, 3) and frame turns (Nc,) (see :meth:`increment`):
+        (I - Rot_j) u(j-1)."""
         out = np.zeros_like(prev)
-        out[:, 0] = prev[:, 0] - (c * prev[:, 0] + s_ * prev[:, 1])
-        out[:, 1] = prev[:, 1] - (-s_ * prev[:, 0] + c * prev[:, 1])
+        out[:, :2] = prev[:, :2] - np.einsum("jab,jb->ja", self.rotations(turns), prev[:, :2])
         return out
 
     def rows(self, ubar: FloatArray, u_prev: FloatArray, angles: FloatArray, nc: int,
-             dt: float) -> list[StepRows]:
+             dt: float, turns: FloatArray | None = None, heading_error: float = 0.0,
+             wheel_prev: FloatArray | None = None) -> list[StepRows]:
         """The limits of u(0..Nc-1) as QP rows (see :mod:`triswerve.control.constraints`;
         :class:`~triswerve.control.constraints.BodyLimitRows` builds the same rows
         faster, and is what the MPC uses).
 
-        ``ubar`` (>= Nc, 3) is the operating point (the shifted previous plan), ``u_prev``
-        the last applied twist and ``angles`` the last command's steering angles.
+        Parameters
+        ----------
+        ubar : array (>= Nc, 3)
+            The operating point (the shifted previous plan).
+        u_prev : array (3,)
+            The last applied control, in the frame of u.
+        angles : array (N,)
+            The last command's steering angles [rad].
+        nc, dt
+            Control horizon and period.
+        turns : array (Nc,), optional
+            How far the frame of u turns into each step [rad] (default omega(j-1) T of
+            the operating point: body-frame twists).
+        heading_error : float
+            The controls' frame is the body frame turned by this angle [rad]: the body
+            twist is Rot(-heading_error) u (0: u is the body twist).
+        wheel_prev : array (3,), optional
+            The last command as the wheels saw it, in the frame of u (default u_prev).
         """
         lim = self.params.limits
         n = self.params.n_modules
@@ -165,21 +187,36 @@ class BodyModel:
         rows.append(StepRows("yaw_rate", ycoef, -lim.max_yaw_rate * yone,
                              lim.max_yaw_rate * yone))
         prev = np.vstack([u_prev[None], ubar[: nc - 1]])
+        w_prev = u_prev if wheel_prev is None else wheel_prev
+        if turns is None:
+            turns = prev[:, 2] * dt
         d = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (N, 2)
         nrm = np.stack([-d[:, 1], d[:, 0]], axis=1)
-        a = np.broadcast_to(np.einsum("na,nab->nb", d, self._wmat), (nc, n, 3))
-        b = np.broadcast_to(np.einsum("na,nab->nb", nrm, self._wmat), (nc, n, 3))
+        a_b = np.einsum("na,nab->nb", d, self._wmat)  # d_i·w_i(body twist)
+        b_b = np.einsum("na,nab->nb", nrm, self._wmat)
+        to_body = self.rotations(np.array([heading_error]))[0]  # body xy = to_body @ u xy
+        a_b[:, :2], b_b[:, :2] = a_b[:, :2] @ to_body, b_b[:, :2] @ to_body
+        a = np.broadcast_to(a_b, (nc, n, 3))
+        b = np.broadcast_to(b_b, (nc, n, 3))
         steps = np.arange(1, nc + 1, dtype=float)[:, None]
         srt = lim.max_steer_rate * dt
         awt = lim.max_wheel_accel * dt
         vw = np.full((nc, n), lim.max_wheel_speed)
         vw[0] *= math.cos(srt)
-        v_prev = np.abs(np.einsum("jnb,jb->jn", a, prev))
+        wprev = prev.copy()
+        wprev[0] = w_prev
+        v_prev = np.abs(np.einsum("jnb,jb->jn", a, wprev))
         steer = (v_prev + steps * awt) * np.sin(steps * srt)
         acc = np.full((nc, n), awt)
         rows += [StepRows("wheel_speed", a, -vw, vw),
                  StepRows("steer_rate", b, -steer, steer),
-                 StepRows("wheel_accel", a, -acc, acc, increment=True)]
+                 StepRows("wheel_accel", a, -acc, acc, increment=True, prev0=w_prev)]
+        # The body's inertial acceleration, a 16-gon on v(j) - Rot_j v(j-1) (see
+        # increment()).
+        pr = np.zeros_like(pcoef)
+        pr[:, :, :2] = np.einsum("ra,jab->jrb", normals, self.rotations(turns))
+        acap = lim.max_body_accel * dt * face * one
+        rows.append(StepRows("body_accel", pcoef, -acap, acap, prev_coef=pr))
         return rows
 
     def fast_rows(self, nc: int, dt: float) -> BodyLimitRows:
@@ -293,12 +330,12 @@ class ModuleModel:
         """The control period T [s] (the guard's acceleration bound)."""
         self._dt = float(dt)
 
-    def increment(self, u: FloatArray, u_prev: FloatArray, course_turn: float = 0.0
+    def increment(self, u: FloatArray, u_prev: FloatArray, turn: float | None = None
                   ) -> FloatArray:
         """The change the increment bounds limit: each wheel speed and steering angle."""
         return np.asarray(u, dtype=float) - u_prev
 
-    def increment_shift(self, prev: FloatArray, course_turn: FloatArray) -> FloatArray:
+    def increment_shift(self, prev: FloatArray, turns: FloatArray) -> FloatArray:
         """Zero: the module controls' increments are plain differences."""
         return np.zeros_like(prev)
 
@@ -422,17 +459,9 @@ def linearise(model: ControlModel, traj: Trajectory, pad: int,
     compat = model.compat_weights(controls)
     a_theta = a[:, :2, 2] * dt
     c, e = global_sums(a_theta, b)
-    tw = twists[:, :2]
-    th = states[:, 2]
-    wx = np.cos(th) * tw[:, 0] - np.sin(th) * tw[:, 1]
-    wy = np.sin(th) * tw[:, 0] + np.cos(th) * tw[:, 1]
-    course = np.arctan2(wy, wx)
-    moving = np.hypot(wx, wy) > 1e-6
-    turn = np.zeros(states.shape[0])
-    both = moving[1:] & moving[:-1]
-    turn[1:] = np.where(both, np.remainder(np.diff(course) + np.pi, 2 * np.pi) - np.pi, 0.0)
+
     return LinearisedReference(
         states=states, controls=controls, increments=inc, a_theta=a_theta,
         b=np.ascontiguousarray(b), compat=compat, length=len(traj), c=c, e=e,
-        course_turn=turn,
+
     )

@@ -83,6 +83,9 @@ INF = 1e30
 """Bound magnitude meaning "no bound" (DAQP's and PIQP's own infinity)."""
 GUARD_TOL = 1e-9
 """A guard that moves a control by less than this [control units] has not acted."""
+HEADING_RECOVERY_RAD = 0.15
+"""Heading error [rad] beyond which the body model bounds the yaw-rate error by what it
+can still brake (see ``LtvMpc._heading_recovery_rows``)."""
 
 
 class _QpShape:
@@ -116,6 +119,8 @@ class _QpShape:
         """Condenses the module model's affine term (a known input of one component)."""
         self.rows: BodyLimitRows | None = None
         """The body model's limit rows of this Nc (built on first use)."""
+        self.yaw_rows: FloatArray | None = None
+        """Rows selecting omega(j) from ΔU (the heading-recovery rows)."""
 
 
 class LtvMpc:
@@ -191,7 +196,15 @@ class LtvMpc:
         """Nc used at each reference sample of the current run [steps]."""
         self._horizons: list[tuple[int, int]] = []
         self._states: list[list[float]] = []
-        self._turn = 0.0
+        self.error_cap = float(cfg.error_cap)
+        """Position error shown to the QP at most [m] (``TrackerConfig.error_cap``)."""
+        self._virtual = isinstance(self.model, BodyModel) and not self._frozen
+        """Body model along the reference: twists written in the reference's frame."""
+        self._he = 0.0
+        self._eth = 0.0
+        self._turns = np.zeros(1)
+        self._thr_prev = 0.0
+        self._u_body = np.zeros(self.model.m)
         self._branch: FloatArray | None = None
         self._branch_sign = np.ones(0)
         self.guard_count = 0
@@ -215,16 +228,12 @@ class LtvMpc:
             raise RuntimeError("reset() must be called before the reference exists")
         return self._ref
 
-    def course_turn(self, k: int) -> float:
-        """The reference's course turn into sample k [rad] (see ``BodyModel.increment``)."""
-        ref = self.reference
-        return float(ref.course_turn[min(max(int(k), 0), ref.length - 1)])
-
-    def applied_increment(self, k: int, u: FloatArray, u_prev: FloatArray) -> FloatArray:
-        """The change from ``u_prev`` (period k-1) to ``u`` (period k) as the total
-        increment bounds measure it (``model.increment`` with the course turn into k)."""
+    def applied_increment(self, u: FloatArray, u_prev: FloatArray) -> FloatArray:
+        """The change from ``u_prev`` (the period before the last computed one) to ``u``
+        (the last computed one), as the total increment bounds measure it
+        (``model.increment``: for the body model in the world frame)."""
         return self.model.increment(np.asarray(u, dtype=float), np.asarray(u_prev, float),
-                                    self.course_turn(k))
+                                    self._turn0())
 
     def increment_bounds(self) -> FloatArray:
         """Per-period bound on the control's change (total semantics, as
@@ -271,6 +280,16 @@ class LtvMpc:
             if initial_modules is not None:
                 self._commander.reset(angles, initial_modules.speeds)
         self._u_prev = np.asarray(u0, dtype=float).copy()
+        self._u_body = self._u_prev.copy()
+        self._thr_prev = float(self._ref.states[0, 2])
+        self._turns = np.zeros(self.policy.np_max + 1)
+        self._he = 0.0
+        if self._virtual:
+            self._he = math.remainder(initial_pose.theta - self._thr_prev, _TWO_PI) \
+                if math.isfinite(initial_pose.theta) else 0.0
+            c, s_ = math.cos(self._he), math.sin(self._he)
+            u = self._u_body
+            self._u_prev[0], self._u_prev[1] = c * u[0] - s_ * u[1], s_ * u[0] + c * u[1]
         # u_r(-1) := u_r(0): the reference is taken to have held its first value before
         # the start, so u_e(-1) = u(-1) - u_r(0) is the real control error at the start
         # (e.g. at rest while the reference already moves).
@@ -288,7 +307,8 @@ class LtvMpc:
         for np_, nc in set(self._horizons):
             self.shape(np_, nc)  # build every shape this run needs up front
         self._prebuilt = None if self._online else PrebuiltCosts(
-            self._ref, self._horizons[: self._ref.length], self.shape, self._wc)
+            self._ref, self._horizons[: self._ref.length], self.shape, self._wc,
+            couple_heading=not self._virtual)
 
     # -- one control period -----------------------------------------------------
     def compute(self, k: int, pose: Pose) -> tuple[ControlCommand, SolveInfo]:
@@ -298,7 +318,6 @@ class LtvMpc:
         if ref is None:
             raise RuntimeError("reset() must be called before compute()")
         kk = min(max(int(k), 0), ref.length - 1)
-        self._turn = float(ref.course_turn[kk])
         np_, nc = self._horizons[kk]
         sh = self._shapes.get((np_, nc)) or self.shape(np_, nc)
         m = self.model.m
@@ -308,10 +327,25 @@ class LtvMpc:
         xr, yr, thr = self._states[kk]
         ex, ey = pose.x - xr, pose.y - yr
         eth = math.remainder(pose.theta - thr, _TWO_PI) if math.isfinite(pose.theta) else math.nan
+        self._eth = eth if math.isfinite(eth) else 0.0
+        if self._virtual:
+            # The body model's controls are twists written in the reference's frame; the
+            # body twist is them turned by the measured heading error (held over the
+            # horizon), and their frame turns with the reference heading.
+            if math.isfinite(eth):
+                self._he = eth
+            th_r = ref.states[kk : kk + sh.nc, 2]
+            self._turns = np.diff(th_r, prepend=self._thr_prev)
         status, iters, slack, solver_time, qp_status = "optimal", 0, 0.0, 0.0, "optimal"
         active = 0
         du0: FloatArray | None = None
         if math.isfinite(ex) and math.isfinite(ey) and math.isfinite(eth):
+            e_xy = math.hypot(ex, ey)
+            if e_xy > self.error_cap:
+                # A large position error is shown to the QP shortened to the cap (see
+                # TrackerConfig.error_cap).
+                f = self.error_cap / e_xy
+                ex, ey = ex * f, ey * f
             xe0 = np.array((ex, ey, eth))
             ubar = self._operating_point(kk, np_, urw, ue_prev)
             if self._prebuilt is not None:
@@ -355,6 +389,7 @@ class LtvMpc:
             u = self._guard(u_qp.copy(), du0)
             guard = 1.0 if np.max(np.abs(u - u_qp)) > GUARD_TOL else 0.0
         self._u_prev, self._ur_prev = u, ref.controls[kk].copy()
+        self._thr_prev = float(ref.states[kk, 2])
         self._update_branch(kk)
         cmd, extra = self._command(u)
         if extra.pop("limited", 0.0):
@@ -457,8 +492,15 @@ class LtvMpc:
             aug[:, nu] += predict(a, aff[:, :, None], np.zeros(3), np.ones(1),
                                   sh.affine).free
         else:
+            # In the reference frame the twists' world velocity does not turn with the
+            # present heading error: only its change over the horizon couples into x, y.
+            xc = xe0.copy()
+            if self._virtual:
+                xc[2] = 0.0
             aug = predict_window(ref.e[kk : kk + sh.np], ref.c[kk + 1 : kk + 1 + sh.np],
-                                 ref.c[kk], xe0, ue_prev, sh.cond)
+                                 ref.c[kk], xc, ue_prev, sh.cond)
+            if self._virtual:
+                aug[2::3, nu] += xe0[2]
         # One product of [Θ | Ψξ]ᵀ 2Q [Θ | Ψξ] gives 2ΘᵀQΘ and g = 2ΘᵀQΨξ together.
         full = aug.T @ (sh.q2 * aug)
         H = full[:nu, :nu] + sh.h_const  # a new, contiguous array
@@ -489,13 +531,14 @@ class LtvMpc:
                 ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Bounds and rows of this period's QP with hard limit rows (DAQP layout: the ΔU
         box, then the rows of the returned matrix)."""
-        ref = self.reference
         nc = sh.nc
         base = urw[:nc] + ue_prev
+        op_prev = np.vstack([self._u_prev[None], ubar[: nc - 1]])
+        turns = self._turns[:nc] if self._virtual else op_prev[:, 2] * self.dt
         if self._total:
             shift = np.diff(urw[:nc], axis=0, prepend=ur_prev[None])
             prev = np.vstack([self._u_prev[None], base[:-1]])
-            shift += self.model.increment_shift(prev, ref.course_turn[kk : kk + nc])
+            shift += self.model.increment_shift(prev, turns)
             box_lo = sh.box_lo - shift.reshape(-1)
             box_hi = sh.box_hi - shift.reshape(-1)
         else:
@@ -504,12 +547,41 @@ class LtvMpc:
             fast = sh.rows
             if fast is None:
                 fast = sh.rows = self.model.fast_rows(nc, self.dt)
-            prev = np.vstack([self._u_prev[None], ubar[: nc - 1]])
-            A, lo, hi = fast.build(base, prev, self._angles)
+            A, lo, hi = fast.build(base, op_prev, self._angles, turns, self._he,
+                                   self._wheel_prev())
+            if abs(self._eth) > HEADING_RECOVERY_RAD:
+                A, lo, hi = self._heading_recovery_rows(sh, A, lo, hi, base, urw)
         else:
             rows = self.model.rows(ubar, self._u_prev, self._angles, nc, self.dt)
             A, lo, hi = assemble(rows, base, self._u_prev, nc)
         return np.concatenate([box_lo, lo]), np.concatenate([box_hi, hi]), A
+
+    def _heading_recovery_rows(self, sh: _QpShape, A: FloatArray, lo: FloatArray,
+                               hi: FloatArray, base: FloatArray, urw: FloatArray
+                               ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Rows that keep a large heading error from overshooting.
+
+        A horizon of a tenth of a second cannot see that a yaw rate of a few rad/s takes
+        longer than that to brake within the yaw-acceleration limit, so from a heading
+        error of 90 degrees the controller spun through the reference and on to 180.
+        These rows bound the yaw-rate error by the rate it can still brake from before
+        the error is gone, |omega - omega_r| <= sqrt(2 a |theta_e|) + a T (j + 1), with
+        a the yaw acceleration the reference leaves free, (1 - f) max_yaw_accel (at
+        least a fifth of it, for references at the full limit).
+        """
+        lim = self.params.limits
+        nc = sh.nc
+        acc = max(1.0 - lim.reference_fraction, 0.2) * lim.max_yaw_accel
+        w = math.sqrt(2.0 * acc * abs(self._eth)) + acc * self.dt * np.arange(1, nc + 1)
+        rows: FloatArray
+        if sh.yaw_rows is None:
+            e = np.zeros((1, self.model.m))
+            e[0, 2] = 1.0
+            sh.yaw_rows = np.kron(np.tri(nc), e).astype(float)
+        rows = sh.yaw_rows
+        off = base[:, 2]
+        return (np.vstack([A, rows]), np.concatenate([lo, urw[:nc, 2] - w - off]),
+                np.concatenate([hi, urw[:nc, 2] + w - off]))
 
     @staticmethod
     def _soft_qp(sh: _QpShape, H: FloatArray, g: FloatArray, A: FloatArray,
@@ -540,8 +612,13 @@ class LtvMpc:
         ``u`` is a fresh array and is clipped in place.
         """
         if self._total:
-            inc = self.model.increment(u, self._u_prev, self._turn)
+            inc = self.model.increment(u, self._u_prev, self._turn0())
             clipped = np.clip(inc, -self._bound, self._bound)
+            if isinstance(self.model, BodyModel):
+                # The body's acceleration is a norm limit (the QP's 16-gon is inside it).
+                a = math.hypot(float(clipped[0]), float(clipped[1]))
+                if a > self._bound[0]:
+                    clipped[:2] *= self._bound[0] / a
             u += clipped - inc
         else:
             u = u - du_e + np.clip(du_e, -self._bound, self._bound)
@@ -550,6 +627,32 @@ class LtvMpc:
         if not math.isfinite(float(u.sum())):  # a NaN or inf anywhere makes the sum one
             return self._stop()
         return self.model.limit_twist(u, self._u_prev)
+
+    # -- the body model's frame -------------------------------------------------------
+    def _turn0(self) -> float | None:
+        """How far the controls' frame turned since the last period [rad]; None: by the
+        last yaw rate (body-frame twists)."""
+        return float(self._turns[0]) if self._virtual else None
+
+    def _to_body(self, u: FloatArray) -> FloatArray:
+        """The body twist of controls ``u`` (written in the reference frame when the
+        heading-error frame is used)."""
+        if not self._virtual or self._he == 0.0:
+            return u
+        c, s_ = math.cos(self._he), math.sin(self._he)
+        out = u.copy()
+        out[0], out[1] = c * u[0] + s_ * u[1], -s_ * u[0] + c * u[1]
+        return out
+
+    def _wheel_prev(self) -> FloatArray:
+        """The last body command written in this period's controls' frame."""
+        if not self._virtual:
+            return self._u_prev
+        c, s_ = math.cos(self._he), math.sin(self._he)
+        u = self._u_body
+        out = u.copy()
+        out[0], out[1] = c * u[0] - s_ * u[1], s_ * u[0] + c * u[1]
+        return out
 
     def _stop(self) -> FloatArray:
         """One period of a controlled stop from the last control, within the bounds."""
@@ -561,7 +664,9 @@ class LtvMpc:
             # The last translation as seen in this period's increment frame (see
             # BodyModel.increment), shrunk along its direction: the twist keeps its
             # heading and the change stays within the bound.
-            phi = float(u[2]) * self.dt - self._turn
+            phi = self._turn0()
+            if phi is None:
+                phi = float(u[2]) * self.dt
             c, s_ = math.cos(phi), math.sin(phi)
             u[0], u[1] = c * u[0] + s_ * u[1], -s_ * u[0] + c * u[1]
             speed = float(np.hypot(u[0], u[1]))
@@ -579,7 +684,9 @@ class LtvMpc:
             return ControlCommand(BodyTwist.from_array(tw), modules), {}
         if self._commander is None:
             raise RuntimeError("reset() must be called before compute()")
-        cmd = self._commander.command(u)
+        u_body = self._to_body(u)
+        self._u_body = u_body
+        cmd = self._commander.command(u_body)
         self._angles = cmd.modules.angles
         return cmd, {"desaturation": self._commander.last_scale,
                      "limited": 1.0 if self._commander.limited else 0.0}

@@ -65,14 +65,20 @@ class PrebuiltCosts:
         ``shape(np_, nc)``: the cached QP constants of that horizon.
     compat_weight : float
         Weight of the module model's compatibility term (0 for the body model).
+    couple_heading : bool
+        Whether the present heading error turns the predicted x, y (True for twists in
+        the body frame; False for twists in the reference's frame, whose world velocity
+        only turns with the heading error's change).
     """
 
     def __init__(self, ref: LinearisedReference, horizons: Sequence[tuple[int, int]],
-                 shape: Callable[[int, int], CostShape], compat_weight: float = 0.0) -> None:
+                 shape: Callable[[int, int], CostShape], compat_weight: float = 0.0, *,
+                 couple_heading: bool = True) -> None:
         self._ref = ref
         self._horizons = list(horizons)
         self._shape = shape
         self._wc = float(compat_weight)
+        self._couple = couple_heading
         m = ref.controls.shape[1]
         nu_max = max((nc * m for _, nc in self._horizons), default=m)
         np_max = max((np_ for np_, _ in self._horizons), default=1)
@@ -155,7 +161,8 @@ class PrebuiltCosts:
         # the local prefix sums c[k + j + 1] - c[k] on the x, y rows' theta column.
         f = np.zeros((count, np_, 3, 3))
         f[:, :, 0, 0] = f[:, :, 1, 1] = f[:, :, 2, 2] = 1.0
-        f[:, :, :2, 2] = c_next - ref.c[ks][:, None, :]
+        if self._couple:
+            f[:, :, :2, 2] = c_next - ref.c[ks][:, None, :]
         q_theta = sh.q2 * theta  # 2Q Θ, (G, 3 Np, nu)
         theta_t = theta.transpose(0, 2, 1)
         tqt = theta_t @ q_theta  # Θᵀ 2Q Θ

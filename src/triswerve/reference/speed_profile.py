@@ -19,7 +19,9 @@ up; one at the full steering rate — a tight spiral asked for 12.6 rad/s of 10 
 be followed at all).
 
 Acceleration-type limits are linear in ``(a, x)`` with ``a = dv/dt`` and ``x = v^2``
-(``dx/ds = 2a``): longitudinal ``|a| <= f max_body_accel``, yaw acceleration
+(``dx/ds = 2a``): the body's inertial acceleration ``|(a, kappa x)| <= f max_body_accel``
+(tangential and centripetal together, as a 16-gon of linear constraints: a tracker that
+bounds the world-frame acceleration must find the reference inside it), yaw acceleration
 ``|theta' a + theta'' x| <= f max_yaw_accel``, and each wheel's speed change
 ``| |c_i| a + |c_i|' x | <= f max_wheel_accel``.  A forward pass (accelerate as hard as
 allowed) and a backward pass (brake as late as allowed) on ``x`` give the fastest
@@ -160,9 +162,17 @@ def speed_profile(
     # derivatives jump where the heading or the path is only C1 (PCHIP headings, spline
     # knots): each constraint is imposed with the derivative from either side.
     n_mod = params.n_modules
-    g = np.column_stack([np.ones(k), dth, dth, cn, cn])
-    h = np.column_stack([np.zeros(k), ddth_back, ddth_fwd, dcn_back, dcn_fwd])
-    big_a = frac * np.concatenate([[lim.max_body_accel], np.full(2, lim.max_yaw_accel),
+    # The body's inertial acceleration (a, kappa x) in the path frame, tangential and
+    # centripetal, within a 16-gon inscribed in the circle of f max_body_accel: one pair
+    # of faces |cos(phi) a + sin(phi) kappa x| <= f A cos(pi/16) each.
+    ang = (np.arange(8) + 0.5) * (np.pi / 8)
+    kap_f = np.clip(np.nan_to_num(np.asarray(kappa, dtype=float), nan=0.0), -1e6, 1e6)
+    g_acc = np.broadcast_to(np.cos(ang), (k, 8))
+    h_acc = np.sin(ang)[None, :] * kap_f[:, None]
+    g = np.column_stack([g_acc, dth, dth, cn, cn])
+    h = np.column_stack([h_acc, ddth_back, ddth_fwd, dcn_back, dcn_fwd])
+    big_a = frac * np.concatenate([np.full(8, lim.max_body_accel * np.cos(np.pi / 16)),
+                                   np.full(2, lim.max_yaw_accel),
                                    np.full(2 * n_mod, lim.max_wheel_accel)])[None, :]
     big_a = np.broadcast_to(big_a, g.shape)
     free = np.abs(g) <= _FREE
