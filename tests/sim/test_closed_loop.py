@@ -95,6 +95,11 @@ def test_applied_controls_respect_bounds_under_noise_lag_latency(controller, mod
     # Not vacuous: on this reference with noise and lag the bounds are active (measured:
     # 1-57 % of the steps per control component), and every component comes close to
     # its bound (a drawn start offset once left one module's steering at 98 % of it).
+    if model == "module":
+        # The wheels' own bounds are wide of the body's acceleration limit, which the
+        # QP's rows hold: not vacuous when those rows bind (measured: most steps).
+        assert np.mean(log.active > 0) > 0.1
+        return
     assert np.any(np.abs(du) >= bound * (1 - 1e-6))
     if model == "body":
         # The body's acceleration is a norm limit (a 16-gon, inscribed in the box's
@@ -119,19 +124,19 @@ def test_error_increment_semantics_bound_the_error_control(model):
 
 
 def test_module_model_tracks_figure_eight_on_actuated_plant():
-    # Measured over seeds 0-9 with the defaults (20 ms steering / 10 ms drive lag, one
-    # period latency, 0.5 mm / 1 mrad pose noise): lateral max 2.6-6.2 mm, RMSE
-    # 0.86-1.22 mm, heading max 0.51-0.91 deg.  The tracker does not model the
-    # ~30-40 ms of lag + latency; at the figure-eight's ~1.2 m/s and kappa up to 3 1/m
-    # that delay alone explains a few mm (v^2 kappa tau^2 / 2 ~ 3 mm).  Bounds: about
-    # 1.6x the worst seed.
+    # Measured over seeds 0-5 with the defaults (20 ms steering / 10 ms drive lag, one
+    # period latency, 0.5 mm / 1 mrad pose noise; limit rows in the QP, s = (10, 3)):
+    # lateral max 1.0-1.4 mm, RMSE 0.52-0.58 mm, heading max 0.54-0.56 deg, and the robot
+    # ends 11.8-12.0 mm behind the reference's last point (the along-track lag of the
+    # ~30-40 ms of lag + latency the tracker does not model).  Bounds: a margin over the
+    # worst seed.
     metrics = []
     for seed in (0, 1, 2):
         _, log = run("dmpc", "module", seed)
         metrics.append(metrics_from_log(log, trajectory("figure-eight")))
     for m in metrics:
-        assert m.lateral_error_max_m < 0.010
-        assert m.lateral_error_rmse_m < 0.002
-        assert m.heading_error_max_deg < 1.5
-        assert m.final_position_error_m < 0.01
+        assert m.lateral_error_max_m < 0.004
+        assert m.lateral_error_rmse_m < 0.001
+        assert m.heading_error_max_deg < 1.0
+        assert m.final_position_error_m < 0.015
         assert m.solver_failures == 0

@@ -33,7 +33,6 @@ from triswerve.control.constraints import (
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.kinematics import (
     compatibility_matrix,
-    forward_kinematics_many,
     inverse_kinematics_many,
     twist_jacobians,
 )
@@ -62,6 +61,8 @@ class LinearisedReference:
     compatibility residual's quadratic form, shape (K + pad, m, m)."""
     length: int
     """Number of real (unpadded) samples K."""
+    twists: FloatArray
+    """The reference's body twists [vx, vy, omega] in {B}, shape (K + pad, 3)."""
     c: FloatArray
     """Global prefix sums of ``a_theta`` (see :func:`condensing.global_sums`), (K + pad + 1, 2)."""
     e: FloatArray
@@ -307,8 +308,8 @@ class ModuleModel:
 
     def twists(self, controls: FloatArray) -> FloatArray:
         """Least-squares body twists of module controls (..., 2N)."""
-        return forward_kinematics_many(self.params, controls[..., : self.n],
-                                       controls[..., self.n :])[0]
+        v, d = controls[..., : self.n], controls[..., self.n :]
+        return (v * np.cos(d)) @ self._px.T + (v * np.sin(d)) @ self._py.T
 
     def compat_weights(self, controls: FloatArray) -> FloatArray:
         """W_k = (C Jw_k)ᵀ (C Jw_k) with Jw_k = d(stacked module velocities)/d(v, delta)."""
@@ -339,7 +340,8 @@ class ModuleModel:
         """Zero: the module controls' increments are plain differences."""
         return np.zeros_like(prev)
 
-    def window(self, states: FloatArray, ur: FloatArray, ubar: FloatArray, dt: float
+    def window(self, states: FloatArray, ur: FloatArray, ubar: FloatArray, dt: float,
+               twists_r: FloatArray | None = None
                ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         """The error model of one horizon window linearised at the operating point.
 
@@ -352,30 +354,36 @@ class ModuleModel:
         (SPEC §10: linearised at u_r the model's twist differs from the real one by metres
         per second once the wheels turn far from the reference's angles).  The
         compatibility residual C w(u) is linearised at the same point: M_j u_e(j) + r0_j.
+        ``twists_r`` are tw(u_r) if known (the reference's own twists).
 
         Returns
         -------
         a_theta (Np, 2), b (Np, 3, m), affine (Np, 3), M (Np, 2N, m), r0 (Np, 2N)
         """
         n = self.n
-        jac = self.module_jacobian_many(ubar)  # (Np, 3, m)
-        tw_bar = self.twists(ubar)
-        tw_r = self.twists(ur)
+        v, d = ubar[:, :n], ubar[:, n:]
+        c, s_ = np.cos(d), np.sin(d)
+        vc, vs = v * c, v * s_
+        px, py = self._px[None], self._py[None]
+        jac = np.concatenate([px * c[:, None, :] + py * s_[:, None, :],
+                              (py * c[:, None, :] - px * s_[:, None, :]) * v[:, None, :]],
+                             axis=2)  # (Np, 3, m)
+        tw_bar = vc @ self._px.T + vs @ self._py.T
+        tw_r = self.twists(ur) if twists_r is None else twists_r
         th = states[:, 2]
         a, rot = twist_jacobians(th, tw_bar)
         b = dt * (rot @ jac)
-        lin = tw_bar - tw_r - np.einsum("jab,jb->ja", jac, ubar - ur)
-        affine = dt * np.einsum("jab,jb->ja", rot, lin)
-        v, d = ubar[:, :n], ubar[:, n:]
-        c, s_ = np.cos(d), np.sin(d)
+        lin = tw_bar - tw_r - (jac @ (ubar - ur)[:, :, None])[:, :, 0]
+        affine = dt * (rot @ lin[:, :, None])[:, :, 0]
         jw = np.zeros((ubar.shape[0], 2 * n, 2 * n))
         i = np.arange(n)
         jw[:, 2 * i, i], jw[:, 2 * i + 1, i] = c, s_
-        jw[:, 2 * i, n + i], jw[:, 2 * i + 1, n + i] = -v * s_, v * c
+        jw[:, 2 * i, n + i], jw[:, 2 * i + 1, n + i] = -vs, vc
         mk = self._C[None] @ jw
         w = np.empty((ubar.shape[0], 2 * n))
-        w[:, 0::2], w[:, 1::2] = v * c, v * s_
-        r0 = np.einsum("ab,jb->ja", self._C, w) + np.einsum("jab,jb->ja", mk, ur - ubar)
+        w[:, 0::2], w[:, 1::2] = vc, vs
+        r0 = w @ self._C.T + (mk @ (ur - ubar)[:, :, None])[:, :, 0]
+        self._last_window = (ubar, jac, tw_bar)
         return a[:, :2, 2] * dt, b, affine, mk, r0
 
     def limit_twist(self, u: FloatArray, u_prev: FloatArray) -> FloatArray:
@@ -401,17 +409,25 @@ class ModuleModel:
     _dt = 0.01
 
     def rows(self, ubar: FloatArray, u_prev: FloatArray, angles: FloatArray, nc: int,
-             dt: float) -> list[StepRows]:
-        """Wheel speeds (exact), and the body speed polygon and yaw rate of the twist
-        linearised at the operating point ``ubar`` (>= Nc, m)."""
+             dt: float, yaw_band: tuple[FloatArray, FloatArray] | None = None
+             ) -> list[StepRows]:
+        """Wheel speeds (exact); the body speed polygon, yaw rate, body acceleration
+        polygon (world frame) and yaw acceleration of the twist linearised at the
+        operating point ``ubar`` (>= Nc, m) — at ``u_prev`` itself for step -1, where the
+        linearisation is exact.  ``yaw_band`` (lower, upper), each (Nc,), adds rows that
+        keep the yaw rate inside it (the MPC's heading recovery)."""
         lim = self.params.limits
         n, m = self.n, self.m
         wcoef = np.zeros((nc, n, m))
         wcoef[:, np.arange(n), np.arange(n)] = 1.0
         vw = lim.max_wheel_speed * np.ones((nc, n))
         ub = ubar[:nc]
-        jac = self.module_jacobian_many(ub)  # (Nc, 3, m)
-        off = self.twists(ub) - np.einsum("jab,jb->ja", jac, ub)  # tw ≈ off + J u
+        last = getattr(self, "_last_window", None)
+        if last is not None and last[0] is ubar:  # this period's window: reuse its terms
+            jac, tw = last[1][:nc], last[2][:nc]
+        else:
+            jac, tw = self.module_jacobian_many(ub), self.twists(ub)  # (Nc, 3, m), (Nc, 3)
+        off = tw - (jac @ ub[:, :, None])[:, :, 0]  # tw ≈ off + J u
         normals, face = polygon_normals()
         pcoef = np.einsum("ra,jam->jrm", normals, jac[:, :2])
         poff = np.einsum("ra,ja->jr", normals, off[:, :2])
@@ -419,9 +435,30 @@ class ModuleModel:
         ycoef = jac[:, 2:3]
         yoff = off[:, 2:3]
         wr = lim.max_yaw_rate
+        # Step j-1's twist terms (step -1: the last command, linearised at itself).
+        up = u_prev[None]
+        jac_p = np.concatenate([self.module_jacobian_many(up), jac[:-1]])
+        tw_p = np.concatenate([self.twists(up), tw[:-1]])
+        off_p = tw_p - (jac_p @ np.concatenate([up, ub[:-1]])[:, :, None])[:, :, 0]
+        th = tw_p[:, 2] * dt  # the body turns by omega(j-1) T into step j
+        c, s_ = np.cos(th), np.sin(th)
+        rot = np.empty((nc, 2, 2))
+        rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1] = c, s_, -s_, c
+        prot = normals[None] @ rot  # (Nc, r, 2): P Rot_j
+        acoef = pcoef
+        aprev = prot @ jac_p[:, :2]
+        aoff = poff - (prot @ off_p[:, :2, None])[:, :, 0]
+        acap = lim.max_body_accel * dt * face
+        alpha = lim.max_yaw_accel * dt
+        yacc_off = yoff - off_p[:, 2:3]
         return [StepRows("wheel_speed", wcoef, -vw, vw),
                 StepRows("body_speed", pcoef, -vcap - poff, vcap - poff),
-                StepRows("yaw_rate", ycoef, -wr - yoff, wr - yoff)]
+                StepRows("yaw_rate", ycoef, -wr - yoff, wr - yoff),
+                StepRows("body_accel", acoef, -acap - aoff, acap - aoff, prev_coef=aprev),
+                StepRows("yaw_accel", ycoef, -alpha - yacc_off, alpha - yacc_off,
+                         prev_coef=jac_p[:, 2:3])] + ([] if yaw_band is None else [
+                StepRows("heading_recovery", ycoef, yaw_band[0][:, None] - yoff,
+                         yaw_band[1][:, None] - yoff)])
 
 
 ControlModel = BodyModel | ModuleModel
@@ -462,6 +499,6 @@ def linearise(model: ControlModel, traj: Trajectory, pad: int,
 
     return LinearisedReference(
         states=states, controls=controls, increments=inc, a_theta=a_theta,
-        b=np.ascontiguousarray(b), compat=compat, length=len(traj), c=c, e=e,
+        b=np.ascontiguousarray(b), compat=compat, length=len(traj), c=c, e=e, twists=twists,
 
     )

@@ -487,7 +487,7 @@ class LtvMpc:
             if urw is None:
                 urw = self._reference_window(kk, sh.np)
             a, b, aff, compat_m, r0 = self.model.window(
-                ref.states[kk : kk + sh.np], urw, ubar, self.dt)
+                ref.states[kk : kk + sh.np], urw, ubar, self.dt, ref.twists[kk : kk + sh.np])
             aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
             aug[:, nu] += predict(a, aff[:, :, None], np.zeros(3), np.ones(1),
                                   sh.affine).free
@@ -552,36 +552,44 @@ class LtvMpc:
             if abs(self._eth) > HEADING_RECOVERY_RAD:
                 A, lo, hi = self._heading_recovery_rows(sh, A, lo, hi, base, urw)
         else:
-            rows = self.model.rows(ubar, self._u_prev, self._angles, nc, self.dt)
+            band = None
+            if abs(self._eth) > HEADING_RECOVERY_RAD:
+                band = self._yaw_band(nc, self.reference.twists[kk : kk + nc, 2])
+            rows = self.model.rows(ubar, self._u_prev, self._angles, nc, self.dt, band)
             A, lo, hi = assemble(rows, base, self._u_prev, nc)
         return np.concatenate([box_lo, lo]), np.concatenate([box_hi, hi]), A
 
-    def _heading_recovery_rows(self, sh: _QpShape, A: FloatArray, lo: FloatArray,
-                               hi: FloatArray, base: FloatArray, urw: FloatArray
-                               ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Rows that keep a large heading error from overshooting.
+    def _yaw_band(self, nc: int, omega_r: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The yaw rates (lower, upper) of steps 0..Nc-1 that keep a large heading error
+        from overshooting.
 
         A horizon of a tenth of a second cannot see that a yaw rate of a few rad/s takes
         longer than that to brake within the yaw-acceleration limit, so from a heading
         error of 90 degrees the controller spun through the reference and on to 180.
-        These rows bound the yaw-rate error by the rate it can still brake from before
+        The band bounds the yaw-rate error by the rate it can still brake from before
         the error is gone, |omega - omega_r| <= sqrt(2 a |theta_e|) + a T (j + 1), with
         a the yaw acceleration the reference leaves free, (1 - f) max_yaw_accel (at
         least a fifth of it, for references at the full limit).
         """
         lim = self.params.limits
-        nc = sh.nc
         acc = max(1.0 - lim.reference_fraction, 0.2) * lim.max_yaw_accel
         w = math.sqrt(2.0 * acc * abs(self._eth)) + acc * self.dt * np.arange(1, nc + 1)
-        rows: FloatArray
+        return omega_r - w, omega_r + w
+
+    def _heading_recovery_rows(self, sh: _QpShape, A: FloatArray, lo: FloatArray,
+                               hi: FloatArray, base: FloatArray, urw: FloatArray
+                               ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The body model's rows of :meth:`_yaw_band` (omega is a control)."""
+        nc = sh.nc
+        band_lo, band_hi = self._yaw_band(nc, urw[:nc, 2])
         if sh.yaw_rows is None:
             e = np.zeros((1, self.model.m))
             e[0, 2] = 1.0
             sh.yaw_rows = np.kron(np.tri(nc), e).astype(float)
-        rows = sh.yaw_rows
+        rows: FloatArray = sh.yaw_rows
         off = base[:, 2]
-        return (np.vstack([A, rows]), np.concatenate([lo, urw[:nc, 2] - w - off]),
-                np.concatenate([hi, urw[:nc, 2] + w - off]))
+        return (np.vstack([A, rows]), np.concatenate([lo, band_lo - off]),
+                np.concatenate([hi, band_hi - off]))
 
     @staticmethod
     def _soft_qp(sh: _QpShape, H: FloatArray, g: FloatArray, A: FloatArray,
