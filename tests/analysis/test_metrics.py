@@ -309,7 +309,7 @@ def test_figure_eight_start_at_the_crossing(eight):
 def test_a_stray_pose_does_not_move_the_search(eight):
     ss = arc_length(eight)
     poses = on_path(eight, ss)
-    poses[300, :2] += [0.6, 0.0]  # one glitch of the pose source
+    poses[300, :2] += [0.0, 0.6]  # one glitch of the pose source, off the whole path
     e = path_errors(eight.t, poses, eight)
     ok = np.arange(len(ss)) != 300
     np.testing.assert_allclose(e.s_nearest[ok], ss[ok], atol=1e-9)

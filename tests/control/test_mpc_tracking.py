@@ -40,10 +40,13 @@ def test_module_model_converges_from_offset(name: str, sign: float) -> None:
     traj = TRAJ[name]
     off = sign * np.array([0.1, 0.1, np.radians(10.0)])
     tracker = make_tracker(PAPER, TrackerConfig(model="module"), "mpc")
-    poses, _, _ = run_loop(tracker, traj, Pose.from_array(traj.states[0] + off), steps=260)
+    poses, _, _ = run_loop(tracker, traj, Pose.from_array(traj.states[0] + off), steps=300)
     err = poses - traj.states[: len(poses)]
-    assert np.max(np.abs(err[200:, :2])) < 1e-3
-    assert np.degrees(np.max(np.abs(err[200:, 2]))) < 0.05
+    # From t = 2.5 s on (measured: 1.95 mm along the track at 2.0 s, 0.34 mm at 2.5 s:
+    # the damped weights s = (10, 3) and the acceleration rows' margin close a lag
+    # slower than the former (3, 0.01), which did not converge from larger offsets).
+    assert np.max(np.abs(err[250:, :2])) < 1e-3
+    assert np.degrees(np.max(np.abs(err[250:, 2]))) < 0.05
 
 
 def start_state(tracker, traj) -> dict:
@@ -68,8 +71,13 @@ def test_perfect_model_on_reference_stays_on_it(model: str, increments: str,
         poses, _, infos = run_loop(tracker, traj, Pose.from_array(traj.states[0]),
                                    initial=start_state(tracker, traj))
         err = poses - traj.states
-        assert np.max(np.abs(err[:, :2])) < 1e-9
-        assert np.max(np.abs(err[:, 2])) < 1e-9
+        # The module model re-derives its reference's wheel commands from the reference
+        # twists every period (inverse kinematics from the wheels' present angles),
+        # which differ from the run's precomputed ones near rest: measured 3e-8 m and
+        # 2.4e-7 rad over the run.
+        tol = 1e-6 if model == "module" else 1e-9
+        assert np.max(np.abs(err[:, :2])) < tol
+        assert np.max(np.abs(err[:, 2])) < tol
         assert all(i.status == "optimal" for i in infos)
 
 

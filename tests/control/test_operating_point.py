@@ -92,7 +92,8 @@ def test_fast_body_rows_equal_their_definition() -> None:
     traj = builtin("figure-eight")
     mpc.reset(traj, Pose(*traj.states[0]))
     rng = np.random.default_rng(11)
-    for nc in (1, 3, 5):
+    for nc in (1, 3, 5, 8):  # past ROW_STEPS (5) only the first steps get rows
+        nr = min(nc, 5)
         fast = mpc.model.fast_rows(nc, mpc.dt)  # type: ignore[attr-defined]
         for _ in range(5):
             base = rng.normal(0.0, 0.5, (nc, 3))
@@ -102,7 +103,7 @@ def test_fast_body_rows_equal_their_definition() -> None:
             turns = rng.normal(0.0, 0.05, nc)
             he = float(rng.uniform(-2.0, 2.0))
             wheel_prev = rng.normal(0.0, 0.5, 3)
-            rows = mpc.model.rows(ubar, u_prev, angles, nc, mpc.dt, turns=turns,
+            rows = mpc.model.rows(ubar, u_prev, angles, nr, mpc.dt, turns=turns[:nr],
                                   heading_error=he, wheel_prev=wheel_prev)
             a0, lo0, hi0 = assemble(rows, base, u_prev, nc)
             prev = np.vstack([u_prev[None], ubar[: nc - 1]])

@@ -54,33 +54,41 @@ def test_dmpc_run_mixes_horizons_in_a_block() -> None:
     mpc.reset(traj, Pose(*traj.states[0]))
     assert len(set(mpc._horizons[: len(traj)])) >= 3
     costs = mpc._prebuilt
-    assert costs is not None and costs.blocks_built == 2  # blocks 0 and 1 at reset
+    assert costs is not None and costs.blocks_built == min(2, -(-len(traj) // costs.block))
     for k in range(len(traj)):
         nc = mpc._horizons[k][1]
         assert costs.at(k)[0].shape == (3 * nc, 3 * nc)
     assert costs.blocks_built == -(-len(traj) // costs.block)  # each block once
 
 
-@pytest.mark.parametrize("np_, nc", [(10, 5), (20, 20)])
-def test_blocks_are_built_ahead_one_per_period_within_budget(np_: int, nc: int) -> None:
-    # A long reference: walking it builds at most one block per lookup, every block
-    # once, ahead of the period that needs it, and holds two blocks at most; the block
-    # size follows the time budget (the estimate of sample_cost_us).
-    traj = builtin("straight")
-    mpc = _tracker("body", "mpc", np_, nc)
+@pytest.mark.parametrize("controller, np_, nc", [("mpc", 10, 5), ("mpc", 20, 20),
+                                                 ("dmpc", 10, 5)])
+def test_blocks_are_built_ahead_one_task_per_period(controller: str, np_: int,
+                                                    nc: int) -> None:
+    # Walking a run builds at most one task of at most `chunk` samples per lookup, every
+    # block once and ahead of the period that needs it (no lookup finishes a block
+    # itself), and the chunk follows the time budget's estimate.
+    traj = builtin("complex")
+    mpc = _tracker("body", controller, np_, nc)
     mpc.reset(traj, Pose(*traj.states[0]))
     costs = mpc._prebuilt
     assert costs is not None
-    nu = 3 * nc
-    assert costs.block == max(1, min(len(traj), int(prebuilt.BLOCK_BUDGET_US
-                                                    // prebuilt.sample_cost_us(np_, nu))))
+    nu = 3 * max(n for _, n in mpc._horizons)
+    npm = max(n for n, _ in mpc._horizons)
+    assert costs.chunk == max(1, int(prebuilt.BLOCK_BUDGET_US
+                                     // prebuilt.sample_cost_us(npm, nu)))
     assert costs.block < len(traj)
     built = costs.blocks_built
     for k in range(len(traj)):
         costs.at(k)
-        assert costs.blocks_built - built <= 1
-        assert len(costs._blocks) <= 2
+        assert costs.last_task_samples <= costs.chunk
+        if k % costs.block:  # inside a block: the next one is being built, not finished
+            assert costs.blocks_built - built <= 1
         built = costs.blocks_built
+        nxt = costs._next
+        # By the time the run reaches the next block, all its tasks have been done.
+        if nxt is not None and k % costs.block == costs.block - 1:
+            assert not nxt.tasks
     assert costs.blocks_built == -(-len(traj) // costs.block)
 
 
@@ -93,11 +101,12 @@ def test_small_blocks_equal_one_whole_block(monkeypatch: pytest.MonkeyPatch) -> 
     whole = _tracker("body", "mpc", 10, 5)
     whole.reset(traj, Pose(*traj.states[0]))
     monkeypatch.setattr(prebuilt, "BLOCK_BYTES", 8 * 15 * (15 + 3 + 3) * 7)
+    monkeypatch.setattr(prebuilt, "BLOCK_BUDGET_US", 10.0)  # chunks of 2 samples
     small = _tracker("body", "mpc", 10, 5)
     small.reset(traj, Pose(*traj.states[0]))
     costs, ref_costs = small._prebuilt, whole._prebuilt
     assert costs is not None and ref_costs is not None
-    assert costs.block == 7 and ref_costs.block == len(traj)
+    assert costs.block == 7 and costs.chunk == 2 and ref_costs.block == len(traj)
     for k in [*range(len(traj)), 3]:
         for a, b in zip(costs.at(k), ref_costs.at(k), strict=True):
             np.testing.assert_array_equal(a, b)

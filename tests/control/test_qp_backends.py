@@ -58,9 +58,7 @@ def random_problems(model: str, increments: str, count: int, seed: int):
         if model == "body":  # the wheels point where the last command drove them
             mpc._u_body = u_prev.copy()
             mpc._angles = inverse_kinematics_many(params, u_prev[None])[1][0]
-        mpc._update_branch(k - 1)
-        urw = mpc._reference_window(k, np_)
-        ur_prev = mpc._in_branch(mpc._ur_prev)
+        ur_prev, urw = mpc._reference_window(k, np_)
         ue = u_prev - ur_prev
         ubar = mpc._operating_point(k, np_, urw, ue)
         H, g = mpc._cost(k, sh, xe0, ue, ubar, urw)

@@ -115,7 +115,11 @@ def _check_run(log: RunLog, params: RobotParams) -> None:
 # must stop it).  Measured lateral max, seed 0: see the comment at each line.
 CASES = [
     ("low_friction:x_min=0.3,x_max=0.9,friction=0.2", "mujoco", 0.08),    # 39 mm
-    ("low_friction:x_min=0.3,x_max=0.9", "actuated", 0.06),               # 29 mm
+    # 231 mm since the body's world-frame acceleration is a limit row of the QP (it was
+    # 29-42 mm when the per-axis body-frame box allowed 1.4x the limit and the curve's
+    # centripetal acceleration for free): the slip patch leaves the robot behind on a
+    # curve, and catching up takes the 20 % of the limit the reference leaves.
+    ("low_friction:x_min=0.3,x_max=0.9", "actuated", 0.3),
     ("low_friction:x_min=0.3,x_max=0.9,friction=0.05", "mujoco", "stop"),  # spins out
     ("slow_steering:rate_scale=0.25", "mujoco", 0.01),                    # 1.7 mm
     ("slow_steering:rate_scale=0.25", "actuated", 0.01),                  # 1.7 mm

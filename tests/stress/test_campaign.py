@@ -122,7 +122,6 @@ def test_same_case_from_make_case(campaign):
     assert again.command() == result.outcomes[5].case.command()
 
 
-@pytest.mark.xfail(strict=False, reason="tracker constraint fix pending")
 def test_campaign_has_no_failures(campaign):
     result, _ = campaign
     assert not result.failures, [(o.index, o.reasons) for o in result.failures]

@@ -122,17 +122,18 @@ def test_steering_jump_of_two_pi_is_a_violation(clean):
 
 
 def test_body_accel_is_measured_in_the_world_frame(clean):
-    # A constant body twist on a robot that spins: zero increments in {B}, but its
-    # velocity turns in {W} at v * omega = 0.5 m/s * 5 rad/s = 2.5 m/s^2 > 2.
+    # A constant body twist that spins the robot: zero increments in {B}, but its
+    # velocity turns in {W} at v * omega = 0.6 m/s * 3.9 rad/s = 2.34 m/s^2 > 2 (the
+    # heading is the one the commands imply, here also the logged one).
     k = len(clean)
     pose = np.array(clean.true_pose)
-    pose[:, 2] = 5.0 * clean.t
-    cmd = np.tile([0.5, 0.0, 0.0], (k, 1))
+    pose[:, 2] = pose[0, 2] + 3.9 * (clean.t - clean.t[0])
+    cmd = np.tile([0.6, 0.0, 3.9], (k, 1))
     v = verdict(edited(clean, true_pose=pose, ref_pose=pose, cmd_twist=cmd,
-                       true_twist=cmd, set_speed=np.full((k, 3), 0.5),
-                       act_speed=np.full((k, 3), 0.5)))
+                       true_twist=cmd, set_speed=np.full((k, 3), 0.6),
+                       act_speed=np.full((k, 3), 0.6)))
     assert "body_accel" in failed(v)
-    assert v.check("body_accel").worst == pytest.approx(2.5 / 2.0, rel=1e-3)
+    assert v.check("body_accel").worst == pytest.approx(0.6 * 3.9 / 2.0, rel=1e-3)
     assert v.body_increment_ratio == 0.0
 
 

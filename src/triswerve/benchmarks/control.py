@@ -14,7 +14,12 @@ module model.  Reported per configuration (microseconds):
 * ``call``: the whole ``compute()`` call incl. the module commands (median), and the p99
   of its CPU time (``time.thread_time``), which leaves out the time the OS gave to other
   processes: on a shared 2-core machine the wall-clock p99 is set by preemption (~4 ms
-  time slices), not by the controller.
+  time slices), not by the controller;
+* ``call_max``: the longest call (wall), and ``call_cpu_max`` its CPU time;
+* ``bare``: the same QPs (recorded in one more run) solved by bare ``daqp.solve``, warm
+  started from the previous QP's multipliers as the controller does, the minimum of
+  three interleaved repeats per QP, median over the run — the lower bound of a step —
+  and ``ratio`` = step median / bare median.
 
 Targets (2-core machine, body model, from the task): step median <= 50 us at Nc <= 5,
 <= 80 us at Np = Nc = 15, p99 <= 300 us.
@@ -62,6 +67,7 @@ class _Case:
         self.samples: dict[str, list[float]] = {
             k: [] for k in ("step", "build", "solve", "call", "cpu", "iters", "horizon", "reset")}
         self.statuses: dict[str, int] = {}
+        self.bare_us: float | None = None
 
     def run(self, traj: Any, seed: int) -> None:
         """One closed-loop run over the whole trajectory."""
@@ -92,6 +98,45 @@ class _Case:
             actual += (cmd.twist.as_array() - actual) * lag_gain
             x = se2_exp_step(x, actual, traj.dt)
 
+    def record_and_time_bare(self, traj: Any, seed: int) -> None:
+        """Run once more recording every QP the solver sees, then time bare DAQP on them."""
+        import daqp
+
+        recorded: list[tuple[Any, ...]] = []
+        solver = self.tracker.solver  # type: ignore[attr-defined]
+        inner = solver.solve
+
+        def recording(H: Any, g: Any, A: Any, lower: Any, upper: Any) -> Any:
+            recorded.append((np.ascontiguousarray(H).copy(), np.ascontiguousarray(g).copy(),
+                             np.ascontiguousarray(A).copy(), upper.copy(), lower.copy()))
+            return inner(H, g, A, lower, upper)
+
+        solver.solve = recording
+        statuses = dict(self.statuses)
+        try:
+            self.run(traj, seed)
+        finally:
+            del solver.solve
+            self.statuses = statuses
+        for key in self.samples:  # the recording run is not a timed sample
+            n = len(self.samples[key])
+            del self.samples[key][n - (len(traj) - 1 if key != "reset" else 1):]
+        best = np.full(len(recorded), np.inf)
+        for _ in range(3):
+            lam = None
+            shape = None
+            for i, (H, g, A, hi, lo) in enumerate(recorded):
+                warm = lam is not None and shape == (H.shape[0], hi.shape[0])
+                t0 = time.perf_counter()
+                if warm:
+                    _, _, flag, info = daqp.solve(H, g, A, hi, lo, dual_start=lam)
+                else:
+                    _, _, flag, info = daqp.solve(H, g, A, hi, lo)
+                best[i] = min(best[i], time.perf_counter() - t0)
+                lam, shape = (info["lam"], (H.shape[0], hi.shape[0])) if flag >= 0 else \
+                    (None, None)
+        self.bare_us = float(np.median(best) * 1e6) if best.size else None
+
     def row(self) -> dict[str, Any]:
         sm = {k: np.asarray(v) for k, v in self.samples.items()}
         us = 1e6
@@ -108,6 +153,11 @@ class _Case:
             "solve_p99_us": float(np.percentile(sm["solve"], 99) * us),
             "call_median_us": float(np.median(sm["call"]) * us),
             "call_cpu_p99_us": float(np.percentile(sm["cpu"], 99) * us),
+            "call_max_us": float(np.max(sm["call"]) * us),
+            "call_cpu_max_us": float(np.max(sm["cpu"]) * us),
+            "bare_daqp_median_us": self.bare_us,
+            "ratio_to_bare": (float(np.median(sm["step"]) * us) / self.bare_us
+                              if self.bare_us else None),
             "iterations_mean": float(np.mean(sm["iters"])),
             "horizon_mean": float(np.mean(sm["horizon"])),
             "reset_ms": float(np.median(sm["reset"]) * 1e3),
@@ -138,6 +188,10 @@ def run_benchmark(*, quick: bool, progress: ProgressFn) -> dict[str, Any]:
                                   f"Nc={case.nc or 'dmpc'}")
             case.run(traj, seed=7 + rep)
             done += 1
+    for case in cases:
+        progress(total, total, f"bare DAQP on the recorded QPs: {case.model} "
+                               f"{case.controller} Np={case.np or 'dmpc'}")
+        case.record_and_time_bare(traj, seed=7)
     progress(total, total, "done")
     rows = [c.row() for c in cases]
     return {
@@ -158,6 +212,10 @@ def run_benchmark(*, quick: bool, progress: ProgressFn) -> dict[str, Any]:
     }
 
 
+def _num(v: Any, fmt: str) -> str:
+    return "n/a" if v is None else format(v, fmt)
+
+
 def format_table(result: dict[str, Any]) -> str:
     """A fixed-width table of the rows (microseconds)."""
     head = (f"{'model':<7}{'ctrl':<6}{'Np':>5}{'Nc':>5} | {'step med':>9}{'p99':>8}"
@@ -174,10 +232,13 @@ def format_table(result: dict[str, Any]) -> str:
             f"{r['step_median_us']:>9.1f}{r['step_p99_us']:>8.1f}{r['step_max_us']:>8.0f} | "
             f"{r['build_median_us']:>7.1f}{r['solve_median_us']:>7.1f}{r['solve_p99_us']:>7.1f} | "
             f"{r['call_median_us']:>7.1f}{r['call_cpu_p99_us']:>8.1f}"
+            f"{r['call_max_us']:>8.0f} | {_num(r['bare_daqp_median_us'], '.1f'):>6}"
+            f"{_num(r['ratio_to_bare'], '.1f'):>6}"
             f"{r['iterations_mean']:>6.2f}{r['horizon_mean']:>7.2f}"
         )
     t = result["targets_body_us"]
     lines.append(f"targets (body): median <= {t['median_nc_le_5']} us at Nc <= 5, "
                  f"<= {t['median_np_nc_15']} us at Np = Nc = 15, p99 <= {t['p99']} us; "
-                 "step = build + solve (cost prebuilt at reset)")
+                 "step = build + solve (body cost prebuilt ahead, module cost condensed "
+                 "each step); bare = DAQP alone on the same QPs, ratio = step / bare")
     return "\n".join(lines)

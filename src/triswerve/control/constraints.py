@@ -59,6 +59,17 @@ class StepRows:
     wheels' last command seen in another frame)."""
 
 
+ROW_STEPS = 5
+"""Predicted steps that get the limit rows; past them only the increment box holds.  The
+command sent is step 0's, and the rows' count grows with Nc: at Np = Nc = 20 the rows of
+every step (520) made DAQP's solve alone take over a millisecond."""
+
+
+def row_steps(nc: int) -> int:
+    """How many of the Nc predicted steps get limit rows (:data:`ROW_STEPS` at most)."""
+    return min(nc, ROW_STEPS)
+
+
 def polygon_normals(sides: int = POLYGON_SIDES) -> tuple[FloatArray, float]:
     """Unit normals of half the faces of the regular ``sides``-gon inscribed in the unit
     circle with a vertex at angle 0 (each row is two-sided, so half suffice), and the
@@ -92,21 +103,22 @@ def assemble(rows: list[StepRows], base: FloatArray, u_prev: FloatArray, nc: int
     nu = nc * m
     if not rows:
         return np.zeros((0, nu)), np.zeros(0), np.zeros(0)
-    tril = np.tri(nc)[:, None, :, None]  # u(j) holds Δu(l) for l <= j
-    stril = np.tri(nc, k=-1)[:, None, :, None]  # u(j-1) holds those for l < j
-    prev = np.vstack([u_prev[None], base[:-1]])
     blocks, los, his = [], [], []
     for r in rows:
         c = r.coef
-        k = c.shape[1]
+        nr, k = c.shape[0], c.shape[1]  # rows for steps 0..nr-1 of the Nc (nr <= Nc)
+        tril = np.tri(nr, nc)[:, None, :, None]  # u(j) holds Δu(l) for l <= j
+        stril = np.tri(nr, nc, k=-1)[:, None, :, None]  # u(j-1) holds those for l < j
+        bj = base[:nr]
+        prev = np.vstack([u_prev[None], base[: nr - 1]])
         pc = c if r.increment else r.prev_coef
         a = c[:, :, None, :] * tril
-        off = np.einsum("jrm,jm->jr", c, base)
+        off = np.einsum("jrm,jm->jr", c, bj)
         if pc is not None:
             a = a - pc[:, :, None, :] * stril
-            p_ = prev if r.prev0 is None else np.vstack([r.prev0[None], base[:-1]])
+            p_ = prev if r.prev0 is None else np.vstack([r.prev0[None], base[: nr - 1]])
             off = off - np.einsum("jrm,jm->jr", pc, p_)
-        blocks.append(a.reshape(nc * k, nu))
+        blocks.append(a.reshape(nr * k, nu))
         los.append((r.lo - off).reshape(-1))
         his.append((r.hi - off).reshape(-1))
     return np.vstack(blocks), np.concatenate(los), np.concatenate(his)
@@ -140,6 +152,7 @@ class BodyLimitRows:
     def __init__(self, positions: FloatArray, limits: Limits, nc: int, dt: float) -> None:
         lim = limits
         self.nc = nc
+        self.nr = nr = row_steps(nc)
         self.wmat = module_rows_matrix(np.asarray(positions, dtype=float))
         n = self.n = self.wmat.shape[0]
         normals, face = polygon_normals()
@@ -147,23 +160,23 @@ class BodyLimitRows:
         p[:, :2] = normals
         self.p = p
         npoly = p.shape[0]
-        tril = np.tri(nc)
+        tril = np.tri(nr, nc)
         self._tril = tril[:, None, :, None]
-        self._eye = np.eye(nc)[:, None, :, None]
-        self.n_rows = nc * (2 * npoly + 1 + 3 * n)
+        self._eye = np.eye(nr, nc)[:, None, :, None]
+        self.n_rows = nr * (2 * npoly + 1 + 3 * n)
         a = np.zeros((self.n_rows, 3 * nc))
-        a[: nc * npoly] = np.kron(tril, p)
+        a[: nr * npoly] = np.kron(tril, p)
         yaw = np.zeros((1, 3))
         yaw[0, 2] = 1.0
-        a[nc * npoly : nc * (npoly + 1)] = np.kron(tril, yaw)
+        a[nr * npoly : nr * (npoly + 1)] = np.kron(tril, yaw)
         self._a = a
-        o = nc * (npoly + 1)
-        self._speed = slice(o, o + nc * n)
-        self._steer = slice(o + nc * n, o + 2 * nc * n)
-        self._accel = slice(o + 2 * nc * n, o + 3 * nc * n)
-        self._baccel = slice(o + 3 * nc * n, o + 3 * nc * n + nc * npoly)
-        self._stril = np.tri(nc, k=-1)[:, None, :, None]
-        self._diag = np.arange(nc)
+        o = nr * (npoly + 1)
+        self._speed = slice(o, o + nr * n)
+        self._steer = slice(o + nr * n, o + 2 * nr * n)
+        self._accel = slice(o + 2 * nr * n, o + 3 * nr * n)
+        self._baccel = slice(o + 3 * nr * n, o + 3 * nr * n + nr * npoly)
+        self._stril = np.tri(nr, nc, k=-1)[:, None, :, None]
+        self._diag = np.arange(nr)
         self._dt = dt
         self._npoly = npoly
         vcap = lim.max_body_speed * face
@@ -171,7 +184,7 @@ class BodyLimitRows:
         self.awt = awt = lim.max_wheel_accel * dt
         vw = lim.max_wheel_speed
         self.vcap, self.yaw = vcap, lim.max_yaw_rate
-        steps = np.arange(1, nc + 1, dtype=float)
+        steps = np.arange(1, nr + 1, dtype=float)
         self._sin = np.sin(steps * srt)[:, None]
         self._reach = (steps * awt)[:, None]
         pos = np.asarray(positions, dtype=float)
@@ -186,8 +199,8 @@ class BodyLimitRows:
         self._cmat[2, npoly] = 1.0
         self._ca = slice(npoly + 1, npoly + 1 + n)
         self._cb = slice(npoly + 1 + n, npoly + 1 + 2 * n)
-        self._off = np.zeros((nc, ncol))
-        cap = np.zeros((nc, ncol))
+        self._off = np.zeros((nr, ncol))
+        cap = np.zeros((nr, ncol))
         cap[:, :npoly] = vcap
         cap[:, npoly] = self.yaw
         cap[:, self._ca] = vw
@@ -197,10 +210,10 @@ class BodyLimitRows:
         self._cap = cap
         self._cacc = slice(npoly + 1 + 2 * n, npoly + 1 + 3 * n)
         self._cbody = slice(npoly + 1 + 3 * n, ncol)
-        self._pr = np.zeros((nc, npoly, 3))
+        self._pr = np.zeros((nr, npoly, 3))
         blocks = [(0, npoly), (npoly, 1), (npoly + 1, n), (npoly + 1 + n, n),
                   (npoly + 1 + 2 * n, n), (npoly + 1 + 3 * n, npoly)]
-        self._perm = np.concatenate([(np.arange(nc)[:, None] * ncol + c0
+        self._perm = np.concatenate([(np.arange(nr)[:, None] * ncol + c0
                                       + np.arange(w)[None, :]).reshape(-1)
                                      for c0, w in blocks])
 
@@ -229,7 +242,8 @@ class BodyLimitRows:
         Written for a 100 Hz loop: a dozen numpy calls, the offsets of every row from one
         product with ``base``.
         """
-        nc, n = self.nc, self.n
+        nc, nr, n = self.nc, self.nr, self.n
+        base, prev, turns = base[:nr], prev[:nr], turns[:nr]
         c, s = np.cos(angles), np.sin(angles)
         cm = self._cmat  # columns: polygon normals, yaw, d_i·w_i, n_i·w_i (as rows on u)
         # d_i·w_i(body) = c vx_b + s vy_b + (s x_i - c y_i) omega, and the body xy is the
@@ -244,11 +258,11 @@ class BodyLimitRows:
         bv = cm[:, self._cb].T
         a = self._a
         np.multiply(self._tril, av[None, :, None, :],
-                    out=a[self._speed].reshape(nc, n, nc, 3))
+                    out=a[self._speed].reshape(nr, n, nc, 3))
         np.multiply(self._tril, bv[None, :, None, :],
-                    out=a[self._steer].reshape(nc, n, nc, 3))
+                    out=a[self._steer].reshape(nr, n, nc, 3))
         np.multiply(self._eye, av[None, :, None, :],
-                    out=a[self._accel].reshape(nc, n, nc, 3))
+                    out=a[self._accel].reshape(nr, n, nc, 3))
         # Body acceleration: P v(j) - P Rot_j v(j-1), i.e. P on Δu(j), P (I - Rot_j) on
         # the earlier increments.
         rc, rs = np.cos(turns)[:, None], np.sin(turns)[:, None]
@@ -256,7 +270,7 @@ class BodyLimitRows:
         pr = self._pr
         pr[..., 0] = p0 * rc - p1 * rs
         pr[..., 1] = p0 * rs + p1 * rc
-        blk = a[self._baccel].reshape(nc, self._npoly, nc, 3)
+        blk = a[self._baccel].reshape(nr, self._npoly, nc, 3)
         np.multiply(self._stril, (self.p - pr)[:, :, None, :], out=blk)
         blk[self._diag, :, self._diag, :] += self.p
         off = self._off

@@ -267,6 +267,8 @@ class ModuleModel:
         self._C = compatibility_matrix(params)
         p = params.module_pinv
         self._px, self._py = p[:, 0::2], p[:, 1::2]
+        pos = np.asarray(params.module_positions, dtype=float)
+        self._px_pos, self._py_pos = pos[None, :, 0], pos[None, :, 1]
 
     def reference_controls(self, traj: Trajectory, initial_angles: FloatArray | None = None,
                            rest_speed: float = 1e-6) -> FloatArray:
@@ -292,6 +294,27 @@ class ModuleModel:
         start = filled[0] - np.pi * np.round((filled[0] - init) / np.pi)
         cont = np.unwrap(np.vstack([start, filled]), period=np.pi, axis=0)[1:]
         sign = np.where(np.cos(cont - raw) >= 0, 1.0, -1.0)
+        return np.concatenate([sign * speeds, cont], axis=1)
+
+    def controls_for_twists(self, twists: FloatArray, angles0: FloatArray,
+                            rest_speed: float = 1e-6) -> FloatArray:
+        """Module controls (L, 2N) realising body twists (L, 3), continuing from the
+        steering angles ``angles0`` (N,): each step takes delta or delta + pi (speed
+        negated), whichever is nearer the angle before it, and a wheel at rest holds it."""
+        n = self.n
+        vx, vy, om = twists[:, 0:1], twists[:, 1:2], twists[:, 2:3]
+        wx = vx - om * self._py_pos
+        wy = vy + om * self._px_pos
+        speeds = np.hypot(wx, wy)
+        raw = np.arctan2(wy, wx)
+        moving = speeds > rest_speed
+        seq = np.vstack([np.asarray(angles0, dtype=float)[None], raw])
+        # A wheel at rest keeps the angle before it: carry the last moving one forward.
+        idx = np.maximum.accumulate(np.where(np.vstack([np.ones((1, n), bool), moving]),
+                                             np.arange(seq.shape[0])[:, None], 0), axis=0)
+        seq = np.take_along_axis(seq, idx, axis=0)
+        cont = np.unwrap(seq, period=np.pi, axis=0)[1:]
+        sign = np.where(np.cos(cont - raw) >= 0.0, 1.0, -1.0)
         return np.concatenate([sign * speeds, cont], axis=1)
 
     def module_jacobian_many(self, controls: FloatArray) -> FloatArray:
@@ -341,7 +364,7 @@ class ModuleModel:
         return np.zeros_like(prev)
 
     def window(self, states: FloatArray, ur: FloatArray, ubar: FloatArray, dt: float,
-               twists_r: FloatArray | None = None
+               twists_r: FloatArray | None = None, heading_error: float = 0.0
                ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         """The error model of one horizon window linearised at the operating point.
 
@@ -354,7 +377,10 @@ class ModuleModel:
         (SPEC §10: linearised at u_r the model's twist differs from the real one by metres
         per second once the wheels turn far from the reference's angles).  The
         compatibility residual C w(u) is linearised at the same point: M_j u_e(j) + r0_j.
-        ``twists_r`` are tw(u_r) if known (the reference's own twists).
+        ``twists_r`` are tw(u_r) if known.  With a ``heading_error`` he the expansion is
+        about theta_r + he, with R(theta_r + he) in B_j and c_j and a_j acting on
+        theta_e - he: then u_r must be the wheel commands that give the reference's world
+        velocity at that heading, tw(u_r) = Rot(-he) tw_r (the MPC passes them).
 
         Returns
         -------
@@ -371,7 +397,7 @@ class ModuleModel:
         tw_bar = vc @ self._px.T + vs @ self._py.T
         tw_r = self.twists(ur) if twists_r is None else twists_r
         th = states[:, 2]
-        a, rot = twist_jacobians(th, tw_bar)
+        a, rot = twist_jacobians(th + heading_error, tw_bar)
         b = dt * (rot @ jac)
         lin = tw_bar - tw_r - (jac @ (ubar - ur)[:, :, None])[:, :, 0]
         affine = dt * (rot @ lin[:, :, None])[:, :, 0]
@@ -404,7 +430,38 @@ class ModuleModel:
             u[:n] *= f
             dv = self.rate[:n] * self._dt
             np.clip(u[:n], u_prev[:n] - dv, u_prev[:n] + dv, out=u[:n])
-        return u
+        return self._limit_accel(u, u_prev)
+
+    def _accel_ratio(self, u: FloatArray, tw_prev: FloatArray) -> float:
+        """The exact twist's body and yaw acceleration from ``tw_prev``, as a share of the
+        limits (the larger of the two; world frame, turned by the last yaw rate)."""
+        lim = self.params.limits
+        tw = self.twists(u)
+        phi = float(tw_prev[2]) * self._dt
+        c, s_ = math.cos(phi), math.sin(phi)
+        ax = float(tw[0]) - (c * float(tw_prev[0]) + s_ * float(tw_prev[1]))
+        ay = float(tw[1]) - (-s_ * float(tw_prev[0]) + c * float(tw_prev[1]))
+        return max(math.hypot(ax, ay) / (lim.max_body_accel * self._dt),
+                   abs(float(tw[2]) - float(tw_prev[2])) / (lim.max_yaw_accel * self._dt))
+
+    def _limit_accel(self, u: FloatArray, u_prev: FloatArray) -> FloatArray:
+        """The guard's acceleration step: the QP bounds the body and yaw acceleration of
+        the twist linearised at the operating point; where the exact twist exceeds them,
+        move back along the segment from the last command (whose own repeat is the
+        baseline) to the farthest point within the limits (bisection)."""
+        tw_prev = self.twists(u_prev)
+        if self._accel_ratio(u, tw_prev) <= 1.0:
+            return u
+        if self._accel_ratio(u_prev, tw_prev) > 1.0:
+            return u  # no point of the segment helps: leave it to the count
+        lo, hi = 0.0, 1.0
+        for _ in range(10):
+            mid = 0.5 * (lo + hi)
+            if self._accel_ratio(u_prev + mid * (u - u_prev), tw_prev) <= 1.0:
+                lo = mid
+            else:
+                hi = mid
+        return u_prev + lo * (u - u_prev)
 
     _dt = 0.01
 
@@ -448,8 +505,9 @@ class ModuleModel:
         acoef = pcoef
         aprev = prot @ jac_p[:, :2]
         aoff = poff - (prot @ off_p[:, :2, None])[:, :, 0]
-        acap = lim.max_body_accel * dt * face
-        alpha = lim.max_yaw_accel * dt
+        # The twist is linear in the controls only to first order (see ACCEL_ROW_MARGIN).
+        acap = ACCEL_ROW_MARGIN * lim.max_body_accel * dt * face
+        alpha = ACCEL_ROW_MARGIN * lim.max_yaw_accel * dt
         yacc_off = yoff - off_p[:, 2:3]
         return [StepRows("wheel_speed", wcoef, -vw, vw),
                 StepRows("body_speed", pcoef, -vcap - poff, vcap - poff),
@@ -462,6 +520,12 @@ class ModuleModel:
 
 
 ControlModel = BodyModel | ModuleModel
+
+ACCEL_ROW_MARGIN = 1.0
+"""Share of the body and yaw acceleration limits the module model's linearised rows use.
+The full limits: a margin for the linearisation's second-order rest (up to 9 % measured)
+cost recovery from large heading errors (0.85: a 1.5 rad start on the circle grew the
+deviation by 0.80 m instead of 0.30); the guard takes the rest (``_limit_accel``)."""
 
 
 def make_model(name: str, params: RobotParams) -> ControlModel:

@@ -62,7 +62,7 @@ import numpy as np
 
 from triswerve.control.condensing import HorizonShape, predict, predict_window
 from triswerve.control.config import TrackerConfig
-from triswerve.control.constraints import BodyLimitRows, assemble
+from triswerve.control.constraints import BodyLimitRows, assemble, row_steps
 from triswerve.control.horizon import FixedHorizon, HorizonPolicy
 from triswerve.control.models import (
     BodyModel,
@@ -83,6 +83,11 @@ INF = 1e30
 """Bound magnitude meaning "no bound" (DAQP's and PIQP's own infinity)."""
 GUARD_TOL = 1e-9
 """A guard that moves a control by less than this [control units] has not acted."""
+HEADING_GAIN = 0.5
+"""Share of the difference to the measured heading error that the body model's heading
+error (the frame its twists are written in) takes each period: a first-order filter of
+the measurement's noise, fast enough for a lagging plant's real heading (its yaw lags
+the command by tens of milliseconds, tens of mrad in a curve)."""
 HEADING_RECOVERY_RAD = 0.15
 """Heading error [rad] beyond which the body model bounds the yaw-rate error by what it
 can still brake (see ``LtvMpc._heading_recovery_rows``)."""
@@ -200,13 +205,19 @@ class LtvMpc:
         """Position error shown to the QP at most [m] (``TrackerConfig.error_cap``)."""
         self._virtual = isinstance(self.model, BodyModel) and not self._frozen
         """Body model along the reference: twists written in the reference's frame."""
+        self._heading_frame = self._virtual
+        """Track the heading error the prediction is turned by.  The body model only:
+        for the module model, linearised about the reference heading plus that error and
+        its reference turned to match, a 90-degree start turned the wheels' reference by
+        as much while they stood, and the robot rotated in place for half a second while
+        the reference drove off (0.57 m); ``ModuleModel.window`` keeps the option."""
         self._he = 0.0
+        self._started = False
         self._eth = 0.0
         self._turns = np.zeros(1)
         self._thr_prev = 0.0
         self._u_body = np.zeros(self.model.m)
-        self._branch: FloatArray | None = None
-        self._branch_sign = np.ones(0)
+        self._urw_twists = np.zeros((0, 3))
         self.guard_count = 0
         """Periods of the current run whose command the final guard changed."""
 
@@ -284,9 +295,10 @@ class LtvMpc:
         self._thr_prev = float(self._ref.states[0, 2])
         self._turns = np.zeros(self.policy.np_max + 1)
         self._he = 0.0
-        if self._virtual:
+        if self._heading_frame:
             self._he = math.remainder(initial_pose.theta - self._thr_prev, _TWO_PI) \
                 if math.isfinite(initial_pose.theta) else 0.0
+        if self._virtual:
             c, s_ = math.cos(self._he), math.sin(self._he)
             u = self._u_body
             self._u_prev[0], self._u_prev[1] = c * u[0] - s_ * u[1], s_ * u[0] + c * u[1]
@@ -295,11 +307,8 @@ class LtvMpc:
         # (e.g. at rest while the reference already moves).
         self._ur_prev = self._ref.controls[0].copy()
         self._plan, self._plan_du, self._plan_k = None, None, -1
+        self._started = False
         self.guard_count = 0
-        if isinstance(self.model, ModuleModel):
-            n = self.model.n
-            self._branch, self._branch_sign = np.zeros(n), np.ones(n)
-            self._update_branch(-1)
         # Python-side copies for the per-step lookups (cheaper than numpy scalar access).
         self._horizons = list(zip(self.np_table.tolist(), self.nc_table.tolist(), strict=True))
         self._states = self._ref.states.tolist()
@@ -321,21 +330,34 @@ class LtvMpc:
         np_, nc = self._horizons[kk]
         sh = self._shapes.get((np_, nc)) or self.shape(np_, nc)
         m = self.model.m
-        urw = self._reference_window(kk, np_)
-        ur_prev = self._in_branch(self._ur_prev)
-        ue_prev = self._u_prev - ur_prev
         xr, yr, thr = self._states[kk]
         ex, ey = pose.x - xr, pose.y - yr
         eth = math.remainder(pose.theta - thr, _TWO_PI) if math.isfinite(pose.theta) else math.nan
         self._eth = eth if math.isfinite(eth) else 0.0
-        if self._virtual:
-            # The body model's controls are twists written in the reference's frame; the
-            # body twist is them turned by the measured heading error (held over the
-            # horizon), and their frame turns with the reference heading.
-            if math.isfinite(eth):
-                self._he = eth
+        if self._heading_frame:
+            # The body model's controls are twists written in the reference's frame: the
+            # body twist is them turned by the heading error (held over the horizon),
+            # and their frame turns with the reference heading.  The module model is
+            # linearised about the reference heading plus that error.  Either way a
+            # large heading error does not rotate the prediction.  The heading error
+            # is the last one advanced by the commanded yaw rate against the
+            # reference's turn, corrected toward the measurement by HEADING_GAIN of the
+            # difference: the measured error's noise (1 mrad) turned the body command by
+            # as much every period.
             th_r = ref.states[kk : kk + sh.nc, 2]
             self._turns = np.diff(th_r, prepend=self._thr_prev)
+            if self._started:
+                pred = self._he + self._last_yaw_rate() * self.dt - float(self._turns[0])
+                corr = HEADING_GAIN * (eth - pred) if math.isfinite(eth) else 0.0
+                self._he = pred + corr
+                # The correction turns the command too: it is part of this period's turn
+                # of the controls' frame against the commanded heading.
+                self._turns[0] -= corr
+            elif math.isfinite(eth):
+                self._he = eth
+            self._started = True
+        ur_prev, urw = self._reference_window(kk, np_)
+        ue_prev = self._u_prev - ur_prev
         status, iters, slack, solver_time, qp_status = "optimal", 0, 0.0, 0.0, "optimal"
         active = 0
         du0: FloatArray | None = None
@@ -390,7 +412,6 @@ class LtvMpc:
             guard = 1.0 if np.max(np.abs(u - u_qp)) > GUARD_TOL else 0.0
         self._u_prev, self._ur_prev = u, ref.controls[kk].copy()
         self._thr_prev = float(ref.states[kk, 2])
-        self._update_branch(kk)
         cmd, extra = self._command(u)
         if extra.pop("limited", 0.0):
             guard = 1.0
@@ -413,10 +434,8 @@ class LtvMpc:
         if plan is None or s < 1 or s >= plan.shape[0]:
             return urw + ue_prev
         ub = plan[s : s + np_]
-        if ub.shape[0] < np_:
-            last = min(self._plan_k + plan.shape[0] - 1, self.reference.controls.shape[0] - 1)
-            ue_last = plan[-1] - self._in_branch(self.reference.controls[last])
-            ub = np.vstack([ub, urw[ub.shape[0]:] + ue_last])
+        if ub.shape[0] < np_:  # past the plan's end: its last control held
+            ub = np.vstack([ub, np.repeat(ub[-1:], np_ - ub.shape[0], axis=0)])
         return ub
 
     def _store_plan(self, plan: FloatArray, ue_prev: FloatArray, urw: FloatArray,
@@ -428,41 +447,31 @@ class LtvMpc:
             ue = np.vstack([ue, np.repeat(ue[-1:], np_ - ue.shape[0], axis=0)])
         self._plan, self._plan_du, self._plan_k = urw + ue, plan, kk
 
-    # -- the module model's reference branch --------------------------------------
-    def _reference_window(self, kk: int, length: int) -> FloatArray:
-        """The reference controls u_r(k .. k+length-1), for the module model in the
-        branch of the wheels' present angles (see :meth:`_update_branch`)."""
-        return self._in_branch(self.reference.controls[kk : kk + length])
+    # -- the reference in the controls' coordinates -----------------------------------
+    def _reference_window(self, kk: int, length: int) -> tuple[FloatArray, FloatArray]:
+        """u_r(k-1) and u_r(k .. k+length-1) as this period's QP sees them.
 
-    def _in_branch(self, controls: FloatArray) -> FloatArray:
-        """Module controls (..., 2N) with angle delta_i + n_i pi and speed (-1)^n_i v_i:
-        the same wheel velocities, written near the wheels' angles (identity for the
-        body model)."""
-        if self._branch is None:
-            return controls
-        n = self.model.m // 2
-        out = np.array(controls, dtype=float, copy=True)
-        out[..., :n] *= self._branch_sign
-        out[..., n:] += self._branch * math.pi
-        return out
-
-    def _update_branch(self, kk: int) -> None:
-        """Which representation of the reference each wheel is nearest now.
-
-        The module model's controls are the wheels' signed speeds and continuous angles;
-        a wheel that turned the other way round (delta + pi, driving backwards) or wound
-        a full turn describes the same motion as the reference with error controls of
-        metres per second and pi radians, which the cost would then fight.  So the
-        reference is re-expressed, per wheel, as delta_r + n pi and (-1)^n v_r with n the
-        nearest multiple of pi between the wheel's last angle and the reference's.
+        For the module model they are the wheel commands that give the reference's world
+        velocity at the robot's heading (the reference twists turned by the heading
+        error he, see ``ModuleModel.window``), continuing from the wheels' present
+        angles: a wheel that turned the other way round (delta + pi, driving
+        backwards), wound a full turn, or sits at another heading is not fought by the
+        cost for describing the same motion differently.
         """
-        if self._branch is None:
-            return
-        n = self.model.m // 2
-        nxt = min(kk + 1, self.reference.length - 1)
-        d = self._u_prev[n:] - self.reference.controls[nxt, n:]
-        self._branch = np.round(d / math.pi)
-        self._branch_sign = np.where(np.remainder(self._branch, 2.0) == 0.0, 1.0, -1.0)
+        ref = self.reference
+        if not isinstance(self.model, ModuleModel):
+            return self._ur_prev, ref.controls[kk : kk + length]
+        tw = ref.twists[max(kk - 1, 0) : kk + length].copy()
+        if kk == 0:  # u_r(-1) := u_r(0), as at reset
+            tw = np.vstack([tw[:1], tw])
+        if self._heading_frame and self._he != 0.0:
+            c, s_ = math.cos(self._he), math.sin(self._he)
+            vx, vy = tw[:, 0].copy(), tw[:, 1].copy()
+            tw[:, 0], tw[:, 1] = c * vx + s_ * vy, -s_ * vx + c * vy
+        self._urw_twists = tw[1:]
+        n = self.model.n
+        u = self.model.controls_for_twists(tw, self._u_prev[n:])
+        return u[0], u[1:]
 
     def _cost(self, kk: int, sh: _QpShape, xe0: FloatArray, ue_prev: FloatArray,
               ubar: FloatArray | None = None, urw: FloatArray | None = None
@@ -485,10 +494,17 @@ class LtvMpc:
             aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
         elif ubar is not None and isinstance(self.model, ModuleModel):
             if urw is None:
-                urw = self._reference_window(kk, sh.np)
+                urw = self._reference_window(kk, sh.np)[1]
             a, b, aff, compat_m, r0 = self.model.window(
-                ref.states[kk : kk + sh.np], urw, ubar, self.dt, ref.twists[kk : kk + sh.np])
-            aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
+                ref.states[kk : kk + sh.np], urw, ubar, self.dt, self._urw_twists[: sh.np],
+                self._he)
+            # Linearised about theta_r + he: x, y turn with the heading error's part
+            # beyond he, theta_e - he, which is the state the prediction runs on; the
+            # theta rows get he back, as the cost weighs theta_e.
+            xc = xe0.copy()
+            xc[2] -= self._he
+            aug = predict(a, b, xc, ue_prev, sh.cond).augmented
+            aug[2::3, nu] += self._he
             aug[:, nu] += predict(a, aff[:, :, None], np.zeros(3), np.ones(1),
                                   sh.affine).free
         else:
@@ -552,10 +568,11 @@ class LtvMpc:
             if abs(self._eth) > HEADING_RECOVERY_RAD:
                 A, lo, hi = self._heading_recovery_rows(sh, A, lo, hi, base, urw)
         else:
+            nr = row_steps(nc)
             band = None
             if abs(self._eth) > HEADING_RECOVERY_RAD:
-                band = self._yaw_band(nc, self.reference.twists[kk : kk + nc, 2])
-            rows = self.model.rows(ubar, self._u_prev, self._angles, nc, self.dt, band)
+                band = self._yaw_band(nr, self.reference.twists[kk : kk + nr, 2])
+            rows = self.model.rows(ubar, self._u_prev, self._angles, nr, self.dt, band)
             A, lo, hi = assemble(rows, base, self._u_prev, nc)
         return np.concatenate([box_lo, lo]), np.concatenate([box_hi, hi]), A
 
@@ -581,13 +598,14 @@ class LtvMpc:
                                ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The body model's rows of :meth:`_yaw_band` (omega is a control)."""
         nc = sh.nc
-        band_lo, band_hi = self._yaw_band(nc, urw[:nc, 2])
+        nr = row_steps(nc)
+        band_lo, band_hi = self._yaw_band(nr, urw[:nr, 2])
         if sh.yaw_rows is None:
             e = np.zeros((1, self.model.m))
             e[0, 2] = 1.0
-            sh.yaw_rows = np.kron(np.tri(nc), e).astype(float)
+            sh.yaw_rows = np.kron(np.tri(nr, nc), e).astype(float)
         rows: FloatArray = sh.yaw_rows
-        off = base[:, 2]
+        off = base[:nr, 2]
         return (np.vstack([A, rows]), np.concatenate([lo, band_lo - off]),
                 np.concatenate([hi, band_hi - off]))
 
@@ -637,6 +655,12 @@ class LtvMpc:
         return self.model.limit_twist(u, self._u_prev)
 
     # -- the body model's frame -------------------------------------------------------
+    def _last_yaw_rate(self) -> float:
+        """The yaw rate [rad/s] of the last command."""
+        if isinstance(self.model, ModuleModel):
+            return float(self.model.twists(self._u_prev)[2])
+        return float(self._u_body[2])
+
     def _turn0(self) -> float | None:
         """How far the controls' frame turned since the last period [rad]; None: by the
         last yaw rate (body-frame twists)."""

@@ -14,12 +14,15 @@ response Ψξ = F_k X_e(0) + Θ_k[:, :m] u_e(-1) (:mod:`triswerve.control.conden
 and a control period only looks up H_k and does two small products, instead of
 condensing and multiplying out the horizon (a dozen numpy calls whose fixed cost, not
 their arithmetic, dominated the step).  The samples are built vectorised, all samples of
-one (Np, Nc) at once, in blocks sized so that building one takes about
-:data:`BLOCK_BUDGET_US` (and at most :data:`BLOCK_BYTES`): measured here, 4 µs a sample
-at Np = 10, Nc = 5 and 43 µs at Np = Nc = 20, plus ~50 µs per block.  Blocks 0 and 1 are
-built at reset; a period that enters block b builds block b + 1, so no period builds more
-than one block (the trackers issue measured 72-181 ms periods when a 32 MB block was built
-mid-run) and at most two blocks are held, whatever the reference's length.
+one (Np, Nc) at once, a block at a time (at most :data:`BLOCK_BYTES`).  Blocks 0 and 1
+are built at reset; while the run is in block b, each period builds one *task* of block
+b + 1 — the samples of one horizon, at most :attr:`PrebuiltCosts.chunk` of them, sized so
+that a task takes about :data:`BLOCK_BUDGET_US` (measured here: 4 µs a sample at
+Np = 10, Nc = 5 and 43 µs at Np = Nc = 20, plus ~50-80 µs a task) — and a block spans
+enough periods for all its tasks.  So no period builds more than one task (the trackers
+issue measured 72-181 ms periods when a 32 MB block was built mid-run, and whole DMPC
+blocks of 62 samples and 11 horizons took 1.2 ms) and at most two blocks are held,
+whatever the reference's length.
 
 The identity with the online build (:func:`~triswerve.control.condensing.predict_window`
 and the cost assembly of :class:`~triswerve.control.mpc.LtvMpc`) is checked in the tests.
@@ -28,6 +31,7 @@ and the cost assembly of :class:`~triswerve.control.mpc.LtvMpc`) is checked in t
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -50,6 +54,18 @@ def sample_cost_us(np_: int, nu: int) -> float:
     nu columns) at ~5 Gflop/s plus ~2 µs of per-sample overhead (measured on 2 cores:
     4 µs at Np = 10, nu = 15; 43 µs at Np = 20, nu = 60)."""
     return 2.0 + 2e-4 * 3 * np_ * nu * nu
+
+
+@dataclass
+class _Block:
+    """The costs of samples start .. start + len(h) - 1, and what is left to build."""
+
+    start: int
+    h: list[FloatArray | None]
+    gx: list[FloatArray | None]
+    gu: list[FloatArray | None]
+    tasks: list[tuple[tuple[int, int], list[int]]]
+    """(horizon, samples) still to build, at most ``chunk`` samples each."""
 
 
 class PrebuiltCosts:
@@ -83,64 +99,83 @@ class PrebuiltCosts:
         nu_max = max((nc * m for _, nc in self._horizons), default=m)
         np_max = max((np_ for np_, _ in self._horizons), default=1)
         per_sample = 8 * nu_max * (nu_max + 3 + m)
-        by_time = int(BLOCK_BUDGET_US // sample_cost_us(np_max, nu_max))
-        self.block = max(1, min(len(self._horizons), BLOCK_BYTES // per_sample, by_time))
+        self.chunk = max(1, int(BLOCK_BUDGET_US // sample_cost_us(np_max, nu_max)))
+        """Most samples one period builds ahead (one task)."""
+        # A block spans enough periods to build the next one task by task: its samples
+        # in chunks, each horizon of a DMPC block a task of its own.
+        n_hz = len(set(self._horizons)) if self._horizons else 1
+        by_tasks = self.chunk * 4 + 4 * n_hz
+        self.block = max(1, min(len(self._horizons), BLOCK_BYTES // per_sample,
+                                max(by_tasks, 2 * self.chunk)))
         """Samples per block."""
-        self._blocks: dict[int, tuple[list[FloatArray], list[FloatArray],
-                                      list[FloatArray]]] = {}
         self._cur = -1
-        self._cur_block: tuple[list[FloatArray], list[FloatArray], list[FloatArray]] = \
-            ([], [], [])
+        self._cur_block: _Block | None = None
+        self._next: _Block | None = None
         self.blocks_built = 0
-        """How many blocks were built so far (for diagnostics and tests)."""
-        if self._horizons:
-            self._build(0)
-            self._ahead(0)
+        """How many blocks were completed so far (for diagnostics and tests)."""
+        self.last_task_samples = 0
+        """Samples the last lookup built ahead (0 when it built nothing)."""
+        first = self._plan(0)
+        if first is not None:
+            self._cur, self._cur_block = 0, self._finish(first)
+            self._next = self._plan(self.block)
+            if self._next is not None:
+                self._finish(self._next)
 
     def at(self, k: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(H_k, G_x,k, G_u,k)`` of sample k, shapes (nu, nu), (nu, 3), (nu, m).
 
-        The arrays belong to the cache: read them, do not write to them.
+        The arrays belong to the cache: read them, do not write to them.  A lookup also
+        builds one task (at most :attr:`chunk` samples) of the next block.
         """
         start = k - k % self.block
+        self.last_task_samples = 0
         if start != self._cur:
-            blk = self._blocks.get(start)
-            if blk is None:  # not built ahead: a jump, or the first lookup
-                blk = self._build(start)
-            self._cur, self._cur_block = start, blk
-            # Hold this block and the next only, and build the next now: one block at
-            # most per period, ahead of the period that needs it.
-            keep = (start, start + self.block)
-            for old in [s for s in self._blocks if s not in keep]:
-                del self._blocks[old]
-            self._ahead(start)
-        h, gx, gu = self._cur_block
+            nxt = self._next
+            if nxt is None or nxt.start != start:  # a jump: build that block now
+                nxt = self._plan(start)
+            if nxt is None:
+                raise IndexError(f"sample {k} is past the run's {len(self._horizons)}")
+            self._cur, self._cur_block = start, self._finish(nxt)  # normally done already
+            self._next = self._plan(start + self.block)
+        elif self._next is not None and self._next.tasks:
+            self.last_task_samples = self._run_task(self._next)
+            if not self._next.tasks:
+                self.blocks_built += 1
+        blk = self._cur_block
         i = k - start
-        return h[i], gx[i], gu[i]
+        if blk is None or (h := blk.h[i]) is None or (gx := blk.gx[i]) is None \
+                or (gu := blk.gu[i]) is None:
+            raise IndexError(f"sample {k}: no cost was built for it")
+        return h, gx, gu
 
-    def _ahead(self, start: int) -> None:
-        nxt = start + self.block
-        if nxt < len(self._horizons) and nxt not in self._blocks:
-            self._build(nxt)
-
-    def _build(self, start: int
-               ) -> tuple[list[FloatArray], list[FloatArray], list[FloatArray]]:
+    def _plan(self, start: int) -> _Block | None:
+        """The tasks of the block starting at ``start`` (None past the end)."""
         stop = min(start + self.block, len(self._horizons))
-        count = stop - start
-        h: list[FloatArray | None] = [None] * count
-        gx: list[FloatArray | None] = [None] * count
-        gu: list[FloatArray | None] = [None] * count
+        if start >= stop:
+            return None
         groups: dict[tuple[int, int], list[int]] = {}
         for k in range(start, stop):
             groups.setdefault(self._horizons[k], []).append(k)
-        for (np_, nc), ks in groups.items():
-            hs, gxs, gus = self._group(np.array(ks), self._shape(np_, nc))
-            for j, k in enumerate(ks):
-                h[k - start], gx[k - start], gu[k - start] = hs[j], gxs[j], gus[j]
-        blk = (h, gx, gu)
-        self._blocks[start] = blk  # type: ignore[assignment]
-        self.blocks_built += 1
-        return blk  # type: ignore[return-value]
+        tasks = [(hz, ks[i : i + self.chunk]) for hz, ks in groups.items()
+                 for i in range(0, len(ks), self.chunk)]
+        count = stop - start
+        return _Block(start, [None] * count, [None] * count, [None] * count, tasks)
+
+    def _run_task(self, blk: _Block) -> int:
+        (np_, nc), ks = blk.tasks.pop(0)
+        hs, gxs, gus = self._group(np.array(ks), self._shape(np_, nc))
+        for j, k in enumerate(ks):
+            blk.h[k - blk.start], blk.gx[k - blk.start], blk.gu[k - blk.start] = \
+                hs[j], gxs[j], gus[j]
+        return len(ks)
+
+    def _finish(self, blk: _Block) -> _Block:
+        if blk.tasks:
+            while blk.tasks:
+                self._run_task(blk)
+            self.blocks_built += 1
+        return blk
 
     def _group(self, ks: np.ndarray, sh: CostShape
                ) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -16,7 +16,8 @@ check              fails when (limits from ``RobotParams.limits``, tolerance ``r
 ``steer_rate``     |δ_set_i(k) − δ_set_i(k−1)| > max_steer_rate · dt (continuous angles,
                    not wrapped: a 2π jump is a full turn of the module)
 ``body_accel``     |R(θ_k) v_k − R(θ_{k−1}) v_{k−1}| > max_body_accel · dt: the commanded
-                   translational velocity's change in {W} (norm; θ the true heading)
+                   translational velocity's change in {W} (norm; θ the heading the
+                   commands imply: the start heading turned by the commanded yaw rates)
 ``yaw_accel``      |omega_cmd(k) − omega_cmd(k−1)| > max_yaw_accel · dt
 ``complete``       the log is shorter than the reference (the plant stopped the run)
 ``divergence``     |p − p_ref(t)| > its start value + ``max_deviation_m`` at some step
@@ -206,7 +207,10 @@ def limit_checks(log: RunLog, params: RobotParams, tol: float) -> list[CheckResu
     cmd = np.asarray(log.cmd_twist, dtype=float)
     v_set = np.asarray(log.set_speed, dtype=float)
     d_set = np.asarray(log.set_angle, dtype=float)
-    th = np.asarray(log.true_pose[:, 2], dtype=float)
+    # The heading the commands themselves imply: the start heading turned by every
+    # commanded yaw rate (a limit on commands is judged on the command stream, not on
+    # how a lagging or noisy plant happened to turn).
+    th = float(log.true_pose[0, 2]) + np.concatenate([[0.0], np.cumsum(cmd[:-1, 2]) * dt])
     t = np.asarray(log.t, dtype=float)
     # Step 0 from the state before the first command (the plant's, at rest).
     twist0 = np.asarray(log.true_twist[0], dtype=float)
