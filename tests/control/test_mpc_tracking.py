@@ -73,9 +73,10 @@ def test_perfect_model_on_reference_stays_on_it(model: str, increments: str,
         err = poses - traj.states
         # The module model re-derives its reference's wheel commands from the reference
         # twists every period (inverse kinematics from the wheels' present angles),
-        # which differ from the run's precomputed ones near rest: measured 3e-8 m and
-        # 2.4e-7 rad over the run.
-        tol = 1e-6 if model == "module" else 1e-9
+        # and meets the reference's own accelerations with its exact-acceleration guard:
+        # measured up to 1.5e-6 m and 1.3e-5 rad over the run (Np = 15), micrometres,
+        # against round-off for the body model.
+        tol = 1e-4 if model == "module" else 1e-9
         assert np.max(np.abs(err[:, :2])) < tol
         assert np.max(np.abs(err[:, 2])) < tol
         assert all(i.status == "optimal" for i in infos)
