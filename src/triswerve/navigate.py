@@ -8,13 +8,13 @@ reference is tracked by :func:`triswerve.tracking.track`.  Then the *executed* f
 at every true pose of the run, is checked against the map: the plan was verified
 collision-free, but the robot drives the plan only as well as the tracker follows it.
 
-Headroom.  The speed profile applies the body-speed limit in full (it is the paper's
-1.5 m/s); a reference at that speed leaves the tracker no speed to catch up with, and on
-the ``paper`` map the executed footprint then hits the walls (measured at commit 316366f,
-kinematic plant: 174 mm lateral error and 46 poses in collision; at 1.2 m/s 7.5 mm and
-none).  So the reference's body speed is capped by default at
-``limits.reference_fraction`` of ``max_body_speed``, the same fraction the profile
-already keeps on the yaw-rate, wheel-speed and acceleration limits.
+Headroom.  A reference at the robot's full body speed leaves the tracker no speed to
+catch up with, and on the ``paper`` map the executed footprint then hit the walls
+(measured before the limits were rows of the QP, commit 316366f, kinematic plant:
+174 mm lateral error and 46 poses in collision at 1.5 m/s; at 1.2 m/s 7.5 mm and none).
+So the reference's body speed is capped by default at ``limits.reference_fraction`` of
+``max_body_speed`` — the same fraction the speed profile now keeps by default on every
+limit.
 
 A navigation is healthy when the tracking run is healthy (:mod:`triswerve.sim.health`)
 *and* no executed pose puts the footprint into an obstacle or a wall.

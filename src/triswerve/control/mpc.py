@@ -18,34 +18,42 @@ Each control period k:
        robot limits (soft): lo - ε <= C_j u(j) <= hi + ε,  j = 0..Nc-1,   ε >= 0
 
    The robot's limits are rows of the QP (:mod:`triswerve.control.constraints`), not
-   clips after it: the body speed as an inscribed 16-gon, the yaw rate, and every
-   module's wheel speed, wheel acceleration and steering rate — for the body model
-   linearised about each wheel's direction one step earlier, for the module model the
-   body speed and yaw rate of the twist linearised at the operating point.  The slack ε
-   softens only these rows, which a large error or an out-of-limit reference could make
-   infeasible; the increment bounds stay hard (a box always contains a point).  Each
-   period first solves the QP with the rows hard (no ε: a much cheaper QP for DAQP) and
-   falls back to the softened one only when that is infeasible.
+   clips after it, for the first ``ROW_STEPS`` (5) predicted steps: the body speed as an
+   inscribed 16-gon, the yaw rate, the body's inertial acceleration (a 16-gon on the
+   translation's change in the world frame), and every wheel's speed, acceleration and
+   steering rate — for the body model linearised about each wheel's direction in the last
+   command, for the module model the twist's limits linearised at the operating point.
+   The slack ε softens only these rows, which a large error or an out-of-limit reference
+   could make infeasible; the increment bounds stay hard (a box always contains a point).
+   Each period first solves the QP with the rows hard (no ε: a much cheaper QP for DAQP)
+   and falls back to the softened one only when that is infeasible.
    Increment semantics:
    ``"total"`` (default): |u(k+j) - u(k+j-1)| <= rate·T, i.e. the box
    -rate·T - Δu_r(k+j) <= Δu_e(k+j) <= rate·T - Δu_r(k+j) (the robot's acceleration and
    steering-rate limits; Δu_r is the reference's own increment).  For the body model the
-   translation's change is taken in the world frame (the previous body velocity rotated
-   by the heading change, :meth:`BodyModel.increment`), so a robot may spin while it
-   translates at a constant world velocity;
+   translation's change is taken in the world frame (:meth:`BodyModel.increment`), so a
+   robot may spin while it translates at a constant world velocity;
    ``"error"`` (paper): |Δu_e(k+j)| <= rate·T, which lets the feedforward jump freely.
 4. Apply the first increment u(k) = u_r(k) + u_e(k-1) + Δu*(0), after a final guard
    that clips it into the bounds and the module commands' limits.  It is a safety net:
    every period it changes the QP's command is counted (``SolveInfo.extra["guard"]``),
    and ``extra["active"]`` counts the limit rows active at the solution.
 
-The operating point of each period is the previous period's plan shifted by one step
-(u_e held after its end); it is where the module model is linearised (SPEC §10: at u_r
-its predicted twist differs from the real one by metres per second once the wheels turn
-away from the reference's angles) and where the body model's wheel rows take their
-directions.  The module model's cost is therefore condensed each period; the body
-model's does not depend on it and is prebuilt ahead of use, a bounded amount per period
-(:class:`~triswerve.control.prebuilt.PrebuiltCosts`).
+The body model (along the reference) writes its twists in the *reference's* frame: the
+body twist sent is them turned by the heading error (tracked by a filter, see
+``HEADING_GAIN``), so a large heading error does not rotate its prediction, and the
+frame turns with the reference heading (the increments' rotation).  The module model is
+linearised each period at its operating point, the previous period's plan shifted by
+one step (SPEC §10: at u_r its predicted twist differs from the real one by metres per
+second once the wheels turn away from the reference's angles), and its reference wheel
+commands are re-derived each period from the reference twists, continuing from the
+wheels' present angles (a wheel driving backwards or wound by a turn is not fought).
+Its cost is therefore condensed each period; the body model's is prebuilt ahead of use,
+one bounded task per period (:class:`~triswerve.control.prebuilt.PrebuiltCosts`).
+
+Recovery: the QP is shown at most ``TrackerConfig.error_cap`` of position error, and a
+heading error above ``HEADING_RECOVERY_RAD`` bounds the yaw-rate error by what can still
+be braked (:meth:`LtvMpc._yaw_band`).
 
 Fallback on a solver failure (or a non-finite pose): the next increment of the last
 optimal plan (``"fallback_shifted"``); when the plan is used up, a controlled stop that
