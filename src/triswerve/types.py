@@ -114,13 +114,14 @@ class SolveInfo:
 
     status: str
     """``"optimal"``, or the fallback applied: ``"fallback_shifted"``, ``"fallback_stop"``."""
-    horizon: int
-    """Prediction horizon Np used this step [steps]."""
-    control_horizon: int
-    """Control horizon Nc used this step [steps]."""
-    compute_time_s: float
-    """Wall time of build + solve for this step (the controller's own work before the
-    module commands) [s]."""
+    horizon: int | None = None
+    """Prediction horizon Np used this step [steps]; None for a tracker without one (the
+    log then records 0)."""
+    control_horizon: int | None = None
+    """Control horizon Nc used this step [steps]; None for a tracker without one."""
+    compute_time_s: float = 0.0
+    """Wall time of the controller's own work this step (for the MPC: build + solve,
+    before the module commands) [s]."""
     solver: str = ""
     """Name of the QP backend that produced the answer."""
     iterations: int = 0

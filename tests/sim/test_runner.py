@@ -101,3 +101,34 @@ def test_four_module_robot_runs_and_logs_four_modules(tmp_path, make_tracker, fi
     assert np.max(err[traj.t > 2.0]) < 0.01
     log.to_csv(tmp_path / "log.csv")
     assert "delta_act_4" in (tmp_path / "log.csv").read_text().splitlines()[0]
+
+
+def test_a_tracker_without_a_horizon_fills_only_what_it_has() -> None:
+    """A non-MPC tracker reports a SolveInfo with just its status: the log records no
+    horizon (0) and the metrics report none, instead of dummy numbers."""
+    from triswerve.analysis.metrics import metrics_from_log
+    from triswerve.reference import load_trajectory
+    from triswerve.robot.modules import ModuleCommander
+    from triswerve.robot.params import RobotParams
+    from triswerve.sim.factory import make_plant
+    from triswerve.types import BodyTwist, ControlCommand, SolveInfo
+
+    params = RobotParams.paper()
+    traj = load_trajectory("straight", params)
+
+    class Feedforward:
+        """Applies the reference twist: no model, no horizon."""
+
+        def reset(self, trajectory, initial_pose):  # type: ignore[no-untyped-def]
+            self.cmd = ModuleCommander(params)
+            self.traj = trajectory
+
+        def compute(self, k, pose):  # type: ignore[no-untyped-def]
+            u = BodyTwist.from_array(self.traj.controls[min(k, len(self.traj) - 1)])
+            cmd: ControlCommand = self.cmd.command(u)
+            return cmd, SolveInfo(status="optimal")
+
+    log = run_closed_loop(make_plant("kinematic", params), Feedforward(), traj, seed=0)
+    assert len(log) == len(traj) and np.all(log.horizon == 0)
+    m = metrics_from_log(log, traj)
+    assert m.horizon_min is None and m.horizon_mean is None

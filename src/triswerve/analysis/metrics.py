@@ -496,6 +496,8 @@ def compute_metrics(t: ArrayLike, poses: ArrayLike, reference: Trajectory, *,
         e = errors
     ct = None if compute_us is None else np.asarray(compute_us, dtype=float)
     hz = None if horizons is None else np.asarray(horizons, dtype=float)
+    if hz is not None:
+        hz = hz[hz > 0]  # 0: a step (or a tracker) without a prediction horizon
     final = float(np.hypot(*(p[-1, :2] - reference.states[-1, :2]))) if len(p) else math.nan
     return TrackingMetrics(
         steps=int(tt.shape[0]),

@@ -93,7 +93,7 @@ class _Case:
             sm["build"].append(info.extra["build_time_s"])
             sm["solve"].append(info.extra["solve_time_s"])
             sm["iters"].append(info.iterations)
-            sm["horizon"].append(info.horizon)
+            sm["horizon"].append(info.horizon or 0)
             self.statuses[info.status] = self.statuses.get(info.status, 0) + 1
             actual += (cmd.twist.as_array() - actual) * lag_gain
             x = se2_exp_step(x, actual, traj.dt)

@@ -128,8 +128,8 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
         tp, tw, ct, mc, ma = ps.true_pose, ps.true_twist, cmd.twist, cmd.modules, ps.true_modules
         numbers.append((tp.x, tp.y, tp.theta, est.x, est.y, est.theta, 1.0 if valid else 0.0,
                         ct.vx, ct.vy, ct.omega, tw.vx, tw.vy, tw.omega,
-                        float(ps.info.get("fk_residual", math.nan)), info.horizon,
-                        info.control_horizon, info.compute_time_s * 1e6, call * 1e6,
+                        float(ps.info.get("fk_residual", math.nan)), info.horizon or 0,
+                        info.control_horizon or 0, info.compute_time_s * 1e6, call * 1e6,
                         info.extra.get("guard", 0.0), info.extra.get("active", 0.0)))
         modules.append((mc.speeds, mc.angles, ma.speeds, ma.angles))
         statuses.append(info.status)
