@@ -309,14 +309,7 @@ def _summary(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayL
         "robot": params.name,
         "start": [float(v) for v in np.asarray(start, dtype=float).reshape(3)],
         "goal": [float(v) for v in np.asarray(goal, dtype=float).reshape(3)],
-        "plan": {
-            "planner": path.planner,
-            "length_m": path.length_m,
-            "planning_time_s": path.planning_time_s,
-            "min_clearance_m": path.min_clearance_m,
-            "max_curvature_per_m": path.max_curvature_per_m,
-            "n_poses": len(path.s),
-        },
+        "plan": path.summary(),
         "trajectory": {
             "name": traj.name,
             "duration_s": traj.duration,

@@ -67,12 +67,7 @@ def run(args: argparse.Namespace) -> int:
         "robot": robot.name,
         "start": list(start),
         "goal": list(goal),
-        "planner": path.planner,
-        "length_m": path.length_m,
-        "planning_time_s": path.planning_time_s,
-        "min_clearance_m": path.min_clearance_m,
-        "max_curvature_per_m": path.max_curvature_per_m,
-        "n_poses": len(path.s),
+        **path.summary(),
     })
     save_figure(plot_plan(world_map, path, robot.footprint), out / "plan.png", dpi=110)
     print(f"{path.planner}: {path.length_m:.3f} m in {path.planning_time_s:.2f} s, "

@@ -57,6 +57,13 @@ class PlannedPath:
     """Which planner produced it: ``"se2"`` or ``"triangulation"`` (``"triangulation+se2"``
     when the triangulation route could not be verified and the lattice took over)."""
 
+    def summary(self) -> dict[str, float | int | str]:
+        """The JSON-ready facts of the plan (what ``plan`` and ``navigate`` report)."""
+        return {"planner": self.planner, "length_m": self.length_m,
+                "planning_time_s": self.planning_time_s,
+                "min_clearance_m": self.min_clearance_m,
+                "max_curvature_per_m": self.max_curvature_per_m, "n_poses": len(self.s)}
+
 
 def check_endpoints(world_map: Map, checker: CollisionChecker, start: FloatArray,
                     goal: FloatArray) -> None:
