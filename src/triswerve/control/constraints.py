@@ -24,6 +24,7 @@ n its normal, s_r the steering-rate limit and a_w the wheel-acceleration limit.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -70,6 +71,7 @@ def row_steps(nc: int) -> int:
     return min(nc, ROW_STEPS)
 
 
+@functools.lru_cache(maxsize=8)
 def polygon_normals(sides: int = POLYGON_SIDES) -> tuple[FloatArray, float]:
     """Unit normals of half the faces of the regular ``sides``-gon inscribed in the unit
     circle with a vertex at angle 0 (each row is two-sided, so half suffice), and the
@@ -77,7 +79,16 @@ def polygon_normals(sides: int = POLYGON_SIDES) -> tuple[FloatArray, float]:
     if sides < 4 or sides % 2:
         raise ValueError(f"sides: expected an even number >= 4, got {sides}")
     ang = (np.arange(sides // 2) + 0.5) * (2.0 * math.pi / sides)
-    return np.stack([np.cos(ang), np.sin(ang)], axis=1), math.cos(math.pi / sides)
+    normals = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    normals.setflags(write=False)  # cached: shared by every caller
+    return normals, math.cos(math.pi / sides)
+
+
+@functools.lru_cache(maxsize=64)
+def _masks(nr: int, nc: int) -> tuple[FloatArray, FloatArray]:
+    """(tril, strictly lower tril) of shape (nr, 1, nc, 1): u(j) holds Δu(l) for l <= j,
+    u(j-1) those for l < j."""
+    return np.tri(nr, nc)[:, None, :, None], np.tri(nr, nc, k=-1)[:, None, :, None]
 
 
 def assemble(rows: list[StepRows], base: FloatArray, u_prev: FloatArray, nc: int
@@ -107,17 +118,17 @@ def assemble(rows: list[StepRows], base: FloatArray, u_prev: FloatArray, nc: int
     for r in rows:
         c = r.coef
         nr, k = c.shape[0], c.shape[1]  # rows for steps 0..nr-1 of the Nc (nr <= Nc)
-        tril = np.tri(nr, nc)[:, None, :, None]  # u(j) holds Δu(l) for l <= j
-        stril = np.tri(nr, nc, k=-1)[:, None, :, None]  # u(j-1) holds those for l < j
-        bj = base[:nr]
-        prev = np.vstack([u_prev[None], base[: nr - 1]])
+        tril, stril = _masks(nr, nc)
+        bj = base[:nr, :, None]
+        prev = np.vstack([u_prev[None], base[: nr - 1]])[:, :, None]
         pc = c if r.increment else r.prev_coef
         a = c[:, :, None, :] * tril
-        off = np.einsum("jrm,jm->jr", c, bj)
+        off = (c @ bj)[:, :, 0]
         if pc is not None:
             a = a - pc[:, :, None, :] * stril
-            p_ = prev if r.prev0 is None else np.vstack([r.prev0[None], base[: nr - 1]])
-            off = off - np.einsum("jrm,jm->jr", pc, p_)
+            p_ = prev if r.prev0 is None else \
+                np.vstack([r.prev0[None], base[: nr - 1]])[:, :, None]
+            off = off - (pc @ p_)[:, :, 0]
         blocks.append(a.reshape(nr * k, nu))
         los.append((r.lo - off).reshape(-1))
         his.append((r.hi - off).reshape(-1))
