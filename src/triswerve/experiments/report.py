@@ -153,7 +153,7 @@ def _findings(res: ReproductionResult) -> list[str]:
             f"**Compute:** median per step {mpc_c.compute_median_us:.0f} µs (MPC) vs "
             f"{dmpc_c.compute_median_us:.0f} µs (DMPC), ratio {ratio:.2f}; p99 "
             f"{mpc_c.compute_p99_us:.0f} vs {dmpc_c.compute_p99_us:.0f} µs. The condensed cost of "
-            f"every sample is prebuilt at reset, and with Nc fixed at 5 the QP has the same "
+            f"every sample is prebuilt ahead of use, and with Nc fixed at 5 the QP has the same "
             f"size for every Np, so a shorter horizon saves little time.")
     for sem in ("total", "error"):
         dom = _dominating(res.tradeoff, sem, "DMPC")
