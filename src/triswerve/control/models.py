@@ -447,21 +447,35 @@ class ModuleModel:
     def _limit_accel(self, u: FloatArray, u_prev: FloatArray) -> FloatArray:
         """The guard's acceleration step: the QP bounds the body and yaw acceleration of
         the twist linearised at the operating point; where the exact twist exceeds them,
-        move back along the segment from the last command (whose own repeat is the
-        baseline) to the farthest point within the limits (bisection)."""
+        move back along the segment from the last command (or, in a turn where repeating
+        it is itself too much, from the wheels that hold the world velocity) to the
+        farthest point within the limits (bisection), then keep the wheels' rate
+        limits."""
         tw_prev = self.twists(u_prev)
         if self._accel_ratio(u, tw_prev) <= 1.0:
             return u
-        if self._accel_ratio(u_prev, tw_prev) > 1.0:
-            return u  # no point of the segment helps: leave it to the count
+        anchor = u_prev
+        if self._accel_ratio(anchor, tw_prev) > 1.0:
+            # Turning, the last command's repeat is itself an acceleration (its velocity
+            # turns with the body): anchor on the wheels that hold the world velocity.
+            phi = float(tw_prev[2]) * self._dt
+            c, s_ = math.cos(phi), math.sin(phi)
+            hold = np.array([c * tw_prev[0] + s_ * tw_prev[1],
+                             -s_ * tw_prev[0] + c * tw_prev[1], tw_prev[2]])
+            anchor = self.controls_for_twists(hold[None], u_prev[self.n :])[0]
+            if self._accel_ratio(anchor, tw_prev) > 1.0:
+                return u  # no better point: the run's checks will see it
         lo, hi = 0.0, 1.0
         for _ in range(10):
             mid = 0.5 * (lo + hi)
-            if self._accel_ratio(u_prev + mid * (u - u_prev), tw_prev) <= 1.0:
+            if self._accel_ratio(anchor + mid * (u - anchor), tw_prev) <= 1.0:
                 lo = mid
             else:
                 hi = mid
-        return u_prev + lo * (u - u_prev)
+        out = anchor + lo * (u - anchor)
+        # Keep the wheels' own rate limits, which the anchor need not meet exactly.
+        bound = self.rate * self._dt
+        return np.clip(out, u_prev - bound, u_prev + bound)
 
     _dt = 0.01
 
