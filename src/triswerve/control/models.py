@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -225,15 +226,10 @@ class BodyModel:
         return BodyLimitRows(np.asarray(self.params.module_positions, dtype=float),
                              self.params.limits, nc, dt)
 
-    @property
+    @cached_property
     def _wmat(self) -> FloatArray:
-        w = self.__dict__.get("_wmat_cache")
-        if w is None:
-            w = module_rows_matrix(np.asarray(self.params.module_positions, dtype=float))
-            self.__dict__["_wmat_cache"] = w
-        return w
-
-    _rest = 1e-3
+        """W (N, 2, 3): module velocity w_i = W_i @ twist (see ``module_rows_matrix``)."""
+        return module_rows_matrix(np.asarray(self.params.module_positions, dtype=float))
 
     def limit_twist(self, u: FloatArray, u_prev: FloatArray) -> FloatArray:
         """The guard's last step: scale the translation radially onto the speed circle if
