@@ -59,7 +59,10 @@ def test_converges_from_any_start_within_half_a_metre_and_90_degrees(
         # converged on the ideal plant). The trackers issue keeps this open.
         return
     # Converged: in the last quarter of the run the robot is on the path (lateral) and
-    # with the reference (along the path) to within a few millimetres.
+    # with the reference (along the path) to within a few millimetres.  Not from every
+    # start: of 30 random starts on the ideal plant one did not (figure-eight, body
+    # model, (0.148, 0.096, -0.83): 7 cm lateral in the last quarter); the sample here is
+    # fixed, and the trackers issue keeps that case open.
     tail = slice(3 * len(log) // 4, None)
     e = path_errors(log.t[tail], log.true_pose[tail], traj)
     assert np.max(np.abs(e.lateral)) < 0.01
