@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -79,6 +81,21 @@ def se2_log_step(start: ArrayLike, end: ArrayLike, dt: float) -> FloatArray:
     dx = (a * lx + b * ly) / det
     dy = (-b * lx + a * ly) / det
     return np.stack([dx / dt, dy / dt, dth / dt], -1)
+
+
+def turn_xy(u: FloatArray, angle: float) -> FloatArray:
+    """A copy of the vector ``u`` (m >= 2,) with its first two components turned by
+    ``angle`` [rad] counter-clockwise, the rest unchanged.
+
+    The single-vector form of :func:`body_to_world` (``turn_xy(u, theta)``) and
+    :func:`world_to_body` (``turn_xy(v, -theta)``) in plain float arithmetic, for the
+    controllers' per-period paths, where numpy's per-call cost is most of the work.
+    """
+    c, s = math.cos(angle), math.sin(angle)
+    x, y = float(u[0]), float(u[1])
+    out = np.array(u, dtype=float, copy=True)
+    out[0], out[1] = c * x - s * y, s * x + c * y
+    return out
 
 
 def body_to_world(theta: ArrayLike, twist: ArrayLike) -> FloatArray:

@@ -31,6 +31,7 @@ from triswerve.control.constraints import (
     module_rows_matrix,
     polygon_normals,
 )
+from triswerve.geometry import turn_xy
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.kinematics import (
     compatibility_matrix,
@@ -119,11 +120,7 @@ class BodyModel:
         counts.
         """
         phi = float(u_prev[2]) * self._dt if turn is None else float(turn)
-        c, s_ = math.cos(phi), math.sin(phi)
-        out = np.asarray(u, dtype=float) - u_prev
-        out[0] = u[0] - (c * u_prev[0] + s_ * u_prev[1])
-        out[1] = u[1] - (-s_ * u_prev[0] + c * u_prev[1])
-        return out
+        return np.asarray(u, dtype=float) - turn_xy(u_prev, -phi)
 
     def set_period(self, dt: float) -> None:
         """The control period T [s] the rotation of :meth:`increment` uses."""
@@ -315,10 +312,24 @@ class ModuleModel:
 
     def module_jacobian_many(self, controls: FloatArray) -> FloatArray:
         """d(twist)/d(v, delta) of the forward kinematics at each sample, (K, 3, 2N)."""
-        v, d = controls[:, : self.n], controls[:, self.n :]
-        c, s = np.cos(d)[:, None, :], np.sin(d)[:, None, :]
+        d = controls[:, self.n :]
+        return self._twist_jacobian(controls[:, : self.n], np.cos(d), np.sin(d))
+
+    def _twist_jacobian(self, v: FloatArray, c: FloatArray, s: FloatArray) -> FloatArray:
+        """:meth:`module_jacobian_many` from speeds and the angles' cos, sin (K, N)."""
+        c, s = c[:, None, :], s[:, None, :]
         px, py = self._px[None], self._py[None]
         return np.concatenate([px * c + py * s, (-px * s + py * c) * v[:, None, :]], axis=2)
+
+    def _velocity_jacobian(self, v: FloatArray, c: FloatArray, s: FloatArray) -> FloatArray:
+        """Jw (K, 2N, 2N) = d(stacked module velocities)/d(v, delta), from speeds and the
+        angles' cos, sin (K, N)."""
+        n = self.n
+        jw = np.zeros((v.shape[0], 2 * n, 2 * n))
+        i = np.arange(n)
+        jw[:, 2 * i, i], jw[:, 2 * i + 1, i] = c, s
+        jw[:, 2 * i, n + i], jw[:, 2 * i + 1, n + i] = -v * s, v * c
+        return jw
 
     def jacobian_b(self, states: FloatArray, controls: FloatArray) -> FloatArray:
         """Continuous-time B = R(theta_r) · J(v_r, delta_r), shape (K, 3, 2N)."""
@@ -333,14 +344,8 @@ class ModuleModel:
     def compat_weights(self, controls: FloatArray) -> FloatArray:
         """W_k = (C Jw_k)ᵀ (C Jw_k) with Jw_k = d(stacked module velocities)/d(v, delta)."""
         n = self.n
-        v, d = controls[:, :n], controls[:, n:]
-        c, s = np.cos(d), np.sin(d)
-        kk = controls.shape[0]
-        jw = np.zeros((kk, 2 * n, 2 * n))
-        i = np.arange(n)
-        jw[:, 2 * i, i], jw[:, 2 * i + 1, i] = c, s
-        jw[:, 2 * i, n + i], jw[:, 2 * i + 1, n + i] = -v * s, v * c
-        mk = self._C[None] @ jw
+        d = controls[:, n:]
+        mk = self._C[None] @ self._velocity_jacobian(controls[:, :n], np.cos(d), np.sin(d))
         return np.transpose(mk, (0, 2, 1)) @ mk
 
     prebuilt = False
@@ -360,7 +365,7 @@ class ModuleModel:
         return np.zeros_like(prev)
 
     def window(self, states: FloatArray, ur: FloatArray, ubar: FloatArray, dt: float,
-               twists_r: FloatArray | None = None, heading_error: float = 0.0
+               twists_r: FloatArray | None = None
                ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         """The error model of one horizon window linearised at the operating point.
 
@@ -373,10 +378,7 @@ class ModuleModel:
         (SPEC §10: linearised at u_r the model's twist differs from the real one by metres
         per second once the wheels turn far from the reference's angles).  The
         compatibility residual C w(u) is linearised at the same point: M_j u_e(j) + r0_j.
-        ``twists_r`` are tw(u_r) if known.  With a ``heading_error`` he the expansion is
-        about theta_r + he, with R(theta_r + he) in B_j and c_j and a_j acting on
-        theta_e - he: then u_r must be the wheel commands that give the reference's world
-        velocity at that heading, tw(u_r) = Rot(-he) tw_r (the MPC passes them).
+        ``twists_r`` are tw(u_r) if known (the reference's own twists).
 
         Returns
         -------
@@ -384,24 +386,16 @@ class ModuleModel:
         """
         n = self.n
         v, d = ubar[:, :n], ubar[:, n:]
-        c, s_ = np.cos(d), np.sin(d)
+        c, s_ = np.cos(d), np.sin(d)  # once for the Jacobians, the twist and the residual
         vc, vs = v * c, v * s_
-        px, py = self._px[None], self._py[None]
-        jac = np.concatenate([px * c[:, None, :] + py * s_[:, None, :],
-                              (py * c[:, None, :] - px * s_[:, None, :]) * v[:, None, :]],
-                             axis=2)  # (Np, 3, m)
+        jac = self._twist_jacobian(v, c, s_)  # (Np, 3, m)
         tw_bar = vc @ self._px.T + vs @ self._py.T
         tw_r = self.twists(ur) if twists_r is None else twists_r
-        th = states[:, 2]
-        a, rot = twist_jacobians(th + heading_error, tw_bar)
+        a, rot = twist_jacobians(states[:, 2], tw_bar)
         b = dt * (rot @ jac)
         lin = tw_bar - tw_r - (jac @ (ubar - ur)[:, :, None])[:, :, 0]
         affine = dt * (rot @ lin[:, :, None])[:, :, 0]
-        jw = np.zeros((ubar.shape[0], 2 * n, 2 * n))
-        i = np.arange(n)
-        jw[:, 2 * i, i], jw[:, 2 * i + 1, i] = c, s_
-        jw[:, 2 * i, n + i], jw[:, 2 * i + 1, n + i] = -vs, vc
-        mk = self._C[None] @ jw
+        mk = self._C[None] @ self._velocity_jacobian(v, c, s_)
         w = np.empty((ubar.shape[0], 2 * n))
         w[:, 0::2], w[:, 1::2] = vc, vs
         r0 = w @ self._C.T + (mk @ (ur - ubar)[:, :, None])[:, :, 0]

@@ -81,6 +81,7 @@ from triswerve.control.models import (
 )
 from triswerve.control.prebuilt import PrebuiltCosts
 from triswerve.control.qp import QpSolver, make_solver
+from triswerve.geometry import turn_xy
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.modules import ModuleCommander
 from triswerve.robot.params import RobotParams
@@ -212,20 +213,18 @@ class LtvMpc:
         self.error_cap = float(cfg.error_cap)
         """Position error shown to the QP at most [m] (``TrackerConfig.error_cap``)."""
         self._virtual = isinstance(self.model, BodyModel) and not self._frozen
-        """Body model along the reference: twists written in the reference's frame."""
-        self._heading_frame = self._virtual
-        """Track the heading error the prediction is turned by.  The body model only:
-        for the module model, linearised about the reference heading plus that error and
-        its reference turned to match, a 90-degree start turned the wheels' reference by
-        as much while they stood, and the robot rotated in place for half a second while
-        the reference drove off (0.57 m); ``ModuleModel.window`` keeps the option."""
+        """Body model along the reference: twists written in the reference's frame, turned
+        by the tracked heading error into the body twist.  (For the module model the
+        same idea — linearised about the reference heading plus that error, its reference
+        turned to match — made a 90-degree start turn the wheels' reference while they
+        stood: the robot rotated in place for half a second while the reference drove
+        off, 0.57 m.)"""
         self._he = 0.0
         self._started = False
         self._eth = 0.0
         self._turns = np.zeros(1)
         self._thr_prev = 0.0
         self._u_body = np.zeros(self.model.m)
-        self._urw_twists = np.zeros((0, 3))
         self.guard_count = 0
         """Periods of the current run whose command the final guard changed."""
 
@@ -295,21 +294,17 @@ class LtvMpc:
         else:
             u0 = np.zeros(3) if initial_twist is None else initial_twist.as_array()
             self._commander = ModuleCommander(self.params, dt=self.dt)
-            self._commander.reset(angles)
-            if initial_modules is not None:
-                self._commander.reset(angles, initial_modules.speeds)
+            self._commander.reset(angles, None if initial_modules is None
+                                  else initial_modules.speeds)
         self._u_prev = np.asarray(u0, dtype=float).copy()
         self._u_body = self._u_prev.copy()
         self._thr_prev = float(self._ref.states[0, 2])
         self._turns = np.zeros(self.policy.np_max + 1)
         self._he = 0.0
-        if self._heading_frame:
+        if self._virtual:
             self._he = math.remainder(initial_pose.theta - self._thr_prev, _TWO_PI) \
                 if math.isfinite(initial_pose.theta) else 0.0
-        if self._virtual:
-            c, s_ = math.cos(self._he), math.sin(self._he)
-            u = self._u_body
-            self._u_prev[0], self._u_prev[1] = c * u[0] - s_ * u[1], s_ * u[0] + c * u[1]
+            self._u_prev = turn_xy(self._u_body, self._he)
         # u_r(-1) := u_r(0): the reference is taken to have held its first value before
         # the start, so u_e(-1) = u(-1) - u_r(0) is the real control error at the start
         # (e.g. at rest while the reference already moves).
@@ -342,20 +337,19 @@ class LtvMpc:
         ex, ey = pose.x - xr, pose.y - yr
         eth = math.remainder(pose.theta - thr, _TWO_PI) if math.isfinite(pose.theta) else math.nan
         self._eth = eth if math.isfinite(eth) else 0.0
-        if self._heading_frame:
+        if self._virtual:
             # The body model's controls are twists written in the reference's frame: the
             # body twist is them turned by the heading error (held over the horizon),
-            # and their frame turns with the reference heading.  The module model is
-            # linearised about the reference heading plus that error.  Either way a
-            # large heading error does not rotate the prediction.  The heading error
-            # is the last one advanced by the commanded yaw rate against the
-            # reference's turn, corrected toward the measurement by HEADING_GAIN of the
-            # difference: the measured error's noise (1 mrad) turned the body command by
-            # as much every period.
+            # and their frame turns with the reference heading, so a large heading
+            # error does not rotate the prediction.  The heading error is the last one
+            # advanced by the commanded yaw rate against the reference's turn,
+            # corrected toward the measurement by HEADING_GAIN of the difference: the
+            # measured error's noise (1 mrad) turned the body command by as much every
+            # period.
             th_r = ref.states[kk : kk + sh.nc, 2]
             self._turns = np.diff(th_r, prepend=self._thr_prev)
             if self._started:
-                pred = self._he + self._last_yaw_rate() * self.dt - float(self._turns[0])
+                pred = self._he + float(self._u_body[2]) * self.dt - float(self._turns[0])
                 corr = HEADING_GAIN * (eth - pred) if math.isfinite(eth) else 0.0
                 self._he = pred + corr
                 # The correction turns the command too: it is part of this period's turn
@@ -435,7 +429,7 @@ class LtvMpc:
 
     def _operating_point(self, kk: int, np_: int, urw: FloatArray, ue_prev: FloatArray
                          ) -> FloatArray:
-        """u_bar(0..Np-1): the last plan's controls shifted to this period (its error
+        """u_bar(0..Np-1): the last plan's controls shifted to this period (its last
         control held after its end), or u_e(k-1) held when there is no plan."""
         plan = self._plan
         s = kk - self._plan_k
@@ -459,24 +453,17 @@ class LtvMpc:
     def _reference_window(self, kk: int, length: int) -> tuple[FloatArray, FloatArray]:
         """u_r(k-1) and u_r(k .. k+length-1) as this period's QP sees them.
 
-        For the module model they are the wheel commands that give the reference's world
-        velocity at the robot's heading (the reference twists turned by the heading
-        error he, see ``ModuleModel.window``), continuing from the wheels' present
-        angles: a wheel that turned the other way round (delta + pi, driving
-        backwards), wound a full turn, or sits at another heading is not fought by the
-        cost for describing the same motion differently.
+        For the module model they are the wheel commands of the reference twists,
+        re-derived continuing from the wheels' present angles: a wheel that turned the
+        other way round (delta + pi, driving backwards) or wound a full turn is not
+        fought by the cost for describing the same motion differently.
         """
         ref = self.reference
         if not isinstance(self.model, ModuleModel):
             return self._ur_prev, ref.controls[kk : kk + length]
-        tw = ref.twists[max(kk - 1, 0) : kk + length].copy()
+        tw = ref.twists[max(kk - 1, 0) : kk + length]
         if kk == 0:  # u_r(-1) := u_r(0), as at reset
             tw = np.vstack([tw[:1], tw])
-        if self._heading_frame and self._he != 0.0:
-            c, s_ = math.cos(self._he), math.sin(self._he)
-            vx, vy = tw[:, 0].copy(), tw[:, 1].copy()
-            tw[:, 0], tw[:, 1] = c * vx + s_ * vy, -s_ * vx + c * vy
-        self._urw_twists = tw[1:]
         n = self.model.n
         u = self.model.controls_for_twists(tw, self._u_prev[n:])
         return u[0], u[1:]
@@ -504,15 +491,8 @@ class LtvMpc:
             if urw is None:
                 urw = self._reference_window(kk, sh.np)[1]
             a, b, aff, compat_m, r0 = self.model.window(
-                ref.states[kk : kk + sh.np], urw, ubar, self.dt, self._urw_twists[: sh.np],
-                self._he)
-            # Linearised about theta_r + he: x, y turn with the heading error's part
-            # beyond he, theta_e - he, which is the state the prediction runs on; the
-            # theta rows get he back, as the cost weighs theta_e.
-            xc = xe0.copy()
-            xc[2] -= self._he
-            aug = predict(a, b, xc, ue_prev, sh.cond).augmented
-            aug[2::3, nu] += self._he
+                ref.states[kk : kk + sh.np], urw, ubar, self.dt, ref.twists[kk : kk + sh.np])
+            aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
             aug[:, nu] += predict(a, aff[:, :, None], np.zeros(3), np.ones(1),
                                   sh.affine).free
         else:
@@ -663,12 +643,6 @@ class LtvMpc:
         return self.model.limit_twist(u, self._u_prev)
 
     # -- the body model's frame -------------------------------------------------------
-    def _last_yaw_rate(self) -> float:
-        """The yaw rate [rad/s] of the last command."""
-        if isinstance(self.model, ModuleModel):
-            return float(self.model.twists(self._u_prev)[2])
-        return float(self._u_body[2])
-
     def _turn0(self) -> float | None:
         """How far the controls' frame turned since the last period [rad]; None: by the
         last yaw rate (body-frame twists)."""
@@ -679,20 +653,13 @@ class LtvMpc:
         heading-error frame is used)."""
         if not self._virtual or self._he == 0.0:
             return u
-        c, s_ = math.cos(self._he), math.sin(self._he)
-        out = u.copy()
-        out[0], out[1] = c * u[0] + s_ * u[1], -s_ * u[0] + c * u[1]
-        return out
+        return turn_xy(u, -self._he)
 
     def _wheel_prev(self) -> FloatArray:
         """The last body command written in this period's controls' frame."""
         if not self._virtual:
             return self._u_prev
-        c, s_ = math.cos(self._he), math.sin(self._he)
-        u = self._u_body
-        out = u.copy()
-        out[0], out[1] = c * u[0] - s_ * u[1], s_ * u[0] + c * u[1]
-        return out
+        return turn_xy(self._u_body, self._he)
 
     def _stop(self) -> FloatArray:
         """One period of a controlled stop from the last control, within the bounds."""
@@ -705,10 +672,7 @@ class LtvMpc:
             # BodyModel.increment), shrunk along its direction: the twist keeps its
             # heading and the change stays within the bound.
             phi = self._turn0()
-            if phi is None:
-                phi = float(u[2]) * self.dt
-            c, s_ = math.cos(phi), math.sin(phi)
-            u[0], u[1] = c * u[0] + s_ * u[1], -s_ * u[0] + c * u[1]
+            u = turn_xy(u, -(float(u[2]) * self.dt if phi is None else phi))
             speed = float(np.hypot(u[0], u[1]))
             if speed > 0.0:
                 u[:2] *= max(0.0, 1.0 - self._bound[0] / speed)
