@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -37,6 +38,54 @@ def add_out_argument(parser: argparse.ArgumentParser, required: bool = True) -> 
         metavar="DIR",
         help="output folder (created if missing)",
     )
+
+
+CONTROLLERS = ("dmpc", "mpc")
+"""Tracker names the commands accept."""
+PLANT_NAMES = ("kinematic", "actuated", "mujoco")
+"""Simulated plants the commands accept."""
+EXIT_UNHEALTHY = 4
+"""Exit status of a run that did not complete: safety stop, tip-over, divergence (and,
+for ``navigate``, an executed footprint that collided)."""
+
+
+def add_tracking_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of one tracking run that ``track`` and ``navigate`` share:
+    ``--controller``, ``--horizon``, ``--model``, ``--plant``, ``--seed``, ``--config``,
+    ``--max-deviation`` (checked by :func:`check_tracking_arguments`)."""
+    parser.add_argument("--controller", choices=CONTROLLERS, default="dmpc",
+                        help="dmpc (curvature-adaptive horizon) or mpc (fixed horizon); "
+                             "default dmpc")
+    parser.add_argument("--horizon", type=int, default=None, metavar="N",
+                        help="prediction horizon Np of mpc [steps] (default: the config's)")
+    parser.add_argument("--model", choices=("body", "module"), default=None,
+                        help="control model: body twist or module speeds/angles "
+                             "(default: the config's, body)")
+    parser.add_argument("--plant", choices=PLANT_NAMES, default="actuated",
+                        help="simulated robot (default actuated: lags, limits, latency, noise)")
+    parser.add_argument("--seed", type=int, default=0, metavar="S",
+                        help="seed of the plant's noise generator (default 0)")
+    parser.add_argument("--config", type=Path, default=None, metavar="FILE.toml",
+                        help="run config with [tracker], [plant], [faults] tables (docs/config.md)")
+    parser.add_argument("--max-deviation", type=float, default=0.5, metavar="M",
+                        help="divergence threshold [m]: the run fails (exit 4) when the robot "
+                             "gets this much further from the reference than it started "
+                             "(default 0.5)")
+
+
+def check_positive(value: float | None, name: str, unit: str) -> None:
+    """A ConfigError naming ``name`` unless ``value`` is None or a positive finite number."""
+    if value is not None and not (value > 0 and math.isfinite(value)):
+        raise ConfigError(f"{name}: expected a positive number [{unit}], got {value}")
+
+
+def check_tracking_arguments(args: argparse.Namespace) -> None:
+    """Check the options of :func:`add_tracking_arguments` (and ``--speed``, which both
+    commands take with their own help), before any work is done."""
+    if args.horizon is not None and args.horizon < 1:
+        raise ConfigError(f"--horizon: expected an integer >= 1, got {args.horizon}")
+    check_positive(args.speed, "--speed", "m/s")
+    check_positive(args.max_deviation, "--max-deviation", "m")
 
 
 def parse_floats(text: str, count: int, name: str) -> tuple[float, ...]:

@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
-from pathlib import Path
 from typing import Any
 
 from triswerve.cli.common import (
+    EXIT_UNHEALTHY,
     add_out_argument,
     add_robot_argument,
+    add_tracking_arguments,
+    check_positive,
+    check_tracking_arguments,
     parse_floats,
     progress_printer,
     robot_from_args,
 )
-from triswerve.cli.track import EXIT_UNHEALTHY
 from triswerve.errors import ConfigError
 
 COMMAND = "navigate"
@@ -36,35 +37,14 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="lattice spacing [m] (default: 0.05)")
     parser.add_argument("--heading-bins", type=int, default=36, metavar="N",
                         help="heading bins per turn (default: 36)")
-    parser.add_argument("--controller", choices=("dmpc", "mpc"), default="dmpc",
-                        help="dmpc (curvature-adaptive horizon) or mpc (fixed horizon); "
-                             "default dmpc")
-    parser.add_argument("--horizon", type=int, default=None, metavar="N",
-                        help="prediction horizon Np of mpc [steps] (default: the config's)")
-    parser.add_argument("--model", choices=("body", "module"), default=None,
-                        help="control model: body twist or module speeds/angles "
-                             "(default: the config's, body)")
-    parser.add_argument("--plant", choices=("kinematic", "actuated", "mujoco"),
-                        default="actuated",
-                        help="simulated robot (default actuated: lags, limits, latency, noise)")
+    add_tracking_arguments(parser)
     parser.add_argument("--speed", type=float, default=None, metavar="V",
                         help="cap on the reference's body speed [m/s] (default: the robot's "
                              "limits.reference_fraction of its max body speed, leaving the "
                              "tracker room to correct)")
-    parser.add_argument("--config", type=Path, default=None, metavar="FILE.toml",
-                        help="run config with [tracker], [plant], [faults] tables (docs/config.md)")
-    parser.add_argument("--seed", type=int, default=0, metavar="S",
-                        help="seed of the plant's noise generator (default 0)")
-    parser.add_argument("--max-deviation", type=float, default=0.5, metavar="M",
-                        help="divergence threshold [m] of the tracking run (default 0.5)")
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
-
-
-def _positive(value: float | None, name: str, unit: str) -> None:
-    if value is not None and not (value > 0 and math.isfinite(value)):
-        raise ConfigError(f"{name}: expected a positive number [{unit}], got {value}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -72,13 +52,10 @@ def run(args: argparse.Namespace) -> int:
     from triswerve.navigate import navigate, save_navigation
     from triswerve.planning.maps import load_map
 
-    _positive(args.resolution, "--resolution", "m")
-    _positive(args.speed, "--speed", "m/s")
-    _positive(args.max_deviation, "--max-deviation", "m")
+    check_positive(args.resolution, "--resolution", "m")
+    check_tracking_arguments(args)
     if args.heading_bins < 1:
         raise ConfigError(f"--heading-bins: expected a positive integer, got {args.heading_bins}")
-    if args.horizon is not None and args.horizon < 1:
-        raise ConfigError(f"--horizon: expected an integer >= 1, got {args.horizon}")
     # Cheap checks first: a typo in a pose or a file fails before anything is planned.
     world_map = load_map(args.map)
     start = _pose(args.start, world_map.start, "--start", world_map.name)

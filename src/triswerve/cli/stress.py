@@ -5,17 +5,22 @@ from __future__ import annotations
 import argparse
 import sys
 
-from triswerve.cli.common import add_out_argument, add_robot_argument, progress_printer
+from triswerve.cli.common import (
+    CONTROLLERS,
+    EXIT_UNHEALTHY,
+    PLANT_NAMES,
+    add_out_argument,
+    add_robot_argument,
+    progress_printer,
+)
 
 COMMAND = "stress"
 HELP = "stress campaign: random feasible references tracked and checked against every limit"
 ORDER = 25
 
-PLANT_NAMES = ("kinematic", "actuated", "mujoco")
 MODELS = ("body", "module")
-CONTROLLERS = ("dmpc", "mpc")
-EXIT_FAILED = 4
-"""Exit status when any case failed."""
+EXIT_FAILED = EXIT_UNHEALTHY
+"""Exit status when any case failed (that of a failed run)."""
 
 
 def register(parser: argparse.ArgumentParser) -> None:

@@ -8,46 +8,30 @@ from pathlib import Path
 from typing import Any
 
 from triswerve.cli.common import (
+    EXIT_UNHEALTHY,
     add_out_argument,
     add_robot_argument,
+    add_tracking_arguments,
+    check_tracking_arguments,
     parse_floats,
     progress_printer,
     robot_from_args,
 )
-from triswerve.errors import ConfigError
 
 COMMAND = "track"
 HELP = "track a trajectory with MPC / DMPC on a simulated robot; write summary, log, figure"
 ORDER = 20
 
-CONTROLLERS = ("dmpc", "mpc")
-PLANT_NAMES = ("kinematic", "actuated", "mujoco")
-EXIT_UNHEALTHY = 4
-"""Exit status of a run that did not complete: safety stop, tip-over, divergence."""
-
 
 def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trajectory", required=True, metavar="NAME|FILE.csv",
                         help="a built-in (straight, circle, figure-eight, complex) or a CSV file")
-    parser.add_argument("--controller", choices=CONTROLLERS, default="dmpc",
-                        help="dmpc (curvature-adaptive horizon) or mpc (fixed horizon); "
-                             "default dmpc")
-    parser.add_argument("--horizon", type=int, default=None, metavar="N",
-                        help="prediction horizon Np of mpc [steps] (default: the config's)")
-    parser.add_argument("--model", choices=("body", "module"), default=None,
-                        help="control model: body twist or module speeds/angles "
-                             "(default: the config's, body)")
-    parser.add_argument("--plant", choices=PLANT_NAMES, default="actuated",
-                        help="simulated robot (default actuated: lags, limits, latency, noise)")
-    parser.add_argument("--seed", type=int, default=0, metavar="S",
-                        help="seed of the plant's noise generator (default 0)")
+    add_tracking_arguments(parser)
     parser.add_argument("--initial-offset", default="0,0,0", metavar="DX,DY,DTHETA",
                         help="start-pose offset from the reference start [m, m, rad], "
                              "dx forward / dy left in the reference start frame (default 0,0,0)")
     parser.add_argument("--offset-frame", choices=("reference", "world"), default="reference",
                         help="frame of DX,DY: the reference start pose's (default) or {W}")
-    parser.add_argument("--config", type=Path, default=None, metavar="FILE.toml",
-                        help="run config with [tracker], [plant], [faults] tables (docs/config.md)")
     parser.add_argument("--speed", type=float, default=None, metavar="V",
                         help="cap on the reference's body speed [m/s]")
     parser.add_argument("--fault", action="append", default=None, metavar="NAME[:FIELD=V,...]",
@@ -58,10 +42,6 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--video", type=Path, default=None, metavar="FILE.mp4|FILE.gif",
                         help="also render the run offscreen with MuJoCo (needs an OpenGL "
                              "backend; skipped with a one-line note when there is none)")
-    parser.add_argument("--max-deviation", type=float, default=0.5, metavar="M",
-                        help="divergence threshold [m]: the run fails (exit 4) when the robot "
-                             "gets this much further from the reference than it started "
-                             "(default 0.5)")
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
@@ -69,13 +49,7 @@ def register(parser: argparse.ArgumentParser) -> None:
 
 def _check_args(args: argparse.Namespace) -> tuple[float, float, float]:
     offset = parse_floats(args.initial_offset, 3, "--initial-offset")
-    if args.horizon is not None and args.horizon < 1:
-        raise ConfigError(f"--horizon: expected an integer >= 1, got {args.horizon}")
-    if args.speed is not None and not (args.speed > 0 and args.speed != float("inf")):
-        raise ConfigError(f"--speed: expected a positive number [m/s], got {args.speed}")
-    if not (args.max_deviation > 0 and args.max_deviation != float("inf")):
-        raise ConfigError(f"--max-deviation: expected a positive number [m], "
-                          f"got {args.max_deviation}")
+    check_tracking_arguments(args)
     return offset  # type: ignore[return-value]
 
 
