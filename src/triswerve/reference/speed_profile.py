@@ -146,8 +146,7 @@ def speed_profile(
 
     # Each module's direction modulo pi along the path, and how fast it turns per metre.
     psi = np.unwrap(np.arctan2(c[..., 1], c[..., 0]), period=np.pi, axis=0)
-    dpsi = np.gradient(psi, s, axis=0) if k > 2 else np.diff(psi, axis=0).repeat(2, 0) / (
-        s[1] - s[0])
+    dpsi = np.gradient(psi, s, axis=0)  # one-sided at the ends (k >= 2 checked above)
     body = frac * lim.max_body_speed if speed is None else min(speed, lim.max_body_speed)
     with np.errstate(divide="ignore", over="ignore"):
         caps = [
