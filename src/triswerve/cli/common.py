@@ -9,6 +9,7 @@ from pathlib import Path
 
 from triswerve.errors import ConfigError
 from triswerve.robot.params import BUILTIN_ROBOTS, RobotParams, load_robot
+from triswerve.sim.health import DEFAULT_MAX_DEVIATION_M
 
 
 def add_robot_argument(parser: argparse.ArgumentParser) -> None:
@@ -67,10 +68,11 @@ def add_tracking_arguments(parser: argparse.ArgumentParser) -> None:
                         help="seed of the plant's noise generator (default 0)")
     parser.add_argument("--config", type=Path, default=None, metavar="FILE.toml",
                         help="run config with [tracker], [plant], [faults] tables (docs/config.md)")
-    parser.add_argument("--max-deviation", type=float, default=0.5, metavar="M",
+    parser.add_argument("--max-deviation", type=float, default=DEFAULT_MAX_DEVIATION_M,
+                        metavar="M",
                         help="divergence threshold [m]: the run fails (exit 4) when the robot "
                              "gets this much further from the reference than it started "
-                             "(default 0.5)")
+                             f"(default {DEFAULT_MAX_DEVIATION_M:g})")
 
 
 def check_positive(value: float | None, name: str, unit: str) -> None:
