@@ -113,14 +113,15 @@ class _Case:
 
         solver.solve = recording
         statuses = dict(self.statuses)
+        kept = {key: len(v) for key, v in self.samples.items()}
         try:
             self.run(traj, seed)
         finally:
             del solver.solve
+            # The recording run is not a timed sample.
             self.statuses = statuses
-        for key in self.samples:  # the recording run is not a timed sample
-            n = len(self.samples[key])
-            del self.samples[key][n - (len(traj) - 1 if key != "reset" else 1):]
+            for key, n in kept.items():
+                del self.samples[key][n:]
         best = np.full(len(recorded), np.inf)
         for _ in range(3):
             lam = None
