@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,9 +29,12 @@ from triswerve.control.condensing import global_sums
 from triswerve.control.constraints import (
     BodyLimitRows,
     StepRows,
+    assemble,
     module_rows_matrix,
     polygon_normals,
+    row_steps,
 )
+from triswerve.control.model_base import ControlModel, ModelWeights, PeriodRows
 from triswerve.geometry import turn_xy
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.kinematics import (
@@ -38,8 +42,12 @@ from triswerve.robot.kinematics import (
     inverse_kinematics_many,
     twist_jacobians,
 )
+from triswerve.robot.modules import ModuleCommander
 from triswerve.robot.params import RobotParams
-from triswerve.types import FloatArray
+from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates
+
+if TYPE_CHECKING:
+    from triswerve.control.config import TrackerConfig
 
 
 @dataclass(frozen=True)
@@ -84,6 +92,85 @@ class BodyModel:
         self.upper = -self.lower
         self.rate = np.array([lim.max_body_accel, lim.max_body_accel, lim.max_yaw_accel])
         """Increment limit per second, times T gives the per-period bound."""
+        self._fast: dict[tuple[int, float], BodyLimitRows] = {}
+        self._yaw_rows: dict[tuple[int, int], FloatArray] = {}
+        self._commander: ModuleCommander | None = None
+
+    heading_frame = True
+    """Twists may be written in the reference's frame (see ``LtvMpc``)."""
+
+    def weights(self, config: TrackerConfig) -> ModelWeights:
+        """``config.body``'s weights."""
+        w = config.body
+        return ModelWeights(np.asarray(w.q, dtype=float), np.asarray(w.r, dtype=float),
+                            np.asarray(w.s, dtype=float))
+
+    def initial_control(self, twist: BodyTwist | None, modules: ModuleStates | None
+                        ) -> FloatArray:
+        """The start twist (default at rest)."""
+        return np.zeros(3) if twist is None else np.asarray(twist.as_array(), dtype=float)
+
+    def reset_commands(self, dt: float, angles: FloatArray | None,
+                       speeds: FloatArray | None) -> None:
+        """A fresh module commander (flip, hold, rate limits) at these module states."""
+        self._commander = ModuleCommander(self.params, dt=dt)
+        self._commander.reset(angles, speeds)
+
+    def reference_window(self, ref: LinearisedReference, k: int, length: int,
+                         ur_prev: FloatArray, u_prev: FloatArray
+                         ) -> tuple[FloatArray, FloatArray]:
+        """The reference twists as they are."""
+        return ur_prev, ref.controls[k : k + length]
+
+    def command(self, u: FloatArray) -> tuple[ControlCommand, dict[str, float]]:
+        """The module commander's set points of body twist ``u``."""
+        if self._commander is None:
+            raise RuntimeError("reset_commands() must be called before command()")
+        cmd = self._commander.command(u)
+        return cmd, {"desaturation": self._commander.last_scale,
+                     "limited": 1.0 if self._commander.limited else 0.0}
+
+    def limit_rows(self, period: PeriodRows) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`rows` through the preallocated :class:`BodyLimitRows` of this Nc, and
+        the heading recovery's yaw-rate rows (omega is a control)."""
+        p = period
+        key = (p.nc, p.dt)
+        fast = self._fast.get(key)
+        if fast is None:
+            fast = self._fast[key] = self.fast_rows(p.nc, p.dt)
+        A, lo, hi = fast.build(p.base, p.prev, p.angles, p.turns[: p.nc], p.heading_error,
+                               p.wheel_prev)
+        if p.yaw_band is None:
+            return A, lo, hi
+        nr = row_steps(p.nc)
+        rows = self._yaw_rows.get((nr, p.nc))
+        if rows is None:
+            e = np.zeros((1, self.m))
+            e[0, 2] = 1.0
+            rows = self._yaw_rows[(nr, p.nc)] = np.kron(np.tri(nr, p.nc), e).astype(float)
+        off = p.base[:nr, 2]
+        return (np.vstack([A, rows]), np.concatenate([lo, p.yaw_band[0] - off]),
+                np.concatenate([hi, p.yaw_band[1] - off]))
+
+    def clip_increment(self, inc: FloatArray, bound: FloatArray) -> FloatArray:
+        """Clip into the box, then the translation's change onto the acceleration circle
+        (the QP's 16-gon is inside it)."""
+        clipped = np.clip(inc, -bound, bound)
+        a = math.hypot(float(clipped[0]), float(clipped[1]))
+        if a > bound[0]:
+            clipped[:2] *= bound[0] / a
+        return clipped
+
+    def stop(self, u_prev: FloatArray, bound: FloatArray, turn: float | None) -> FloatArray:
+        """The last translation as seen in this period's increment frame (see
+        :meth:`increment`), shrunk along its direction (the twist keeps its heading and
+        the change stays within the bound), and the yaw rate braked."""
+        u = turn_xy(u_prev, -(float(u_prev[2]) * self._dt if turn is None else turn))
+        speed = float(np.hypot(u[0], u[1]))
+        if speed > 0.0:
+            u[:2] *= max(0.0, 1.0 - bound[0] / speed)
+        u[2] -= np.clip(u[2], -bound[2], bound[2])
+        return np.clip(u, self.lower, self.upper)
 
     def reference_controls(self, traj: Trajectory,
                            initial_angles: FloatArray | None = None) -> FloatArray:
@@ -99,7 +186,20 @@ class BodyModel:
         return controls
 
     def compat_weights(self, controls: FloatArray) -> FloatArray | None:
+        """None: a body twist is always rigid."""
         return None
+
+    def window(self, states: FloatArray, ur: FloatArray, ubar: FloatArray, dt: float,
+               twists_r: FloatArray | None = None
+               ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The error model of one window linearised at ``ubar`` (see
+        :meth:`ModuleModel.window`): f is linear in the twist, so B = T R(theta_r) and
+        the affine term is zero; A's theta column is taken at ``ubar``.  No
+        compatibility residual (shapes (Np, 0, 3) and (Np, 0))."""
+        a, rot = twist_jacobians(states[:, 2], ubar)
+        count = ubar.shape[0]
+        return (a[:, :2, 2] * dt, dt * rot, np.zeros((count, 3)), np.zeros((count, 0, 3)),
+                np.zeros((count, 0)))
 
     prebuilt = True
     """The cost does not depend on the operating point (f is linear in u): prebuild it."""
@@ -262,6 +362,66 @@ class ModuleModel:
         self._px, self._py = p[:, 0::2], p[:, 1::2]
         pos = np.asarray(params.module_positions, dtype=float)
         self._px_pos, self._py_pos = pos[None, :, 0], pos[None, :, 1]
+
+    heading_frame = False
+    """Linearised about the reference heading (see ``LtvMpc._virtual``)."""
+
+    def weights(self, config: TrackerConfig) -> ModelWeights:
+        """``config.module``'s weights, per wheel speed and per steering angle."""
+        w = config.module
+        n = self.n
+        return ModelWeights(np.asarray(w.q, dtype=float),
+                            np.concatenate([np.full(n, w.r[0]), np.full(n, w.r[1])]),
+                            np.concatenate([np.full(n, w.s[0]), np.full(n, w.s[1])]),
+                            float(w.compatibility))
+
+    def initial_control(self, twist: BodyTwist | None, modules: ModuleStates | None
+                        ) -> FloatArray:
+        """The start module states (default at rest, straight)."""
+        if modules is None:
+            return np.zeros(self.m)
+        return np.concatenate([modules.speeds, modules.angles]).astype(float)
+
+    def reset_commands(self, dt: float, angles: FloatArray | None,
+                       speeds: FloatArray | None) -> None:
+        """Nothing to start: the controls are the module set points."""
+
+    def reference_window(self, ref: LinearisedReference, k: int, length: int,
+                         ur_prev: FloatArray, u_prev: FloatArray
+                         ) -> tuple[FloatArray, FloatArray]:
+        """The wheel commands of the reference twists, re-derived continuing from the
+        wheels' present angles: a wheel that turned the other way round (delta + pi,
+        driving backwards) or wound a full turn is not fought by the cost for describing
+        the same motion differently."""
+        tw = ref.twists[max(k - 1, 0) : k + length]
+        if k == 0:  # u_r(-1) := u_r(0), as at reset
+            tw = np.vstack([tw[:1], tw])
+        u = self.controls_for_twists(tw, u_prev[self.n :])
+        return u[0], u[1:]
+
+    def command(self, u: FloatArray) -> tuple[ControlCommand, dict[str, float]]:
+        """The controls are the set points; the twist is their least-squares one."""
+        n = self.n
+        tw = self.twists(u)
+        return ControlCommand(BodyTwist.from_array(tw),
+                              ModuleStates(u[:n].copy(), u[n:].copy())), {}
+
+    def limit_rows(self, period: PeriodRows) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`rows` in the QP's layout."""
+        p = period
+        rows = self.rows(p.ubar, p.u_prev, p.angles, row_steps(p.nc), p.dt, p.yaw_band)
+        return assemble(rows, p.base, p.u_prev, p.nc)
+
+    def clip_increment(self, inc: FloatArray, bound: FloatArray) -> FloatArray:
+        """Each wheel speed's and steering angle's change into its bound."""
+        return np.clip(inc, -bound, bound)
+
+    def stop(self, u_prev: FloatArray, bound: FloatArray, turn: float | None) -> FloatArray:
+        """Wheel speeds braked within the bound, angles held."""
+        n = self.n
+        u = u_prev.copy()
+        u[:n] -= np.clip(u[:n], -bound[:n], bound[:n])
+        return np.clip(u, self.lower, self.upper)
 
     def reference_controls(self, traj: Trajectory, initial_angles: FloatArray | None = None,
                            rest_speed: float = 1e-6) -> FloatArray:
@@ -523,8 +683,6 @@ class ModuleModel:
                          yaw_band[1][:, None] - yoff)])
 
 
-ControlModel = BodyModel | ModuleModel
-
 ACCEL_ROW_MARGIN = 1.0
 """Share of the body and yaw acceleration limits the module model's linearised rows use.
 The full limits: a margin for the linearisation's second-order rest (up to 9 % measured)
@@ -532,15 +690,24 @@ cost recovery from large heading errors (0.85: a 1.5 rad start on the circle gre
 deviation by 0.80 m instead of 0.30); the guard takes the rest (``_limit_accel``)."""
 
 
-def make_model(name: str, params: RobotParams) -> ControlModel:
-    """The control model called ``name`` (``"body"`` or ``"module"``)."""
+MODELS = ("body", "module")
+"""Names of the built-in control models."""
+
+
+def make_model(name: str | ControlModel, params: RobotParams) -> ControlModel:
+    """The control model called ``name`` (``"body"`` or ``"module"``), or ``name``
+    itself when it is a :class:`ControlModel` object (your own)."""
     from triswerve.errors import ConfigError
 
+    if not isinstance(name, str):
+        if isinstance(name, ControlModel):
+            return name
+        raise ConfigError(f"tracker.model: expected a name or a ControlModel, got {name!r}")
     if name == "body":
         return BodyModel(params)
     if name == "module":
         return ModuleModel(params)
-    raise ConfigError(f"tracker.model: expected one of ['body', 'module'], got {name!r}")
+    raise ConfigError(f"tracker.model: expected one of {list(MODELS)}, got {name!r}")
 
 
 def linearise(model: ControlModel, traj: Trajectory, pad: int,

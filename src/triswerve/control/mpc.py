@@ -70,20 +70,14 @@ import numpy as np
 
 from triswerve.control.condensing import HorizonShape, predict, predict_window
 from triswerve.control.config import TrackerConfig
-from triswerve.control.constraints import BodyLimitRows, assemble, row_steps
+from triswerve.control.constraints import row_steps
 from triswerve.control.horizon import FixedHorizon, HorizonPolicy
-from triswerve.control.models import (
-    BodyModel,
-    LinearisedReference,
-    ModuleModel,
-    linearise,
-    make_model,
-)
+from triswerve.control.model_base import ControlModel, PeriodRows
+from triswerve.control.models import LinearisedReference, linearise, make_model
 from triswerve.control.prebuilt import PrebuiltCosts
 from triswerve.control.qp import QpSolver, make_solver
 from triswerve.geometry import turn_xy
 from triswerve.reference.trajectory import Trajectory
-from triswerve.robot.modules import ModuleCommander
 from triswerve.robot.params import RobotParams
 from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose, SolveInfo
 
@@ -130,11 +124,8 @@ class _QpShape:
         self.box_hi = np.tile(bound, nc)
         self.box_lo = -self.box_hi
         self.affine = HorizonShape(np_, 1, 1)
-        """Condenses the module model's affine term (a known input of one component)."""
-        self.rows: BodyLimitRows | None = None
-        """The body model's limit rows of this Nc (built on first use)."""
-        self.yaw_rows: FloatArray | None = None
-        """Rows selecting omega(j) from ΔU (the heading-recovery rows)."""
+        """Condenses the affine term of a model linearised at its operating point (a
+        known input of one component)."""
 
 
 class LtvMpc:
@@ -148,8 +139,9 @@ class LtvMpc:
         Weights, semantics, linearisation, solver.
     policy : HorizonPolicy, optional
         (Np, Nc) per step; default ``FixedHorizon(config.prediction_horizon, Nc)``.
-    model : str, optional
-        ``"body"`` or ``"module"``; default ``config.model``.
+    model : str or ControlModel, optional
+        ``"body"``, ``"module"`` or your own :class:`~triswerve.control.model_base.ControlModel`;
+        default ``config.model``.
     solver : QpSolver, optional
         QP backend; default the one named by ``config.solver``.
 
@@ -168,7 +160,7 @@ class LtvMpc:
     """
 
     def __init__(self, params: RobotParams, config: TrackerConfig | None = None, *,
-                 policy: HorizonPolicy | None = None, model: str | None = None,
+                 policy: HorizonPolicy | None = None, model: str | ControlModel | None = None,
                  solver: QpSolver | None = None) -> None:
         self.params = params
         self.config = cfg = config or TrackerConfig()
@@ -176,18 +168,9 @@ class LtvMpc:
         np_ = cfg.prediction_horizon
         self.policy = policy or FixedHorizon(np_, cfg.resolved_nc(np_))
         self.solver = solver if solver is not None else make_solver(cfg.solver)
-        if isinstance(self.model, ModuleModel):
-            w = cfg.module
-            n = self.model.n
-            self._q = np.asarray(w.q, dtype=float)
-            self._r = np.concatenate([np.full(n, w.r[0]), np.full(n, w.r[1])])
-            self._s = np.concatenate([np.full(n, w.s[0]), np.full(n, w.s[1])])
-            self._wc = float(w.compatibility)
-        else:
-            self._q = np.asarray(cfg.body.q, dtype=float)
-            self._r = np.asarray(cfg.body.r, dtype=float)
-            self._s = np.asarray(cfg.body.s, dtype=float)
-            self._wc = 0.0
+        weights = self.model.weights(cfg)
+        self._q, self._r, self._s = weights.q, weights.r, weights.s
+        self._wc = float(weights.compatibility)
         self._rho = float(cfg.slack_weight)
         self._frozen = cfg.linearisation == "frozen"
         self._online = self._frozen or not self.model.prebuilt
@@ -195,7 +178,6 @@ class LtvMpc:
         self._shapes: dict[tuple[int, int], _QpShape] = {}
         self._prebuilt: PrebuiltCosts | None = None
         self._ref: LinearisedReference | None = None
-        self._commander: ModuleCommander | None = None
         self.dt = 0.01
         self._bound = self.model.rate * self.dt
         self._u_prev = np.zeros(self.model.m)
@@ -212,7 +194,7 @@ class LtvMpc:
         self._states: list[list[float]] = []
         self.error_cap = float(cfg.error_cap)
         """Position error shown to the QP at most [m] (``TrackerConfig.error_cap``)."""
-        self._virtual = isinstance(self.model, BodyModel) and not self._frozen
+        self._virtual = self.model.heading_frame and not self._frozen
         """Body model along the reference: twists written in the reference's frame, turned
         by the tracked heading error into the body twist.  (For the module model the
         same idea — linearised about the reference heading plus that error, its reference
@@ -286,16 +268,9 @@ class LtvMpc:
         self._ref = linearise(self.model, trajectory, self.policy.np_max + 1, angles)
         n = self.params.n_modules
         self._angles = np.zeros(n) if angles is None else angles.copy()
-        if isinstance(self.model, ModuleModel):
-            if initial_modules is not None:
-                u0 = np.concatenate([initial_modules.speeds, initial_modules.angles])
-            else:
-                u0 = np.zeros(self.model.m)
-        else:
-            u0 = np.zeros(3) if initial_twist is None else initial_twist.as_array()
-            self._commander = ModuleCommander(self.params, dt=self.dt)
-            self._commander.reset(angles, None if initial_modules is None
-                                  else initial_modules.speeds)
+        u0 = self.model.initial_control(initial_twist, initial_modules)
+        self.model.reset_commands(self.dt, angles, None if initial_modules is None
+                                  else np.asarray(initial_modules.speeds, dtype=float))
         self._u_prev = np.asarray(u0, dtype=float).copy()
         self._u_body = self._u_prev.copy()
         self._thr_prev = float(self._ref.states[0, 2])
@@ -451,22 +426,10 @@ class LtvMpc:
 
     # -- the reference in the controls' coordinates -----------------------------------
     def _reference_window(self, kk: int, length: int) -> tuple[FloatArray, FloatArray]:
-        """u_r(k-1) and u_r(k .. k+length-1) as this period's QP sees them.
-
-        For the module model they are the wheel commands of the reference twists,
-        re-derived continuing from the wheels' present angles: a wheel that turned the
-        other way round (delta + pi, driving backwards) or wound a full turn is not
-        fought by the cost for describing the same motion differently.
-        """
-        ref = self.reference
-        if not isinstance(self.model, ModuleModel):
-            return self._ur_prev, ref.controls[kk : kk + length]
-        tw = ref.twists[max(kk - 1, 0) : kk + length]
-        if kk == 0:  # u_r(-1) := u_r(0), as at reset
-            tw = np.vstack([tw[:1], tw])
-        n = self.model.n
-        u = self.model.controls_for_twists(tw, self._u_prev[n:])
-        return u[0], u[1:]
+        """u_r(k-1) and u_r(k .. k+length-1) as this period's QP sees them (the model's
+        :meth:`~triswerve.control.model_base.ControlModel.reference_window`)."""
+        return self.model.reference_window(self.reference, kk, length, self._ur_prev,
+                                           self._u_prev)
 
     def _cost(self, kk: int, sh: _QpShape, xe0: FloatArray, ue_prev: FloatArray,
               ubar: FloatArray | None = None, urw: FloatArray | None = None
@@ -474,10 +437,10 @@ class LtvMpc:
         """H and g of this period's QP, condensed now.
 
         The path of the frozen linearisation and of models linearised at the operating
-        point ``ubar`` (the module model).  For the body model along the reference,
-        :meth:`compute` looks the cost up in :class:`PrebuiltCosts` instead; this online
-        build (``ubar=None``: at the reference) is the definition that lookup is tested
-        against.
+        point ``ubar`` (``model.prebuilt`` False: the module model).  For the body model
+        along the reference, :meth:`compute` looks the cost up in :class:`PrebuiltCosts`
+        instead; this online build (``ubar=None``: at the reference) is the definition
+        that lookup is tested against.
         """
         ref = self.reference
         nu, nc, m = sh.nu, sh.nc, sh.m
@@ -487,7 +450,7 @@ class LtvMpc:
             a = np.broadcast_to(ref.a_theta[kk], (sh.np, 2))
             b = np.broadcast_to(ref.b[kk], (sh.np, 3, m))
             aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
-        elif ubar is not None and isinstance(self.model, ModuleModel):
+        elif ubar is not None and not self.model.prebuilt:
             if urw is None:
                 urw = self._reference_window(kk, sh.np)[1]
             a, b, aff, compat_m, r0 = self.model.window(
@@ -547,21 +510,14 @@ class LtvMpc:
             box_hi = sh.box_hi - shift.reshape(-1)
         else:
             box_lo, box_hi = sh.box_lo, sh.box_hi
-        if isinstance(self.model, BodyModel):
-            fast = sh.rows
-            if fast is None:
-                fast = sh.rows = self.model.fast_rows(nc, self.dt)
-            A, lo, hi = fast.build(base, op_prev, self._angles, turns, self._he,
-                                   self._wheel_prev())
-            if abs(self._eth) > HEADING_RECOVERY_RAD:
-                A, lo, hi = self._heading_recovery_rows(sh, A, lo, hi, base, urw)
-        else:
+        band = None
+        if abs(self._eth) > HEADING_RECOVERY_RAD:
             nr = row_steps(nc)
-            band = None
-            if abs(self._eth) > HEADING_RECOVERY_RAD:
-                band = self._yaw_band(nr, self.reference.twists[kk : kk + nr, 2])
-            rows = self.model.rows(ubar, self._u_prev, self._angles, nr, self.dt, band)
-            A, lo, hi = assemble(rows, base, self._u_prev, nc)
+            band = self._yaw_band(nr, self.reference.twists[kk : kk + nr, 2])
+        A, lo, hi = self.model.limit_rows(PeriodRows(
+            base=base, prev=op_prev, ubar=ubar, u_prev=self._u_prev, angles=self._angles,
+            turns=turns, heading_error=self._he, wheel_prev=self._wheel_prev(), nc=nc,
+            dt=self.dt, yaw_band=band))
         return np.concatenate([box_lo, lo]), np.concatenate([box_hi, hi]), A
 
     def _yaw_band(self, nc: int, omega_r: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -580,22 +536,6 @@ class LtvMpc:
         acc = max(1.0 - lim.reference_fraction, 0.2) * lim.max_yaw_accel
         w = math.sqrt(2.0 * acc * abs(self._eth)) + acc * self.dt * np.arange(1, nc + 1)
         return omega_r - w, omega_r + w
-
-    def _heading_recovery_rows(self, sh: _QpShape, A: FloatArray, lo: FloatArray,
-                               hi: FloatArray, base: FloatArray, urw: FloatArray
-                               ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """The body model's rows of :meth:`_yaw_band` (omega is a control)."""
-        nc = sh.nc
-        nr = row_steps(nc)
-        band_lo, band_hi = self._yaw_band(nr, urw[:nr, 2])
-        if sh.yaw_rows is None:
-            e = np.zeros((1, self.model.m))
-            e[0, 2] = 1.0
-            sh.yaw_rows = np.kron(np.tri(nr, nc), e).astype(float)
-        rows: FloatArray = sh.yaw_rows
-        off = base[:nr, 2]
-        return (np.vstack([A, rows]), np.concatenate([lo, band_lo - off]),
-                np.concatenate([hi, band_hi - off]))
 
     @staticmethod
     def _soft_qp(sh: _QpShape, H: FloatArray, g: FloatArray, A: FloatArray,
@@ -627,13 +567,7 @@ class LtvMpc:
         """
         if self._total:
             inc = self.model.increment(u, self._u_prev, self._turn0())
-            clipped = np.clip(inc, -self._bound, self._bound)
-            if isinstance(self.model, BodyModel):
-                # The body's acceleration is a norm limit (the QP's 16-gon is inside it).
-                a = math.hypot(float(clipped[0]), float(clipped[1]))
-                if a > self._bound[0]:
-                    clipped[:2] *= self._bound[0] / a
-            u += clipped - inc
+            u += self.model.clip_increment(inc, self._bound) - inc
         else:
             u = u - du_e + np.clip(du_e, -self._bound, self._bound)
         np.maximum(u, self.model.lower, out=u)
@@ -663,34 +597,12 @@ class LtvMpc:
 
     def _stop(self) -> FloatArray:
         """One period of a controlled stop from the last control, within the bounds."""
-        u = self._u_prev.copy()
-        if isinstance(self.model, ModuleModel):
-            n = self.model.n
-            u[:n] -= np.clip(u[:n], -self._bound[:n], self._bound[:n])  # angles held
-        else:
-            # The last translation as seen in this period's increment frame (see
-            # BodyModel.increment), shrunk along its direction: the twist keeps its
-            # heading and the change stays within the bound.
-            phi = self._turn0()
-            u = turn_xy(u, -(float(u[2]) * self.dt if phi is None else phi))
-            speed = float(np.hypot(u[0], u[1]))
-            if speed > 0.0:
-                u[:2] *= max(0.0, 1.0 - self._bound[0] / speed)
-            u[2] -= np.clip(u[2], -self._bound[2], self._bound[2])
-        return np.clip(u, self.model.lower, self.model.upper)
+        return self.model.stop(self._u_prev.copy(), self._bound, self._turn0())
 
     def _command(self, u: FloatArray) -> tuple[ControlCommand, dict[str, float]]:
-        if isinstance(self.model, ModuleModel):
-            n = self.model.n
-            tw = self.model.twists(u)
-            modules = ModuleStates(u[:n].copy(), u[n:].copy())
-            self._angles = u[n:].copy()
-            return ControlCommand(BodyTwist.from_array(tw), modules), {}
-        if self._commander is None:
-            raise RuntimeError("reset() must be called before compute()")
+        """The model's command of ``u`` (turned into the body frame first)."""
         u_body = self._to_body(u)
         self._u_body = u_body
-        cmd = self._commander.command(u_body)
+        cmd, extra = self.model.command(u_body)
         self._angles = cmd.modules.angles
-        return cmd, {"desaturation": self._commander.last_scale,
-                     "limited": 1.0 if self._commander.limited else 0.0}
+        return cmd, extra
