@@ -86,3 +86,12 @@ def test_body_window_at_the_reference_is_the_reference_linearisation() -> None:
     assert np.abs(a - ref.a_theta[k]).max() <= 1e-12
     assert np.abs(b - ref.b[k]).max() <= 1e-12
     assert not aff.any() and m.shape == (10, 0, 3) and r0.shape == (10, 0)
+
+
+def test_make_tracker_takes_a_model_object_for_both_controllers() -> None:
+    from triswerve.control.factory import make_tracker
+
+    for controller in ("mpc", "dmpc"):
+        model = BoxOnlyBody(PAPER)
+        tracker = make_tracker(PAPER, TrackerConfig(), controller, model=model)
+        assert tracker.model is model  # type: ignore[attr-defined]

@@ -5,6 +5,7 @@ Public API::
     make_tracker(params, config, "mpc" | "dmpc", horizon=..., model=..., solver=...)
     TrackerConfig.from_dict(table)          # the [tracker] table of a run TOML
     LtvMpc, Dmpc                            # the trackers (control.base.Tracker)
+    BodyModel, ModuleModel                  # control models (control.model_base.ControlModel)
     DaqpSolver, PiqpSolver, FailingSolver   # QP backends (control.qp.QpSolver)
     HorizonLaw, fit_gradient_descent, fit_least_squares, load_samples
 """
@@ -19,11 +20,15 @@ from triswerve.control.horizon_fit import (
     fit_least_squares,
     load_samples,
 )
+from triswerve.control.model_base import ControlModel, ModelWeights, PeriodRows
+from triswerve.control.models import BodyModel, ModuleModel
 from triswerve.control.mpc import LtvMpc
 from triswerve.control.qp import DaqpSolver, FailingSolver, PiqpSolver, QpResult, QpSolver
 
 __all__ = [
+    "BodyModel",
     "BodyWeights",
+    "ControlModel",
     "CurvatureHorizon",
     "DaqpSolver",
     "Dmpc",
@@ -33,7 +38,10 @@ __all__ = [
     "FixedHorizon",
     "HorizonLaw",
     "LtvMpc",
+    "ModelWeights",
+    "ModuleModel",
     "ModuleWeights",
+    "PeriodRows",
     "PiqpSolver",
     "QpResult",
     "QpSolver",

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from triswerve.control.config import DmpcConfig, TrackerConfig
 from triswerve.control.horizon import CurvatureHorizon, HorizonLaw
+from triswerve.control.model_base import ControlModel
 from triswerve.control.mpc import LtvMpc
 from triswerve.control.qp import QpSolver
 from triswerve.robot.params import RobotParams
@@ -30,7 +31,8 @@ class Dmpc(LtvMpc):
     """LTV-MPC whose horizon follows the reference curvature (see module docstring)."""
 
     def __init__(self, params: RobotParams, config: TrackerConfig | None = None, *,
-                 model: str | None = None, solver: QpSolver | None = None) -> None:
+                 model: str | ControlModel | None = None,
+                 solver: QpSolver | None = None) -> None:
         cfg = config or TrackerConfig()
         d = cfg.dmpc
         policy = CurvatureHorizon(horizon_law(d), d.lookahead_steps, d.control_horizon)

@@ -6,6 +6,7 @@ from triswerve.control.base import Tracker
 from triswerve.control.config import TrackerConfig
 from triswerve.control.dmpc import Dmpc
 from triswerve.control.horizon import FixedHorizon
+from triswerve.control.model_base import ControlModel
 from triswerve.control.mpc import LtvMpc
 from triswerve.control.qp import QpSolver, make_solver
 from triswerve.errors import ConfigError
@@ -16,7 +17,8 @@ CONTROLLERS = ("mpc", "dmpc")
 
 def make_tracker(params: RobotParams, config: TrackerConfig | None = None,
                  controller: str = "dmpc", *, horizon: int | None = None,
-                 model: str | None = None, solver: QpSolver | str | None = None) -> Tracker:
+                 model: str | ControlModel | None = None,
+                 solver: QpSolver | str | None = None) -> Tracker:
     """A configured tracker.
 
     Parameters
@@ -30,8 +32,8 @@ def make_tracker(params: RobotParams, config: TrackerConfig | None = None,
     horizon : int, optional
         Np of the fixed-horizon MPC (overrides ``config.prediction_horizon``; Nc is
         ``config.control_horizon`` capped at Np).  Not allowed with ``"dmpc"``.
-    model : {"body", "module"}, optional
-        Overrides ``config.model``.
+    model : {"body", "module"} or ControlModel, optional
+        Overrides ``config.model``; your own model object is used as it is.
     solver : QpSolver or str, optional
         A backend instance (e.g. a fault-injecting wrapper) or a name; overrides
         ``config.solver``.
