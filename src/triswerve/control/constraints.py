@@ -186,8 +186,6 @@ class BodyLimitRows:
         self._steer = slice(o + nr * n, o + 2 * nr * n)
         self._accel = slice(o + 2 * nr * n, o + 3 * nr * n)
         self._baccel = slice(o + 3 * nr * n, o + 3 * nr * n + nr * npoly)
-        self._stril = np.tri(nr, nc, k=-1)[:, None, :, None]
-        self._diag = np.arange(nr)
         self._dt = dt
         self._npoly = npoly
         vcap = lim.max_body_speed * face
@@ -221,7 +219,23 @@ class BodyLimitRows:
         self._cap = cap
         self._cacc = slice(npoly + 1 + 2 * n, npoly + 1 + 3 * n)
         self._cbody = slice(npoly + 1 + 3 * n, ncol)
-        self._pr = np.zeros((nr, npoly, 3))
+        # The body-acceleration block is stril ⊗ (P - P Rot_j) + eye ⊗ P, and
+        # P - P Rot_j = (1 - cos t_j) P + sin t_j P⊥ on the (vx, vy) columns: per step j
+        # the block is [1, 1 - cos t_j, sin t_j] times three constant slabs (one
+        # batched product).
+        p2 = p[:, :2]
+        perp = np.zeros((npoly, 3))
+        perp[:, 0], perp[:, 1] = p2[:, 1], -p2[:, 0]
+        stril = np.tri(nr, nc, k=-1)[:, None, :, None]
+        slabs = np.zeros((nr, 3, npoly, nc, 3))
+        slabs[np.arange(nr), 0, :, np.arange(nr), :] = p
+        slabs[:, 1] = stril * p[None, :, None, :]
+        slabs[:, 2] = stril * perp[None, :, None, :]
+        self._slabs = slabs.reshape(nr, 3, npoly * nc * 3)
+        self._coef = np.ones((nr, 1, 3))
+        self._p2t = np.ascontiguousarray(p2.T)  # (2, npoly)
+        self._bprev = np.zeros((nr, 3))
+        self._rot = np.zeros((nr, 2))
         blocks = [(0, npoly), (npoly, 1), (npoly + 1, n), (npoly + 1 + n, n),
                   (npoly + 1 + 2 * n, n), (npoly + 1 + 3 * n, npoly)]
         self._perm = np.concatenate([(np.arange(nr)[:, None] * ncol + c0
@@ -276,21 +290,24 @@ class BodyLimitRows:
                     out=a[self._accel].reshape(nr, n, nc, 3))
         # Body acceleration: P v(j) - P Rot_j v(j-1), i.e. P on Δu(j), P (I - Rot_j) on
         # the earlier increments.
-        rc, rs = np.cos(turns)[:, None], np.sin(turns)[:, None]
-        p0, p1 = self.p[:, 0], self.p[:, 1]
-        pr = self._pr
-        pr[..., 0] = p0 * rc - p1 * rs
-        pr[..., 1] = p0 * rs + p1 * rc
-        blk = a[self._baccel].reshape(nr, self._npoly, nc, 3)
-        np.multiply(self._stril, (self.p - pr)[:, :, None, :], out=blk)
-        blk[self._diag, :, self._diag, :] += self.p
+        rc, rs = np.cos(turns), np.sin(turns)
+        coef = self._coef
+        np.subtract(1.0, rc, out=coef[:, 0, 1])
+        coef[:, 0, 2] = rs
+        np.matmul(coef, self._slabs, out=a[self._baccel].reshape(nr, 1, -1))
         off = self._off
         np.matmul(base, cm, out=off[:, : cm.shape[1]])
-        bprev = np.vstack([prev[:1], base[:-1]])
-        wbprev = bprev.copy()
-        wbprev[0] = wheel_prev
-        np.matmul(base - wbprev, av.T, out=off[:, self._cacc])
-        off[:, self._cbody] = base @ self.p.T - np.einsum("jrm,jm->jr", pr, bprev)
+        bprev = self._bprev  # u(j-1) with ΔU = 0 (step 0: the last applied control)
+        bprev[0] = prev[0]
+        bprev[1:] = base[:-1]
+        wheel_d = base - bprev
+        wheel_d[0] = base[0] - wheel_prev
+        np.matmul(wheel_d, av.T, out=off[:, self._cacc])
+        # P v(j) - P Rot_j v(j-1) of the offsets: P (v(j) - Rot_j v(j-1)).
+        rot = self._rot
+        rot[:, 0] = rc * bprev[:, 0] + rs * bprev[:, 1]
+        rot[:, 1] = rc * bprev[:, 1] - rs * bprev[:, 0]
+        np.matmul(base[:, :2] - rot, self._p2t, out=off[:, self._cbody])
         cap = self._cap
         wprev = prev.copy()
         wprev[0] = wheel_prev

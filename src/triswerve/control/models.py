@@ -155,7 +155,7 @@ class BodyModel:
     def clip_increment(self, inc: FloatArray, bound: FloatArray) -> FloatArray:
         """Clip into the box, then the translation's change onto the acceleration circle
         (the QP's 16-gon is inside it)."""
-        clipped = np.clip(inc, -bound, bound)
+        clipped = np.minimum(np.maximum(inc, -bound), bound)  # np.clip's wrapper costs µs
         a = math.hypot(float(clipped[0]), float(clipped[1]))
         if a > bound[0]:
             clipped[:2] *= bound[0] / a
@@ -242,8 +242,11 @@ class BodyModel:
         """What the frame's rotation adds to the plain increment u(j) - u(j-1) for the
         previous controls ``prev`` (Nc, 3) and frame turns (Nc,) (see :meth:`increment`):
         (I - Rot_j) u(j-1)."""
+        c, s_ = np.cos(turns), np.sin(turns)
+        x, y = prev[:, 0], prev[:, 1]
         out = np.zeros_like(prev)
-        out[:, :2] = prev[:, :2] - np.einsum("jab,jb->ja", self.rotations(turns), prev[:, :2])
+        out[:, 0] = x - (c * x + s_ * y)
+        out[:, 1] = y - (c * y - s_ * x)
         return out
 
     def rows(self, ubar: FloatArray, u_prev: FloatArray, angles: FloatArray, nc: int,
@@ -414,7 +417,7 @@ class ModuleModel:
 
     def clip_increment(self, inc: FloatArray, bound: FloatArray) -> FloatArray:
         """Each wheel speed's and steering angle's change into its bound."""
-        return np.clip(inc, -bound, bound)
+        return np.minimum(np.maximum(inc, -bound), bound)
 
     def stop(self, u_prev: FloatArray, bound: FloatArray, turn: float | None) -> FloatArray:
         """Wheel speeds braked within the bound, angles held."""

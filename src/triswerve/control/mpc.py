@@ -275,6 +275,8 @@ class LtvMpc:
         self._u_body = self._u_prev.copy()
         self._thr_prev = float(self._ref.states[0, 2])
         self._turns = np.zeros(self.policy.np_max + 1)
+        # The reference heading's turn into each sample (into sample 0: none).
+        self._ref_turns = np.diff(self._ref.states[:, 2], prepend=self._thr_prev)
         self._he = 0.0
         if self._virtual:
             self._he = math.remainder(initial_pose.theta - self._thr_prev, _TWO_PI) \
@@ -321,8 +323,8 @@ class LtvMpc:
             # corrected toward the measurement by HEADING_GAIN of the difference: the
             # measured error's noise (1 mrad) turned the body command by as much every
             # period.
-            th_r = ref.states[kk : kk + sh.nc, 2]
-            self._turns = np.diff(th_r, prepend=self._thr_prev)
+            self._turns = self._ref_turns[kk : kk + sh.nc].copy()
+            self._turns[0] = float(ref.states[kk, 2]) - self._thr_prev
             if self._started:
                 pred = self._he + float(self._u_body[2]) * self.dt - float(self._turns[0])
                 corr = HEADING_GAIN * (eth - pred) if math.isfinite(eth) else 0.0
@@ -412,17 +414,23 @@ class LtvMpc:
             return urw + ue_prev
         ub = plan[s : s + np_]
         if ub.shape[0] < np_:  # past the plan's end: its last control held
-            ub = np.vstack([ub, np.repeat(ub[-1:], np_ - ub.shape[0], axis=0)])
+            ub = np.concatenate((ub, np.repeat(ub[-1:], np_ - ub.shape[0], axis=0)))
         return ub
 
     def _store_plan(self, plan: FloatArray, ue_prev: FloatArray, urw: FloatArray,
                     kk: int) -> None:
-        """Keep the plan's increments and its controls over the whole horizon."""
-        ue = ue_prev + np.cumsum(plan, axis=0)
-        np_ = urw.shape[0]
-        if ue.shape[0] < np_:
-            ue = np.vstack([ue, np.repeat(ue[-1:], np_ - ue.shape[0], axis=0)])
-        self._plan, self._plan_du, self._plan_k = urw + ue, plan, kk
+        """Keep the plan's increments and its controls over the whole horizon and one
+        sample past it (its last control held), so that the next period's operating
+        point is a plain slice."""
+        np_, nc = urw.shape[0], plan.shape[0]
+        out = np.empty((np_ + 1, plan.shape[1]))
+        ue = out[:nc]
+        np.cumsum(plan, axis=0, out=ue)
+        ue += ue_prev
+        out[nc:np_] = ue[nc - 1]
+        out[:np_] += urw
+        out[np_] = out[np_ - 1]
+        self._plan, self._plan_du, self._plan_k = out, plan, kk
 
     # -- the reference in the controls' coordinates -----------------------------------
     def _reference_window(self, kk: int, length: int) -> tuple[FloatArray, FloatArray]:
@@ -500,11 +508,11 @@ class LtvMpc:
         box, then the rows of the returned matrix)."""
         nc = sh.nc
         base = urw[:nc] + ue_prev
-        op_prev = np.vstack([self._u_prev[None], ubar[: nc - 1]])
+        op_prev = np.concatenate((self._u_prev[None], ubar[: nc - 1]))
         turns = self._turns[:nc] if self._virtual else op_prev[:, 2] * self.dt
         if self._total:
-            shift = np.diff(urw[:nc], axis=0, prepend=ur_prev[None])
-            prev = np.vstack([self._u_prev[None], base[:-1]])
+            shift = urw[:nc] - np.concatenate((ur_prev[None], urw[: nc - 1]))
+            prev = np.concatenate((self._u_prev[None], base[:-1]))
             shift += self.model.increment_shift(prev, turns)
             box_lo = sh.box_lo - shift.reshape(-1)
             box_hi = sh.box_hi - shift.reshape(-1)
