@@ -68,7 +68,7 @@ import time
 
 import numpy as np
 
-from triswerve.control.condensing import HorizonShape, predict, predict_window
+from triswerve.control.condensing import predict, predict_window
 from triswerve.control.config import TrackerConfig
 from triswerve.control.constraints import row_steps
 from triswerve.control.horizon import FixedHorizon, HorizonPolicy
@@ -76,6 +76,7 @@ from triswerve.control.model_base import ControlModel, PeriodRows
 from triswerve.control.models import LinearisedReference, linearise, make_model
 from triswerve.control.prebuilt import PrebuiltCosts
 from triswerve.control.qp import QpSolver, make_solver
+from triswerve.control.qp_shape import QpShape
 from triswerve.geometry import turn_xy
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
@@ -94,38 +95,6 @@ the command by tens of milliseconds, tens of mrad in a curve)."""
 HEADING_RECOVERY_RAD = 0.15
 """Heading error [rad] beyond which the body model bounds the yaw-rate error by what it
 can still brake (see ``LtvMpc._heading_recovery_rows``)."""
-
-
-class _QpShape:
-    """Constants of the QP that depend only on (Np, Nc), the model, the config and T."""
-
-    def __init__(self, np_: int, nc: int, m: int, q: FloatArray, r: FloatArray,
-                 s: FloatArray, bound: FloatArray, rho: float) -> None:
-        self.cond = HorizonShape(np_, nc, m)
-        self.np, self.nc, self.m = np_, nc, m
-        self.nu = nu = m * nc
-        self.nz = nu + 1
-        self.q2 = np.tile(2.0 * np.asarray(q, dtype=float), np_)[:, None]
-        self.rd2 = 2.0 * np.tile(r, nc)
-        # The QP's last variable is σ = sqrt(rho)·ε: cost σ² instead of rho·ε², so H has
-        # no 1e6 entry (PIQP then agrees with exact solvers to 1e-8 on ε as well).
-        self.slack_scale = 1.0 / math.sqrt(rho)  # ε = slack_scale·σ; cost σ² + σ
-        self.rho2 = 2.0
-        self.max_idx = np.maximum.outer(np.arange(nc), np.arange(nc))
-        # Σ_{j<Np} u_e(j)ᵀ S u_e(j) with u_e(j) = u_e(-1) + Σ_{i<=min(j, Nc-1)} Δu(i): Δu(a)
-        # and Δu(b) share the Np - max(a, b) steps from max(a, b) on.
-        share = (np_ - self.max_idx).astype(float)
-        # Constant Hessian part: 2R on the diagonal plus the S term.
-        self.h_const = np.diag(self.rd2) + 2.0 * np.kron(share, np.diag(s))
-        # Its gradient: g_a += 2 (Np - a) S u_e(-1), as one (nu, m) matrix.
-        self.s_gmat = 2.0 * np.kron((np_ - np.arange(nc, dtype=float))[:, None], np.diag(s))
-        self.has_s = bool(np.any(s > 0))
-        # The ΔU box (before the total-increment shift).
-        self.box_hi = np.tile(bound, nc)
-        self.box_lo = -self.box_hi
-        self.affine = HorizonShape(np_, 1, 1)
-        """Condenses the affine term of a model linearised at its operating point (a
-        known input of one component)."""
 
 
 class LtvMpc:
@@ -175,7 +144,7 @@ class LtvMpc:
         self._frozen = cfg.linearisation == "frozen"
         self._online = self._frozen or not self.model.prebuilt
         self._total = cfg.increments == "total"
-        self._shapes: dict[tuple[int, int], _QpShape] = {}
+        self._shapes: dict[tuple[int, int], QpShape] = {}
         self._prebuilt: PrebuiltCosts | None = None
         self._ref: LinearisedReference | None = None
         self.dt = 0.01
@@ -240,12 +209,12 @@ class LtvMpc:
         ``model.increment(u, u_prev)`` measures it) or on |Δu_e| (error), shape (m,)."""
         return self._bound.copy()
 
-    def shape(self, np_: int, nc: int) -> _QpShape:
+    def shape(self, np_: int, nc: int) -> QpShape:
         """The cached constants for (Np, Nc) (built on first use)."""
         key = (np_, nc)
         sh = self._shapes.get(key)
         if sh is None:
-            sh = _QpShape(np_, nc, self.model.m, self._q, self._r, self._s, self._bound,
+            sh = QpShape(np_, nc, self.model.m, self._q, self._r, self._s, self._bound,
                           self._rho)
             self._shapes[key] = sh
         return sh
@@ -439,7 +408,7 @@ class LtvMpc:
         return self.model.reference_window(self.reference, kk, length, self._ur_prev,
                                            self._u_prev)
 
-    def _cost(self, kk: int, sh: _QpShape, xe0: FloatArray, ue_prev: FloatArray,
+    def _cost(self, kk: int, sh: QpShape, xe0: FloatArray, ue_prev: FloatArray,
               ubar: FloatArray | None = None, urw: FloatArray | None = None
               ) -> tuple[FloatArray, FloatArray]:
         """H and g of this period's QP, condensed now.
@@ -501,7 +470,7 @@ class LtvMpc:
                 g += (2.0 * self._wc) * np.cumsum(lc[::-1], axis=0)[::-1].reshape(-1)
         return H, g
 
-    def _bounds(self, kk: int, sh: _QpShape, ue_prev: FloatArray, ubar: FloatArray,
+    def _bounds(self, kk: int, sh: QpShape, ue_prev: FloatArray, ubar: FloatArray,
                 urw: FloatArray, ur_prev: FloatArray
                 ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Bounds and rows of this period's QP with hard limit rows (DAQP layout: the ΔU
@@ -546,7 +515,7 @@ class LtvMpc:
         return omega_r - w, omega_r + w
 
     @staticmethod
-    def _soft_qp(sh: _QpShape, H: FloatArray, g: FloatArray, A: FloatArray,
+    def _soft_qp(sh: QpShape, H: FloatArray, g: FloatArray, A: FloatArray,
                  lower: FloatArray, upper: FloatArray
                  ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         """The softened QP over z = [ΔU; σ] from the hard one: every limit row becomes

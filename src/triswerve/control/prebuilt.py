@@ -32,15 +32,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from triswerve.control.models import LinearisedReference
+from triswerve.control.qp_shape import QpShape
 from triswerve.types import FloatArray
-
-if TYPE_CHECKING:  # the MPC module imports this one
-    from triswerve.control.mpc import _QpShape as CostShape
 
 BLOCK_BYTES = 8 * 2**20
 """Most memory one block of prebuilt costs may take [bytes]."""
@@ -88,7 +85,7 @@ class PrebuiltCosts:
     """
 
     def __init__(self, ref: LinearisedReference, horizons: Sequence[tuple[int, int]],
-                 shape: Callable[[int, int], CostShape], compat_weight: float = 0.0, *,
+                 shape: Callable[[int, int], QpShape], compat_weight: float = 0.0, *,
                  couple_heading: bool = True) -> None:
         self._ref = ref
         self._horizons = list(horizons)
@@ -177,7 +174,7 @@ class PrebuiltCosts:
             self.blocks_built += 1
         return blk
 
-    def _group(self, ks: np.ndarray, sh: CostShape
+    def _group(self, ks: np.ndarray, sh: QpShape
                ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The costs of the samples ``ks`` (all of horizon ``sh``), stacked on axis 0."""
         ref = self._ref
