@@ -538,7 +538,8 @@ class LtvMpc:
         return hs, gs, a, ls, us
 
     def _guard(self, u: FloatArray, du_e: FloatArray) -> FloatArray:
-        """Clip into the increment box, then into the total bounds (see module doc).
+        """Clip into the increment box, then into the total bounds, then the model's
+        last step (``limit_twist``) and the total bounds again (see module doc).
 
         ``u`` is a fresh array and is clipped in place.
         """
@@ -551,7 +552,13 @@ class LtvMpc:
         np.minimum(u, self.model.upper, out=u)
         if not math.isfinite(float(u.sum())):  # a NaN or inf anywhere makes the sum one
             return self._stop()
-        return self.model.limit_twist(u, self._u_prev)
+        u = self.model.limit_twist(u, self._u_prev)
+        # The total bounds once more: limit_twist moves back toward the last command
+        # (the module model's acceleration bisection), which may itself lie beyond them
+        # (a run started above a limit); the actuator's bounds win over the acceleration.
+        np.maximum(u, self.model.lower, out=u)
+        np.minimum(u, self.model.upper, out=u)
+        return u
 
     # -- the body model's frame -------------------------------------------------------
     def _turn0(self) -> float | None:
