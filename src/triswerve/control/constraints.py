@@ -115,24 +115,28 @@ def assemble(rows: list[StepRows], base: FloatArray, u_prev: FloatArray, nc: int
     if not rows:
         return np.zeros((0, nu)), np.zeros(0), np.zeros(0)
     blocks, los, his = [], [], []
+    prevs: dict[int, FloatArray] = {}  # u(j-1) with ΔU = 0, per row count
     for r in rows:
         c = r.coef
         nr, k = c.shape[0], c.shape[1]  # rows for steps 0..nr-1 of the Nc (nr <= Nc)
         tril, stril = _masks(nr, nc)
         bj = base[:nr, :, None]
-        prev = np.vstack([u_prev[None], base[: nr - 1]])[:, :, None]
         pc = c if r.increment else r.prev_coef
         a = c[:, :, None, :] * tril
         off = (c @ bj)[:, :, 0]
         if pc is not None:
             a = a - pc[:, :, None, :] * stril
-            p_ = prev if r.prev0 is None else \
-                np.vstack([r.prev0[None], base[: nr - 1]])[:, :, None]
+            if r.prev0 is None:
+                p_ = prevs.get(nr)
+                if p_ is None:
+                    p_ = prevs[nr] = np.concatenate((u_prev[None], base[: nr - 1]))[:, :, None]
+            else:
+                p_ = np.concatenate((r.prev0[None], base[: nr - 1]))[:, :, None]
             off = off - (pc @ p_)[:, :, 0]
         blocks.append(a.reshape(nr * k, nu))
         los.append((r.lo - off).reshape(-1))
         his.append((r.hi - off).reshape(-1))
-    return np.vstack(blocks), np.concatenate(los), np.concatenate(his)
+    return np.concatenate(blocks), np.concatenate(los), np.concatenate(his)
 
 
 def module_rows_matrix(positions: FloatArray) -> FloatArray:

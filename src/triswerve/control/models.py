@@ -50,6 +50,22 @@ if TYPE_CHECKING:
     from triswerve.control.config import TrackerConfig
 
 
+_HALF_PI = 0.5 * math.pi
+
+
+def unwrap_pi(seq: FloatArray) -> FloatArray:
+    """``np.unwrap(seq, period=pi, axis=0)[1:]``, the same operations without the
+    wrapper's generality (it was a tenth of the module model's period): each step's
+    change is taken modulo pi into [-pi/2, pi/2] (+pi/2 for an ambiguous positive half
+    turn), changes under pi/2 kept as they are."""
+    dd = seq[1:] - seq[:-1]
+    ddmod = np.mod(dd + _HALF_PI, math.pi) - _HALF_PI
+    np.copyto(ddmod, _HALF_PI, where=(ddmod == -_HALF_PI) & (dd > 0))
+    corr = ddmod - dd
+    np.copyto(corr, 0.0, where=np.abs(dd) < _HALF_PI)
+    return seq[1:] + corr.cumsum(axis=0)
+
+
 @dataclass(frozen=True)
 class LinearisedReference:
     """A trajectory's reference, in one model's control coordinates, with the
@@ -464,12 +480,12 @@ class ModuleModel:
         speeds = np.hypot(wx, wy)
         raw = np.arctan2(wy, wx)
         moving = speeds > rest_speed
-        seq = np.vstack([np.asarray(angles0, dtype=float)[None], raw])
+        seq = np.concatenate((np.asarray(angles0, dtype=float)[None], raw))
         # A wheel at rest keeps the angle before it: carry the last moving one forward.
-        idx = np.maximum.accumulate(np.where(np.vstack([np.ones((1, n), bool), moving]),
+        idx = np.maximum.accumulate(np.where(np.concatenate((np.ones((1, n), bool), moving)),
                                              np.arange(seq.shape[0])[:, None], 0), axis=0)
-        seq = np.take_along_axis(seq, idx, axis=0)
-        cont = np.unwrap(seq, period=np.pi, axis=0)[1:]
+        seq = seq[idx, np.arange(n)]
+        cont = unwrap_pi(seq)
         sign = np.where(np.cos(cont - raw) >= 0.0, 1.0, -1.0)
         return np.concatenate([sign * speeds, cont], axis=1)
 
