@@ -132,3 +132,26 @@ def test_a_tracker_without_a_horizon_fills_only_what_it_has() -> None:
     assert len(log) == len(traj) and np.all(log.horizon == 0)
     m = metrics_from_log(log, traj)
     assert m.horizon_min is None and m.horizon_mean is None
+
+
+def test_cpu_time_is_logged_and_older_layouts_still_read(tmp_path, paper, make_tracker,
+                                                         figure_eight):
+    import csv
+
+    log = run_closed_loop(ActuatedPlant(paper, PlantConfig()), make_tracker(paper),
+                          figure_eight(period=3.0), seed=1)
+    cpu, wall = np.asarray(log.call_cpu_us), np.asarray(log.call_us)
+    assert np.all(np.isfinite(cpu)) and np.all(cpu > 0.0)
+    assert np.all(cpu <= wall * 1.05 + 50.0)  # a thread's CPU time within its wall time
+    path = tmp_path / "log.csv"
+    log.to_csv(path)
+    rows = list(csv.reader(path.open()))
+    for drop in (["call_cpu_us"], ["guard", "active", "call_cpu_us"]):
+        keep = [i for i, h in enumerate(rows[0]) if h not in drop]
+        old = tmp_path / f"old{len(drop)}.csv"
+        with old.open("w", newline="") as f:
+            csv.writer(f).writerows([[r[i] for i in keep] for r in rows])
+        back = RunLog.from_csv(old)
+        assert np.all(np.isnan(back.call_cpu_us))
+        assert np.array_equal(back.call_us, log.call_us)
+        assert np.array_equal(back.guard, log.guard if len(drop) == 1 else np.zeros(len(log)))

@@ -154,7 +154,7 @@ def test_incomplete_run_fails_and_a_fault_excuses_it(clean):
         "t", "true_pose", "meas_pose", "pose_valid", "ref_pose", "ref_twist", "kappa_ref",
         "cmd_twist", "true_twist", "set_speed", "set_angle", "act_speed", "act_angle",
         "fk_residual", "horizon", "control_horizon", "compute_us", "call_us", "guard",
-        "active")}, status=clean.status[:200])
+        "active", "call_cpu_us")}, status=clean.status[:200])
     v = verdict(short, reference_steps=len(clean))
     assert "complete" in failed(v) and "200 of 401" in v.check("complete").reason
     excused = verdict(short, reference_steps=len(clean), faulted=True)
@@ -178,6 +178,23 @@ def test_slow_steps_count_only_when_a_replay_confirms_them(clean):
     # Without a replay nothing is confirmed: counted, not failed.
     v = verdict(slow)
     assert v.passed and v.slow_steps == 2 and v.step_max_us == 5000.0
+
+
+def test_a_preempted_step_is_not_slow_library_work(clean):
+    # Wall time 5 ms in the run and in the replay, CPU time 0.3 ms: the OS ran other
+    # processes; the tracker's own work was fast.
+    call = np.array(clean.call_us)
+    call[30] = 5000.0
+    cpu = np.full(len(clean), 50.0)
+    cpu[30] = 300.0
+    preempted = edited(clean, call_us=call, call_cpu_us=cpu)
+    v = verdict(preempted, replays=[preempted])
+    assert v.passed and v.slow_steps == 0 and v.step_max_us == 5000.0
+    # Slow CPU in the run and its replay: the tracker's.
+    cpu[30] = 2500.0
+    slow = edited(clean, call_us=call, call_cpu_us=cpu)
+    v = verdict(slow, replays=[slow])
+    assert failed(v) == {"step_time"} and v.slow_steps_confirmed == 1
 
 
 def test_a_replay_with_other_commands_fails_the_replay_check(clean):

@@ -129,5 +129,5 @@ def _format(s: dict[str, Any]) -> str:
         f"  health   {'healthy' if s['healthy'] else 'FAILED'}; deviation max "
         f"{1e3 * s['max_deviation_m']:.1f} mm; guard {s['guard_activations']} steps, "
         f"constraints active {s['constrained_steps']} steps; step max "
-        f"{num(s['step_time_max_us'], '.0f')} us"
+        f"{num(s['step_time_max_us'], '.0f')} us (CPU {num(s['step_cpu_max_us'], '.0f')} us)"
     )

@@ -24,10 +24,14 @@ numbered 1..N):
 ``guard``              1 if the final guard (or the module commander's rate limit, clip or
                        desaturation) changed the QP's command this step, else 0
 ``active``             number of inequality constraints active at the QP's solution
+``call_cpu_us``        CPU time of the thread in the ``tracker.compute`` call [µs]: the
+                       library's own work, without the time the OS gave to other
+                       processes (on a loaded machine the wall time is set by preemption)
 ``status``             solver status (``optimal`` or the fallback applied)
 =====================  =====================================================================
 
-Logs written before the ``guard`` and ``active`` columns existed still read (both 0).
+Logs written before the ``guard`` and ``active`` columns existed still read (both 0), and
+those before ``call_cpu_us`` (NaN: not measured).
 """
 
 from __future__ import annotations
@@ -89,12 +93,16 @@ class RunLog:
     """1.0 where a post-solve guard changed the command, else 0.0, (K,); zeros if absent."""
     active: FloatArray | None = None
     """Inequality constraints active at the QP's solution per step, (K,); zeros if absent."""
+    call_cpu_us: FloatArray | None = None
+    """CPU time of the thread in ``tracker.compute`` [µs], (K,); NaN if not measured."""
 
     def __post_init__(self) -> None:
         k = self.t.shape[0]
         for name in ("guard", "active"):
             if getattr(self, name) is None:
                 object.__setattr__(self, name, np.zeros(k))
+        if self.call_cpu_us is None:
+            object.__setattr__(self, "call_cpu_us", np.full(k, np.nan))
         for f in fields(self):
             v = getattr(self, f.name)
             if f.name == "status":
@@ -136,6 +144,7 @@ class RunLog:
                   self.act_angle, self.fk_residual[:, None]]
         floats = np.hstack(blocks)
         guard, active = np.asarray(self.guard), np.asarray(self.active)
+        cpu = np.asarray(self.call_cpu_us)
         with atomic_open(path, newline="") as f:
             w = csv.writer(f)
             w.writerow(self.columns())
@@ -144,7 +153,8 @@ class RunLog:
                 row[7] = str(int(floats[i, 7]))  # pose_valid
                 row += [str(int(self.horizon[i])), str(int(self.control_horizon[i])),
                         repr(float(self.compute_us[i])), repr(float(self.call_us[i])),
-                        str(int(guard[i])), str(int(active[i])), self.status[i]]
+                        str(int(guard[i])), str(int(active[i])), repr(float(cpu[i])),
+                        self.status[i]]
                 w.writerow(row)
 
     @classmethod
@@ -167,14 +177,17 @@ class RunLog:
         header = rows[0]
         n = sum(1 for h in header if h.startswith("v_set_"))
         expected = _columns(n)
-        legacy = [c for c in expected if c not in ("guard", "active")]
-        has_health = header != legacy
-        if has_health and header != expected:
+        # Older layouts: without call_cpu_us, and before that without guard and active.
+        layouts = [expected, [c for c in expected if c != "call_cpu_us"],
+                   [c for c in expected if c not in ("guard", "active", "call_cpu_us")]]
+        if header not in layouts:
             missing = [c for c in expected if c not in header]
             raise LogError(f"{path}: unexpected columns; missing {missing[:5]} "
                            f"(expected the RunLog layout with {n} modules)")
+        has_health = header != layouts[2]
+        has_cpu = header == expected
         body = rows[1:]
-        nf = len(expected if has_health else legacy) - 1
+        nf = len(header) - 1
         try:
             num = np.array([[float(v) for v in r[:nf]] for r in body], dtype=float).reshape(-1, nf)
         except ValueError as e:
@@ -194,7 +207,8 @@ class RunLog:
                    act_angle=take(n), fk_residual=take(1), horizon=take(1).astype(int),
                    control_horizon=take(1).astype(int), compute_us=take(1), call_us=take(1),
                    guard=take(1) if has_health else None,
-                   active=take(1) if has_health else None, status=status)
+                   active=take(1) if has_health else None,
+                   call_cpu_us=take(1) if has_cpu else None, status=status)
 
 
 def _columns(n: int) -> list[str]:
@@ -205,4 +219,5 @@ def _columns(n: int) -> list[str]:
             "x_ref", "y_ref", "theta_ref", "vx_ref", "vy_ref", "omega_ref", "kappa_ref",
             "vx_cmd", "vy_cmd", "omega_cmd", "vx_true", "vy_true", "omega_true",
             *mod("v_set"), *mod("delta_set"), *mod("v_act"), *mod("delta_act"),
-            "fk_residual", "np", "nc", "compute_us", "call_us", "guard", "active", "status"]
+            "fk_residual", "np", "nc", "compute_us", "call_us", "guard", "active", "call_cpu_us",
+            "status"]

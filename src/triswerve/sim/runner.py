@@ -120,9 +120,9 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
     every = max(1, math.ceil(total / 100))
     steps = 0
     for k in range(total):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         cmd, info = tracker.compute(k, est)
-        call = time.perf_counter() - t0
+        call, cpu = time.perf_counter() - t0, time.thread_time() - c0
         if cmd.modules.n != n:
             raise ValueError(f"tracker returned {cmd.modules.n} module setpoints; plant has {n}")
         tp, tw, ct, mc, ma = ps.true_pose, ps.true_twist, cmd.twist, cmd.modules, ps.true_modules
@@ -130,7 +130,8 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
                         ct.vx, ct.vy, ct.omega, tw.vx, tw.vy, tw.omega,
                         float(ps.info.get("fk_residual", math.nan)), info.horizon or 0,
                         info.control_horizon or 0, info.compute_time_s * 1e6, call * 1e6,
-                        info.extra.get("guard", 0.0), info.extra.get("active", 0.0)))
+                        info.extra.get("guard", 0.0), info.extra.get("active", 0.0),
+                        cpu * 1e6))
         modules.append((mc.speeds, mc.angles, ma.speeds, ma.angles))
         statuses.append(info.status)
         steps = k + 1
@@ -143,7 +144,7 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
             break
         est, valid = _estimate(ps.observation, est, params, plant.dt)
 
-    num = np.array(numbers, dtype=float).reshape(-1, 20)
+    num = np.array(numbers, dtype=float).reshape(-1, 21)
     mod = np.array(modules, dtype=float).reshape(-1, 4, n)
     return RunLog(
         t=trajectory.t[:steps], ref_pose=trajectory.states[:steps],
@@ -153,5 +154,5 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
         set_speed=mod[:, 0], set_angle=mod[:, 1], act_speed=mod[:, 2], act_angle=mod[:, 3],
         fk_residual=num[:, 13], horizon=num[:, 14].astype(int),
         control_horizon=num[:, 15].astype(int), compute_us=num[:, 16], call_us=num[:, 17],
-        guard=num[:, 18], active=num[:, 19], status=tuple(statuses),
+        guard=num[:, 18], active=num[:, 19], call_cpu_us=num[:, 20], status=tuple(statuses),
     )

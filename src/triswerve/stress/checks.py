@@ -24,9 +24,11 @@ check              fails when (limits from ``RobotParams.limits``, tolerance ``r
 ``convergence``    at the end: position error > ``final_position_m`` or heading error
                    > ``final_heading_rad``; or |lateral error| > ``tail_lateral_m``
                    anywhere in the last ``tail_fraction`` of the run
-``step_time``      a ``tracker.compute`` call took longer than ``slow_step_us`` in the run
-                   and again in every replay of the same case (machine noise is not
-                   repeatable; a slow step that is, is the tracker's)
+``step_time``      a ``tracker.compute`` call took longer than ``slow_step_us`` of CPU time
+                   (the thread's, where the log measured it, else wall time) in the run
+                   and again in every replay of the same case (preemption does not count
+                   as CPU time, and other machine noise is not repeatable; a slow step
+                   that is, is the tracker's)
 ``replay``         a replay of the same case gave different commands (not reproducible)
 =================  =========================================================================
 
@@ -52,6 +54,7 @@ from triswerve.geometry import wrap_angle
 from triswerve.robot.params import RobotParams
 from triswerve.sim.runlog import RunLog
 from triswerve.stress.measures import increments, path_errors, world_velocity_increments
+from triswerve.types import FloatArray
 
 LIMIT_CHECKS = ("body_speed", "yaw_rate", "wheel_speed", "wheel_accel", "steer_rate",
                 "body_accel", "yaw_accel")
@@ -347,9 +350,19 @@ def _convergence(final_pos: float, final_head: float, tail: np.ndarray,
                        None, reason)
 
 
+def step_times(log: RunLog) -> FloatArray:
+    """Each ``tracker.compute`` call's library time [µs]: its thread CPU time where the log
+    measured it (on a loaded machine the wall time is set by preemption: 4-13 ms calls of
+    a 0.5 ms step were seen with five processes on two cores), else its wall time."""
+    wall = np.asarray(log.call_us, dtype=float)
+    cpu = np.asarray(log.call_cpu_us, dtype=float)
+    return np.where(np.isfinite(cpu), cpu, wall)
+
+
 def slow_steps(log: RunLog, threshold_us: float) -> np.ndarray:
-    """Indices of the steps whose ``tracker.compute`` call took longer than the threshold."""
-    return np.flatnonzero(np.asarray(log.call_us, dtype=float) > threshold_us)
+    """Indices of the steps whose ``tracker.compute`` call took longer than the threshold
+    (:func:`step_times`)."""
+    return np.flatnonzero(step_times(log) > threshold_us)
 
 
 def _step_time(log: RunLog, replays: Sequence[RunLog], threshold: float
@@ -360,12 +373,12 @@ def _step_time(log: RunLog, replays: Sequence[RunLog], threshold: float
     machine's noise did not add to).  Without a replay a slow step cannot be told from
     noise: it is counted, and does not fail the check.
     """
-    call = np.asarray(log.call_us, dtype=float)
+    call = step_times(log)
     timed = [call]
     for r in replays:
         again = np.full(len(call), np.nan)
         n = min(len(r), len(call))
-        again[:n] = np.asarray(r.call_us, dtype=float)[:n]
+        again[:n] = step_times(r)[:n]
         timed.append(again)
     least = np.min(np.vstack(timed), axis=0)  # NaN where a replay ended early
     slow = call > threshold
