@@ -12,6 +12,7 @@ steering angles); a user passes their own object as ``LtvMpc(..., model=obj)``.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
@@ -97,6 +98,11 @@ class ControlModel(Protocol):
 
     def weights(self, config: TrackerConfig) -> ModelWeights:
         """The MPC weights of this model from the tracker's config."""
+        ...
+
+    def prepare(self, control_horizons: Collection[int], dt: float) -> None:
+        """Build what the limit rows of these control horizons need, before the run (a
+        period should not pay for a one-off construction)."""
         ...
 
     def reference_controls(self, traj: Trajectory,

@@ -19,6 +19,7 @@ condensing in :mod:`triswerve.control.condensing` a matter of cumulative sums.
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING
@@ -131,6 +132,12 @@ class BodyModel:
         """A fresh module commander (flip, hold, rate limits) at these module states."""
         self._commander = ModuleCommander(self.params, dt=dt)
         self._commander.reset(angles, speeds)
+
+    def prepare(self, control_horizons: Collection[int], dt: float) -> None:
+        """The preallocated limit rows of every control horizon of the run."""
+        for nc in control_horizons:
+            if (nc, dt) not in self._fast:
+                self._fast[(nc, dt)] = self.fast_rows(nc, dt)
 
     def reference_window(self, ref: LinearisedReference, k: int, length: int,
                          ur_prev: FloatArray, u_prev: FloatArray
@@ -404,6 +411,9 @@ class ModuleModel:
     def reset_commands(self, dt: float, angles: FloatArray | None,
                        speeds: FloatArray | None) -> None:
         """Nothing to start: the controls are the module set points."""
+
+    def prepare(self, control_horizons: Collection[int], dt: float) -> None:
+        """Nothing to build: the rows are assembled from the operating point each period."""
 
     def reference_window(self, ref: LinearisedReference, k: int, length: int,
                          ur_prev: FloatArray, u_prev: FloatArray

@@ -264,6 +264,7 @@ class LtvMpc:
         self.solver.reset()
         for np_, nc in set(self._horizons):
             self.shape(np_, nc)  # build every shape this run needs up front
+        self.model.prepare({nc for _, nc in self._horizons}, self.dt)
         self._prebuilt = None if self._online else PrebuiltCosts(
             self._ref, self._horizons[: self._ref.length], self.shape, self._wc,
             couple_heading=not self._virtual)
