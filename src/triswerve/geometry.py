@@ -63,6 +63,22 @@ def se2_exp_step(poses: ArrayLike, twists: ArrayLike, dt: float) -> FloatArray:
     return np.stack([p[..., 0] + c * lx - s * ly, p[..., 1] + s * lx + c * ly, th + dth], -1)
 
 
+
+def se2_exp_step_scalar(x: float, y: float, th: float, vx: float, vy: float, om: float,
+                        dt: float) -> tuple[float, float, float]:
+    """:func:`se2_exp_step` of one pose on plain floats: the same formulas without numpy's
+    per-call cost, for the plants' per-substep integration (a property test keeps the two
+    equal to round-off)."""
+    dx, dy, dth = vx * dt, vy * dt, om * dt
+    if abs(dth) < 1e-6:
+        a, b = 1.0 - dth * dth / 6.0, dth / 2.0 - dth**3 / 24.0
+    else:
+        a, b = math.sin(dth) / dth, (1.0 - math.cos(dth)) / dth
+    lx, ly = a * dx - b * dy, b * dx + a * dy
+    c, s = math.cos(th), math.sin(th)
+    return x + c * lx - s * ly, y + s * lx + c * ly, th + dth
+
+
 def se2_log_step(start: ArrayLike, end: ArrayLike, dt: float) -> FloatArray:
     """The constant body twist that takes ``start`` to ``end`` in ``dt`` (inverse of
     :func:`se2_exp_step`).  The heading change is taken as ``end - start`` unwrapped,

@@ -18,7 +18,7 @@ from collections import deque
 import numpy as np
 
 from triswerve.errors import ConfigError
-from triswerve.geometry import wrap_angle
+from triswerve.geometry import se2_exp_step_scalar, wrap_angle
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep, substep_count
 from triswerve.sim.config import PlantConfig
@@ -137,7 +137,7 @@ class ActuatedPlant:
             w[1::2] = ground * np.sin(d)
             u = p_mat @ w
             r = math.sqrt(float(np.mean((w - a_mat @ u) ** 2)))
-            x, y, th = _exp_step(x, y, th, float(u[0]), float(u[1]), float(u[2]), h)
+            x, y, th = se2_exp_step_scalar(x, y, th, float(u[0]), float(u[1]), float(u[2]), h)
             res_sum += r
             res_max = max(res_max, r)
         pose = np.array([x, y, th])
@@ -156,19 +156,6 @@ class ActuatedPlant:
             true_modules=ModuleStates(self._speeds.copy(), self._angles.copy()),
             info={"fk_residual": self._residual[0], "fk_residual_max": self._residual[1]},
         )
-
-
-def _exp_step(x: float, y: float, th: float, vx: float, vy: float, om: float, h: float
-              ) -> tuple[float, float, float]:
-    """Scalar :func:`triswerve.geometry.se2_exp_step` (same formulas, no array overhead)."""
-    dx, dy, dth = vx * h, vy * h, om * h
-    if abs(dth) < 1e-6:
-        a, b = 1.0 - dth * dth / 6.0, dth / 2.0 - dth**3 / 24.0
-    else:
-        a, b = math.sin(dth) / dth, (1.0 - math.cos(dth)) / dth
-    lx, ly = a * dx - b * dy, b * dx + a * dy
-    c, s = math.cos(th), math.sin(th)
-    return x + c * lx - s * ly, y + s * lx + c * ly, th + dth
 
 
 def _lag_alpha(h: float, tau: float) -> float:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from triswerve.geometry import se2_exp_step
+from triswerve.geometry import se2_exp_step_scalar
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep
 from triswerve.sim.config import PlantConfig
@@ -14,7 +14,7 @@ from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
 
 class KinematicPlant:
     """X_dot = R(theta) u with u the command's twist, held for one period, integrated
-    exactly on SE(2) (:func:`triswerve.geometry.se2_exp_step`).
+    exactly on SE(2) (:func:`triswerve.geometry.se2_exp_step_scalar`).
 
     The modules take their setpoints instantly.  Sensors follow
     ``config.sensors_for("kinematic")`` (ideal unless configured).
@@ -60,8 +60,10 @@ class KinematicPlant:
 
     def step(self, command: ControlCommand) -> PlantStep:
         """Move for one period with ``command.twist``."""
-        u = command.twist.as_array()
-        self._pose = se2_exp_step(self._pose, u, self.dt)
+        tw = command.twist
+        u = np.array((tw.vx, tw.vy, tw.omega))
+        x, y, th = self._pose.tolist()
+        self._pose = np.array(se2_exp_step_scalar(x, y, th, tw.vx, tw.vy, tw.omega, self.dt))
         self._twist = u
         self._modules = ModuleStates(command.modules.speeds.copy(), command.modules.angles.copy())
         self._steps += 1
