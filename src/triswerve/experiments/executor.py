@@ -85,8 +85,10 @@ class DaskExecutor:
     ) -> None:
         try:
             from distributed import Client
-        except ImportError:  # pragma: no cover - distributed is a declared dependency
-            raise ConfigError("--scheduler needs the 'distributed' package") from None
+        except ImportError:
+            raise ConfigError(
+                "--scheduler needs Dask: pip install 'triswerve[cluster]'"
+            ) from None
         if client is None:
             if not address:
                 raise ConfigError("--scheduler: expected an address like tcp://host:8786")
