@@ -124,3 +124,18 @@ def transform_points(points: ArrayLike, pose: ArrayLike) -> FloatArray:
     R = rotation(p[..., 2])
     out = np.einsum("...ij,mj->...mi", R, pts)
     return out + p[..., None, :2]
+
+
+def yaw_from_quaternion(qx: ArrayLike, qy: ArrayLike, qz: ArrayLike, qw: ArrayLike) -> FloatArray:
+    """Yaw [rad] of unit quaternions (x, y, z, w order as in ROS and TUM; z-y-x Euler).
+
+    Unnormalised quaternions give the same yaw (the ratio cancels)."""
+    x, y, z, w = (np.asarray(v, dtype=float) for v in (qx, qy, qz, qw))
+    return np.arctan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)
+
+
+def quaternion_from_yaw(theta: ArrayLike) -> FloatArray:
+    """Unit quaternions [qx, qy, qz, qw] of rotations by ``theta`` [rad] about z, (..., 4)."""
+    half = 0.5 * np.asarray(theta, dtype=float)
+    zero = np.zeros_like(half)
+    return np.stack([zero, zero, np.sin(half), np.cos(half)], axis=-1)

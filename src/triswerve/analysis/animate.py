@@ -1,10 +1,11 @@
 """A top-down animation of a run: footprint, module steering angles, path and reference.
 
 The input is a run log CSV: the :class:`~triswerve.sim.runlog.RunLog` layout (columns
-``t, x, y, theta``, ``x_ref, y_ref`` and ``delta_act_1..N`` / ``v_act_1..N``) or any CSV
-with at least ``t, x, y, theta``; columns are found by name, so a minimal log works and
-extra columns are ignored.  Frames are drawn with matplotlib (Agg) and written as GIF
-(Pillow) or MP4 (imageio-ffmpeg, when installed) by :func:`triswerve.analysis.video.write_frames`.
+``t, x, y, theta``, ``x_ref, y_ref`` and ``delta_act_1..N`` / ``v_act_1..N``), any CSV
+with at least ``t, x, y, theta``, or a TUM file (``t x y z qx qy qz qw``, poses only);
+columns are found by name, so a minimal log works and extra columns are ignored.  Frames
+are drawn with matplotlib (Agg) and written as GIF (Pillow) or MP4 (imageio-ffmpeg, when
+installed) by :func:`triswerve.analysis.video.write_frames`.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from triswerve.analysis.pose_log import load_pose_log
+from triswerve.analysis.tum import is_tum_row, split_fields
 from triswerve.errors import LogError
 from triswerve.geometry import transform_points
 from triswerve.io import ProgressFn, no_progress
@@ -88,6 +91,10 @@ def load_track(path: str | Path) -> RobotTrack:
         raise LogError(f"{path}: cannot read: {e}") from None
     if not rows:
         raise LogError(f"{path}: empty file; expected a header row with t,x,y,theta")
+    first = next((r for r in rows if r and not r[0].lstrip().startswith("#")), rows[0])
+    if is_tum_row(split_fields(" ".join(first))):
+        tum = load_pose_log(path)  # a TUM file: poses only
+        return RobotTrack(t=tum.t, poses=tum.poses)
     header = [h.strip() for h in rows[0]]
     missing = [c for c in ("t", "x", "y", "theta") if c not in header]
     if missing:

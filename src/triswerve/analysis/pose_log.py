@@ -1,5 +1,9 @@
 """Reading recorded pose logs (``t,x,y,theta``) from a real robot or any other source.
 
+A file whose first line is eight numbers is read as TUM (``t x y z qx qy qz qw``,
+:mod:`triswerve.analysis.tum`): x, y and the quaternion's yaw.  ROS 2 bags are read by
+:mod:`triswerve.ros`; every source goes through :func:`pose_log_from_samples`.
+
 Real logs are messy.  Each problem is either handled in a way the result reports, or
 rejected with an error naming the file and line — never silently wrong:
 
@@ -16,12 +20,12 @@ rejected with an error naming the file and line — never silently wrong:
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from triswerve.analysis.tum import is_tum_row, read_tum, split_fields
 from triswerve.errors import LogError
 from triswerve.types import FloatArray
 
@@ -48,10 +52,6 @@ class PoseLog:
     """Median sample interval [s]."""
 
 
-def _split(line: str) -> list[str]:
-    return [f for f in re.split(r"[,\s;]+", line.strip()) if f]
-
-
 def load_pose_log(path: str | Path, *, sort: bool = False, gap_factor: float = 3.0) -> PoseLog:
     """Read and check a pose log; see the module docstring for what is handled how."""
     path = Path(path)
@@ -65,7 +65,11 @@ def load_pose_log(path: str | Path, *, sort: bool = False, gap_factor: float = 3
     if not numbered:
         raise LogError(f"{path}: empty; expected a header t,x,y,theta and rows")
     head_no, head = numbered[0]
-    names = [n.strip().lower() for n in _split(head)]
+    if is_tum_row(split_fields(head)):
+        t, poses, line_nos = read_tum(path, numbered)
+        return pose_log_from_samples(t, poses, str(path), numbers=line_nos, unit="line",
+                                     sort=sort, gap_factor=gap_factor)
+    names = [n.strip().lower() for n in split_fields(head)]
     missing = [c for c in REQUIRED if c not in names]
     if missing:
         raise LogError(
@@ -75,7 +79,7 @@ def load_pose_log(path: str | Path, *, sort: bool = False, gap_factor: float = 3
     cols = [names.index(c) for c in REQUIRED]
     rows, line_nos = [], []
     for no, ln in numbered[1:]:
-        fields = _split(ln)
+        fields = split_fields(ln)
         if len(fields) < len(names):
             raise LogError(f"{path}:{no}: expected {len(names)} fields, got {len(fields)}")
         vals = []
@@ -94,18 +98,45 @@ def load_pose_log(path: str | Path, *, sort: bool = False, gap_factor: float = 3
         rows.append(vals)
         line_nos.append(no)
     data = np.array(rows, dtype=float).reshape(-1, 4)
-    lines_arr = np.array(line_nos)
+    return pose_log_from_samples(data[:, 0], data[:, 1:], str(path), numbers=line_nos,
+                                 unit="line", sort=sort, gap_factor=gap_factor)
+
+
+def pose_log_from_samples(
+    t: FloatArray, poses: FloatArray, source: str, *, numbers: list[int] | None = None,
+    unit: str = "sample", sort: bool = False, gap_factor: float = 3.0,
+) -> PoseLog:
+    """Check and clean time-stamped poses read from any source (see the module docstring).
+
+    Parameters
+    ----------
+    t, poses : arrays (K,) and (K, 3)
+        Sample times [s] and poses [x, y, theta] [m, m, rad], in the source's order.
+    source : str
+        What they came from, for :attr:`PoseLog.source` and error messages.
+    numbers : list of int, optional
+        Number of each sample in the source (default 1, 2, ...), named in errors as
+        ``source:N`` when ``unit`` is ``"line"``, else ``source <unit> N``.
+    """
+    data = np.column_stack([np.asarray(t, dtype=float), np.asarray(poses, dtype=float)])
+    nums = np.asarray(numbers if numbers is not None else np.arange(1, len(data) + 1))
+    sep = ":" if unit == "line" else f" {unit} "
+    labels = np.array([f"{source}{sep}{n}" for n in nums])
+    refs = np.array([f"{unit} {n}" for n in nums])
+    if not np.all(np.isfinite(data)):
+        i = int(np.argmax(~np.all(np.isfinite(data), axis=1)))
+        raise LogError(f"{labels[i]}: expected finite time and pose, got {data[i].tolist()}")
     dt = np.diff(data[:, 0])
     reordered = False
     if np.any(dt < 0):
         if not sort:
             i = int(np.argmax(dt < 0)) + 1
             raise LogError(
-                f"{path}:{lines_arr[i]}: time {data[i, 0]:g} s goes backwards (previous row "
+                f"{labels[i]}: time {data[i, 0]:g} s goes backwards (previous row "
                 f"{data[i - 1, 0]:g} s); sort the log or pass sort=True (--sort)"
             )
         order = np.argsort(data[:, 0], kind="stable")
-        data, lines_arr, reordered = data[order], lines_arr[order], True
+        data, labels, refs, reordered = data[order], labels[order], refs[order], True
     same = np.diff(data[:, 0]) == 0
     keep = np.ones(len(data), dtype=bool)
     for i in (int(j) for j in np.flatnonzero(same)):
@@ -113,22 +144,22 @@ def load_pose_log(path: str | Path, *, sort: bool = False, gap_factor: float = 3
             keep[i + 1] = False
         else:
             raise LogError(
-                f"{path}:{lines_arr[i + 1]}: time {data[i, 0]:g} s repeats line "
-                f"{lines_arr[i]} with a different pose; expected one pose per timestamp"
+                f"{labels[i + 1]}: time {data[i, 0]:g} s repeats {refs[i]} with a different "
+                "pose; expected one pose per timestamp"
             )
     data = data[keep]
     if len(data) < 2:
-        raise LogError(f"{path}: expected at least 2 distinct samples, got {len(data)}")
+        raise LogError(f"{source}: expected at least 2 distinct samples, got {len(data)}")
     dts = np.diff(data[:, 0])
     median_dt = float(np.median(dts))
     big = np.flatnonzero(dts > gap_factor * median_dt)
     gaps = tuple((float(data[i, 0]), float(data[i + 1, 0])) for i in big)
-    poses = data[:, 1:].copy()
-    poses[:, 2] = np.unwrap(poses[:, 2])
+    out = data[:, 1:].copy()
+    out[:, 2] = np.unwrap(out[:, 2])
     return PoseLog(
         t=data[:, 0].copy(),
-        poses=poses,
-        source=str(path),
+        poses=out,
+        source=source,
         duplicates_dropped=int(np.count_nonzero(~keep)),
         reordered=reordered,
         gaps=gaps,

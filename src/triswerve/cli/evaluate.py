@@ -7,9 +7,16 @@ import sys
 from pathlib import Path
 
 from triswerve.cli.common import add_out_argument, add_robot_argument, robot_from_args
+from triswerve.cli.exports import (
+    add_bag_arguments,
+    add_export_arguments,
+    load_log_and_reference,
+    write_tum_pair,
+)
 
 COMMAND = "evaluate"
-HELP = "evaluate a recorded pose log (t,x,y,theta) against a reference; write summary and figure"
+HELP = ("evaluate a recorded pose log (t,x,y,theta CSV, TUM or a ROS 2 bag) against a "
+        "reference; write summary and figure")
 ORDER = 40
 
 
@@ -18,15 +25,18 @@ def register(parser: argparse.ArgumentParser) -> None:
         "--log",
         type=Path,
         required=True,
-        metavar="FILE",
-        help="pose log: header with t,x,y,theta (comma or whitespace separated)",
+        metavar="FILE|BAG",
+        help="pose log: header with t,x,y,theta (comma or whitespace separated), a TUM file "
+        "(t x y z qx qy qz qw), or a ROS 2 bag (folder, .mcap or .db3; needs --topic)",
     )
     parser.add_argument(
         "--reference",
         required=True,
-        metavar="NAME|FILE.csv",
-        help="the reference: a built-in trajectory or a trajectory/path CSV",
+        metavar="NAME|FILE.csv|TOPIC",
+        help="the reference: a built-in trajectory, a trajectory/path CSV, or (for a bag) "
+        "a nav_msgs/Path topic in it",
     )
+    add_bag_arguments(parser)
     parser.add_argument(
         "--speed",
         type=float,
@@ -64,6 +74,7 @@ def register(parser: argparse.ArgumentParser) -> None:
         "reference point (the old behaviour: lag beyond M reads as lateral error); "
         "'inf' = the whole path per sample, without continuity",
     )
+    add_export_arguments(parser, mcap=False)
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
@@ -80,16 +91,15 @@ def _window(text: str) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from triswerve.analysis.evaluate import evaluate_log
     from triswerve.analysis.metrics import summary_dict
     from triswerve.analysis.plots import plot_tracking
-    from triswerve.analysis.pose_log import load_pose_log
     from triswerve.io import write_json
-    from triswerve.reference import load_trajectory
 
     params = robot_from_args(args)
-    pose_log = load_pose_log(args.log, sort=args.sort)
-    reference = load_trajectory(args.reference, params, speed=args.speed)
+    pose_log, reference = load_log_and_reference(args, params)
     window: float | None = args.window  # None (also with --global-search): continuous
     ev = evaluate_log(pose_log, reference, time_offset=args.time_offset, window=window)
     summary = summary_dict(
@@ -104,6 +114,11 @@ def run(args: argparse.Namespace) -> int:
         window=window,
         title=f"recorded log {args.log.name} against {reference.name}",
     )
+    files = [out / "summary.json", out / "tracking.png"]
+    if args.export_tum:
+        ref = reference.states
+        ref_at = np.column_stack([np.interp(ev.log.t, reference.t, ref[:, i]) for i in range(3)])
+        files += write_tum_pair(out, pose_log.t, pose_log.poses, ref_at)
     m = ev.metrics
     print(
         f"{args.log}: {m.steps} samples against {reference.name}: lateral max "
@@ -116,5 +131,5 @@ def run(args: argparse.Namespace) -> int:
             f"{summary['log_gap_time_s']:.3f} s without pose",
             file=sys.stderr,
         )
-    print(f"wrote {out / 'summary.json'}, {out / 'tracking.png'}", file=sys.stderr)
+    print(f"wrote {', '.join(str(f) for f in files)}", file=sys.stderr)
     return 0

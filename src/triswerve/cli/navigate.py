@@ -17,6 +17,7 @@ from triswerve.cli.common import (
     progress_printer,
     robot_from_args,
 )
+from triswerve.cli.exports import add_export_arguments, check_export_arguments, write_run_exports
 from triswerve.errors import ConfigError
 
 COMMAND = "navigate"
@@ -42,6 +43,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="cap on the reference's body speed [m/s] (default: the robot's "
                              "limits.reference_fraction of its max body speed, leaving the "
                              "tracker room to correct)")
+    add_export_arguments(parser)
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
@@ -54,6 +56,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_positive(args.resolution, "--resolution", "m")
     check_tracking_arguments(args)
+    check_export_arguments(args)
     if args.heading_bins < 1:
         raise ConfigError(f"--heading-bins: expected a positive integer, got {args.heading_bins}")
     # Cheap checks first: a typo in a pose or a file fails before anything is planned.
@@ -69,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
                       heading_bins=args.heading_bins,
                       progress=progress_printer(f"navigate {world_map.name}"))
     files = save_navigation(args.out, result, world_map, params)
+    files += write_run_exports(args, result.tracking.log, result.trajectory, params,
+                               world_map=world_map)
     print(_format(result.summary))
     print(f"wrote {', '.join(str(f) for f in files)}", file=sys.stderr)
     if not result.healthy:

@@ -17,6 +17,7 @@ from triswerve.cli.common import (
     progress_printer,
     robot_from_args,
 )
+from triswerve.cli.exports import add_export_arguments, check_export_arguments, write_run_exports
 
 COMMAND = "track"
 HELP = "track a trajectory with MPC / DMPC on a simulated robot; write summary, log, figure"
@@ -42,6 +43,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--video", type=Path, default=None, metavar="FILE.mp4|FILE.gif",
                         help="also render the run offscreen with MuJoCo (needs an OpenGL "
                              "backend; skipped with a one-line note when there is none)")
+    add_export_arguments(parser)
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
@@ -50,6 +52,7 @@ def register(parser: argparse.ArgumentParser) -> None:
 def _check_args(args: argparse.Namespace) -> tuple[float, float, float]:
     offset = parse_floats(args.initial_offset, 3, "--initial-offset")
     check_tracking_arguments(args)
+    check_export_arguments(args)
     return offset  # type: ignore[return-value]
 
 
@@ -83,9 +86,10 @@ def run(args: argparse.Namespace) -> int:
     plot_tracking(log, traj, out / "tracking.png",
                   title=f"{args.controller} ({summary['model']} model) on {args.plant}: "
                         f"{traj.name}")
+    files = [out / "summary.json", out / "log.csv", out / "tracking.png"]
+    files += write_run_exports(args, log, traj, params)
     print(_format(summary))
-    print(f"wrote {out / 'summary.json'}, {out / 'log.csv'}, {out / 'tracking.png'}",
-          file=sys.stderr)
+    print(f"wrote {', '.join(str(f) for f in files)}", file=sys.stderr)
     if args.video is not None:
         _render_video(args.video, log, params)
     if not result.healthy:
