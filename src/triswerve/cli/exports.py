@@ -108,9 +108,11 @@ def load_log_and_reference(args: argparse.Namespace, params: RobotParams
                               f"(it has {', '.join(sorted(ros.bag_topics(log_path)))})")
         pose_log = ros.load_bag_poses(log_path, args.topic, frames=args.frames,
                                       time=args.time, sort=args.sort)
-        if args.reference.startswith("/"):
-            return pose_log, ros.load_bag_reference(log_path, args.reference, params,
-                                                    speed=args.speed)
+        # A topic of the bag, else a file or a built-in; "/x" that is neither is a topic
+        # typo, answered with the bag's topics.
+        ref = args.reference
+        if ref in ros.bag_topics(log_path) or (ref.startswith("/") and not Path(ref).exists()):
+            return pose_log, ros.load_bag_reference(log_path, ref, params, speed=args.speed)
     else:
         if args.topic is not None or args.frames is not None:
             raise ConfigError(f"--topic/--frames apply to ROS 2 bags; --log {log_path} is a "
