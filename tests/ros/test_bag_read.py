@@ -148,3 +148,20 @@ def test_empty_topic_and_mixed_frames(tmp_path: Path) -> None:
         load_bag_poses(bag, "/odom", frames=("map", "base_link"))
     with pytest.raises(LogError, match="no such bag"):
         load_bag_poses(tmp_path / "nothing.mcap", "/odom")
+
+
+def test_reference_file_by_absolute_path_and_topic_typo(tmp_path: Path, poses: np.ndarray,
+                                                        capsys: pytest.CaptureFixture[str]
+                                                        ) -> None:
+    from triswerve.reference import write_trajectory_csv
+
+    ref = tmp_path / "ref.csv"
+    write_trajectory_csv(ref, load_trajectory("circle", load_robot("paper")))
+    ns = _stamps(len(poses))
+    bag = write_bag(tmp_path / "bag", [("/odom", "nav_msgs/msg/Odometry", s, odometry(s, *p))
+                                       for s, p in zip(ns, poses[:, 1:], strict=True)])
+    base = ["evaluate", "--log", str(bag), "--topic", "/odom", "--out", str(tmp_path / "o")]
+    assert main([*base, "--reference", str(ref.resolve())]) == 0
+    assert main([*base, "--reference", "/plann"]) == 2
+    err = capsys.readouterr().err
+    assert "no topic '/plann'; the bag has /odom (nav_msgs/msg/Odometry)" in err
