@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import BSpline, CubicHermiteSpline, make_interp_spline
 
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import se2_log_step, world_to_body
@@ -114,7 +114,7 @@ def _column(columns: list[str], name: str) -> int:
 
 def trajectory_from_samples(
     t: FloatArray, poses: FloatArray, *, dt: float = 0.01, name: str = "samples",
-    curvature_window: float = 0.0,
+    curvature_window: float = 0.0, rates: FloatArray | None = None,
 ) -> Trajectory:
     """Resample time-stamped poses every ``dt`` into a :class:`Trajectory`.
 
@@ -129,12 +129,19 @@ def trajectory_from_samples(
     curvature_window : float
         Smoothing window [m] (:func:`~triswerve.reference.path.smooth_points`) of the
         path fitted through the samples for ``kappa``; the poses are kept as given.
+    rates : array (R, 3), optional
+        The poses' time derivatives [m/s, m/s, rad/s] in {W} (a planner's velocities):
+        the samples are joined by cubic Hermite segments that match them, instead of an
+        interpolating spline through the poses alone.
     """
     dt = check_dt(dt)
     q = np.array(poses, dtype=float)
     q[:, 2] = np.unwrap(q[:, 2])
-    k = min(3, len(t) - 1)
-    spline = make_interp_spline(t - t[0], q, k=k, axis=0)
+    spline: CubicHermiteSpline | BSpline
+    if rates is not None:
+        spline = CubicHermiteSpline(t - t[0], q, np.asarray(rates, dtype=float), axis=0)
+    else:
+        spline = make_interp_spline(t - t[0], q, k=min(3, len(t) - 1), axis=0)
     n = int(np.floor((t[-1] - t[0]) / dt + 1e-9))
     if n < 1:
         raise TrajectoryError(

@@ -20,9 +20,10 @@ def load_trajectory(
     Parameters
     ----------
     spec : str
-        One of :data:`~triswerve.reference.builtin.BUILTIN_TRAJECTORIES` or a path to a
+        One of :data:`~triswerve.reference.builtin.BUILTIN_TRAJECTORIES`, a path to a
         CSV file (``t,x,y,theta`` or ``x,y[,theta]``, see
-        :mod:`triswerve.reference.csv_io`).
+        :mod:`triswerve.reference.csv_io`) or a Choreo ``.traj``
+        (:mod:`triswerve.reference.choreo`, checked against the robot's limits).
     params : RobotParams
         The robot whose limits the speed profile respects.
     speed : float, optional
@@ -40,9 +41,16 @@ def load_trajectory(
     if spec in BUILTIN_TRAJECTORIES:
         return builtin_trajectory(spec, params, speed=speed, dt=dt)
     path = Path(spec)
+    if path.suffix.lower() == ".traj":
+        from triswerve.reference.choreo import load_choreo
+
+        if speed is not None:
+            raise TrajectoryError(f"{path}: a Choreo trajectory's times fix its speed; "
+                                  "--speed applies only to paths")
+        return load_choreo(path, params, dt=dt)
     if path.suffix.lower() == ".csv" or path.is_file():
         return load_trajectory_csv(path, params, speed=speed, dt=dt, smoothing=smoothing)
     raise TrajectoryError(
         f"unknown trajectory '{spec}': expected a built-in ({', '.join(BUILTIN_TRAJECTORIES)}) "
-        "or a CSV file"
+        "or a CSV or Choreo .traj file"
     )
