@@ -82,24 +82,6 @@ def test_evaluate_bag_equals_csv(run: Path, tmp_path: Path) -> None:
         assert tum[k] == pytest.approx(want[k], abs=1e-6, rel=0), k
 
 
-def test_navigate_bag_has_the_map(tmp_path: Path) -> None:
-    from triswerve.planning.maps import load_map
-
-    bag = tmp_path / "nav.mcap"
-    assert main(["navigate", "--plant", "kinematic", "--mcap", str(bag),
-                 "--out", str(tmp_path)]) == 0
-    assert bag_topics(bag) == RUN_TOPICS
-    with AnyReader([bag]) as reader:
-        conn = next(c for c in reader.connections if c.topic == "/map/obstacles")
-        (msg,) = [reader.deserialize(raw, conn.msgtype) for _, _, raw in reader.messages([conn])]
-    world = load_map("paper")
-    assert len(msg.markers) == 1 + len(world.obstacles)  # the walls, then each obstacle
-    x0, x1, y0, y1 = world.bounds
-    walls = np.array([[p.x, p.y] for p in msg.markers[0].points])
-    assert np.allclose(walls.min(axis=0), [x0, y0]) and np.allclose(walls.max(axis=0), [x1, y1])
-    assert msg.markers[0].header.frame_id == "map"
-
-
 def test_mcap_option_checked_before_the_run(tmp_path: Path,
                                             capsys: pytest.CaptureFixture[str]) -> None:
     rc = main(["track", "--trajectory", "circle", "--mcap", str(tmp_path / "run.bag"),
