@@ -89,3 +89,23 @@ def test_mcap_option_checked_before_the_run(tmp_path: Path,
     assert rc == 2
     assert "expected a file name ending in .mcap" in capsys.readouterr().err
     assert not (tmp_path / "summary.json").exists()
+
+
+def test_stress_case_bags_reproduce_the_cases_run(tmp_path: Path) -> None:
+    from triswerve.analysis.evaluate import evaluate_log
+    from triswerve.robot.params import RobotParams
+    from triswerve.stress.campaign import CampaignSettings, run_campaign
+    from triswerve.stress.report import write_case_bags
+
+    params = RobotParams.paper()
+    result = run_campaign(CampaignSettings(runs=1, seed=7, plants=("kinematic",),
+                                           models=("body",), controllers=("mpc",)),
+                          params=params)
+    (outcome,) = result.outcomes
+    (bag,) = write_case_bags(result.outcomes, tmp_path, params)
+    assert bag == tmp_path / "failures" / "0" / "run.mcap"
+    assert outcome.case is not None and outcome.summary is not None
+    ev = evaluate_log(load_bag_poses(bag, "/ground_truth/odom"), outcome.case.reference,
+                      time_offset=0.0, window=None)
+    for k in ("lateral_error_max_m", "heading_error_max_deg", "along_track_error_rmse_m"):
+        assert getattr(ev.metrics, k) == pytest.approx(outcome.summary[k], abs=1e-9, rel=0), k

@@ -58,6 +58,9 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="run the cases on a Dask distributed scheduler (tcp://host:port) "
                              "instead of local processes")
+    parser.add_argument("--mcap", action="store_true",
+                        help="also write each failing case's run as failures/<i>/run.mcap, a "
+                             "ROS 2 bag for Foxglove (re-runs the case; needs triswerve[ros])")
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
@@ -67,19 +70,25 @@ def run(args: argparse.Namespace) -> int:
     from triswerve.experiments.executor import make_executor
     from triswerve.robot.params import load_robot
     from triswerve.stress.campaign import CampaignSettings, run_campaign
-    from triswerve.stress.report import format_table, write_report
+    from triswerve.stress.report import format_table, write_case_bags, write_report
 
     settings = CampaignSettings(
         runs=args.runs, seed=args.seed, plants=tuple(args.plant), models=tuple(args.model),
         controllers=tuple(args.controller), faults=args.faults, robot=args.robot,
         replays=args.replays)
     params = load_robot(args.robot)
+    if args.mcap:
+        from triswerve.ros import require_rosbags
+
+        require_rosbags()  # before the campaign, not after
     executor = make_executor(args.jobs if args.jobs is not None else 1, args.scheduler)
     print(f"stress: {settings.runs} cases, seed {settings.seed}, executor {executor.name}, "
           f"output {args.out}", file=sys.stderr)
     result = run_campaign(settings, params=params, executor=executor,
                           progress=progress_printer("stress"))
     write_report(result, args.out)
+    if args.mcap and result.failures:
+        write_case_bags(result.failures, args.out, params, progress_printer("stress bags"))
     print(format_table(result))
     failed = len(result.failures)
     if failed:

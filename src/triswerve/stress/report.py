@@ -9,7 +9,8 @@ Layout of the output folder::
     stress.png               worst limit ratio and lateral max per case, pass / fail
     cases/<index>/           case.csv (t,x,y,theta) and command.txt, for every case
     failures/<index>/        the same plus summary.json (``track``'s) and checks.json,
-                             for every failing case
+                             for every failing case (and run.mcap with ``--mcap``:
+                             :func:`write_case_bags`)
 
 Every file is written atomically; failure folders of an earlier campaign in the same
 place are removed first, so ``failures/`` lists exactly this campaign's failures.
@@ -23,7 +24,8 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from triswerve.io import atomic_open, save_figure, write_json
+from triswerve.io import ProgressFn, atomic_open, no_progress, save_figure, write_json
+from triswerve.robot.params import RobotParams
 from triswerve.stress.campaign import CampaignResult, CaseOutcome
 from triswerve.stress.cases import CASE_FILE
 from triswerve.stress.checks import CHECKS, LIMIT_CHECKS
@@ -243,3 +245,26 @@ def format_table(result: CampaignResult) -> str:
         kinds = ", ".join(f"{k} {n}" for k, n in g["kinds"].items())
         lines.append(f"{key:<30}{g['cases']:>6}{g['failed']:>8}  {kinds}")
     return "\n".join(lines)
+
+
+def write_case_bags(outcomes: tuple[CaseOutcome, ...] | list[CaseOutcome], out: str | Path,
+                    params: RobotParams, progress: ProgressFn = no_progress) -> list[Path]:
+    """Re-run each case (deterministic: the case's own seed) and write its run as
+    ``failures/<index>/run.mcap`` (:func:`triswerve.ros.write_run_mcap`, the ``[ros]``
+    extra); the campaign keeps no logs, its workers may be on other machines.
+
+    Cases that raised (no case, or no summary) are skipped: there is no run to write.
+    """
+    from triswerve.ros import write_run_mcap
+    from triswerve.stress.campaign import track_case
+
+    todo = [o for o in outcomes if o.case is not None and o.summary is not None]
+    files = []
+    for done, o in enumerate(todo, start=1):
+        assert o.case is not None
+        result = track_case(o.case, params)
+        path = Path(out) / "failures" / str(o.index) / "run.mcap"
+        write_run_mcap(path, result.log, o.case.reference, params)
+        files.append(path)
+        progress(done, len(todo), "failure bags")
+    return files
