@@ -109,3 +109,28 @@ def test_stress_case_bags_reproduce_the_cases_run(tmp_path: Path) -> None:
                       time_offset=0.0, window=None)
     for k in ("lateral_error_max_m", "heading_error_max_deg", "along_track_error_rmse_m"):
         assert getattr(ev.metrics, k) == pytest.approx(outcome.summary[k], abs=1e-9, rel=0), k
+
+
+def test_reproduce_table2_bags(tmp_path: Path) -> None:
+    from triswerve.analysis.evaluate import evaluate_log
+    from triswerve.experiments.reproduce import (
+        _experiment_tasks,
+        bag_name,
+        baseline_spec,
+        experiment_trajectories,
+        write_task_bags,
+    )
+    from triswerve.experiments.settings import tiny_settings
+    from triswerve.experiments.tasks import run_task
+    from triswerve.robot.params import RobotParams
+
+    params, cfg = RobotParams.paper(), tiny_settings()
+    trajs = experiment_trajectories(params, cfg)
+    tasks = [t for t in _experiment_tasks(params, "kinematic", trajs, [baseline_spec(cfg)],
+                                          cfg.seed) if "/straight/total/" in t.key]
+    (bag,) = write_task_bags(tasks, tmp_path)
+    assert bag.name == bag_name(tasks[0].key) and bag.name.startswith("straight-total-MPC")
+    want = run_task(tasks[0]).metrics
+    log = load_bag_poses(bag, "/ground_truth/odom")
+    got = evaluate_log(log, tasks[0].trajectory, time_offset=0.0, window=None).metrics
+    assert got.lateral_error_max_m == pytest.approx(want.lateral_error_max_m, abs=1e-9, rel=0)

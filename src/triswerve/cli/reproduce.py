@@ -34,6 +34,9 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="run the sweeps on a Dask distributed scheduler "
                              "(tcp://host:port) instead of local processes")
+    parser.add_argument("--mcap", action="store_true",
+                        help="also write every Table-2 run as bags/<run>.mcap, a ROS 2 bag "
+                             "for Foxglove (re-runs them; needs triswerve[ros])")
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
@@ -43,11 +46,16 @@ def run(args: argparse.Namespace) -> int:
     from triswerve.experiments.executor import make_executor
     from triswerve.experiments.reproduce import reproduce
 
+    if args.mcap:
+        from triswerve.ros import require_rosbags
+
+        require_rosbags()  # before the sweeps, not after
     executor = make_executor(args.jobs, args.scheduler)
     print(f"reproduce: {'quick' if args.quick else 'default'} settings, executor "
           f"{executor.name}, output {args.out}", file=sys.stderr)
     res = reproduce(args.out, plant=args.plant, quick=args.quick, robot=args.robot,
-                    executor=executor, progress=progress_printer("reproduce"))
+                    executor=executor, progress=progress_printer("reproduce"),
+                    bags=args.mcap)
     print(f"plant: {res.plant.name} ({res.plant.reason})", file=sys.stderr)
     print(f"wrote {len(res.files)} files into {res.out_dir} in {res.wall_s:.1f} s; "
           f"see {res.out_dir / 'REPORT.md'}")

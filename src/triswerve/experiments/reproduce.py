@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -35,7 +36,13 @@ from triswerve.experiments.settings import (
     default_settings,
     quick_settings,
 )
-from triswerve.experiments.tasks import ControllerSpec, RunResult, RunTask, run_task
+from triswerve.experiments.tasks import (
+    ControllerSpec,
+    RunResult,
+    RunTask,
+    run_task,
+    run_task_log,
+)
 from triswerve.experiments.timing import TimingStats, timing_pass
 from triswerve.io import ProgressFn, atomic_open, no_progress, write_csv, write_json
 from triswerve.reference.trajectory import Trajectory
@@ -256,7 +263,7 @@ def _fmt_cell(v: Any) -> str:
 def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = False,
               settings: ReproductionSettings | None = None, robot: str | RobotParams = "paper",
               executor: Executor | None = None, progress: ProgressFn = no_progress,
-              figures_on: bool = True) -> ReproductionResult:
+              figures_on: bool = True, bags: bool = False) -> ReproductionResult:
     """Run the reproduction and write its files into ``out_dir``.
 
     Parameters
@@ -278,6 +285,9 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
         ``(done, total, label)`` callback.
     figures_on : bool
         Write the PNG figures (tests that only compare numbers switch them off).
+    bags : bool
+        Also write every Table-2 run as a ROS 2 bag, ``bags/<run>.mcap``
+        (:func:`write_task_bags`; the ``[ros]`` extra).
 
     Returns
     -------
@@ -350,6 +360,8 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     wrote(_write_traces(out, runs))
     if figures_on:
         _write_figures(out, runs, trajs, t1, sweep, fits, trows, cfg, wrote)
+    if bags:
+        files += write_task_bags(exp_tasks, out / "bags", _staged(progress, "bags"))
     wall = time.perf_counter() - t_start
     result = ReproductionResult(out_dir=out, plant=choice, settings=cfg, executor=ex.name,
                                 table1=t1, fits=fits, table2=t2, tradeoff=trows, runs=runs,
@@ -359,6 +371,28 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
 
     wrote(write_report(result, out / "REPORT.md", figures_on=figures_on))
     return replace(result, files=files, wall_s=time.perf_counter() - t_start)
+
+
+def bag_name(key: str) -> str:
+    """A file name for a run key (``exp/straight/total/MPC Np=10 Nc=Np`` ->
+    ``straight-total-MPC-Np=10-Nc=Np.mcap``)."""
+    return re.sub(r"[^\w.=]+", "-", key.removeprefix("exp/")).strip("-") + ".mcap"
+
+
+def write_task_bags(tasks: list[RunTask], folder: Path, progress: ProgressFn = no_progress
+                    ) -> list[Path]:
+    """Re-run ``tasks`` here (each is deterministic: its own seed) and write each run as
+    ``folder/<run>.mcap`` (:func:`triswerve.ros.write_run_mcap`); the sweeps keep no
+    logs, their workers may be on other machines."""
+    from triswerve.ros import write_run_mcap
+
+    files = []
+    for done, task in enumerate(tasks, start=1):
+        path = folder / bag_name(task.key)
+        write_run_mcap(path, run_task_log(task), task.trajectory, task.params)
+        files.append(path)
+        progress(done, len(tasks), "bags")
+    return files
 
 
 TRACE_COLUMNS = ["experiment", "increments", "controller", "k", "t", "x", "y", "theta",

@@ -21,6 +21,7 @@ from triswerve.control.horizon import lookahead_curvature
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 from triswerve.sim.config import PlantConfig
+from triswerve.sim.runlog import RunLog
 from triswerve.types import FloatArray
 
 TIMING_FIELDS = ("solve_time_median_us", "solve_time_p99_us", "solve_time_max_us")
@@ -151,18 +152,24 @@ class RunResult:
     """Per-step record when the task asked for it."""
 
 
-def run_task(task: RunTask) -> RunResult:
-    """Run one task (module-level so that worker processes can import it)."""
+def run_task_log(task: RunTask) -> RunLog:
+    """The closed-loop run of one task, every step (what :func:`run_task` summarises)."""
     from triswerve.control.factory import make_tracker
     from triswerve.sim.factory import make_plant
     from triswerve.sim.runner import run_closed_loop
 
     spec = task.controller
-    cfg = spec.tracker_config()
-    tracker = make_tracker(task.params, cfg, spec.kind,
+    tracker = make_tracker(task.params, spec.tracker_config(), spec.kind,
                            horizon=spec.np if spec.kind == "mpc" else None)
     plant = make_plant(task.plant, task.params, task.plant_config, dt=task.trajectory.dt)
-    log = run_closed_loop(plant, tracker, task.trajectory, seed=task.seed, params=task.params)
+    return run_closed_loop(plant, tracker, task.trajectory, seed=task.seed, params=task.params)
+
+
+def run_task(task: RunTask) -> RunResult:
+    """Run one task (module-level so that worker processes can import it)."""
+    spec = task.controller
+    cfg = spec.tracker_config()
+    log = run_task_log(task)
     m = metrics_from_log(log, task.trajectory)
     trace = None
     if task.keep_trace:
