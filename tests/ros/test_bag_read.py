@@ -165,3 +165,13 @@ def test_reference_file_by_absolute_path_and_topic_typo(tmp_path: Path, poses: n
     assert main([*base, "--reference", "/plann"]) == 2
     err = capsys.readouterr().err
     assert "no topic '/plann'; the bag has /odom (nav_msgs/msg/Odometry)" in err
+
+
+def test_topic_without_messages(tmp_path: Path) -> None:
+    from ros_bags import STORE
+    from rosbags.rosbag2 import Writer
+
+    with Writer(tmp_path / "bag", version=8) as w:  # sqlite3, the Humble default
+        w.add_connection("/odom", "nav_msgs/msg/Odometry", typestore=STORE)
+    with pytest.raises(LogError, match=r"topic '/odom' holds no nav_msgs/msg/Odometry messages"):
+        load_bag_poses(tmp_path / "bag", "/odom")
