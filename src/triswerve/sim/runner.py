@@ -61,6 +61,26 @@ def _estimate(obs: Observation, last: Pose, params: RobotParams | None, dt: floa
     return Pose.from_array(se2_exp_step(last.as_array(), twist, dt)), False
 
 
+_STEP_FIELDS = (("true_pose", 3), ("meas_pose", 3), ("pose_valid", 1), ("cmd_twist", 3),
+                ("true_twist", 3), ("fk_residual", 1), ("horizon", 1), ("control_horizon", 1),
+                ("compute_us", 1), ("call_us", 1), ("guard", 1), ("active", 1),
+                ("call_cpu_us", 1))
+"""The RunLog fields the loop records per step as one flat tuple of numbers, in order
+(a tuple per step is cheaper in the loop than a list per column)."""
+
+
+def _field_slices() -> tuple[dict[str, slice | int], int]:
+    out: dict[str, slice | int] = {}
+    c = 0
+    for name, width in _STEP_FIELDS:
+        out[name] = c if width == 1 else slice(c, c + width)
+        c += width
+    return out, c
+
+
+_SLICES, _WIDTH = _field_slices()
+
+
 def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
                     seed: int | None = None,
                     initial_offset: Sequence[float] = (0.0, 0.0, 0.0),
@@ -112,8 +132,8 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
 
     total = len(trajectory)
     n = ps.true_modules.n
-    # One tuple of numbers, one of module arrays and one status per step (stacked by
-    # np.array at the end): cheaper in the loop than a list per column.
+    # One tuple of numbers (the fields of _STEP_FIELDS, in order), one of module arrays
+    # and one status per step, stacked by np.array at the end.
     numbers: list[tuple[float, ...]] = []
     modules: list[tuple[np.ndarray, ...]] = []
     statuses: list[str] = []
@@ -126,7 +146,8 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
         if cmd.modules.n != n:
             raise ValueError(f"tracker returned {cmd.modules.n} module setpoints; plant has {n}")
         tp, tw, ct, mc, ma = ps.true_pose, ps.true_twist, cmd.twist, cmd.modules, ps.true_modules
-        numbers.append((tp.x, tp.y, tp.theta, est.x, est.y, est.theta, 1.0 if valid else 0.0,
+        numbers.append((tp.x, tp.y, tp.theta, est.x, est.y, est.theta,  # _STEP_FIELDS order
+                        1.0 if valid else 0.0,
                         ct.vx, ct.vy, ct.omega, tw.vx, tw.vy, tw.omega,
                         float(ps.info.get("fk_residual", math.nan)), info.horizon or 0,
                         info.control_horizon or 0, info.compute_time_s * 1e6, call * 1e6,
@@ -144,15 +165,14 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
             break
         est, valid = _estimate(ps.observation, est, params, plant.dt)
 
-    num = np.array(numbers, dtype=float).reshape(-1, 21)
+    num = np.array(numbers, dtype=float).reshape(-1, _WIDTH)
     mod = np.array(modules, dtype=float).reshape(-1, 4, n)
+    col = {name: num[:, s] for name, s in _SLICES.items()}
     return RunLog(
         t=trajectory.t[:steps], ref_pose=trajectory.states[:steps],
         ref_twist=trajectory.controls[:steps], kappa_ref=trajectory.kappa[:steps],
-        true_pose=num[:, 0:3], meas_pose=num[:, 3:6], pose_valid=num[:, 6],
-        cmd_twist=num[:, 7:10], true_twist=num[:, 10:13],
         set_speed=mod[:, 0], set_angle=mod[:, 1], act_speed=mod[:, 2], act_angle=mod[:, 3],
-        fk_residual=num[:, 13], horizon=num[:, 14].astype(int),
-        control_horizon=num[:, 15].astype(int), compute_us=num[:, 16], call_us=num[:, 17],
-        guard=num[:, 18], active=num[:, 19], call_cpu_us=num[:, 20], status=tuple(statuses),
+        horizon=col.pop("horizon").astype(int),
+        control_horizon=col.pop("control_horizon").astype(int),
+        status=tuple(statuses), **col,
     )
