@@ -60,7 +60,8 @@ def output_struct(n_modules: int) -> type[ctypes.Structure]:
         ("speeds", ctypes.c_float * n_modules), ("angles", ctypes.c_float * n_modules),
         ("twist", ctypes.c_float * 3), ("slack", ctypes.c_float),
         ("status", ctypes.c_int32), ("np", ctypes.c_int32), ("nc", ctypes.c_int32),
-        ("iterations", ctypes.c_int32), ("guard", ctypes.c_int32)]})
+        ("iterations", ctypes.c_int32), ("guard", ctypes.c_int32),
+        ("exitflag", ctypes.c_int32)]})
 
 
 def padded_reference(traj: Trajectory, np_max: int) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -157,6 +158,7 @@ class CTracker:
         info = SolveInfo(status=status, horizon=int(out.np), control_horizon=int(out.nc),
                          compute_time_s=time.perf_counter() - t0, solver="daqp-c",
                          iterations=int(out.iterations),
-                         extra={"slack": float(out.slack), "guard": float(out.guard)})
+                         extra={"slack": float(out.slack), "guard": float(out.guard),
+                                "exitflag": float(out.exitflag)})
         cmd = ControlCommand(twist=BodyTwist(*tw), modules=ModuleStates(speeds, angles))
         return cmd, info

@@ -246,17 +246,20 @@ static int bounds(tsw_workspace *ws, const tsw_window *win, int nc, const float 
 }
 
 /* One DAQP solve, its memory from the arena.  Returns DAQP's exit flag. */
-static int solve(tsw_workspace *ws, int n, int nrow, float *H, float *f, float *A,
-                 float *lo, float *hi, int32_t *iters) {
+static int solve_once(tsw_workspace *ws, int n, int nrow, float *H, float *f, float *A,
+                      float *lo, float *hi, const float *lam0, int32_t *iters) {
     DAQPProblem qp;
     DAQPResult res;
     DAQPSettings settings;
     int i, m = n + nrow;
-    if (n + nrow > TSW_NZ_MAX + TSW_NROWS_SOFT) return DAQP_EXIT_UNSUPPORTED;
-    /* the soft QP bounds σ only; the hard QP bounds every variable */
     memset(&qp, 0, sizeof(qp));
     memset(&res, 0, sizeof(res));
-    for (i = 0; i < m; i++) ws->sense[i] = 0;
+    for (i = 0; i < m; i++) {
+        ws->sense[i] = 0;
+        /* daqp_dual_init_active: the previous multipliers' signs give the active set */
+        if (lam0 != NULL && lam0[i] > 1e-12f) ws->sense[i] = DAQP_ACTIVE;
+        else if (lam0 != NULL && lam0[i] < -1e-12f) ws->sense[i] = DAQP_ACTIVE + DAQP_LOWER;
+    }
     qp.n = n; qp.m = m; qp.ms = n;
     qp.H = H; qp.f = f; qp.A = A; qp.bupper = hi; qp.blower = lo; qp.sense = ws->sense;
     daqp_default_settings(&settings);
@@ -266,10 +269,34 @@ static int solve(tsw_workspace *ws, int n, int nrow, float *H, float *f, float *
     daqp_quadprog(&res, &qp, &settings);
     if (tsw_arena_failed()) res.exitflag = DAQP_EXIT_UNSUPPORTED;
     if ((int32_t)tsw_arena_peak() > ws->arena_peak) ws->arena_peak = (int32_t)tsw_arena_peak();
-    *iters += res.iter;
+    *iters = res.iter;
     for (i = 0; i < n && res.exitflag >= 0; i++)
         if (!isfinite(ws->x[i])) res.exitflag = DAQP_EXIT_UNSUPPORTED;
     return res.exitflag;
+}
+
+/* qp.DaqpSolver.solve: warm from the last multipliers of the same shape, a failed warm
+ * solve retried cold; the multipliers kept on success, forgotten on failure. */
+static int solve(tsw_workspace *ws, int n, int nrow, float *H, float *f, float *A,
+                 float *lo, float *hi, int32_t *iters) {
+    int i, slot = -1, flag = -2, m = n + nrow;
+    if (m > TSW_NZ_MAX + TSW_NROWS_SOFT) return DAQP_EXIT_UNSUPPORTED;
+    for (i = 0; i < TSW_WARM_SLOTS; i++)
+        if (ws->warm[i].n == n && ws->warm[i].m == m) slot = i;
+    if (slot >= 0) flag = solve_once(ws, n, nrow, H, f, A, lo, hi, ws->warm[slot].lam, iters);
+    if (flag < 0) flag = solve_once(ws, n, nrow, H, f, A, lo, hi, NULL, iters);
+    if (flag < 0) {
+        if (slot >= 0) ws->warm[slot].n = 0;
+        return flag;
+    }
+    if (slot < 0) {
+        slot = ws->warm_next;
+        ws->warm_next = (ws->warm_next + 1) % TSW_WARM_SLOTS;
+    }
+    ws->warm[slot].n = n;
+    ws->warm[slot].m = m;
+    memcpy(ws->warm[slot].lam, ws->lam, sizeof(float) * (size_t)m);
+    return flag;
 }
 
 /* LtvMpc._soft_qp: z = [ΔU; σ], every limit row softened by ε = slack_scale σ. */
@@ -428,6 +455,7 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
             flag = solve_soft(ws, 3 * nc, nt, &iters);
             if (flag >= 0) { status = TSW_SOFT; slack = ws->x[3 * nc] * TSW_SLACK_SCALE; }
         }
+        out->exitflag = flag;
         if (flag >= 0) {
             float ue[3];
             qp_ok = 1;
@@ -445,6 +473,7 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
         }
     } else {
         status = TSW_BAD_INPUT;
+        out->exitflag = 0;
     }
     if (!have_du) {
         int s = k - ws->plan_k;
@@ -482,3 +511,18 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
 uint32_t tsw_workspace_bytes(void) { return (uint32_t)sizeof(tsw_workspace); }
 uint32_t tsw_arena_bytes(void) { return (uint32_t)TSW_ARENA_BYTES; }
 uint32_t tsw_arena_peak_bytes(const tsw_workspace *ws) { return (uint32_t)ws->arena_peak; }
+
+/* For tests: the last QP (0 H as solved last, 1 g, 2 A, 3 lower, 4 upper; 5, 6, 7: the
+ * softened QP's A, lower, upper). */
+const float *tsw_debug_buffer(const tsw_workspace *ws, int which) {
+    switch (which) {
+    case 0: return ws->H;
+    case 1: return ws->g;
+    case 2: return ws->hard_A;
+    case 3: return ws->hard_lo;
+    case 4: return ws->hard_hi;
+    case 5: return ws->A;
+    case 6: return ws->lo;
+    default: return ws->hi;
+    }
+}

@@ -10,6 +10,8 @@
 
 #include "tsw_config.h"
 
+#define TSW_WARM_SLOTS 4
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -32,6 +34,7 @@ typedef struct {
     int32_t np, nc;              /* horizon used [steps] */
     int32_t iterations;          /* DAQP iterations (both solves) */
     int32_t guard;               /* 1: the final guard or the module limits acted */
+    int32_t exitflag;            /* DAQP's exit flag of the last solve (< 0: failed) */
 } tsw_output;
 
 #define TSW_OPTIMAL 0           /* hard QP solved */
@@ -69,6 +72,12 @@ typedef struct {
     float hard_A[TSW_NROWS_MAX * TSW_NU_MAX];
     float hard_lo[TSW_NU_MAX + TSW_NROWS_MAX];
     float hard_hi[TSW_NU_MAX + TSW_NROWS_MAX];
+    /* DAQP warm start: the last multipliers of each QP shape (as the Python backend) */
+    struct {
+        int32_t n, m;
+        float lam[TSW_NZ_MAX + TSW_NROWS_SOFT];
+    } warm[TSW_WARM_SLOTS];
+    int32_t warm_next;
     int32_t arena_peak;   /* most bytes DAQP took from its arena in one solve */
 } tsw_workspace;
 
