@@ -106,6 +106,8 @@ class CTracker:
         self._out = output_struct(self.n)()
         self._ref: tuple[FloatArray, FloatArray, FloatArray] | None = None
         self._length = 0
+        self.last_k = 0
+        """The reference index of the last step (clamped to the trajectory)."""
 
     @property
     def name(self) -> str:
@@ -142,10 +144,15 @@ class CTracker:
         ctypes.memmove(w.kappa, np.ascontiguousarray(kap[kk : kk + n], np.float32).ctypes.data,
                        4 * n)
 
+    def window_bytes(self) -> bytes:
+        """The window struct of the last step, as the firmware passes it."""
+        return bytes(self._win)
+
     def compute(self, k: int, pose: Pose) -> tuple[ControlCommand, SolveInfo]:
         """One period: the window at k, the measured pose, the C step."""
         t0 = time.perf_counter()
         kk = min(max(int(k), 0), self._length - 1)
+        self.last_k = kk
         self.fill_window(kk)
         f3 = ctypes.c_float * 3
         out = self._out
