@@ -135,17 +135,16 @@ def _array(name: str, values: list[float] | np.ndarray) -> str:
 
 
 def arena_bytes(nz: int, nrows: int) -> int:
-    """Bytes of DAQP's arena for the largest QP (nz variables, nrows general rows): its
-    allocations in ``allocate_daqp_workspace`` / ``allocate_daqp_ldp`` and the soft
-    weights (bounded from the sources, 8-byte rounded), with a 25 % margin; the tests
-    check the measured peak against it."""
+    """Bytes of DAQP's arena for the largest QP (nz variables, all simple-bounded, and
+    nrows general rows): the allocations of ``allocate_daqp_workspace`` and
+    ``allocate_daqp_ldp`` (DAQP 0.11.0, no soft weights, no equalities), each rounded
+    to 8 bytes, plus 10 % and 512 bytes.  The tests check the measured peak against it;
+    were it ever short, the solve fails and the step's fallback runs."""
     n, m = nz, nz + nrows
-    floats = (5 * (n + 1) + (n + 1) * (n + 2) // 2 + 3 * n       # lam, D, L, u, ...
-              + n * (m - n) + 5 * m + (n + 1) * n // 2 + n     # M, d, scaling, Rinv, v
-              + 4 * m)                                          # soft weights
-    ints = 2 * (n + 1) + n + 2 * m
-    allocs = 40
-    return int(1.25 * (4 * (floats + ints) + 8 * allocs + 512)) // 8 * 8
+    work = [n + 1] * 6 + [(n + 1) * (n + 2) // 2, n, n, n]
+    ldp = [m, n * (m - n), m - n, m, m, m, (n + 1) * n // 2, n]
+    need = sum((4 * c + 7) // 8 * 8 for c in work + ldp)
+    return (int(1.1 * need) + 512 + 7) // 8 * 8
 
 
 def config_header(spec: ExportSpec) -> str:

@@ -32,7 +32,7 @@ ARM_CC = "arm-none-eabi-gcc"
 ARM_SIZE = "arm-none-eabi-size"
 QEMU = "qemu-system-arm"
 ARCH_FLAGS = ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"]
-CFLAGS = ["-std=c99", "-O2", "-ffunction-sections", "-fdata-sections", "-fno-math-errno",
+CFLAGS = ["-std=c99", "-O3", "-fassociative-math", "-fno-signed-zeros", "-fno-trapping-math", "-ffunction-sections", "-fdata-sections", "-fno-math-errno",
           "-fsingle-precision-constant", "-DDAQP_SINGLE_PRECISION"]
 CALIBRATION_INSTRUCTIONS = 200_000
 """Instructions of the harness's calibration loop (2 per turn, 100000 turns)."""
@@ -146,7 +146,11 @@ class FirmwareSize:
     """Code and constants in flash: .isr_vector + .text + .ARM.exidx + .data's image
     (controller, DAQP, harness, start-up, libm/libc parts linked)."""
     ram: int
-    """.data + .bss + the stack reserved (STACK_SIZE of link.ld)."""
+    """.data + .bss + the stack's high-water mark measured in the run."""
+    ram_static: int
+    """.data + .bss (the harness's window, output and line buffers included, < 1 KB)."""
+    stack: int
+    """Most stack the run used [bytes] (painted and checked by the harness)."""
     segment: int
     """The recorded segment's bytes in flash (test data, not counted in ``flash``)."""
     workspace: int
@@ -172,8 +176,8 @@ def build_firmware(export_dir: Path, seg: Segment, build_dir: Path) -> Path:
     jobs: list[tuple[list[str], str]] = []
     for src in daqp_srcs:
         jobs.append((["-include", "tsw_daqp_float.h", "-w", str(src)], f"daqp_{src.stem}.o"))
-    for src in (export_dir / "tsw_step.c", export_dir / "tsw_arena.c",
-                build_dir / "startup.c", build_dir / "harness.c"):
+    jobs.append((["-Wall", "-DTSW_PROFILE", str(export_dir / "tsw_step.c")], "tsw_step.o"))
+    for src in (export_dir / "tsw_arena.c", build_dir / "startup.c", build_dir / "harness.c"):
         jobs.append((["-Wall", str(src)], f"{src.stem}.o"))
     procs = []
     for extra, obj in jobs:
@@ -199,7 +203,7 @@ def _wait(item: tuple[list[str], subprocess.Popen[str]]) -> None:
         raise BuildError(f"{cmd[0]} {cmd[-1]} failed: {tail[0]}")
 
 
-def firmware_size(elf: Path, workspace: int, arena: int) -> FirmwareSize:
+def firmware_size(elf: Path, workspace: int, arena: int, stack: int) -> FirmwareSize:
     """Section sizes of the ELF (``arm-none-eabi-size -A``)."""
     res = subprocess.run([ARM_SIZE, "-A", str(elf)], capture_output=True, text=True,
                          check=True)
@@ -209,9 +213,10 @@ def firmware_size(elf: Path, workspace: int, arena: int) -> FirmwareSize:
         if len(parts) >= 2 and parts[0].startswith(".") and parts[1].isdigit():
             sec[parts[0]] = int(parts[1])
     flash = sum(sec.get(s, 0) for s in (".isr_vector", ".text", ".ARM.exidx", ".data"))
-    ram = sum(sec.get(s, 0) for s in (".data", ".bss", ".stack"))
-    return FirmwareSize(flash=flash, ram=ram, segment=sec.get(".segment", 0),
-                        workspace=workspace, arena=arena)
+    ram_static = sum(sec.get(s, 0) for s in (".data", ".bss"))
+    return FirmwareSize(flash=flash, ram=ram_static + stack, ram_static=ram_static,
+                        stack=stack, segment=sec.get(".segment", 0), workspace=workspace,
+                        arena=arena)
 
 
 @dataclass
@@ -228,7 +233,11 @@ class EmulatorRun:
     workspace: int
     arena: int
     arena_peak: int
-    extra: dict[str, float] = field(default_factory=dict)
+    stack: int
+    phases: dict[str, list[int]] = field(default_factory=dict)
+    """Instructions of each phase per step: ``setup`` (horizon, heading filter),
+    ``condensing``, ``rows`` (box and limit rows), ``solve`` (DAQP, both QPs when the
+    hard one is infeasible), ``modules`` (guard, frame, module logic)."""
 
 
 def run_qemu(elf: Path, timeout_s: float = 120.0) -> EmulatorRun:
@@ -258,15 +267,18 @@ def run_qemu(elf: Path, timeout_s: float = 120.0) -> EmulatorRun:
     def fl(h: str) -> float:
         return float(struct.unpack("<f", int(h, 16).to_bytes(4, "little"))[0])
 
-    n = (len(steps[0]) - 5) // 2
+    n = (len(steps[0]) - 10) // 2
+    phase_names = ("setup", "condensing", "rows", "solve", "modules")
     return EmulatorRun(
         instructions=[round(int(s[1], 16) / tpi) for s in steps],
-        status=[int(s[2], 16) for s in steps], horizons=[int(s[3], 16) for s in steps],
-        iterations=[int(s[4], 16) for s in steps],
-        speeds=np.array([[fl(h) for h in s[5 : 5 + n]] for s in steps]),
-        angles=np.array([[fl(h) for h in s[5 + n : 5 + 2 * n]] for s in steps]),
+        status=[int(s[7], 16) for s in steps], horizons=[int(s[8], 16) for s in steps],
+        iterations=[int(s[9], 16) for s in steps],
+        speeds=np.array([[fl(h) for h in s[10 : 10 + n]] for s in steps]),
+        angles=np.array([[fl(h) for h in s[10 + n : 10 + 2 * n]] for s in steps]),
         ticks_per_instruction=tpi, workspace=ws, arena=arena,
-        arena_peak=int(lines[-1][0], 16))
+        arena_peak=int(lines[-1][0], 16), stack=int(lines[-1][1], 16),
+        phases={name: [round(int(s[2 + i], 16) / tpi) for s in steps]
+                for i, name in enumerate(phase_names)})
 
 
 @dataclass
@@ -292,7 +304,7 @@ def emulate(spec: ExportSpec, traj: Trajectory, work_dir: Path, *, steps: int | 
     run = run_qemu(elf)
     if len(run.instructions) != len(seg.k):
         raise BuildError(f"the emulator ran {len(run.instructions)} of {len(seg.k)} steps")
-    size = firmware_size(elf, run.workspace, run.arena)
+    size = firmware_size(elf, run.workspace, run.arena, run.stack)
     return McuResult(run=run, size=size, segment=seg,
                      max_speed_diff=float(np.max(np.abs(run.speeds - seg.speeds))),
                      max_angle_diff=float(np.max(np.abs(run.angles - seg.angles))))

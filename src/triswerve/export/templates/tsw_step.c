@@ -15,6 +15,14 @@
 #define HALF_PI 1.57079632679489661923f
 #define INF_F 1e30f
 
+/* Phase probes for the emulator's profile (the harness defines tsw_probe). */
+#ifdef TSW_PROFILE
+void tsw_probe(int phase);
+#define PROBE(i) tsw_probe(i)
+#else
+#define PROBE(i) ((void)0)
+#endif
+
 typedef char tsw_float_solver_check[sizeof(c_float) == sizeof(float) ? 1 : -1];
 
 static float clampf(float v, float lo, float hi) { return v < lo ? lo : (v > hi ? hi : v); }
@@ -113,7 +121,9 @@ static void cost(tsw_workspace *ws, const tsw_window *win, int np, int nc,
     for (a = 0; a < nu; a++) {
         for (b = a; b <= nu; b++) {
             float sum = 0.0f;
-            for (j = 0; j < np; j++)
+            /* Θ(j, i) = 0 for i > j: the rows before the later block add nothing */
+            int j0 = (b < nu && b / 3 > a / 3) ? b / 3 : a / 3;
+            for (j = j0; j < np; j++)
                 for (r = 0; r < 3; r++)
                     sum += 2.0f * tsw_q[r] * ws->aug[3 * j + r][a] * ws->aug[3 * j + r][b];
             if (b < nu) {
@@ -149,7 +159,7 @@ static int bounds(tsw_workspace *ws, const tsw_window *win, int nc, const float 
     float base[TSW_NC_MAX][3], prev[TSW_NC_MAX][3];
     float av[TSW_N_MODULES][3], bv[TSW_N_MODULES][3], wheel_prev[3];
     float hec = cosf(ws->he), hes = sinf(ws->he);
-    float *A = ws->hard_A, *lo = ws->hard_lo + nu, *hi = ws->hard_hi + nu;
+    float *A = ws->A, *lo = ws->hard_lo + nu, *hi = ws->hard_hi + nu;
     int j, l, c, i, row = 0;
     for (j = 0; j < nc; j++)
         for (c = 0; c < 3; c++) base[j][c] = win->controls[j][c] + ue_prev[c];
@@ -245,20 +255,23 @@ static int bounds(tsw_workspace *ws, const tsw_window *win, int nc, const float 
     return row;
 }
 
-/* One DAQP solve, its memory from the arena.  Returns DAQP's exit flag. */
+/* One DAQP solve, its memory from the arena; warm is the slot of the multipliers to
+ * start from (NULL: cold).  Returns DAQP's exit flag. */
 static int solve_once(tsw_workspace *ws, int n, int nrow, float *H, float *f, float *A,
-                      float *lo, float *hi, const float *lam0, int32_t *iters) {
+                      float *lo, float *hi, int warm, int32_t *iters) {
     DAQPProblem qp;
     DAQPResult res;
     DAQPSettings settings;
     int i, m = n + nrow;
     memset(&qp, 0, sizeof(qp));
     memset(&res, 0, sizeof(res));
-    for (i = 0; i < m; i++) {
-        ws->sense[i] = 0;
+    for (i = 0; i < m; i++) ws->sense[i] = 0;
+    if (warm >= 0) {
         /* daqp_dual_init_active: the previous multipliers' signs give the active set */
-        if (lam0 != NULL && lam0[i] > 1e-12f) ws->sense[i] = DAQP_ACTIVE;
-        else if (lam0 != NULL && lam0[i] < -1e-12f) ws->sense[i] = DAQP_ACTIVE + DAQP_LOWER;
+        for (i = 0; i < ws->warm[warm].count; i++) {
+            float v = ws->warm[warm].val[i];
+            ws->sense[ws->warm[warm].idx[i]] = v > 0.0f ? DAQP_ACTIVE : DAQP_ACTIVE + DAQP_LOWER;
+        }
     }
     qp.n = n; qp.m = m; qp.ms = n;
     qp.H = H; qp.f = f; qp.A = A; qp.bupper = hi; qp.blower = lo; qp.sense = ws->sense;
@@ -279,12 +292,12 @@ static int solve_once(tsw_workspace *ws, int n, int nrow, float *H, float *f, fl
  * solve retried cold; the multipliers kept on success, forgotten on failure. */
 static int solve(tsw_workspace *ws, int n, int nrow, float *H, float *f, float *A,
                  float *lo, float *hi, int32_t *iters) {
-    int i, slot = -1, flag = -2, m = n + nrow;
+    int i, slot = -1, flag = -2, m = n + nrow, count = 0;
     if (m > TSW_NZ_MAX + TSW_NROWS_SOFT) return DAQP_EXIT_UNSUPPORTED;
     for (i = 0; i < TSW_WARM_SLOTS; i++)
         if (ws->warm[i].n == n && ws->warm[i].m == m) slot = i;
-    if (slot >= 0) flag = solve_once(ws, n, nrow, H, f, A, lo, hi, ws->warm[slot].lam, iters);
-    if (flag < 0) flag = solve_once(ws, n, nrow, H, f, A, lo, hi, NULL, iters);
+    if (slot >= 0) flag = solve_once(ws, n, nrow, H, f, A, lo, hi, slot, iters);
+    if (flag < 0) flag = solve_once(ws, n, nrow, H, f, A, lo, hi, -1, iters);
     if (flag < 0) {
         if (slot >= 0) ws->warm[slot].n = 0;
         return flag;
@@ -293,9 +306,16 @@ static int solve(tsw_workspace *ws, int n, int nrow, float *H, float *f, float *
         slot = ws->warm_next;
         ws->warm_next = (ws->warm_next + 1) % TSW_WARM_SLOTS;
     }
-    ws->warm[slot].n = n;
+    for (i = 0; i < m; i++) {
+        if (ws->lam[i] > 1e-12f || ws->lam[i] < -1e-12f) {
+            if (count == TSW_NZ_MAX) { count = -1; break; }
+            ws->warm[slot].idx[count] = (int16_t)i;
+            ws->warm[slot].val[count++] = ws->lam[i];
+        }
+    }
+    ws->warm[slot].n = count < 0 ? 0 : n;  /* more than n multipliers: no warm start */
     ws->warm[slot].m = m;
-    memcpy(ws->warm[slot].lam, ws->lam, sizeof(float) * (size_t)m);
+    ws->warm[slot].count = count;
     return flag;
 }
 
@@ -311,14 +331,17 @@ static int solve_soft(tsw_workspace *ws, int nu, int nt, int32_t *iters) {
     for (i = 0; i < nu; i++) { Hs[i * nz + nu] = 0.0f; Hs[nu * nz + i] = 0.0f; }
     Hs[nu * nz + nu] = 2.0f;
     ws->g[nu] = 1.0f;
-    for (i = 0; i < nt; i++) {
-        for (j = 0; j < nu; j++) {
-            float v = ws->hard_A[(size_t)i * (size_t)nu + (size_t)j];
-            A[(size_t)i * (size_t)nz + (size_t)j] = v;
-            A[(size_t)(nt + i) * (size_t)nz + (size_t)j] = v;
-        }
-        A[(size_t)i * (size_t)nz + (size_t)nu] = -TSW_SLACK_SCALE;
+    /* A (nt x nu, the hard rows) grows in place into [A, -s; A, +s] (2nt x nz): the
+     * second half lies past every hard row, the first half is written backwards */
+    for (i = nt - 1; i >= 0; i--) {
+        for (j = 0; j < nu; j++)
+            A[(size_t)(nt + i) * (size_t)nz + (size_t)j] = A[(size_t)i * (size_t)nu + (size_t)j];
         A[(size_t)(nt + i) * (size_t)nz + (size_t)nu] = TSW_SLACK_SCALE;
+    }
+    for (i = nt - 1; i >= 0; i--) {
+        for (j = nu - 1; j >= 0; j--)
+            A[(size_t)i * (size_t)nz + (size_t)j] = A[(size_t)i * (size_t)nu + (size_t)j];
+        A[(size_t)i * (size_t)nz + (size_t)nu] = -TSW_SLACK_SCALE;
     }
     for (i = 0; i < nu; i++) { lo[i] = ws->hard_lo[i]; hi[i] = ws->hard_hi[i]; }
     lo[nu] = 0.0f; hi[nu] = INF_F;
@@ -446,9 +469,12 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
                     ubar_prev[j][c] = win->controls[j][c] + ue_prev[c];
                 }
             }
+        PROBE(0);
         cost(ws, win, np, nc, xe0, ue_prev);
+        PROBE(1);
         nt = bounds(ws, win, nc, ue_prev, (const float (*)[3])ubar_prev, eth);
-        flag = solve(ws, 3 * nc, nt, ws->H, ws->g, ws->hard_A, ws->hard_lo, ws->hard_hi,
+        PROBE(2);
+        flag = solve(ws, 3 * nc, nt, ws->H, ws->g, ws->A, ws->hard_lo, ws->hard_hi,
                      &iters);
         if (flag == DAQP_EXIT_INFEASIBLE || flag == DAQP_EXIT_ITERLIMIT) {
             /* the hard solve did not touch H or g (DAQP copies what it changes) */
@@ -456,6 +482,7 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
             if (flag >= 0) { status = TSW_SOFT; slack = ws->x[3 * nc] * TSW_SLACK_SCALE; }
         }
         out->exitflag = flag;
+        PROBE(3);
         if (flag >= 0) {
             float ue[3];
             qp_ok = 1;
@@ -500,6 +527,7 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
     if (ws->he != 0.0f) turn_xy(u, -ws->he, ws->u_body);
     else for (c = 0; c < 3; c++) ws->u_body[c] = u[c];
     if (command(ws, ws->u_body, out)) out->guard = 1;
+    PROBE(4);
     out->status = status;
     out->np = np;
     out->nc = nc;
@@ -518,7 +546,7 @@ const float *tsw_debug_buffer(const tsw_workspace *ws, int which) {
     switch (which) {
     case 0: return ws->H;
     case 1: return ws->g;
-    case 2: return ws->hard_A;
+    case 2: return ws->A;
     case 3: return ws->hard_lo;
     case 4: return ws->hard_hi;
     case 5: return ws->A;

@@ -63,19 +63,19 @@ typedef struct {
     float aug[3 * TSW_NP_MAX][TSW_NU_MAX + 1];
     float H[TSW_NZ_MAX * TSW_NZ_MAX];
     float g[TSW_NZ_MAX];
-    float A[TSW_NROWS_SOFT * TSW_NZ_MAX];
+    float A[TSW_NROWS_SOFT * TSW_NZ_MAX]; /* the hard rows, then the softened QP's */
     float lo[TSW_NZ_MAX + TSW_NROWS_SOFT];
     float hi[TSW_NZ_MAX + TSW_NROWS_SOFT];
     float x[TSW_NZ_MAX];
     float lam[TSW_NZ_MAX + TSW_NROWS_SOFT];
     int sense[TSW_NZ_MAX + TSW_NROWS_SOFT];
-    float hard_A[TSW_NROWS_MAX * TSW_NU_MAX];
     float hard_lo[TSW_NU_MAX + TSW_NROWS_MAX];
     float hard_hi[TSW_NU_MAX + TSW_NROWS_MAX];
     /* DAQP warm start: the last multipliers of each QP shape (as the Python backend) */
     struct {
-        int32_t n, m;
-        float lam[TSW_NZ_MAX + TSW_NROWS_SOFT];
+        int32_t n, m, count; /* n = 0: empty */
+        int16_t idx[TSW_NZ_MAX]; /* the nonzero multipliers (at most one per variable) */
+        float val[TSW_NZ_MAX];
     } warm[TSW_WARM_SLOTS];
     int32_t warm_next;
     int32_t arena_peak;   /* most bytes DAQP took from its arena in one solve */

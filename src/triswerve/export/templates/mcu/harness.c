@@ -45,8 +45,27 @@ static char *put_float(char *p, float f) {
 
 static uint32_t ticks(void) { return SYST_CVR; }
 
+/* tsw_step's phase probes (built with -DTSW_PROFILE): 0 before condensing, 1 after it,
+ * 2 after the limit rows, 3 after the solves, 4 after the guard and module logic. */
+static uint32_t probe[5];
+void tsw_probe(int phase) { probe[phase] = ticks(); }
+
+/* Stack high-water mark: the start-up leaves the stack painted (see paint_stack). */
+extern uint32_t _sstack, _estack;
+static void paint_stack(void) {
+    uint32_t *p = &_sstack;
+    uint32_t here;
+    while (p < &here - 16) *p++ = 0xDEADBEEFu;
+}
+static uint32_t stack_used(void) {
+    uint32_t *p = &_sstack;
+    while (p < &_estack && *p == 0xDEADBEEFu) p++;
+    return (uint32_t)((&_estack - p) * 4);
+}
+
 int main(void) {
     uint32_t i, j, t0, t1, cal;
+    paint_stack();
     SYST_RVR = 0xFFFFFFu;
     SYST_CVR = 0;
     SYST_CSR = 5u; /* enabled, processor clock */
@@ -68,10 +87,13 @@ int main(void) {
         char *p = line;
         memcpy(&win, &seg_windows[i * (sizeof(tsw_window) / 4)], sizeof(tsw_window));
         t0 = ticks();
+        for (j = 0; j < 5; j++) probe[j] = t0;
         tsw_step(&ws, seg_k[i], &win, &seg_poses[3 * i], &out);
         t1 = ticks();
         p = put_hex(p, i);
         p = put_hex(p, (t0 - t1) & 0xFFFFFFu);
+        p = put_hex(p, (t0 - probe[0]) & 0xFFFFFFu);
+        for (j = 0; j < 4; j++) p = put_hex(p, (probe[j] - probe[j + 1]) & 0xFFFFFFu);
         p = put_hex(p, (uint32_t)out.status);
         p = put_hex(p, (uint32_t)out.np);
         p = put_hex(p, (uint32_t)out.iterations);
@@ -83,6 +105,7 @@ int main(void) {
     }
     {
         char *p = put_hex(line, tsw_arena_peak_bytes(&ws));
+        p = put_hex(p, stack_used());
         *p++ = '\n';
         *p = 0;
         semihost(0x04, line);
