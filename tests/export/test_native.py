@@ -69,6 +69,8 @@ class _Shadow:
     ("kinematic", "figure-eight", (0.05, -0.05, 0.1)),
     ("actuated", "figure-eight", (0.05, -0.05, 0.1)),
     ("actuated", "complex", (0.0, 0.0, 0.0)),
+    # From this start the hard QP is infeasible once: the softened QP's path.
+    ("actuated", "circle", (0.05, -0.05, 0.1)),
 ])
 def test_commands_equal_python(paper, ctracker, plant_name, traj_name, offset) -> None:
     traj = builtin_trajectory(traj_name, paper)
@@ -79,8 +81,13 @@ def test_commands_equal_python(paper, ctracker, plant_name, traj_name, offset) -
     np_py = [r[0] for r in sh.rows]
     np_c = [r[1] for r in sh.rows]
     assert np_py == np_c  # the same horizon sequence
-    assert len(set(np_c)) >= 3  # the law did vary the horizon
-    assert [r[2] for r in sh.rows] == [r[3] for r in sh.rows]
+    if traj_name != "circle":  # constant curvature: one horizon
+        assert len(set(np_c)) >= 3  # the law did vary the horizon
+    # The Python tracker calls a solved softened QP "optimal" too.
+    assert [r[2] for r in sh.rows] == [("optimal" if r[3] == "soft" else r[3])
+                                       for r in sh.rows]
+    if traj_name == "circle":
+        assert any(r[3] == "soft" for r in sh.rows)
     dv = max(float(np.max(np.abs(r[4] - r[5]))) for r in sh.rows)
     da = max(float(np.max(np.abs(r[6] - r[7]))) for r in sh.rows)
     assert dv <= TOL_SPEED

@@ -14,6 +14,7 @@
 #define PI_F 3.14159265358979323846f
 #define HALF_PI 1.57079632679489661923f
 #define INF_F 1e30f
+#define TSW_EPS_PROX 1e-6f
 
 /* Phase probes for the emulator's profile (the harness defines tsw_probe). */
 #ifdef TSW_PROFILE
@@ -258,7 +259,7 @@ static int bounds(tsw_workspace *ws, const tsw_window *win, int nc, const float 
 /* One DAQP solve, its memory from the arena; warm is the slot of the multipliers to
  * start from (NULL: cold).  Returns DAQP's exit flag. */
 static int solve_once(tsw_workspace *ws, int n, int nrow, float *H, float *f, float *A,
-                      float *lo, float *hi, int warm, int32_t *iters) {
+                      float *lo, float *hi, int warm, float eps_prox, int32_t *iters) {
     DAQPProblem qp;
     DAQPResult res;
     DAQPSettings settings;
@@ -276,6 +277,7 @@ static int solve_once(tsw_workspace *ws, int n, int nrow, float *H, float *f, fl
     qp.n = n; qp.m = m; qp.ms = n;
     qp.H = H; qp.f = f; qp.A = A; qp.bupper = hi; qp.blower = lo; qp.sense = ws->sense;
     daqp_default_settings(&settings);
+    if (eps_prox > 0.0f) settings.eps_prox = eps_prox;
     res.x = ws->x;
     res.lam = ws->lam;
     tsw_arena_reset();
@@ -289,15 +291,20 @@ static int solve_once(tsw_workspace *ws, int n, int nrow, float *H, float *f, fl
 }
 
 /* qp.DaqpSolver.solve: warm from the last multipliers of the same shape, a failed warm
- * solve retried cold; the multipliers kept on success, forgotten on failure. */
+ * solve retried cold; the multipliers kept on success, forgotten on failure.  feasible:
+ * the QP is known feasible (the softened one), so a failure is float round-off: then one
+ * more cold solve with DAQP's proximal-point iterations (the same optimum; in float32
+ * they solve softened QPs whose plain solve stops as "infeasible"). */
 static int solve(tsw_workspace *ws, int n, int nrow, float *H, float *f, float *A,
-                 float *lo, float *hi, int32_t *iters) {
+                 float *lo, float *hi, int feasible, int32_t *iters) {
     int i, slot = -1, flag = -2, m = n + nrow, count = 0;
     if (m > TSW_NZ_MAX + TSW_NROWS_SOFT) return DAQP_EXIT_UNSUPPORTED;
     for (i = 0; i < TSW_WARM_SLOTS; i++)
         if (ws->warm[i].n == n && ws->warm[i].m == m) slot = i;
-    if (slot >= 0) flag = solve_once(ws, n, nrow, H, f, A, lo, hi, slot, iters);
-    if (flag < 0) flag = solve_once(ws, n, nrow, H, f, A, lo, hi, -1, iters);
+    if (slot >= 0) flag = solve_once(ws, n, nrow, H, f, A, lo, hi, slot, 0.0f, iters);
+    if (flag < 0) flag = solve_once(ws, n, nrow, H, f, A, lo, hi, -1, 0.0f, iters);
+    if (flag < 0 && feasible)
+        flag = solve_once(ws, n, nrow, H, f, A, lo, hi, -1, TSW_EPS_PROX, iters);
     if (flag < 0) {
         if (slot >= 0) ws->warm[slot].n = 0;
         return flag;
@@ -349,7 +356,7 @@ static int solve_soft(tsw_workspace *ws, int nu, int nt, int32_t *iters) {
         lo[nz + i] = -INF_F; hi[nz + i] = ws->hard_hi[nu + i];
         lo[nz + nt + i] = ws->hard_lo[nu + i]; hi[nz + nt + i] = INF_F;
     }
-    return solve(ws, nz, 2 * nt, Hs, ws->g, A, lo, hi, iters);
+    return solve(ws, nz, 2 * nt, Hs, ws->g, A, lo, hi, 1, iters);
 }
 
 /* LtvMpc._stop (body model, reference frame). */
@@ -474,7 +481,7 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
         PROBE(1);
         nt = bounds(ws, win, nc, ue_prev, (const float (*)[3])ubar_prev, eth);
         PROBE(2);
-        flag = solve(ws, 3 * nc, nt, ws->H, ws->g, ws->A, ws->hard_lo, ws->hard_hi,
+        flag = solve(ws, 3 * nc, nt, ws->H, ws->g, ws->A, ws->hard_lo, ws->hard_hi, 0,
                      &iters);
         if (flag == DAQP_EXIT_INFEASIBLE || flag == DAQP_EXIT_ITERLIMIT) {
             /* the hard solve did not touch H or g (DAQP copies what it changes) */
