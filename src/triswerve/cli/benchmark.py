@@ -12,7 +12,8 @@ from triswerve.errors import ConfigError
 from triswerve.io import write_json
 
 COMMAND = "benchmark"
-HELP = "time controllers, planners or the physics loop; print a table and write JSON"
+HELP = ("time controllers, planners, the physics loop or the C step on an emulated MCU; "
+        "print a table and write JSON")
 ORDER = 90
 
 # Each benchmark module defines run_benchmark(*, quick, progress) -> dict and
@@ -21,6 +22,7 @@ BENCHMARKS = {
     "control": "triswerve.benchmarks.control",
     "planning": "triswerve.benchmarks.planning",
     "mujoco": "triswerve.benchmarks.mujoco",
+    "mcu": "triswerve.benchmarks.mcu",
 }
 
 
