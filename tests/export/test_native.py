@@ -106,8 +106,9 @@ def test_tracking_accuracy_equals_python(paper, ctracker, plant_name) -> None:
         out[name] = (metrics_from_log(log, traj), log)
     mp, mc = out["py"][0], out["c"][0]
     # Own closed loops: the runs separate only by float round-off fed back.
-    assert abs(mc.lateral_error_max_m - mp.lateral_error_max_m) <= 1e-5 + 1e-3 * mp.lateral_error_max_m
-    assert abs(mc.lateral_error_rmse_m - mp.lateral_error_rmse_m) <= 1e-5 + 1e-3 * mp.lateral_error_rmse_m
+    for name in ("lateral_error_max_m", "lateral_error_rmse_m", "final_position_error_m"):
+        a, b = getattr(mc, name), getattr(mp, name)
+        assert abs(a - b) <= 1e-5 + 1e-3 * abs(b), name
     pos = np.abs(out["c"][1].true_pose[:, :2] - out["py"][1].true_pose[:, :2]).max()
     assert pos <= 1e-4
 

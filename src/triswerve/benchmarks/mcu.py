@@ -11,7 +11,8 @@ worst, and the worst after the first, cold, step), the phases' medians and worst
 for 1 and 2 cycles per instruction, flash and RAM, and the largest difference between
 the MCU's and the native build's commands.  The settings: DMPC with Np_max 10, 15, 20
 and Nc 5, 10 (Nc = min(Nc, Np)), and the fixed-horizon MPC at Np = 15, Nc = 5 (what
-the horizon policy saves).
+the horizon policy saves), and the default setting without ``tsw_warm_up`` (its first
+period solved cold, as the Python tracker's is).
 
 Targets (the task): worst step at Np_max = 15, Nc = 5 <= 450k instructions, RAM <= 64 KB,
 flash <= 128 KB.
@@ -31,15 +32,16 @@ from triswerve.io import ProgressFn
 TRAJECTORY = "figure-eight"
 CLOCK_HZ = 180e6
 PERIOD_S = 0.01
-SETTINGS: tuple[tuple[str, int, int], ...] = (
-    ("dmpc", 10, 5), ("dmpc", 15, 5), ("dmpc", 20, 5),
-    ("dmpc", 10, 10), ("dmpc", 15, 10), ("dmpc", 20, 10), ("mpc", 15, 5))
-"""(controller, Np_max (the fixed Np for mpc), Nc)."""
+SETTINGS: tuple[tuple[str, int, int, bool], ...] = (
+    ("dmpc", 10, 5, True), ("dmpc", 15, 5, True), ("dmpc", 20, 5, True),
+    ("dmpc", 10, 10, True), ("dmpc", 15, 10, True), ("dmpc", 20, 10, True),
+    ("mpc", 15, 5, True), ("dmpc", 15, 5, False))
+"""(controller, Np_max (the fixed Np for mpc), Nc, warm-up at reset)."""
 TARGETS = {"worst_instructions_np15_nc5": 450_000, "ram_bytes": 64 * 1024,
            "flash_bytes": 128 * 1024}
 
 
-def _config(controller: str, np_max: int, nc: int):  # noqa: ANN202 - TrackerConfig
+def _config(controller: str, np_max: int, nc: int):
     from triswerve.control.config import DmpcConfig, TrackerConfig
 
     base = TrackerConfig()
@@ -65,19 +67,21 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn | None = None
 
     params = load_robot("paper")
     traj = builtin_trajectory(TRAJECTORY, params)
-    settings = (("dmpc", 15, 5),) if quick else SETTINGS
+    settings = (("dmpc", 15, 5, True),) if quick else SETTINGS
     steps = 150 if quick else None
     rows = []
     with tempfile.TemporaryDirectory(prefix="tsw-bench-mcu-") as tmp:
-        for i, (ctrl, np_max, nc) in enumerate(settings):
+        for i, (ctrl, np_max, nc, warm) in enumerate(settings):
             if progress is not None:
                 progress(i, len(settings), "settings")
             spec = ExportSpec(params, _config(ctrl, np_max, nc), controller=ctrl)
-            res = emulate(spec, traj, Path(tmp) / f"{ctrl}{np_max}_{nc}", steps=steps)
+            res = emulate(spec, traj, Path(tmp) / f"{ctrl}{np_max}_{nc}_{int(warm)}",
+                          steps=steps, warm_up=warm)
             ins = res.run.instructions
             worst = max(ins)
             rows.append({
-                "controller": ctrl, "np_max": np_max, "nc": nc, "steps": len(ins),
+                "controller": ctrl, "np_max": np_max, "nc": nc, "warm_up": warm,
+                "steps": len(ins),
                 "instructions": _stats(ins),
                 "instructions_max_after_first": float(max(ins[1:])) if len(ins) > 1
                 else float(worst),
@@ -108,7 +112,7 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn | None = None
 
 def format_table(result: dict[str, Any]) -> str:
     """A fixed-width table: thousands of instructions per step, period shares, bytes."""
-    head = (f"{'ctrl':<5}{'Np':>4}{'Nc':>4}{'steps':>6} | {'med':>6}{'p99':>6}{'max':>6}"
+    head = (f"{'ctrl':<5}{'Np':>4}{'Nc':>4}{'warm':>5}{'steps':>6} | {'med':>6}{'p99':>6}{'max':>6}"
             f"{'max>0':>6} | {'cond':>5}{'rows':>5}{'qp':>6}{'qpmax':>6}{'mod':>4} |"
             f" {'cpi1':>6}{'cpi2':>6}{'cpi2mx':>7} | {'flash':>6}{'RAM':>6} | {'dv':>7}")
     lines = [f"tracker step on an emulated Cortex-M4F ('{result['trajectory']}', "
@@ -120,7 +124,8 @@ def format_table(result: dict[str, Any]) -> str:
         ins, ph = r["instructions"], r["phases"]
         np_txt = f"{r['np_max']}" if r["controller"] == "mpc" else f"<={r['np_max']}"
         lines.append(
-            f"{r['controller']:<5}{np_txt:>4}{r['nc']:>4}{r['steps']:>6} | "
+            f"{r['controller']:<5}{np_txt:>4}{r['nc']:>4}{'yes' if r['warm_up'] else 'no':>5}"
+            f"{r['steps']:>6} | "
             f"{ins['median'] / 1e3:>6.0f}{ins['p99'] / 1e3:>6.0f}{ins['max'] / 1e3:>6.0f}"
             f"{r['instructions_max_after_first'] / 1e3:>6.0f} | "
             f"{ph['condensing']['median'] / 1e3:>5.0f}{ph['rows']['median'] / 1e3:>5.0f}"
@@ -135,6 +140,6 @@ def format_table(result: dict[str, Any]) -> str:
     lines.append(f"targets: worst step at Np_max = 15, Nc = 5 <= "
                  f"{t['worst_instructions_np15_nc5'] / 1e3:.0f}k instructions, RAM <= "
                  f"{t['ram_bytes'] // 1024} KB, flash <= {t['flash_bytes'] // 1024} KB; "
-                 "max>0 = worst after the first (cold) step; dv = largest |MCU - native| "
-                 "wheel speed [m/s]")
+                 "max>0 = worst after the first step; warm = tsw_warm_up at reset (the first "
+                 "period starts warm); dv = largest |MCU - native| wheel speed [m/s]")
     return "\n".join(lines)

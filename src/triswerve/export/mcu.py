@@ -32,8 +32,10 @@ ARM_CC = "arm-none-eabi-gcc"
 ARM_SIZE = "arm-none-eabi-size"
 QEMU = "qemu-system-arm"
 ARCH_FLAGS = ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"]
-CFLAGS = ["-std=c99", "-O3", "-fassociative-math", "-fno-signed-zeros", "-fno-trapping-math", "-ffunction-sections", "-fdata-sections", "-fno-math-errno",
+CFLAGS = ["-std=c99", "-O3", "-fassociative-math", "-fno-signed-zeros", "-fno-trapping-math",
+          "-ffunction-sections", "-fdata-sections", "-fno-math-errno",
           "-fsingle-precision-constant", "-DDAQP_SINGLE_PRECISION"]
+"""The exported Makefile's flags (DAQP's own Python build uses the three -f...-math)."""
 CALIBRATION_INSTRUCTIONS = 200_000
 """Instructions of the harness's calibration loop (2 per turn, 100000 turns)."""
 REQUIRE_ENV = "TRISWERVE_REQUIRE_MCU"
@@ -78,7 +80,7 @@ class _Recorder:
     def reset(self, traj: Trajectory, pose: Pose) -> None:
         self.inner.reset(traj, pose)
 
-    def compute(self, k: int, pose: Pose):  # noqa: ANN201 - the Tracker protocol's tuple
+    def compute(self, k: int, pose: Pose):
         cmd, info = self.inner.compute(k, pose)
         if len(self.rows) < self.start + self.steps:
             self.rows.append((self.inner.last_k, self.inner.window_bytes(),
@@ -112,7 +114,7 @@ def record_segment(ctracker: CTracker, params: RobotParams, traj: Trajectory, *,
         ref_control0=f32(ct[0]), pose0=f32(rows[0][2]))  # type: ignore[arg-type]
 
 
-def _floats(values: FloatArray | list[float] | tuple[float, ...]) -> str:
+def _floats(values: np.ndarray | list[float] | tuple[float, ...]) -> str:
     """C hexadecimal float literals: exact for float32 values."""
     return ", ".join(f"{float(v).hex()}f" for v in np.asarray(values, np.float32).reshape(-1))
 
@@ -159,8 +161,10 @@ class FirmwareSize:
     """DAQP's static arena [bytes] (in .bss)."""
 
 
-def build_firmware(export_dir: Path, seg: Segment, build_dir: Path) -> Path:
-    """Cross-compile the exported library with the harness and the segment; the ELF."""
+def build_firmware(export_dir: Path, seg: Segment, build_dir: Path, *,
+                   warm_up: bool = True) -> Path:
+    """Cross-compile the exported library with the harness and the segment; the ELF.
+    ``warm_up``: the harness calls ``tsw_warm_up`` after ``tsw_reset``."""
     missing = tools_missing()
     if missing:
         raise BuildError(f"not found: {', '.join(missing)} (apt-get install "
@@ -177,8 +181,10 @@ def build_firmware(export_dir: Path, seg: Segment, build_dir: Path) -> Path:
     for src in daqp_srcs:
         jobs.append((["-include", "tsw_daqp_float.h", "-w", str(src)], f"daqp_{src.stem}.o"))
     jobs.append((["-Wall", "-DTSW_PROFILE", str(export_dir / "tsw_step.c")], "tsw_step.o"))
-    for src in (export_dir / "tsw_arena.c", build_dir / "startup.c", build_dir / "harness.c"):
+    for src in (export_dir / "tsw_arena.c", build_dir / "startup.c"):
         jobs.append((["-Wall", str(src)], f"{src.stem}.o"))
+    jobs.append((["-Wall", *(["-DTSW_WARM_UP"] if warm_up else []),
+                  str(build_dir / "harness.c")], "harness.o"))
     procs = []
     for extra, obj in jobs:
         cmd = [ARM_CC, *ARCH_FLAGS, *CFLAGS, *inc, "-c", *extra, "-o", str(build_dir / obj)]
@@ -295,12 +301,13 @@ class McuResult:
 
 
 def emulate(spec: ExportSpec, traj: Trajectory, work_dir: Path, *, steps: int | None = None,
-            plant: str = "actuated") -> McuResult:
-    """Export, record a native closed-loop segment, cross-build, run in QEMU, compare."""
+            plant: str = "actuated", warm_up: bool = True) -> McuResult:
+    """Export, record a native closed-loop segment, cross-build, run in QEMU, compare
+    (``warm_up``: both builds call ``tsw_warm_up`` at the start)."""
     export_dir = work_dir / "export"
-    ctr = CTracker(spec, export_dir)
+    ctr = CTracker(spec, export_dir, warm_up=warm_up)
     seg = record_segment(ctr, spec.params, traj, plant=plant, steps=steps)
-    elf = build_firmware(export_dir, seg, work_dir / "mcu")
+    elf = build_firmware(export_dir, seg, work_dir / "mcu", warm_up=warm_up)
     run = run_qemu(elf)
     if len(run.instructions) != len(seg.k):
         raise BuildError(f"the emulator ran {len(run.instructions)} of {len(seg.k)} steps")

@@ -40,7 +40,7 @@ def _run(cmd: list[str], cwd: Path) -> None:
 
 def build_shared(folder: Path, jobs: int = 2) -> Path:
     """``make shared`` in an exported folder with the host compiler; the library path."""
-    if shutil.which("make") is None or shutil.which("cc") is None and shutil.which("gcc") is None:
+    if shutil.which("make") is None or (shutil.which("cc") is None and shutil.which("gcc") is None):
         raise BuildError("make and a C compiler (gcc) are needed to build the C library")
     _run(["make", f"-j{jobs}", "shared"], folder)
     return folder / "libtsw.so"
@@ -82,12 +82,15 @@ class CTracker:
     spec : ExportSpec
         What to export.
     build_dir : Path
-        Folder to export into and build in (reused if it already holds a build of the
-        same ``tsw_config.h``).
+        Folder to export into and build in.
+    warm_up : bool
+        Call ``tsw_warm_up`` at reset (what the generated README recommends): the first
+        period's QP is solved once before the loop, so that period starts warm.
     """
 
-    def __init__(self, spec: ExportSpec, build_dir: Path) -> None:
+    def __init__(self, spec: ExportSpec, build_dir: Path, *, warm_up: bool = True) -> None:
         self.spec = spec
+        self.warm_up = warm_up
         build_dir = Path(build_dir)
         export_c(spec, build_dir)
         self.lib_path = build_shared(build_dir)
@@ -127,9 +130,11 @@ class CTracker:
         self._length = len(trajectory)
         st, ct, _ = self._ref
         f3 = ctypes.c_float * 3
-        self._lib.tsw_reset(self._ws, f3(*st[0]), f3(*ct[0]),
-                            f3(initial_pose.x, initial_pose.y, initial_pose.theta),
-                            None, None, None)
+        pose = f3(initial_pose.x, initial_pose.y, initial_pose.theta)
+        self._lib.tsw_reset(self._ws, f3(*st[0]), f3(*ct[0]), pose, None, None, None)
+        if self.warm_up:
+            self.fill_window(0)
+            self._lib.tsw_warm_up(self._ws, ctypes.c_int32(0), ctypes.byref(self._win), pose)
 
     def fill_window(self, kk: int) -> None:
         """Write samples kk .. kk + Np_max - 1 into the window struct."""

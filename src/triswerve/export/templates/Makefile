@@ -6,7 +6,7 @@
 CC ?= cc
 AR ?= ar
 ARCH ?=
-OPT ?= -O2
+OPT ?= -O3 -fassociative-math -fno-signed-zeros -fno-trapping-math
 CFLAGS_COMMON = -std=c99 $(OPT) $(ARCH) -ffunction-sections -fdata-sections \
 	-fno-math-errno -fsingle-precision-constant -DDAQP_SINGLE_PRECISION \
 	-Idaqp/include -I.

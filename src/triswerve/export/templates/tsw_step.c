@@ -52,24 +52,54 @@ static void horizon(const tsw_window *win, int32_t *np, int32_t *nc) {
     *nc = (TSW_NC_CAP > 0 && TSW_NC_CAP < n) ? TSW_NC_CAP : n;
 }
 
+/* The state of a fresh run from tsw_reset's arguments (kept in ws->start); the warm
+ * start multipliers and the arena's peak are left as they are. */
+static void start_state(tsw_workspace *ws) {
+    const float *ref_state0 = ws->start, *ref_control0 = ws->start + 3;
+    const float *pose0 = ws->start + 6, *twist0 = ws->start + 9;
+    const float *angles0 = ws->start + 12, *speeds0 = ws->start + 12 + TSW_N_MODULES;
+    int i;
+    for (i = 0; i < 3; i++) {
+        ws->u_body[i] = twist0[i];
+        ws->ur_prev[i] = ref_control0[i];
+    }
+    for (i = 0; i < TSW_N_MODULES; i++) {
+        ws->angles[i] = angles0[i];
+        ws->cmd_speeds[i] = speeds0[i];
+    }
+    ws->thr_prev = ref_state0[2];
+    ws->he = isfinite(pose0[2]) ? remainderf(pose0[2] - ws->thr_prev, TWO_PI) : 0.0f;
+    turn_xy(ws->u_body, ws->he, ws->u_prev);
+    memset(ws->plan, 0, sizeof(ws->plan));
+    memset(ws->plan_du, 0, sizeof(ws->plan_du));
+    ws->plan_len = 0;
+    ws->plan_nc = 0;
+    ws->plan_k = -1;
+    ws->started = 0;
+}
+
 void tsw_reset(tsw_workspace *ws, const float ref_state0[3], const float ref_control0[3],
                const float pose0[3], const float twist0[3],
                const float angles0[TSW_N_MODULES], const float speeds0[TSW_N_MODULES]) {
     int i;
     memset(ws, 0, sizeof(*ws));
     for (i = 0; i < 3; i++) {
-        ws->u_body[i] = twist0 ? twist0[i] : 0.0f;
-        ws->ur_prev[i] = ref_control0[i];
+        ws->start[i] = ref_state0[i];
+        ws->start[3 + i] = ref_control0[i];
+        ws->start[6 + i] = pose0[i];
+        ws->start[9 + i] = twist0 ? twist0[i] : 0.0f;
     }
     for (i = 0; i < TSW_N_MODULES; i++) {
-        ws->angles[i] = angles0 ? angles0[i] : 0.0f;
-        ws->cmd_speeds[i] = speeds0 ? speeds0[i] : 0.0f;
+        ws->start[12 + i] = angles0 ? angles0[i] : 0.0f;
+        ws->start[12 + TSW_N_MODULES + i] = speeds0 ? speeds0[i] : 0.0f;
     }
-    ws->thr_prev = ref_state0[2];
-    ws->he = isfinite(pose0[2]) ? remainderf(pose0[2] - ws->thr_prev, TWO_PI) : 0.0f;
-    turn_xy(ws->u_body, ws->he, ws->u_prev);
-    ws->plan_len = 0;
-    ws->plan_k = -1;
+    start_state(ws);
+}
+
+void tsw_warm_up(tsw_workspace *ws, int32_t k, const tsw_window *win, const float pose[3]) {
+    tsw_output out;
+    tsw_step(ws, k, win, pose, &out);
+    start_state(ws);
 }
 
 /* condensing.predict_window + LtvMpc._cost (body model, twists in the reference frame):

@@ -58,6 +58,7 @@ typedef struct {
     float plan_du[TSW_NC_MAX][3];     /* its increments */
     int32_t plan_len, plan_nc, plan_k; /* plan_len 0: no plan */
     int32_t started;
+    float start[3 + 3 + 3 + 3 + 2 * TSW_N_MODULES]; /* tsw_reset's arguments (warm-up) */
     /* scratch */
     float turns[TSW_NC_MAX];
     float aug[3 * TSW_NP_MAX][TSW_NU_MAX + 1];
@@ -87,6 +88,13 @@ typedef struct {
 void tsw_reset(tsw_workspace *ws, const float ref_state0[3], const float ref_control0[3],
                const float pose0[3], const float twist0[3],
                const float angles0[TSW_N_MODULES], const float speeds0[TSW_N_MODULES]);
+
+/* Optional, once after tsw_reset and before the control loop (it costs one step): solve
+ * the first period's QP (k, window and pose as tsw_step's) and keep only DAQP's
+ * multipliers, so that the first period starts warm instead of cold (measured on the
+ * emulated Cortex-M4F: 635k instructions cold, about 300k warm).  The controller's state is
+ * reset again afterwards: the first tsw_step computes what it would have without it. */
+void tsw_warm_up(tsw_workspace *ws, int32_t k, const tsw_window *win, const float pose[3]);
 
 /* One control period.  k: index of the reference sample the window starts at (clamped
  * by the caller to the trajectory's last sample, as the Python tracker does); pose: the

@@ -83,6 +83,10 @@ int main(void) {
         semihost(0x04, line);
     }
     tsw_reset(&ws, seg_ref_state0, seg_ref_control0, seg_pose0, 0, 0, 0);
+#ifdef TSW_WARM_UP
+    memcpy(&win, &seg_windows[0], sizeof(tsw_window));
+    tsw_warm_up(&ws, seg_k[0], &win, &seg_poses[0]);
+#endif
     for (i = 0; i < SEG_STEPS; i++) {
         char *p = line;
         memcpy(&win, &seg_windows[i * (sizeof(tsw_window) / 4)], sizeof(tsw_window));
