@@ -134,3 +134,29 @@ def test_horizon_thresholds_reproduce_the_law(paper) -> None:
     kap = np.linspace(0.0, 5.0, 20001)
     mine = law.np_min + np.array([np.sum(k >= np.array(th)) for k in kap])
     assert np.array_equal(mine, law.horizon(kap))
+
+
+def test_non_finite_pose_takes_the_same_fallback(paper, ctracker) -> None:
+    """A NaN pose: both skip the QP and apply the last plan's next increment."""
+    from triswerve.types import Pose
+
+    traj = builtin_trajectory("figure-eight", paper)
+    sh = _Shadow(make_tracker(paper, TrackerConfig(), "dmpc"), ctracker)
+
+    class _Drop(_Shadow):
+        def compute(self, k, pose):
+            if k in (100, 101, 300):
+                pose = Pose(float("nan"), float("nan"), float("nan"))
+            return sh.compute(k, pose)
+
+        def reset(self, traj, pose) -> None:
+            sh.reset(traj, pose)
+
+    run_closed_loop(make_plant("kinematic", paper, dt=traj.dt), _Drop(None, None), traj,
+                    seed=0, initial_offset=(0.05, -0.05, 0.1))
+    for k in (100, 101, 300):
+        assert sh.rows[k][2] == "fallback_shifted"
+        assert sh.rows[k][3] == "bad_pose"
+    dv = max(float(np.max(np.abs(r[4] - r[5]))) for r in sh.rows)
+    da = max(float(np.max(np.abs(r[6] - r[7]))) for r in sh.rows)
+    assert dv <= TOL_SPEED and da <= TOL_ANGLE
