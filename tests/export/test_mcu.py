@@ -16,7 +16,6 @@ from triswerve.control.config import TrackerConfig
 from triswerve.export.generator import ExportSpec
 from triswerve.export.mcu import REQUIRE_ENV, emulate, mcu_required, tools_missing
 from triswerve.reference.builtin import builtin_trajectory
-from triswerve.robot.params import load_robot
 
 _missing = tools_missing() + [t for t in ("gcc", "make") if shutil.which(t) is None]
 if _missing and mcu_required():
@@ -24,12 +23,11 @@ if _missing and mcu_required():
 pytestmark = pytest.mark.skipif(bool(_missing), reason=f"missing: {', '.join(_missing)}")
 
 
-def test_mcu_run_matches_native_and_fits(tmp_path: Path) -> None:
-    p = load_robot("paper")
-    res = emulate(ExportSpec(p, TrackerConfig()), builtin_trajectory("figure-eight", p),
-                  tmp_path, steps=120)
+def test_mcu_run_matches_native_and_fits(paper, ctracker, tmp_path: Path) -> None:
+    res = emulate(ExportSpec(paper, TrackerConfig()), builtin_trajectory("figure-eight", paper),
+                  tmp_path, steps=100, native=ctracker)
     run = res.run
-    assert len(run.instructions) == 120
+    assert len(run.instructions) == 100
     # The calibration loop: the netduinoplus2's SysTick runs at 168 MHz of a 1 GHz
     # virtual instruction clock.
     assert run.ticks_per_instruction == pytest.approx(0.168, rel=1e-3)

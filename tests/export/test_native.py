@@ -22,27 +22,17 @@ from triswerve.analysis.metrics import metrics_from_log
 from triswerve.control.config import TrackerConfig
 from triswerve.control.factory import make_tracker
 from triswerve.export.generator import ExportSpec
-from triswerve.export.native import CTracker
 from triswerve.reference.builtin import builtin_trajectory
-from triswerve.robot.params import load_robot
 from triswerve.sim.factory import make_plant
 from triswerve.sim.runner import run_closed_loop
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
                                 reason="gcc and make are needed to build the C step")
+# The fixtures ``paper`` and ``ctracker`` (the default export, built once) are in
+# conftest.py.
 
 TOL_SPEED = 1e-4
 TOL_ANGLE = 1e-4
-
-
-@pytest.fixture(scope="module")
-def paper():
-    return load_robot("paper")
-
-
-@pytest.fixture(scope="module")
-def ctracker(paper, tmp_path_factory: pytest.TempPathFactory) -> CTracker:
-    return CTracker(ExportSpec(paper, TrackerConfig()), tmp_path_factory.mktemp("c") / "lib")
 
 
 class _Shadow:

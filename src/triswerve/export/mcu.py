@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from triswerve.export.generator import ExportSpec
-from triswerve.export.native import BuildError, CTracker, _run
+from triswerve.export.native import BuildError, CTracker, run_tool
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 from triswerve.types import FloatArray, Pose
@@ -72,8 +72,8 @@ class Segment:
 class _Recorder:
     """A tracker wrapper that keeps what the C step saw and returned."""
 
-    def __init__(self, inner: CTracker, start: int, steps: int) -> None:
-        self.inner, self.start, self.steps = inner, start, steps
+    def __init__(self, inner: CTracker, steps: int) -> None:
+        self.inner, self.steps = inner, steps
         self.rows: list[tuple[int, bytes, tuple[float, float, float], FloatArray,
                               FloatArray, int]] = []
 
@@ -82,7 +82,7 @@ class _Recorder:
 
     def compute(self, k: int, pose: Pose):
         cmd, info = self.inner.compute(k, pose)
-        if len(self.rows) < self.start + self.steps:
+        if len(self.rows) < self.steps:
             self.rows.append((self.inner.last_k, self.inner.window_bytes(),
                               (pose.x, pose.y, pose.theta), cmd.modules.speeds.copy(),
                               cmd.modules.angles.copy(), int(info.horizon or 0)))
@@ -100,7 +100,7 @@ def record_segment(ctracker: CTracker, params: RobotParams, traj: Trajectory, *,
     from triswerve.sim.runner import run_closed_loop
 
     n = len(traj) if steps is None else min(int(steps), len(traj))
-    rec = _Recorder(ctracker, 0, n)
+    rec = _Recorder(ctracker, n)
     run_closed_loop(make_plant(plant, params, dt=traj.dt), rec, traj, seed=seed,
                     initial_offset=initial_offset)
     rows = rec.rows[:n]
@@ -196,7 +196,7 @@ def build_firmware(export_dir: Path, seg: Segment, build_dir: Path, *,
     for p in procs:
         _wait(p)
     elf = build_dir / "harness.elf"
-    _run([ARM_CC, *ARCH_FLAGS, "-nostartfiles", "--specs=nosys.specs", "-Wl,--gc-sections",
+    run_tool([ARM_CC, *ARCH_FLAGS, "-nostartfiles", "--specs=nosys.specs", "-Wl,--gc-sections",
           "-T", str(build_dir / "link.ld"), *objs, "-lm", "-o", str(elf)], build_dir)
     return elf
 
@@ -301,11 +301,16 @@ class McuResult:
 
 
 def emulate(spec: ExportSpec, traj: Trajectory, work_dir: Path, *, steps: int | None = None,
-            plant: str = "actuated", warm_up: bool = True) -> McuResult:
+            plant: str = "actuated", warm_up: bool = True,
+            native: CTracker | None = None) -> McuResult:
     """Export, record a native closed-loop segment, cross-build, run in QEMU, compare
-    (``warm_up``: both builds call ``tsw_warm_up`` at the start)."""
-    export_dir = work_dir / "export"
-    ctr = CTracker(spec, export_dir, warm_up=warm_up)
+    (``warm_up``: both builds call ``tsw_warm_up`` at the start).  ``native``: an
+    already built host library of ``spec`` to record with (its folder is cross-built)."""
+    if native is not None and (native.spec != spec or native.warm_up != warm_up):
+        raise ValueError("native: built for another spec or warm-up setting")
+    ctr = native if native is not None else CTracker(spec, work_dir / "export",
+                                                     warm_up=warm_up)
+    export_dir = ctr.folder
     seg = record_segment(ctr, spec.params, traj, plant=plant, steps=steps)
     elf = build_firmware(export_dir, seg, work_dir / "mcu", warm_up=warm_up)
     run = run_qemu(elf)

@@ -28,7 +28,8 @@ class BuildError(TriswerveError):
     """A C build failed (compiler missing or an error: the message says which)."""
 
 
-def _run(cmd: list[str], cwd: Path) -> None:
+def run_tool(cmd: list[str], cwd: Path) -> None:
+    """Run a build tool; a BuildError with its last line of output if it fails."""
     try:
         res = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, check=False)
     except FileNotFoundError:
@@ -42,7 +43,7 @@ def build_shared(folder: Path, jobs: int = 2) -> Path:
     """``make shared`` in an exported folder with the host compiler; the library path."""
     if shutil.which("make") is None or (shutil.which("cc") is None and shutil.which("gcc") is None):
         raise BuildError("make and a C compiler (gcc) are needed to build the C library")
-    _run(["make", f"-j{jobs}", "shared"], folder)
+    run_tool(["make", f"-j{jobs}", "shared"], folder)
     return folder / "libtsw.so"
 
 
@@ -92,6 +93,8 @@ class CTracker:
         self.spec = spec
         self.warm_up = warm_up
         build_dir = Path(build_dir)
+        self.folder = build_dir
+        """The exported library's folder."""
         export_c(spec, build_dir)
         self.lib_path = build_shared(build_dir)
         lib = ctypes.CDLL(str(self.lib_path))

@@ -472,7 +472,7 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
     int32_t np, nc, status = TSW_OPTIMAL, iters = 0;
     float ex, ey, eth, ue_prev[3], ubar_prev[TSW_NC_MAX][3], du0[3], u[3], uq[3];
     float slack = 0.0f;
-    int j, c, have_du = 0, qp_ok = 0, finite_pose;
+    int j, c, have_du = 0, finite_pose;
     horizon(win, &np, &nc);
     ex = pose[0] - win->states[0][0];
     ey = pose[1] - win->states[0][1];
@@ -522,7 +522,6 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
         PROBE(3);
         if (flag >= 0) {
             float ue[3];
-            qp_ok = 1;
             for (c = 0; c < 3; c++) ue[c] = ue_prev[c];
             for (j = 0; j < np; j++)
                 for (c = 0; c < 3; c++) {
@@ -549,7 +548,6 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
             status = TSW_FALLBACK_STOP;
         }
     }
-    (void)qp_ok;
     out->guard = 0;
     if (have_du) {
         for (c = 0; c < 3; c++) { uq[c] = win->controls[0][c] + ue_prev[c] + du0[c]; u[c] = uq[c]; }
@@ -577,17 +575,3 @@ uint32_t tsw_workspace_bytes(void) { return (uint32_t)sizeof(tsw_workspace); }
 uint32_t tsw_arena_bytes(void) { return (uint32_t)TSW_ARENA_BYTES; }
 uint32_t tsw_arena_peak_bytes(const tsw_workspace *ws) { return (uint32_t)ws->arena_peak; }
 
-/* For tests: the last QP (0 H as solved last, 1 g, 2 A, 3 lower, 4 upper; 5, 6, 7: the
- * softened QP's A, lower, upper). */
-const float *tsw_debug_buffer(const tsw_workspace *ws, int which) {
-    switch (which) {
-    case 0: return ws->H;
-    case 1: return ws->g;
-    case 2: return ws->A;
-    case 3: return ws->hard_lo;
-    case 4: return ws->hard_hi;
-    case 5: return ws->A;
-    case 6: return ws->lo;
-    default: return ws->hi;
-    }
-}

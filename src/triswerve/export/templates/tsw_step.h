@@ -43,8 +43,8 @@ typedef struct {
 #define TSW_FALLBACK_STOP 3     /* QP failed, no plan left: controlled stop */
 #define TSW_BAD_INPUT 4         /* non-finite pose: fallback used (see fallback_stop) */
 
-/* Everything the controller keeps between periods, and its scratch space.  One static
- * instance; its size is TSW_WORKSPACE_BYTES (sizeof, checked at compile time). */
+/* Everything the controller keeps between periods, and its scratch space: one static
+ * instance, sizeof(tsw_workspace) = tsw_workspace_bytes() bytes. */
 typedef struct {
     /* state carried between periods */
     float u_prev[3];      /* last applied control (reference frame) */
