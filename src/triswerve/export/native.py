@@ -62,7 +62,7 @@ def output_struct(n_modules: int) -> type[ctypes.Structure]:
         ("twist", ctypes.c_float * 3), ("slack", ctypes.c_float),
         ("status", ctypes.c_int32), ("np", ctypes.c_int32), ("nc", ctypes.c_int32),
         ("iterations", ctypes.c_int32), ("guard", ctypes.c_int32),
-        ("exitflag", ctypes.c_int32)]})
+        ("exitflag", ctypes.c_int32), ("solves", ctypes.c_int32)]})
 
 
 def padded_reference(traj: Trajectory, np_max: int) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -174,6 +174,7 @@ class CTracker:
                          compute_time_s=time.perf_counter() - t0, solver="daqp-c",
                          iterations=int(out.iterations),
                          extra={"slack": float(out.slack), "guard": float(out.guard),
-                                "exitflag": float(out.exitflag)})
+                                "exitflag": float(out.exitflag),
+                                "solves": float(out.solves)})
         cmd = ControlCommand(twist=BodyTwist(*tw), modules=ModuleStates(speeds, angles))
         return cmd, info

@@ -311,6 +311,7 @@ static int solve_once(tsw_workspace *ws, int n, int nrow, float *H, float *f, fl
     res.x = ws->x;
     res.lam = ws->lam;
     tsw_arena_reset();
+    ws->solves++;
     daqp_quadprog(&res, &qp, &settings);
     if (tsw_arena_failed()) res.exitflag = DAQP_EXIT_UNSUPPORTED;
     if ((int32_t)tsw_arena_peak() > ws->arena_peak) ws->arena_peak = (int32_t)tsw_arena_peak();
@@ -474,6 +475,7 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
     float slack = 0.0f;
     int j, c, have_du = 0, finite_pose;
     horizon(win, &np, &nc);
+    ws->solves = 0;
     ex = pose[0] - win->states[0][0];
     ey = pose[1] - win->states[0][1];
     finite_pose = isfinite(pose[0]) && isfinite(pose[1]) && isfinite(pose[2]);
@@ -567,6 +569,7 @@ int32_t tsw_step(tsw_workspace *ws, int32_t k, const tsw_window *win, const floa
     out->np = np;
     out->nc = nc;
     out->iterations = iters;
+    out->solves = ws->solves;
     out->slack = slack;
     return status;
 }

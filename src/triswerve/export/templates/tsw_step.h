@@ -35,6 +35,7 @@ typedef struct {
     int32_t iterations;          /* DAQP iterations (both solves) */
     int32_t guard;               /* 1: the final guard or the module limits acted */
     int32_t exitflag;            /* DAQP's exit flag of the last solve (< 0: failed) */
+    int32_t solves;              /* DAQP calls this period (warm, cold retry, softened) */
 } tsw_output;
 
 #define TSW_OPTIMAL 0           /* hard QP solved */
@@ -79,6 +80,7 @@ typedef struct {
         float val[TSW_NZ_MAX];
     } warm[TSW_WARM_SLOTS];
     int32_t warm_next;
+    int32_t solves;       /* DAQP calls of the current step */
     int32_t arena_peak;   /* most bytes DAQP took from its arena in one solve */
 } tsw_workspace;
 
