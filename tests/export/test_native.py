@@ -22,6 +22,7 @@ from triswerve.analysis.metrics import metrics_from_log
 from triswerve.control.config import TrackerConfig
 from triswerve.control.factory import make_tracker
 from triswerve.export.generator import ExportSpec
+from triswerve.export.native import CTracker
 from triswerve.reference.builtin import builtin_trajectory
 from triswerve.sim.factory import make_plant
 from triswerve.sim.runner import run_closed_loop
@@ -147,6 +148,21 @@ def test_non_finite_pose_takes_the_same_fallback(paper, ctracker) -> None:
     for k in (100, 101, 300):
         assert sh.rows[k][2] == "fallback_shifted"
         assert sh.rows[k][3] == "bad_pose"
+    dv = max(float(np.max(np.abs(r[4] - r[5]))) for r in sh.rows)
+    da = max(float(np.max(np.abs(r[6] - r[7]))) for r in sh.rows)
+    assert dv <= TOL_SPEED and da <= TOL_ANGLE
+
+
+def test_fixed_horizon_export_equals_python(paper, tmp_path: Path) -> None:
+    """The fixed-horizon MPC (Np = 10, Nc = 5: the tracker config's defaults)."""
+    cfg = TrackerConfig()
+    ct = CTracker(ExportSpec(paper, cfg, controller="mpc"), tmp_path / "mpc")
+    traj = builtin_trajectory("figure-eight", paper)
+    sh = _Shadow(make_tracker(paper, cfg, "mpc"), ct)
+    run_closed_loop(make_plant("kinematic", paper, dt=traj.dt), sh, traj, seed=0,
+                    initial_offset=(0.05, -0.05, 0.1))
+    assert {r[1] for r in sh.rows} == {10}
+    assert [r[0] for r in sh.rows] == [r[1] for r in sh.rows]
     dv = max(float(np.max(np.abs(r[4] - r[5]))) for r in sh.rows)
     da = max(float(np.max(np.abs(r[6] - r[7]))) for r in sh.rows)
     assert dv <= TOL_SPEED and da <= TOL_ANGLE
