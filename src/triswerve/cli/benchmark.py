@@ -12,8 +12,8 @@ from triswerve.errors import ConfigError
 from triswerve.io import write_json
 
 COMMAND = "benchmark"
-HELP = ("time controllers, planners, the physics loop or evaluate on a bag; print a table "
-        "and write JSON")
+HELP = ("time controllers, planners, the physics loop, evaluate on a bag or the C step on an "
+        "emulated MCU; print a table and write JSON")
 ORDER = 90
 
 # Each benchmark module defines run_benchmark(*, quick, progress) -> dict and
@@ -23,6 +23,7 @@ BENCHMARKS = {
     "planning": "triswerve.benchmarks.planning",
     "mujoco": "triswerve.benchmarks.mujoco",
     "bag": "triswerve.benchmarks.bag",
+    "mcu": "triswerve.benchmarks.mcu",
 }
 
 
