@@ -19,4 +19,10 @@ def test_quick_benchmark_structure() -> None:
         assert r["step_median_us"] > 0 and r["build_median_us"] > 0
     json.dumps(res, allow_nan=False)
     table = format_table(res)
-    assert len(table.splitlines()) == len(rows) + 5
+    assert len(table.splitlines()) == len(rows) + 6
+    # The exported C step ran beside them (gcc is on every machine the suite runs on),
+    # tracked (its statuses are the C step's own) and has a time.
+    nat = res["native_c"]
+    assert nat["available"], nat
+    assert nat["c_step_median_us"] > 0 and sum(nat["statuses"].values()) == rows[0]["steps"]
+    assert "exported C step" in table.splitlines()[-1]

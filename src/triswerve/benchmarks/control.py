@@ -21,6 +21,10 @@ module model.  Reported per configuration (microseconds):
   three interleaved repeats per QP, median over the run — the lower bound of a step —
   and ``ratio`` = step median / bare median.
 
+Beside them, the same loop runs the exported C step (``triswerve export-c``: body model,
+DMPC, float32, built with the host's gcc, called through ctypes): ``tsw_step``'s own time
+(online condensing, every limit row, DAQP, the module logic) and the whole Python call.
+
 Targets (2-core machine, body model, from the task): step median <= 50 us at Nc <= 5,
 <= 80 us at Np = Nc = 15, p99 <= 300 us.
 """
@@ -30,11 +34,13 @@ from __future__ import annotations
 import os
 import platform
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from triswerve.io import ProgressFn
+from triswerve.types import SolveInfo
 
 TRAJECTORY = "figure-eight"
 
@@ -50,6 +56,31 @@ def _configs(quick: bool) -> list[tuple[str, str, int | None, int | None]]:
                 rows.append((model, "mpc", np_, 5))
         rows.append((model, "dmpc", None, None))
     return rows
+
+
+def _closed_loop(tracker: Any, traj: Any, seed: int,
+                 record: Callable[[float, float, SolveInfo], None]) -> float:
+    """The benchmark's loop (see the module docstring); ``record(call wall time, call CPU
+    time, info)`` per step; returns the reset's wall time [s]."""
+    from triswerve.geometry import se2_exp_step
+    from triswerve.types import Pose
+
+    rng = np.random.default_rng(seed)
+    lag_gain = 1.0 - np.exp(-traj.dt / 0.02)
+    x = traj.states[0] + np.array([0.02, -0.02, np.radians(3.0)])
+    t0 = time.perf_counter()
+    tracker.reset(traj, Pose.from_array(x))
+    reset_s = time.perf_counter() - t0
+    actual = np.zeros(3)
+    for k in range(len(traj) - 1):
+        meas = x + rng.normal(0.0, [5e-4, 5e-4, 1e-3])
+        c0 = time.thread_time()
+        t0 = time.perf_counter()
+        cmd, info = tracker.compute(k, Pose.from_array(meas))
+        record(time.perf_counter() - t0, time.thread_time() - c0, info)
+        actual += (cmd.twist.as_array() - actual) * lag_gain
+        x = se2_exp_step(x, actual, traj.dt)
+    return reset_s
 
 
 class _Case:
@@ -71,32 +102,19 @@ class _Case:
 
     def run(self, traj: Any, seed: int) -> None:
         """One closed-loop run over the whole trajectory."""
-        from triswerve.geometry import se2_exp_step
-        from triswerve.types import Pose
-
-        rng = np.random.default_rng(seed)
         sm = self.samples
-        lag_gain = 1.0 - np.exp(-traj.dt / 0.02)
-        x = traj.states[0] + np.array([0.02, -0.02, np.radians(3.0)])
-        t0 = time.perf_counter()
-        self.tracker.reset(traj, Pose.from_array(x))
-        sm["reset"].append(time.perf_counter() - t0)
-        actual = np.zeros(3)
-        for k in range(len(traj) - 1):
-            meas = x + rng.normal(0.0, [5e-4, 5e-4, 1e-3])
-            c0 = time.thread_time()
-            t0 = time.perf_counter()
-            cmd, info = self.tracker.compute(k, Pose.from_array(meas))
-            sm["call"].append(time.perf_counter() - t0)
-            sm["cpu"].append(time.thread_time() - c0)
+
+        def record(call_s: float, cpu_s: float, info: SolveInfo) -> None:
+            sm["call"].append(call_s)
+            sm["cpu"].append(cpu_s)
             sm["step"].append(info.compute_time_s)
             sm["build"].append(info.extra["build_time_s"])
             sm["solve"].append(info.extra["solve_time_s"])
             sm["iters"].append(info.iterations)
             sm["horizon"].append(info.horizon or 0)
             self.statuses[info.status] = self.statuses.get(info.status, 0) + 1
-            actual += (cmd.twist.as_array() - actual) * lag_gain
-            x = se2_exp_step(x, actual, traj.dt)
+
+        sm["reset"].append(_closed_loop(self.tracker, traj, seed, record))
 
     def record_and_time_bare(self, traj: Any, seed: int) -> None:
         """Run once more recording every QP the solver sees, then time bare DAQP on them."""
@@ -166,6 +184,41 @@ class _Case:
         }
 
 
+def _native_peer(params: Any, traj: Any, repeats: int) -> dict[str, Any]:
+    """The same loop with the exported C step (body model, DMPC, float32, host gcc)
+    through ctypes: the C call's own time and the whole call's, or why it could not run."""
+    import tempfile
+    from pathlib import Path
+
+    from triswerve.control.config import TrackerConfig
+    from triswerve.export.generator import ExportSpec
+    from triswerve.export.native import BuildError, CTracker
+
+    with tempfile.TemporaryDirectory(prefix="triswerve-bench-c-") as tmp:
+        try:
+            tracker = CTracker(ExportSpec(params, TrackerConfig(), "dmpc"), Path(tmp) / "c")
+        except BuildError as e:
+            return {"available": False, "reason": str(e)}
+        c_step: list[float] = []
+        calls: list[float] = []
+        statuses: dict[str, int] = {}
+
+        def record(call_s: float, cpu_s: float, info: SolveInfo) -> None:
+            c_step.append(tracker.last_step_s)
+            calls.append(call_s)
+            statuses[info.status] = statuses.get(info.status, 0) + 1
+
+        for rep in range(repeats):
+            _closed_loop(tracker, traj, 7 + rep, record)
+    us = 1e6
+    c = np.asarray(c_step)
+    return {"available": True, "model": "body", "controller": "dmpc", "precision": "float32",
+            "c_step_median_us": float(np.median(c) * us),
+            "c_step_p99_us": float(np.percentile(c, 99) * us),
+            "c_step_max_us": float(np.max(c) * us),
+            "call_median_us": float(np.median(calls) * us), "statuses": statuses}
+
+
 def run_benchmark(*, quick: bool, progress: ProgressFn) -> dict[str, Any]:
     """Time every configuration; returns a JSON-ready dict (see the module docstring)."""
     import daqp  # noqa: F401 - its presence is part of the environment record
@@ -193,6 +246,8 @@ def run_benchmark(*, quick: bool, progress: ProgressFn) -> dict[str, Any]:
         progress(total, total, f"bare DAQP on the recorded QPs: {case.model} "
                                f"{case.controller} Np={case.np or 'dmpc'}")
         case.record_and_time_bare(traj, seed=7)
+    progress(total, total, "the exported C step (native build)")
+    native = _native_peer(params, traj, repeats)
     progress(total, total, "done")
     rows = [c.row() for c in cases]
     return {
@@ -210,6 +265,7 @@ def run_benchmark(*, quick: bool, progress: ProgressFn) -> dict[str, Any]:
                     "numpy": np.__version__, "piqp": piqp.__version__,
                     "processor": platform.processor() or platform.machine()},
         "rows": rows,
+        "native_c": native,
     }
 
 
@@ -221,7 +277,7 @@ def format_table(result: dict[str, Any]) -> str:
     """A fixed-width table of the rows (microseconds)."""
     head = (f"{'model':<7}{'ctrl':<6}{'Np':>5}{'Nc':>5} | {'step med':>9}{'p99':>8}"
             f"{'max':>8} | {'build':>7}{'solve':>7}{'s.p99':>7} | {'call':>7}{'cpu.p99':>8}"
-            f"{'iters':>6}{'Np avg':>7}")
+            f"{'max':>8} | {'bare':>6}{'ratio':>6}{'iters':>6}{'Np avg':>7}")
     load = ", ".join(f"{v:.2f}" for v in result.get("load_average", []))
     lines = [f"control step time [us] on '{result['trajectory']}' "
              f"({result['trajectory_steps']} steps x {result['repeats']}; {result['loop']})",
@@ -242,4 +298,12 @@ def format_table(result: dict[str, Any]) -> str:
                  f"<= {t['median_np_nc_15']} us at Np = Nc = 15, p99 <= {t['p99']} us; "
                  "step = build + solve (body cost prebuilt ahead, module cost condensed "
                  "each step); bare = DAQP alone on the same QPs, ratio = step / bare")
+    nat = result.get("native_c")
+    if nat and nat.get("available"):
+        lines.append(f"exported C step (body dmpc, float32, host build, through ctypes): "
+                     f"tsw_step median {nat['c_step_median_us']:.1f} us, p99 "
+                     f"{nat['c_step_p99_us']:.1f}, max {nat['c_step_max_us']:.0f}; whole "
+                     f"Python call {nat['call_median_us']:.1f} us")
+    elif nat:
+        lines.append(f"exported C step: not measured ({nat.get('reason')})")
     return "\n".join(lines)

@@ -114,6 +114,9 @@ class CTracker:
         self._length = 0
         self.last_k = 0
         """The reference index of the last step (clamped to the trajectory)."""
+        self.last_step_s = 0.0
+        """Wall time of the last ``tsw_step`` call alone [s] (without the window copy and
+        the conversions around it)."""
 
     @property
     def name(self) -> str:
@@ -164,8 +167,11 @@ class CTracker:
         self.fill_window(kk)
         f3 = ctypes.c_float * 3
         out = self._out
-        self._lib.tsw_step(self._ws, ctypes.c_int32(kk), ctypes.byref(self._win),
-                           f3(pose.x, pose.y, pose.theta), ctypes.byref(out))
+        args = (self._ws, ctypes.c_int32(kk), ctypes.byref(self._win),
+                f3(pose.x, pose.y, pose.theta), ctypes.byref(out))
+        t1 = time.perf_counter()
+        self._lib.tsw_step(*args)
+        self.last_step_s = time.perf_counter() - t1
         speeds = np.array(out.speeds[:], dtype=float)
         angles = np.array(out.angles[:], dtype=float)
         tw = [float(v) for v in out.twist]
