@@ -150,6 +150,15 @@ def yaw_from_quaternion(qx: ArrayLike, qy: ArrayLike, qz: ArrayLike, qw: ArrayLi
     return np.arctan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)
 
 
+def yaw_from_unit_quaternion_scalar(qx: float, qy: float, qz: float, qw: float) -> float:
+    """:func:`yaw_from_quaternion` of one *unit* quaternion on plain floats, for the
+    MuJoCo plant's per-step pose read-out.  The cosine term is written
+    ``1 - 2 (qy^2 + qz^2)``, equal to ``qw^2 + qx^2 - qy^2 - qz^2`` when the norm is 1
+    (a property test keeps the two equal to round-off); unlike the vectorised one it is
+    wrong for unnormalised quaternions."""
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
 def quaternion_from_yaw(theta: ArrayLike) -> FloatArray:
     """Unit quaternions [qx, qy, qz, qw] of rotations by ``theta`` [rad] about z, (..., 4)."""
     half = 0.5 * np.asarray(theta, dtype=float)

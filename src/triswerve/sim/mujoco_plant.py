@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from triswerve.errors import ConfigError
+from triswerve.geometry import yaw_from_unit_quaternion_scalar
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep, substep_count
 from triswerve.sim.config import PlantConfig
@@ -32,12 +33,6 @@ TIP_LIMIT = 0.6
 
 
 _TWO_PI = 2.0 * math.pi
-
-
-def yaw_of_quaternion(q: ArrayLike) -> float:
-    """Yaw [rad] of a MuJoCo quaternion ``[w, x, y, z]`` (z-y-x Euler convention)."""
-    w, x, y, z = (float(v) for v in np.asarray(q, dtype=float)[:4])
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 class MujocoPlant:
@@ -171,7 +166,7 @@ class MujocoPlant:
             mj.mj_step(m, d, nstep=max(1, round(SETTLE_TIME / m.opt.timestep)))
             quat = d.qpos[3:7].copy()
             self._settled = (float(d.qpos[2]),
-                             _quat_mul(_yaw_quat(-yaw_of_quaternion(quat)), quat))
+                             _quat_mul(_yaw_quat(-_yaw_of(quat)), quat))
         z, tilt = self._settled
         # Keep the settled height and tilt; put the robot at the requested planar pose.
         mj.mj_resetData(m, d)
@@ -249,7 +244,7 @@ class MujocoPlant:
                                        info={**last.info, "diverged": 1.0})
                 return self._last
         qw, qx, qy, qz = qpos[3:7]
-        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        yaw = yaw_from_unit_quaternion_scalar(qx, qy, qz, qw)
         # Continuous heading: unwrap the yaw next to the previous one.
         self._theta += (yaw - self._theta + math.pi) % (2.0 * math.pi) - math.pi
         pose = Pose(qpos[0], qpos[1], self._theta)
@@ -294,6 +289,12 @@ class MujocoPlant:
                   "contacts": float(d.ncon)},
         )
         return self._last
+
+
+def _yaw_of(q: ArrayLike) -> float:
+    """Yaw [rad] of a MuJoCo unit quaternion ``[w, x, y, z]``."""
+    w, x, y, z = (float(v) for v in np.asarray(q, dtype=float)[:4])
+    return yaw_from_unit_quaternion_scalar(x, y, z, w)
 
 
 def _yaw_quat(theta: float) -> FloatArray:
