@@ -9,6 +9,7 @@ from pathlib import Path
 
 from triswerve.errors import ConfigError
 from triswerve.robot.params import BUILTIN_ROBOTS, RobotParams, load_robot
+from triswerve.sim.factory import plant_names
 from triswerve.sim.health import DEFAULT_MAX_DEVIATION_M
 
 
@@ -43,8 +44,8 @@ def add_out_argument(parser: argparse.ArgumentParser, required: bool = True) -> 
 
 CONTROLLERS = ("dmpc", "mpc")
 """Tracker names the commands accept."""
-PLANT_NAMES = ("kinematic", "actuated", "mujoco")
-"""Simulated plants the commands accept."""
+PLANT_NAMES = plant_names()
+"""Simulated plants the commands accept: the plant registry's names at import."""
 EXIT_UNHEALTHY = 4
 """Exit status of a run that did not complete: safety stop, tip-over, divergence (and,
 for ``navigate``, an executed footprint that collided)."""
@@ -62,7 +63,7 @@ def add_tracking_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", choices=("body", "module"), default=None,
                         help="control model: body twist or module speeds/angles "
                              "(default: the config's, body)")
-    parser.add_argument("--plant", choices=PLANT_NAMES, default="actuated",
+    parser.add_argument("--plant", choices=plant_names(), default="actuated",
                         help="simulated robot (default actuated: lags, limits, latency, noise)")
     parser.add_argument("--seed", type=int, default=0, metavar="S",
                         help="seed of the plant's noise generator (default 0)")

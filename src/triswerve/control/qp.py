@@ -29,12 +29,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
 from triswerve.errors import ConfigError
+from triswerve.registry import register
 from triswerve.types import FloatArray
 
 
@@ -230,13 +232,42 @@ class FailingSolver:
         return self.inner.solve(H, g, A, lower, upper)
 
 
-SOLVERS = ("daqp", "piqp")
+SolverFactory = Callable[[], QpSolver]
+"""Builds a fresh backend (a solver class with a no-argument constructor is one)."""
+
+SOLVERS: dict[str, SolverFactory] = {"daqp": DaqpSolver, "piqp": PiqpSolver}
+"""Backend name -> factory: the names ``tracker.solver`` and :func:`make_solver` take.
+Add to it with :func:`register_solver`."""
 
 
-def make_solver(name: str) -> QpSolver:
-    """A backend by name: ``"daqp"`` (default) or ``"piqp"``."""
-    if name == "daqp":
-        return DaqpSolver()
-    if name == "piqp":
-        return PiqpSolver()
-    raise ConfigError(f"tracker.solver: expected one of {list(SOLVERS)}, got {name!r}")
+def register_solver(name: str, factory: SolverFactory, *, replace: bool = False) -> None:
+    """Make ``name`` build QP backends with ``factory``.
+
+    Raises
+    ------
+    ValueError
+        ``name`` is empty, or already registered and ``replace`` is False.
+    """
+    register(SOLVERS, "solver", name, factory, replace=replace)
+
+
+def solver_names() -> tuple[str, ...]:
+    """The registered backend names, in registration order."""
+    return tuple(SOLVERS)
+
+
+def make_solver(solver: str | QpSolver) -> QpSolver:
+    """A fresh backend by registered name (``"daqp"``, the default, ``"piqp"`` or one of
+    your own), or your backend passed through.
+
+    Raises
+    ------
+    ConfigError
+        An unknown name.
+    """
+    if not isinstance(solver, str):
+        return solver
+    factory = SOLVERS.get(solver)
+    if factory is None:
+        raise ConfigError(f"tracker.solver: expected one of {list(SOLVERS)}, got {solver!r}")
+    return factory()
