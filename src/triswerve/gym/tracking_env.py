@@ -2,12 +2,21 @@
 
 One step is one control period ``dt`` of the reference.
 
-**Action** (``Box(-1, 1, (3,))``): the body twist as fractions of the robot's limits,
-``[vx / v_max, vy / v_max, omega / omega_max]`` (``limits.max_body_speed``,
-``limits.max_yaw_rate``).  triswerve's module logic (:class:`~triswerve.robot.modules.
-ModuleCommander`: inverse kinematics, flip optimisation, steering-rate and wheel limits)
-turns it into module set points, so the same action drives the kinematic, actuated and
-MuJoCo plants.
+**Action**, one of two kinds (``action=``):
+
+- ``"twist"`` (default, ``Box(-1, 1, (3,))``): the body twist as fractions of the
+  robot's limits, ``[vx / v_max, vy / v_max, omega / omega_max]``
+  (``limits.max_body_speed``, ``limits.max_yaw_rate``).  triswerve's module logic
+  (:class:`~triswerve.robot.modules.ModuleCommander`: inverse kinematics, flip
+  optimisation, steering-rate and wheel limits) turns it into module set points, so the
+  same action drives the kinematic, actuated and MuJoCo plants.
+- ``"modules"`` (``Box(-1, 1, (2 N,))``, N modules): the module set points themselves,
+  ``[v_1 / v_wmax, ..., v_N / v_wmax, delta_1 / pi, ..., delta_N / pi]``, wheel speeds
+  as fractions of ``limits.max_wheel_speed`` and steering angles in {B} as fractions of
+  pi, sent to the plant directly (no module logic: the policy chooses flips; the plants
+  turn a module the short way and apply their own rate limits).  The command's body
+  twist, which the kinematic plant integrates, is the least-squares forward kinematics
+  of the set points.
 
 **Observation** (``Box(-inf, inf, (6 + 3 P,))``, float64), all in the frame of the
 current reference pose:
@@ -21,7 +30,9 @@ current reference pose:
   reference pose past the end).
 
 **Reward** per step, with the true pose's error after the step (e_along, e_lateral,
-e_heading) and the action's departure from the reference twist:
+e_heading) and the commanded body twist's departure from the reference twist (``a``:
+the action's twist as fractions of the limits; with ``"modules"`` the forward kinematics
+of the set points):
 
     r = -[(e_along^2 + e_lateral^2) / s_pos^2 + e_heading^2 / s_head^2
           + c_u * |a - a_ref|^2]
@@ -41,7 +52,7 @@ same actions give the same episode.
 from __future__ import annotations
 
 import math
-from typing import Any, SupportsFloat
+from typing import Any, Literal, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -50,13 +61,17 @@ from gymnasium import spaces
 from triswerve.control.base import Tracker
 from triswerve.geometry import wrap_angle
 from triswerve.reference.trajectory import Trajectory
+from triswerve.robot.kinematics import forward_kinematics_many
 from triswerve.robot.modules import ModuleCommander
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import Plant, PlantStep
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.factory import make_plant
-from triswerve.sim.runner import _estimate, initial_pose
-from triswerve.types import FloatArray, Pose
+from triswerve.sim.runner import estimate_pose, initial_pose
+from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose
+
+ActionKind = Literal["twist", "modules"]
+"""What an action sets: the body twist, or the module set points (module docstring)."""
 
 
 def _relative(ref: FloatArray, poses: FloatArray) -> FloatArray:
@@ -80,6 +95,8 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
         A plant name (``kinematic``, ``actuated``, ``mujoco``) or your own plant.
     plant_config : PlantConfig, optional
         Settings of a named plant.
+    action : {"twist", "modules"}
+        What an action sets (module docstring).
     preview, stride : int
         Number of previewed reference poses, and steps between them.
     initial_offset : (dx, dy, dtheta)
@@ -94,10 +111,12 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
 
     def __init__(self, params: RobotParams, reference: Trajectory, *,
                  plant: str | Plant = "kinematic", plant_config: PlantConfig | None = None,
-                 preview: int = 10, stride: int = 5,
+                 action: ActionKind = "twist", preview: int = 10, stride: int = 5,
                  initial_offset: tuple[float, float, float] = (0.05, 0.05, 0.1),
                  max_deviation_m: float = 0.5, position_scale: float = 0.05,
                  heading_scale: float = 0.1, action_cost: float = 0.01) -> None:
+        if action not in ("twist", "modules"):
+            raise ValueError(f"action: expected 'twist' or 'modules', got {action!r}")
         if preview < 0 or stride < 1:
             raise ValueError(f"preview >= 0 and stride >= 1 expected, got {preview}, {stride}")
         if not (max_deviation_m > 0 and position_scale > 0 and heading_scale > 0
@@ -106,8 +125,8 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
                              "action_cost >= 0 expected")
         self.params = params
         self.reference = reference
-        self.plant: Plant = (make_plant(plant, params, plant_config, dt=reference.dt)
-                             if isinstance(plant, str) else plant)
+        self.plant: Plant = make_plant(plant, params, plant_config, dt=reference.dt)
+        self.action: ActionKind = action
         self.preview, self.stride = int(preview), int(stride)
         self.initial_offset = np.asarray(initial_offset, dtype=float)
         self.max_deviation_m = float(max_deviation_m)
@@ -115,7 +134,12 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
         self.action_cost = float(action_cost)
         lim = params.limits
         self.scale = np.array([lim.max_body_speed, lim.max_body_speed, lim.max_yaw_rate])
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float64)
+        n = params.n_modules
+        self.module_scale = np.concatenate([np.full(n, lim.max_wheel_speed),
+                                            np.full(n, math.pi)])
+        """Set points per unit action in ``"modules"`` mode [m/s, ..., rad, ...]."""
+        size = 3 if action == "twist" else 2 * n
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(size,), dtype=np.float64)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(6 + 3 * self.preview,),
                                             dtype=np.float64)
         self.commander = ModuleCommander(params, dt=reference.dt)
@@ -133,20 +157,20 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
         self._step = self.plant.reset(seed=plant_seed, initial_state=start)
         self.commander.reset()
         self.k = 0
-        self.estimate, _ = _estimate(self._step.observation, start, self.params,
-                                     self.reference.dt)
+        self.estimate, _ = estimate_pose(self._step.observation, start, self.params,
+                                         self.reference.dt)
         return self._observation(), self._info()
 
     def step(self, action: FloatArray
              ) -> tuple[FloatArray, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._step is None:
             raise RuntimeError("TrackingEnv.step before reset")
-        a = np.clip(np.asarray(action, dtype=float).reshape(3), -1.0, 1.0)
         a_ref = self.reference.controls[self.k] / self.scale
-        self._step = self.plant.step(self.commander.command(a * self.scale))
+        command, a = self._command(np.asarray(action, dtype=float))
+        self._step = self.plant.step(command)
         self.k += 1
-        self.estimate, _ = _estimate(self._step.observation, self.estimate, self.params,
-                                     self.reference.dt)
+        self.estimate, _ = estimate_pose(self._step.observation, self.estimate, self.params,
+                                         self.reference.dt)
         err = self._true_error()
         reward = -(float(err[0] ** 2 + err[1] ** 2) / self.position_scale**2
                    + float(err[2] ** 2) / self.heading_scale**2
@@ -157,6 +181,19 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
         return self._observation(), reward, terminated, truncated, self._info()
 
     # -- pieces -------------------------------------------------------------------
+    def _command(self, action: FloatArray) -> tuple[ControlCommand, FloatArray]:
+        """The plant command of an action, and its body twist as fractions of the
+        limits (for the action cost)."""
+        a = np.clip(action.reshape(self.action_space.shape), -1.0, 1.0)
+        if self.action == "twist":
+            return self.commander.command(a * self.scale), a
+        n = self.params.n_modules
+        set_points = a * self.module_scale
+        speeds, angles = set_points[:n], set_points[n:]
+        twist, _ = forward_kinematics_many(self.params, speeds, angles)
+        command = ControlCommand(BodyTwist.from_array(twist), ModuleStates(speeds, angles))
+        return command, twist / self.scale
+
     def _true_error(self) -> FloatArray:
         assert self._step is not None
         true = self._step.true_pose.as_array()[None, :]
@@ -181,9 +218,10 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
 class TrackerPolicy:
     """A triswerve tracker as a policy for :class:`TrackingEnv` (the baseline).
 
-    Call :meth:`reset` after each ``env.reset``; :meth:`__call__` gives the action: the
-    tracker's body-twist command for the environment's step and measured pose, as
-    fractions of the limits.
+    Call :meth:`reset` after each ``env.reset``; :meth:`__call__` gives the action for
+    the environment's step and measured pose: the tracker's body-twist command as
+    fractions of the limits (``action="twist"``), or its module set points as fractions
+    of the wheel-speed limit and of pi, angles wrapped to [-pi, pi] (``"modules"``).
     """
 
     def __init__(self, tracker: Tracker) -> None:
@@ -195,5 +233,9 @@ class TrackerPolicy:
 
     def __call__(self, env: TrackingEnv) -> FloatArray:
         cmd, _ = self.tracker.compute(env.k, env.estimate)
-        u = np.array([cmd.twist.vx, cmd.twist.vy, cmd.twist.omega]) / env.scale
+        if env.action == "modules":
+            m = cmd.modules
+            u = np.concatenate([m.speeds, wrap_angle(m.angles)]) / env.module_scale
+        else:
+            u = np.array([cmd.twist.vx, cmd.twist.vy, cmd.twist.omega]) / env.scale
         return np.clip(u, -1.0, 1.0)

@@ -44,12 +44,14 @@ def initial_pose(trajectory: Trajectory, offset: Sequence[float] = (0.0, 0.0, 0.
     raise ConfigError(f"initial offset frame: expected 'reference' or 'world', got {frame!r}")
 
 
-def _estimate(obs: Observation, last: Pose, params: RobotParams | None, dt: float
-              ) -> tuple[Pose, bool]:
+def estimate_pose(obs: Observation, last: Pose, params: RobotParams | None, dt: float
+                  ) -> tuple[Pose, bool]:
     """The pose to give the tracker: the measurement, or dead reckoning when it is lost.
 
     Dead reckoning integrates the encoders' least-squares twist (forward kinematics)
-    with the gyro's yaw rate over one period from the last estimate.
+    with the gyro's yaw rate over one period ``dt`` [s] from the last estimate ``last``
+    (without ``params``, or with a module count that does not match: the gyro alone).
+    Returns the pose and whether it is a fresh measurement.
     """
     if obs.pose is not None:
         return obs.pose, True
@@ -107,7 +109,7 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
         params = getattr(plant, "params", None)
     start = initial_pose(trajectory, initial_offset, offset_frame)
     ps = plant.reset(seed=seed, initial_state=start)
-    est, valid = _estimate(ps.observation, start, params, plant.dt)
+    est, valid = estimate_pose(ps.observation, start, params, plant.dt)
     tracker.reset(trajectory, est)
 
     total = len(trajectory)
@@ -142,7 +144,7 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
         ps = plant.step(cmd)
         if ps.terminated:
             break
-        est, valid = _estimate(ps.observation, est, params, plant.dt)
+        est, valid = estimate_pose(ps.observation, est, params, plant.dt)
 
     num = np.array(numbers, dtype=float).reshape(-1, 21)
     mod = np.array(modules, dtype=float).reshape(-1, 4, n)
