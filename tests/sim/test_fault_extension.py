@@ -163,3 +163,60 @@ def test_safety_enabled_is_a_bool_parsed_explicitly() -> None:
 def test_fault_config_refuses_objects_that_are_not_faults() -> None:
     with pytest.raises(ConfigError, match="expected fault objects"):
         FaultConfig(("payload",))  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class PoseBias:
+    """A localisation bias: the measured pose is ``dy`` [m] off in world y."""
+
+    kind: ClassVar[str] = "pose_bias"
+    dy: float = 0.02
+
+    def validate(self, where: str) -> None:
+        pass
+
+    def reset(self, *, seed: int | None, params: RobotParams) -> None:
+        pass
+
+    def command(self, t: float, command: ControlCommand, last: PlantStep) -> ControlCommand:
+        return command
+
+    def observe(self, t: float, step: PlantStep) -> PlantStep:
+        obs = step.observation
+        if obs.pose is None:
+            return step
+        pose = Pose(obs.pose.x, obs.pose.y + self.dy, obs.pose.theta)
+        return replace(step, observation=Observation(obs.time, pose, obs.yaw_rate,
+                                                     obs.modules))
+
+    def active(self, t: float) -> bool:
+        return True
+
+
+def test_a_user_fault_in_a_closed_loop_run() -> None:
+    """DMPC tracks the biased measurement: the closed loop is translation invariant, so
+    once the tracker has closed the step the true robot runs the unbiased run's path
+    shifted by -dy in world y (same seed, same noise)."""
+    from triswerve.control.factory import make_tracker
+    from triswerve.reference import load_trajectory
+    from triswerve.sim.faults import make_faulty_plant
+    from triswerve.sim.runner import run_closed_loop
+
+    traj = load_trajectory("circle", PAPER)
+    logs = []
+    for dy in (0.0, 0.02):
+        fp = make_faulty_plant("actuated", PAPER, None, FaultConfig((PoseBias(dy=dy),)))
+        assert isinstance(fp, FaultyPlant)
+        logs.append(run_closed_loop(fp, make_tracker(PAPER, None, "dmpc"), traj, seed=0))
+        assert len(logs[-1]) == len(traj) and fp.stop_time is None
+    plain, biased = logs
+    # Both start on the reference, 20 mm off the shifted path; the tracker closes that
+    # step exponentially (measured: 5e-6 m at 1 s, 4e-13 m at 3 s), then the paths are
+    # parallel to round-off.
+    gap = np.abs(biased.true_pose - plain.true_pose - [0.0, -0.02, 0.0]).max(axis=1)
+    assert gap[0] == pytest.approx(0.02, abs=1e-12)
+    assert gap[100] < 1e-4
+    assert np.max(gap[len(traj) // 2:]) < 1e-9
+    np.testing.assert_allclose(biased.meas_pose[:, 1] - biased.true_pose[:, 1],
+                               plain.meas_pose[:, 1] - plain.true_pose[:, 1] + 0.02,
+                               rtol=0, atol=1e-9)
