@@ -34,9 +34,8 @@ from triswerve.config import RunConfig
 from triswerve.io import ProgressFn, save_figure, write_csv, write_json
 from triswerve.planning.collision import CollisionChecker, footprint_at
 from triswerve.planning.maps import Map, PolygonObstacle
-from triswerve.planning.planner import PlannedPath, plan
+from triswerve.planning.planner import PlannedPath, Planner, plan
 from triswerve.planning.se2_astar import LatticeConfig
-from triswerve.reference.parametrise import trajectory_from_path
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import Plant
@@ -80,8 +79,7 @@ def trajectory_from_plan(params: RobotParams, path: PlannedPath, *, speed: float
     name : str
         The trajectory's name.
     """
-    return trajectory_from_path(params, path.poses[:, :2], heading=path.poses[:, 2],
-                                speed=speed, dt=dt, name=name)
+    return path.to_trajectory(params, speed=speed, dt=dt, name=name)
 
 
 @dataclass(frozen=True)
@@ -231,7 +229,7 @@ class NavigationResult:
 
 
 def navigate(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayLike, *,
-             planner: str = "se2", controller: str = "dmpc", model: str | None = None,
+             planner: str | Planner = "se2", controller: str = "dmpc", model: str | None = None,
              plant: str | Plant = "actuated", config: RunConfig | None = None,
              seed: int | None = 0, max_deviation_m: float = DEFAULT_MAX_DEVIATION_M,
              speed: float | None = None, horizon: int | None = None,
@@ -247,8 +245,10 @@ def navigate(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayL
         The robot: footprint for planning and checking, limits for the reference.
     start, goal : array (3,)
         Poses ``[x, y, theta]`` in {W} [m, m, rad].
-    planner : {"se2", "triangulation"}
-        As in :func:`~triswerve.planning.planner.plan`.
+    planner : {"se2", "triangulation"} or Planner
+        As in :func:`~triswerve.planning.planner.plan`, or a configured planner (a
+        :class:`~triswerve.planning.planner.FootprintPlanner` or the user's own) for this
+        map and robot (``resolution`` and ``heading_bins`` are then not used).
     controller, model, plant, config, seed, max_deviation_m, horizon
         As in :func:`~triswerve.tracking.track`.
     speed : float, optional
@@ -266,8 +266,11 @@ def navigate(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayL
     OutsideMap, StartOccupied, GoalOccupied, NoValidPathCouldBeFound, PlannerTimedOut
         When planning fails (exit status 3 in the CLI).
     """
-    path = plan(world_map, params, start, goal, planner=planner, resolution=resolution,
-                heading_bins=heading_bins)
+    if isinstance(planner, str):
+        path = plan(world_map, params, start, goal, planner=planner, resolution=resolution,
+                    heading_bins=heading_bins)
+    else:
+        path = planner.plan(start, goal)
     cap = reference_speed(params) if speed is None else float(speed)
     traj = trajectory_from_plan(params, path, speed=cap, dt=dt,
                                 name=f"{world_map.name} {path.planner} plan")

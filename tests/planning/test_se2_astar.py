@@ -19,7 +19,7 @@ FP = ROBOT.footprint
 WMIN, _ = min_width(FP)  # 0.2644 m
 WMAX = max_width(FP)  # 0.3176 m
 # Fine lattice so that the 1-2 cm of lateral slack in the door holds a node.
-FINE = {"resolution": 0.015, "lattice": LatticeConfig(margin=0.003)}
+FINE = {"lattice": LatticeConfig(resolution=0.015, margin=0.003)}
 
 
 def test_doorway_between_smallest_and_largest_width_is_passed_by_turning():

@@ -1,10 +1,12 @@
-"""``plan``: footprint-aware path planning from a start pose to a goal pose.
+"""Footprint-aware path planning from a start pose to a goal pose.
 
-Two planners share one output: ``"se2"`` (A* on an (x, y, heading) lattice with exact
-per-heading footprint checks) and ``"triangulation"`` (the paper's free-space Delaunay
-triangulation + A* + funnel, with tangent-aligned headings where they fit).  Both end
-in the same smoother, whose output is verified for the real footprint at <= 1 cm /
-<= 1 degree spacing.
+:class:`FootprintPlanner` is configured once (map, footprint, lattice) and plans as often
+as asked, reusing its lattice; :func:`plan` is the one-shot form; :class:`Planner` is the
+protocol a user's planner implements.  Two methods share one output: ``"se2"`` (A* on
+an (x, y, heading) lattice with exact per-heading footprint checks) and
+``"triangulation"`` (the paper's free-space Delaunay triangulation + A* + funnel, with
+tangent-aligned headings where they fit).  Both end in the same smoother, whose output
+is verified for the real footprint at <= 1 cm / <= 1 degree spacing.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -25,11 +28,22 @@ from triswerve.errors import (
 from triswerve.geometry import rotation
 from triswerve.planning.collision import CollisionChecker, min_width
 from triswerve.planning.maps import Map
-from triswerve.planning.se2_astar import LatticeConfig, densify, plan_lattice
+from triswerve.planning.se2_astar import (
+    Lattice,
+    LatticeConfig,
+    build_lattice,
+    densify,
+    plan_lattice,
+)
 from triswerve.planning.smoothing import SmoothingConfig, smooth_path
-from triswerve.planning.triangulation import find_route, triangulate_free_space
+from triswerve.planning.triangulation import (
+    FreeSpaceTriangulation,
+    find_route,
+    triangulate_free_space,
+)
+from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
-from triswerve.types import FloatArray
+from triswerve.types import FloatArray, Pose
 
 PLANNERS = ("se2", "triangulation")
 
@@ -55,7 +69,18 @@ class PlannedPath:
     """Largest |kappa| [1/m]."""
     planner: str
     """Which planner produced it: ``"se2"`` or ``"triangulation"`` (``"triangulation+se2"``
-    when the triangulation route could not be verified and the lattice took over)."""
+    when the triangulation route could not be verified or smoothed and the lattice took
+    over); a user's :class:`Planner` names itself."""
+
+    def to_trajectory(self, params: RobotParams, *, speed: float | None = None,
+                      dt: float = 0.01, name: str = "plan") -> Trajectory:
+        """The time-parametrised reference of this path: its points and headings, with a
+        speed profile within the robot's limits (and ``speed`` [m/s], if given), sampled
+        every ``dt`` [s] (:func:`~triswerve.reference.parametrise.trajectory_from_path`)."""
+        from triswerve.reference.parametrise import trajectory_from_path
+
+        return trajectory_from_path(params, self.poses[:, :2], heading=self.poses[:, 2],
+                                    speed=speed, dt=dt, name=name)
 
     def summary(self) -> dict[str, float | int | str]:
         """The JSON-ready facts of the plan (what ``plan`` and ``navigate`` report)."""
@@ -98,7 +123,8 @@ def _merge_collinear(xy: FloatArray, tol: float = 1e-6) -> FloatArray:
 
 
 def _triangulation_raw(world_map: Map, footprint: FloatArray, checker: CollisionChecker,
-                       start: FloatArray, goal: FloatArray, margin: float) -> FloatArray:
+                       start: FloatArray, goal: FloatArray, margin: float,
+                       ft: FreeSpaceTriangulation | None = None) -> FloatArray:
     """Pose path from the triangulation route: tangent headings where the footprint fits,
     else a width-feasible heading; every segment and turn checked exactly.
 
@@ -106,7 +132,7 @@ def _triangulation_raw(world_map: Map, footprint: FloatArray, checker: Collision
     the footprint's extent across the segment need not be centred on its origin, such a
     segment may also be shifted sideways so that the extent is centred on the route.
     """
-    ft = triangulate_free_space(world_map)
+    ft = ft or triangulate_free_space(world_map)
     route = find_route(ft, start[:2], goal[:2], footprint, margin)
     xy = _merge_collinear(route.polyline)
     _, phi_min = min_width(footprint)
@@ -179,11 +205,144 @@ def _triangulation_raw(world_map: Map, footprint: FloatArray, checker: Collision
     return out[keep]
 
 
-def plan(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayLike, *,
-         planner: str = "se2", resolution: float = 0.05, heading_bins: int = 36,
-         lattice: LatticeConfig | None = None, smoothing: SmoothingConfig | None = None,
-         heading: str | None = None, fallback: bool = True) -> PlannedPath:
-    """Plan a smoothed collision-free path for the robot's footprint.
+@runtime_checkable
+class Planner(Protocol):
+    """Anything that plans a collision-free path between two poses on a fixed map for a
+    fixed robot (:class:`FootprintPlanner` is the built-in one; plug in your own)."""
+
+    def plan(self, start: Pose | ArrayLike, goal: Pose | ArrayLike) -> PlannedPath:
+        """A verified path from ``start`` to ``goal`` (poses ``[x, y, theta]`` in {W})."""
+        ...
+
+
+def pose_array(p: Pose | ArrayLike, name: str) -> FloatArray:
+    """``[x, y, theta]`` of a :class:`~triswerve.types.Pose` or 3 numbers (ValueError
+    naming ``name`` otherwise)."""
+    if isinstance(p, Pose):
+        return p.as_array()
+    try:
+        a = np.asarray(p, dtype=float).reshape(3)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a Pose or [x, y, theta], got {p!r}") from None
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: expected finite numbers, got {a.tolist()}")
+    return a
+
+
+class FootprintPlanner:
+    """The built-in footprint-aware planner, configured once for a map and a robot.
+
+    The collision checker, the SE(2) lattice (rasterised configuration space) and the
+    free-space triangulation are built on first use and reused by every :meth:`plan`.
+
+    Parameters
+    ----------
+    world_map : Map
+        The map (:func:`triswerve.planning.maps.load_map`).
+    robot : RobotParams or array (M, 2)
+        The robot, or its footprint (convex polygon in {B}, counter-clockwise).
+    method : {"se2", "triangulation"}
+        Lattice A* in SE(2), or the free-space triangulation route.
+    lattice : LatticeConfig, optional
+        Lattice settings (``"se2"``; also the fallback of ``"triangulation"``).
+    smoothing : SmoothingConfig, optional
+        Shortcut and spline settings.
+    heading : {"planner", "tangent"}, optional
+        ``"planner"``: the search's headings, smoothed; ``"tangent"``: apex along the path
+        wherever it fits.  Default: ``"planner"`` for ``"se2"``, ``"tangent"`` for
+        ``"triangulation"``.
+    fallback : bool
+        ``"triangulation"``: when its route cannot be verified for the footprint (or its
+        smoothing fails), plan with the lattice instead; the result's ``planner`` then says
+        ``"triangulation+se2"``.
+    """
+
+    def __init__(self, world_map: Map, robot: RobotParams | ArrayLike, *,
+                 method: str = "se2", lattice: LatticeConfig | None = None,
+                 smoothing: SmoothingConfig | None = None, heading: str | None = None,
+                 fallback: bool = True) -> None:
+        if method not in PLANNERS:
+            raise ValueError(f"method: expected one of {PLANNERS}, got {method!r}")
+        if heading not in (None, "planner", "tangent"):
+            raise ValueError(f"heading: expected 'planner' or 'tangent', got {heading!r}")
+        fp = robot.footprint if isinstance(robot, RobotParams) else robot
+        self.map = world_map
+        self.footprint: FloatArray = np.asarray(fp, dtype=float)
+        self.method = method
+        self.lattice_config = lattice or LatticeConfig()
+        self.smoothing = smoothing or SmoothingConfig()
+        self.heading = heading or ("tangent" if method == "triangulation" else "planner")
+        self.fallback = fallback
+        self.checker = CollisionChecker(world_map, self.footprint)
+        self._lattices: dict[LatticeConfig, Lattice] = {}
+        self._triangulation: FreeSpaceTriangulation | None = None
+
+    def lattice(self, cfg: LatticeConfig | None = None) -> Lattice:
+        """The lattice of ``cfg`` (default: the planner's), built once and cached."""
+        cfg = cfg or self.lattice_config
+        if cfg not in self._lattices:
+            self._lattices[cfg] = build_lattice(self.map, self.footprint, cfg, self.checker)
+        return self._lattices[cfg]
+
+    def _lattice_raw(self, s: FloatArray, g: FloatArray, cfg: LatticeConfig) -> FloatArray:
+        return plan_lattice(self.map, self.footprint, s, g, cfg, self.checker, self.lattice(cfg))
+
+    def plan(self, start: Pose | ArrayLike, goal: Pose | ArrayLike) -> PlannedPath:
+        """Plan a smoothed collision-free path for the footprint.
+
+        Raises
+        ------
+        OutsideMap, StartOccupied, GoalOccupied, NoValidPathCouldBeFound, PlannerTimedOut
+        """
+        t0 = time.perf_counter()
+        s, g = pose_array(start, "start"), pose_array(goal, "goal")
+        check_endpoints(self.map, self.checker, s, g)
+        cfg = self.lattice_config
+        name = self.method
+        if self.method == "triangulation":
+            try:
+                if self._triangulation is None:
+                    self._triangulation = triangulate_free_space(self.map)
+                raw = _triangulation_raw(self.map, self.footprint, self.checker, s, g,
+                                         cfg.margin, self._triangulation)
+            except NoValidPathCouldBeFound:
+                if not self.fallback:
+                    raise
+                raw = self._lattice_raw(s, g, cfg)
+                name = "triangulation+se2"
+        else:
+            raw = self._lattice_raw(s, g, cfg)
+        # When smoothing fails: the lattice's path (if not tried yet), then the lattice
+        # keeping more clearance (more room for the smoother).
+        retries = [] if self.method == "triangulation" and not self.fallback else [
+            replace(cfg, margin=cfg.margin + 0.03)]
+        if name == "triangulation":
+            retries.insert(0, cfg)
+        while True:
+            try:
+                sm = smooth_path(raw, self.checker, self.smoothing, heading=self.heading)
+                break
+            except NoValidPathCouldBeFound:
+                if not retries:
+                    raise
+                raw = self._lattice_raw(s, g, retries.pop(0))
+                name = "se2" if self.method == "se2" else "triangulation+se2"
+        kabs = np.abs(sm.kappa)
+        return PlannedPath(
+            poses=sm.poses, s=sm.s, kappa=sm.kappa, length_m=float(sm.s[-1]),
+            planning_time_s=time.perf_counter() - t0, min_clearance_m=float(sm.clearance.min()),
+            max_curvature_per_m=float(kabs.max()) if len(kabs) else 0.0, planner=name)
+
+
+def plan(world_map: Map, params: RobotParams, start: Pose | ArrayLike, goal: Pose | ArrayLike,
+         *, planner: str = "se2", resolution: float | None = None,
+         heading_bins: int | None = None, lattice: LatticeConfig | None = None,
+         smoothing: SmoothingConfig | None = None, heading: str | None = None,
+         fallback: bool = True) -> PlannedPath:
+    """Plan one smoothed collision-free path for the robot's footprint.
+
+    A one-shot :class:`FootprintPlanner` (build one to plan many times on one map: the
+    lattice is then built once).
 
     Parameters
     ----------
@@ -191,57 +350,30 @@ def plan(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayLike,
         The map (see :func:`triswerve.planning.maps.load_map`).
     params : RobotParams
         The robot; its ``footprint`` (convex polygon in {B}) is what must stay free.
-    start, goal : array (3,)
+    start, goal : Pose or array (3,)
         Poses ``[x, y, theta]`` in {W} [m, m, rad].
     planner : {"se2", "triangulation"}
         Lattice A* in SE(2), or the free-space triangulation route.
-    resolution, heading_bins
-        Lattice spacing [m] and heading bins per turn (``"se2"``; also the fallback).
-    lattice, smoothing
-        Full settings; ``resolution`` / ``heading_bins`` override ``lattice``'s.
-    heading : {"planner", "tangent"}, optional
-        ``"planner"``: the search's headings, smoothed; ``"tangent"``: apex along the path
-        wherever it fits (the planner's heading elsewhere).  Default: ``"planner"`` for
-        ``"se2"``, ``"tangent"`` for ``"triangulation"``.
-    fallback : bool
-        ``"triangulation"``: when its route cannot be verified for the footprint, plan with
-        the lattice instead (the result's ``planner`` then says ``"triangulation+se2"``).
+    resolution, heading_bins : optional
+        Lattice spacing [m] and heading bins per turn (default: ``lattice``'s, else
+        :class:`LatticeConfig`'s 0.05 m and 36); a value that contradicts ``lattice``'s
+        raises ValueError.
+    lattice, smoothing, heading, fallback
+        As in :class:`FootprintPlanner`.
 
     Raises
     ------
-    OutsideMap, StartOccupied, GoalOccupied, NoValidPathCouldBeFound, PlannerTimedOut
+    ValueError, OutsideMap, StartOccupied, GoalOccupied, NoValidPathCouldBeFound,
+    PlannerTimedOut
     """
-    t0 = time.perf_counter()
     if planner not in PLANNERS:
         raise ValueError(f"planner: expected one of {PLANNERS}, got {planner!r}")
-    s = np.asarray(start, dtype=float).reshape(3)
-    g = np.asarray(goal, dtype=float).reshape(3)
-    fp = params.footprint
-    checker = CollisionChecker(world_map, fp)
-    check_endpoints(world_map, checker, s, g)
-    cfg = replace(lattice or LatticeConfig(), resolution=resolution, heading_bins=heading_bins)
-    scfg = smoothing or SmoothingConfig()
-    name = planner
-    if planner == "triangulation":
-        try:
-            raw = _triangulation_raw(world_map, fp, checker, s, g, cfg.margin)
-        except NoValidPathCouldBeFound:
-            if not fallback:
-                raise
-            raw = plan_lattice(world_map, fp, s, g, cfg, checker)
-            name = "triangulation+se2"
-    else:
-        raw = plan_lattice(world_map, fp, s, g, cfg, checker)
-    mode = heading or ("tangent" if planner == "triangulation" else "planner")
-    try:
-        sm = smooth_path(raw, checker, scfg, heading=mode)
-    except NoValidPathCouldBeFound:
-        # Fall back: re-plan keeping more clearance, which leaves the smoother more room.
-        cfg2 = replace(cfg, margin=cfg.margin + 0.03)
-        raw = plan_lattice(world_map, fp, s, g, cfg2, checker)
-        sm = smooth_path(raw, checker, scfg, heading=mode)
-    kabs = np.abs(sm.kappa)
-    return PlannedPath(
-        poses=sm.poses, s=sm.s, kappa=sm.kappa, length_m=float(sm.s[-1]),
-        planning_time_s=time.perf_counter() - t0, min_clearance_m=float(sm.clearance.min()),
-        max_curvature_per_m=float(kabs.max()) if len(kabs) else 0.0, planner=name)
+    cfg = lattice or LatticeConfig()
+    for field, value in (("resolution", resolution), ("heading_bins", heading_bins)):
+        if value is not None and lattice is not None and getattr(lattice, field) != value:
+            raise ValueError(f"{field}={value!r} contradicts lattice.{field}="
+                             f"{getattr(lattice, field)!r}; give one of them")
+    cfg = replace(cfg, resolution=cfg.resolution if resolution is None else resolution,
+                  heading_bins=cfg.heading_bins if heading_bins is None else heading_bins)
+    return FootprintPlanner(world_map, params, method=planner, lattice=cfg, smoothing=smoothing,
+                            heading=heading, fallback=fallback).plan(start, goal)

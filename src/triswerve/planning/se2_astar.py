@@ -60,6 +60,23 @@ class LatticeConfig:
     max_time_s: float = 30.0
     """Wall-clock budget of one search [s] before PlannerTimedOut."""
 
+    def __post_init__(self) -> None:
+        for f in ("resolution", "w_rot", "clear_ref", "max_time_s"):
+            v = getattr(self, f)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"LatticeConfig.{f}: expected a positive number, got {v!r}")
+        for f in ("margin", "w_clear"):
+            v = getattr(self, f)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"LatticeConfig.{f}: expected a number >= 0, got {v!r}")
+        for f in ("heading_bins", "max_expansions"):
+            v = getattr(self, f)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                raise ValueError(f"LatticeConfig.{f}: expected a positive integer, got {v!r}")
+        if not (math.isfinite(self.heuristic_weight) and self.heuristic_weight >= 1.0):
+            raise ValueError("LatticeConfig.heuristic_weight: expected a number >= 1, got "
+                             f"{self.heuristic_weight!r}")
+
 
 @dataclass(frozen=True)
 class Lattice:
