@@ -38,3 +38,12 @@ def assert_dense_collision_free(world_map: Map, footprint: np.ndarray, poses: np
     c = CollisionChecker(world_map, footprint).clearance(poses)
     assert c.min() >= 0.0, f"collision: clearance {c.min():.2e} m at pose {poses[np.argmin(c)]}"
     return float(c.min())
+
+
+def dense_min_clearance(world_map: Map, footprint: np.ndarray, poses: np.ndarray) -> float:
+    """Smallest clearance [m] over the straight SE(2) segments between the poses, every
+    segment sampled at <= 5 mm and <= 1 degree (no culling)."""
+    from triswerve.planning.se2_astar import densify
+
+    dense = densify(poses, 0.005, math.radians(1.0))
+    return float(CollisionChecker(world_map, footprint).clearance(dense).min())

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import assert_dense_collision_free, door_map
+from conftest import assert_dense_collision_free, dense_min_clearance, door_map
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -34,7 +34,11 @@ def test_paper_path_is_collision_free_and_curvature_about_4(paper_path):
     p = paper_path
     assert p.planner in ("se2", "triangulation")
     c = assert_dense_collision_free(PAPER, ROBOT.footprint, p.poses)
-    assert p.min_clearance_m == pytest.approx(c)
+    # The reported clearance is the minimum over the continuous path, not only the poses.
+    assert p.min_clearance_m <= c
+    assert p.min_clearance_m == pytest.approx(
+        dense_min_clearance(PAPER, ROBOT.footprint, p.poses), abs=1e-9)
+    assert p.min_clearance_m >= 0.005 - 1e-9  # the smoother's guarantee (SmoothingConfig)
     assert 2.0 <= p.max_curvature_per_m <= 5.0
     np.testing.assert_allclose(p.poses[0], [0, 0, 0], atol=1e-6)
     np.testing.assert_allclose(p.poses[-1, :2], [0, 3], atol=1e-6)

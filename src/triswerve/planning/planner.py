@@ -64,7 +64,10 @@ class PlannedPath:
     planning_time_s: float
     """Wall-clock time of the whole plan (search, smoothing, verification) [s]."""
     min_clearance_m: float
-    """Smallest exact footprint-to-obstacle/wall distance over all poses [m]."""
+    """Smallest exact footprint-to-obstacle/wall distance over the continuous path [m]: at
+    the poses and along the straight SE(2) segments between them, sampled at <= 5 mm and
+    <= 1 degree.  The smoother keeps it >= ``SmoothingConfig.min_clearance`` (5 mm), or
+    half the raw path's clearance where that is tighter."""
     max_curvature_per_m: float
     """Largest |kappa| [1/m]."""
     planner: str
@@ -330,7 +333,7 @@ class FootprintPlanner:
         kabs = np.abs(sm.kappa)
         return PlannedPath(
             poses=sm.poses, s=sm.s, kappa=sm.kappa, length_m=float(sm.s[-1]),
-            planning_time_s=time.perf_counter() - t0, min_clearance_m=float(sm.clearance.min()),
+            planning_time_s=time.perf_counter() - t0, min_clearance_m=sm.min_clearance,
             max_curvature_per_m=float(kabs.max()) if len(kabs) else 0.0, planner=name)
 
 

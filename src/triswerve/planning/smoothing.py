@@ -5,8 +5,9 @@ joined to the farthest later pose whose straight SE(2) interpolation keeps ``mar
 from everything; (2) fitted with a quintic smoothing spline in (x, y, r*theta) over a
 combined arc-length parameter (r = footprint circumradius, so a heading change counts
 as the distance the footprint's farthest vertex travels); the spline is C^4, hence the
-curvature is continuous; (3) verified at <= 1 cm / <= 1 degree spacing with the exact
-clearance.  Where the check fails the fit is pulled back to the (collision-free)
+curvature is continuous; (3) verified with the exact clearance at the output poses (<= 1
+cm / <= 1 degree apart) and along the straight segments between them (<= 5 mm / <= 1
+degree).  Where the check fails the fit is pulled back to the (collision-free)
 shortcut path *locally*, by raising the spline weights around the failing samples,
 and refitted; after ``max_relax`` rounds the smoothing is tightened globally.
 """
@@ -28,6 +29,42 @@ DENSE_STEP_M = 0.01
 """Spacing of the verification and output samples along the path [m]."""
 DENSE_STEP_RAD = math.radians(1.0)
 """Largest heading change between verification and output samples [rad]."""
+CLEARANCE_STEP_M = 0.005
+"""Spacing at which the straight SE(2) segments between output poses are checked [m]
+(together with :data:`DENSE_STEP_RAD`): what ``min_clearance`` is the minimum over."""
+
+
+def segment_clearance(checker: CollisionChecker, poses: FloatArray, clear: FloatArray,
+                      below: float) -> FloatArray:
+    """Smallest clearance over each straight SE(2) segment between consecutive poses
+    (M - 1,) [m], sampled at <= :data:`CLEARANCE_STEP_M` and <= :data:`DENSE_STEP_RAD`.
+
+    Only segments that could go below ``below`` are sampled: moving the footprint by
+    ``dp`` in position and ``dtheta`` in heading moves none of its points by more than
+    ``|dp| + r |dtheta|`` (r its circumradius), and the distance to a set is 1-Lipschitz,
+    so ``(c_a + c_b - |dp| - r |dtheta|) / 2`` bounds the segment's clearance from below;
+    segments whose bound is >= ``below`` get the bound instead (>= ``below``).
+    ``clear`` is the clearance at ``poses`` (M,).
+    """
+    p = np.asarray(poses, dtype=float)
+    if len(p) < 2:
+        return np.zeros(0)
+    d = np.diff(p, axis=0)
+    reach = np.hypot(d[:, 0], d[:, 1]) + checker.radius * np.abs(d[:, 2])
+    out = 0.5 * (clear[:-1] + clear[1:] - reach)
+    sel = np.flatnonzero(out < below)
+    if len(sel):
+        seg = np.column_stack([p[sel], p[sel + 1]]).reshape(-1, 2, 3)
+        n = np.maximum(1, np.ceil(np.maximum(np.hypot(d[sel, 0], d[sel, 1]) / CLEARANCE_STEP_M,
+                                             np.abs(d[sel, 2]) / DENSE_STEP_RAD))).astype(int)
+        which = np.repeat(np.arange(len(sel)), n - 1)
+        frac = np.concatenate([np.arange(1, m) / m for m in n]) if np.any(n > 1) else np.zeros(0)
+        inner = seg[which, 0] + frac[:, None] * (seg[which, 1] - seg[which, 0])
+        ci = checker.clearance(inner) if len(inner) else np.zeros(0)
+        lo = np.minimum(clear[sel], clear[sel + 1])
+        np.minimum.at(lo, which, ci)
+        out[sel] = lo
+    return out
 
 
 @dataclass(frozen=True)
@@ -63,6 +100,18 @@ class SmoothedPath:
     """Signed curvature of the (x, y) path [1/m], shape (M,) (0 where it does not move)."""
     clearance: FloatArray
     """Exact signed clearance of the footprint at each pose [m], shape (M,)."""
+    min_clearance: float
+    """Smallest clearance over the whole path [m]: at the poses and along the straight
+    SE(2) segments between them, sampled at <= 5 mm and <= 1 degree
+    (:func:`segment_clearance`)."""
+
+
+def path_min_clearance(checker: CollisionChecker, poses: FloatArray, clear: FloatArray
+                       ) -> float:
+    """Smallest clearance [m] at ``poses`` (clearance ``clear``) and along the straight
+    segments between them (:func:`segment_clearance`)."""
+    lo = float(clear.min())
+    return min(lo, float(segment_clearance(checker, poses, clear, lo).min(initial=np.inf)))
 
 
 def shortcut(poses: FloatArray, checker: CollisionChecker, margin: float) -> FloatArray:
@@ -238,9 +287,11 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
     headings at the ends).  Where the (shortcut) path rotates in place it is split: the
     pieces between are smoothed separately and the rotation is kept as a stop-and-turn
     (constant position, curvature 0), rather than a near-stop of huge curvature.
-    The result is verified at <= 1 cm and <= 1 degree spacing: every returned pose has
-    clearance >= ``min(cfg.min_clearance, c_raw / 2)`` where ``c_raw`` is the smallest
-    clearance of the raw path (densely sampled).
+    The result is verified along the whole path: every returned pose (<= 1 cm and <= 1
+    degree apart) and every straight SE(2) segment between consecutive poses, sampled at
+    <= 5 mm and <= 1 degree (:func:`segment_clearance`), keeps clearance >=
+    ``min(cfg.min_clearance, c_raw / 2)`` where ``c_raw`` is the smallest clearance of the
+    raw path (densely sampled); the result's ``min_clearance`` is that minimum.
 
     Raises
     ------
@@ -269,8 +320,9 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
             while j < n - 1 and spin[j]:
                 j += 1
             rot = densify(short[i:j + 1], DENSE_STEP_M, 0.9 * DENSE_STEP_RAD)
-            parts.append(SmoothedPath(rot, np.zeros(len(rot)), np.zeros(len(rot)),
-                                      checker.clearance(rot)))
+            c_rot = checker.clearance(rot)
+            parts.append(SmoothedPath(rot, np.zeros(len(rot)), np.zeros(len(rot)), c_rot,
+                                      path_min_clearance(checker, rot, c_rot)))
         else:
             while j < n - 1 and not spin[j]:
                 j += 1
@@ -278,7 +330,8 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
         i = j
     if not parts:
         poses = short[:1]
-        return SmoothedPath(poses, np.zeros(1), np.zeros(1), checker.clearance(poses))
+        c_one = checker.clearance(poses)
+        return SmoothedPath(poses, np.zeros(1), np.zeros(1), c_one, float(c_one[0]))
     poses_l: list[FloatArray] = []
     s_l: list[FloatArray] = []
     k_l: list[FloatArray] = []
@@ -295,7 +348,7 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
         c_l.append(part.clearance[first:])
         s0 += float(part.s[-1])
     return SmoothedPath(np.vstack(poses_l), np.concatenate(s_l), np.concatenate(k_l),
-                        np.concatenate(c_l))
+                        np.concatenate(c_l), min(p.min_clearance for p in parts))
 
 
 def _smooth_piece(short: FloatArray, checker: CollisionChecker, cfg: SmoothingConfig,
@@ -330,14 +383,19 @@ def _smooth_piece(short: FloatArray, checker: CollisionChecker, cfg: SmoothingCo
             cols = _fill(np.column_stack([f.x[idx], f.y[idx], th[idx], f.s[idx], f.kappa[idx],
                                           f.u[idx]]), tck)
             poses = cols[:, :3]
+            # Exact piece end positions, so that pieces join without a gap (headings
+            # agree modulo 2 pi; the caller aligns the turns).
+            poses[0, :2], poses[-1, :2] = short[0, :2], short[-1, :2]
             clear = checker.clearance(poses)
+            # Segments that could dip below need or below the poses' minimum are sampled:
+            # the others' bounds exceed both, so the minimum below is the path's.
+            seg = segment_clearance(checker, poses, clear, max(need, float(clear.min())))
             bad = clear < need
+            bad[:-1] |= seg < need
+            bad[1:] |= seg < need
             if not bad.any():
-                # Exact piece end positions, so that pieces join without a gap (headings
-                # agree modulo 2 pi; the caller aligns the turns).
-                poses[0, :2], poses[-1, :2] = short[0, :2], short[-1, :2]
-                clear[[0, -1]] = checker.clearance(poses[[0, -1]])
-                return SmoothedPath(poses, cols[:, 3] - cols[0, 3], cols[:, 4], clear)
+                return SmoothedPath(poses, cols[:, 3] - cols[0, 3], cols[:, 4], clear,
+                                    min(float(clear.min()), float(seg.min(initial=np.inf))))
             # Pull the fit back towards the shortcut path around the failing poses.
             near = np.zeros(len(u), dtype=bool)
             for hu in np.unique(np.round(cols[bad, 5] / cfg.sample_step)):
