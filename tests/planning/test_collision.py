@@ -119,6 +119,12 @@ def test_margin_test_is_conservative():
     for margin in (0.0, 0.02, 0.1):
         hit = ck.collides(poses, margin)
         assert np.all(hit[d < margin])  # never misses a pose closer than the margin
+    # Ellipses alone: the margin test is exact (the scaled-ellipse prefilter drops none).
+    ell = CollisionChecker(Map("e", m.bounds, m.obstacles[1:]), FP)
+    d = ell.clearance(poses)
+    for margin in (0.0, 0.02, 0.1):
+        wrong = ell.collides(poses, margin) != (d < margin)
+        assert np.all(np.abs(d[wrong] - margin) < 1e-9)
 
 
 def test_footprint_widths():

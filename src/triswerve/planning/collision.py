@@ -213,10 +213,16 @@ class CollisionChecker:
     # -- polygons ---------------------------------------------------------------------
     def _poly_sep(self, x: FloatArray) -> FloatArray:
         """SAT separation (K, P) of footprints x (K, M, 2) from every polygon."""
-        sep_q = (np.einsum("kmi,pvi->kpmv", x, self.pn).min(axis=2) - self.pb[None]).max(axis=2)
+        # Matrix products (BLAS) rather than einsum: several times faster at these sizes.
+        k, m = x.shape[:2]
+        p, v = self.pn.shape[:2]
+        pn, pv = self.pn.reshape(-1, 2).T, self.pv.reshape(-1, 2).T
+        proj = (x.reshape(-1, 2) @ pn).reshape(k, m, p, v)
+        sep_q = (proj.min(axis=1) - self.pb[None]).max(axis=2)
         n = _edge_normals(x)
         bp = np.einsum("kmi,kmi->km", n, x)
-        sep_p = (np.einsum("kmi,pvi->kpmv", n, self.pv).min(axis=3) - bp[:, None, :]).max(axis=2)
+        proj = (n.reshape(-1, 2) @ pv).reshape(k, m, p, v)
+        sep_p = (proj.min(axis=3) - bp[:, :, None]).max(axis=1)
         return np.maximum(sep_q, sep_p)
 
     def _poly_dist(self, x: FloatArray) -> FloatArray:
@@ -230,10 +236,12 @@ class CollisionChecker:
         return np.where(sep > 0, np.minimum(d1, d2), sep)
 
     # -- ellipses ---------------------------------------------------------------------
-    def _ell_overlap(self, x: FloatArray) -> np.ndarray:
-        """Exact overlap (K, E) of footprints x (K, M, 2) with every ellipse."""
+    def _ell_overlap(self, x: FloatArray, scale: FloatArray | None = None) -> np.ndarray:
+        """Exact overlap (K, E) of footprints x (K, M, 2) with every ellipse (scaled about
+        its centre by ``scale`` (E,), if given)."""
         u = np.einsum("kemi,eij->kemj", x[:, None] - self.ec[None, :, None], self.erot)
-        u = u / self.er[None, :, None]
+        er = self.er if scale is None else self.er * scale[:, None]
+        u = u / er[None, :, None]
         ua, ub = u, np.roll(u, -1, axis=2)
         d = point_segment_distance(np.zeros(2), ua, ub).min(axis=2)
         cross = ua[..., 0] * ub[..., 1] - ua[..., 1] * ub[..., 0]
@@ -325,10 +333,18 @@ class CollisionChecker:
         if self.n_ell:
             near = (np.linalg.norm(np.atleast_2d(poses)[:, None, :2] - self.ec[None], axis=-1)
                     < self.radius + self.emax[None] + margin).any(axis=1)
+            near &= ~hit  # poses already hitting need no ellipse test
             if near.any():
                 xs = x[near]
-                sub = self._ell_overlap(xs).any(axis=1) if margin <= 0 else (
-                    self._ell_dist(xs) < margin).any(axis=1)
+                if margin <= 0:
+                    sub = self._ell_overlap(xs).any(axis=1)
+                else:
+                    # E + disc(margin) lies inside E scaled by (1 + margin / b) (E holds the
+                    # disc of its smaller semi-axis b): footprints clear of the scaled
+                    # ellipses keep the margin; only the others need the exact distance.
+                    sub = self._ell_overlap(xs, 1.0 + margin / self.er.min(axis=1)).any(axis=1)
+                    if sub.any():
+                        sub[sub] = (self._ell_dist(xs[sub]) < margin).any(axis=1)
                 hit[near] |= sub
         return hit
 
