@@ -1,9 +1,14 @@
 """``triswerve benchmark planning``: planning time on ``paper`` and a cluttered random map.
 
-Times (median and p99 over repeats) of: the SE(2) planner end to end (lattice build,
-search, smoothing, verification) at several resolutions; the lattice search alone; the
-triangulation route alone (triangulation + A* + funnel) and the triangulation planner
-end to end.  Targets: ``paper`` at 0.05 m / 36 bins <= 1 s; triangulation route <= 50 ms.
+Times (min, median and p99 over repeats) of: both planners end to end as one-shot
+:func:`~triswerve.planning.planner.plan` calls and as a reused
+:class:`~triswerve.planning.planner.FootprintPlanner` (lattice built once), timed
+interleaved so that load on the machine hits all alike; the SE(2) planner at several
+resolutions; the lattice build and search alone; the triangulation route alone.  With
+OMPL installed (the ``bench`` extra), OMPL's BIT* (10 s budget) plans the same query with
+the same footprint checker (:mod:`triswerve.benchmarks.ompl_peer`) and each planner's
+length is reported against it.  Targets: ``paper`` end to end <= 100 ms for both
+planners; length within 1 % of BIT*'s.
 """
 
 from __future__ import annotations
@@ -16,10 +21,11 @@ from typing import Any
 
 import numpy as np
 
+from triswerve.benchmarks.ompl_peer import MISSING, ompl_modules, plan_ompl
 from triswerve.io import ProgressFn, no_progress
 from triswerve.planning.collision import CollisionChecker
 from triswerve.planning.maps import Map, load_map, map_from_dict
-from triswerve.planning.planner import plan
+from triswerve.planning.planner import PLANNERS, FootprintPlanner, PlannedPath, plan
 from triswerve.planning.se2_astar import LatticeConfig, build_lattice, plan_lattice
 from triswerve.planning.triangulation import find_route, triangulate_free_space
 from triswerve.robot.params import RobotParams, load_robot
@@ -54,15 +60,60 @@ def cluttered_map(seed: int = 0, n: int = 25) -> Map:
     return map_from_dict(data, source="cluttered map")
 
 
-def _time(fn: Callable[[], Any], repeats: int) -> dict[str, float]:
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
+def _stats(ts: list[float]) -> dict[str, float]:
     a = np.array(ts)
-    return {"median_s": float(np.median(a)), "p99_s": float(np.percentile(a, 99)),
-            "max_s": float(a.max()), "repeats": repeats}
+    return {"min_s": float(a.min()), "median_s": float(np.median(a)),
+            "p99_s": float(np.percentile(a, 99)), "max_s": float(a.max()),
+            "repeats": len(ts)}
+
+
+def _time(fn: Callable[[], Any], repeats: int) -> dict[str, float]:
+    return _interleaved([fn], repeats)[0]
+
+
+def _interleaved(fns: list[Callable[[], Any]], repeats: int) -> list[dict[str, float]]:
+    """Time each function ``repeats`` times, round-robin (load hits all alike)."""
+    ts: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeats):
+        for f, t in zip(fns, ts, strict=True):
+            t0 = time.perf_counter()
+            f()
+            t.append(time.perf_counter() - t0)
+    return [_stats(t) for t in ts]
+
+
+def _path_row(m: Map, what: str, t: dict[str, float], path: PlannedPath) -> dict[str, Any]:
+    return {"map": m.name, "what": what, "resolution_m": None, "heading_bins": None, **t,
+            "length_m": path.length_m, "max_curvature_per_m": path.max_curvature_per_m,
+            "min_clearance_m": path.min_clearance_m, "planner": path.planner}
+
+
+def _compare(m: Map, robot: RobotParams, start: np.ndarray, goal: np.ndarray, reps: int,
+             ompl_s: float) -> list[dict[str, Any]]:
+    """Both planners one-shot and reused, interleaved; then OMPL BIT* if installed."""
+    reused = {k: FootprintPlanner(m, robot, method=k) for k in PLANNERS}
+    for p in reused.values():
+        p.plan(start, goal)  # builds (and caches) the lattice and triangulation
+    fns: list[Callable[[], PlannedPath]] = []
+    names = []
+    for k in PLANNERS:
+        fns += [partial(plan, m, robot, start, goal, planner=k),
+                partial(reused[k].plan, start, goal)]
+        names += [f"{k} plan (one-shot)", f"{k} plan (reused planner)"]
+    paths = [f() for f in fns]
+    rows = [_path_row(m, n, t, p)
+            for n, t, p in zip(names, _interleaved(fns, reps), paths, strict=True)]
+    if ompl_modules() is None:
+        return rows
+    res = plan_ompl(m, robot.footprint, start, goal, planner="BITstar", time_s=ompl_s)
+    rows.append({"map": m.name, "what": f"OMPL BIT* ({ompl_s:g} s)", "resolution_m": None,
+                 "heading_bins": None, "min_s": res.time_s, "median_s": res.time_s,
+                 "p99_s": res.time_s, "max_s": res.time_s, "repeats": 1,
+                 "length_m": res.length_m if res.solved else None, "solved": res.solved})
+    if res.solved:
+        for r in rows[:-1]:
+            r["length_vs_bitstar"] = r["length_m"] / res.length_m
+    return rows
 
 
 def _route(m: Map, start: np.ndarray, goal: np.ndarray, fp: np.ndarray) -> Any:
@@ -80,8 +131,12 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
     rows: list[dict[str, Any]] = []
     tasks = len(maps) * (2 * len(resolutions) + 2)
     done = 0
+    ompl_s = 2.0 if quick else 10.0
     for m in maps:
         start, goal = np.array(m.start), np.array(m.goal)
+        rows += _compare(m, robot, start, goal, reps, ompl_s)
+        done += 1
+        progress(done, tasks, f"{m.name} planners side by side")
         for res in resolutions:
             path = plan(m, robot, start, goal, planner="se2", resolution=res)
             t = _time(partial(plan, m, robot, start, goal, planner="se2", resolution=res),
@@ -109,29 +164,29 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
                      "heading_bins": None, **t})
         done += 1
         progress(done, tasks, f"{m.name} triangulation route")
-        path = plan(m, robot, start, goal, planner="triangulation")
-        t = _time(partial(plan, m, robot, start, goal, planner="triangulation"), reps)
-        rows.append({"map": m.name, "what": f"triangulation plan ({path.planner})",
-                     "resolution_m": None, "heading_bins": None, **t,
-                     "length_m": path.length_m, "max_curvature_per_m": path.max_curvature_per_m,
-                     "min_clearance_m": path.min_clearance_m})
-        done += 1
-        progress(done, tasks, f"{m.name} triangulation plan")
+    notes = [] if ompl_modules() is not None else [MISSING]
     return {"benchmark": "planning", "quick": quick, "robot": robot.name, "rows": rows,
-            "targets": {"paper se2 0.05 m / 36 bins": "<= 1 s", "triangulation route": "<= 50 ms"}}
+            "notes": notes,
+            "targets": {"paper end to end, both planners": "<= 100 ms",
+                        "length vs OMPL BIT* (10 s)": "<= 1.01",
+                        "triangulation route": "<= 50 ms"}}
 
 
 def format_table(result: dict[str, Any]) -> str:
     """The benchmark result as a fixed-width text table."""
-    head = (f"{'map':<12} {'what':<34} {'res [m]':>8} {'median [ms]':>12} {'p99 [ms]':>10} "
-            f"{'length [m]':>10} {'max k [1/m]':>11} {'min clr [mm]':>12}")
+    head = (f"{'map':<12} {'what':<34} {'res [m]':>8} {'min [ms]':>9} {'median [ms]':>12} "
+            f"{'p99 [ms]':>10} {'length [m]':>10} {'vs BIT*':>8} {'max k [1/m]':>11} "
+            f"{'min clr [mm]':>12}")
     lines = [head, "-" * len(head)]
     for r in result["rows"]:
         res = "" if r.get("resolution_m") is None else f"{r['resolution_m']:.3f}"
-        ln = "" if "length_m" not in r else f"{r['length_m']:.2f}"
+        ln = "" if r.get("length_m") is None else f"{r['length_m']:.3f}"
+        ratio = "" if "length_vs_bitstar" not in r else f"{r['length_vs_bitstar']:.4f}"
         k = "" if "max_curvature_per_m" not in r else f"{r['max_curvature_per_m']:.2f}"
         c = "" if "min_clearance_m" not in r else f"{r['min_clearance_m'] * 1000:.1f}"
-        lines.append(f"{r['map']:<12} {r['what']:<34} {res:>8} {r['median_s'] * 1e3:>12.1f} "
-                     f"{r['p99_s'] * 1e3:>10.1f} {ln:>10} {k:>11} {c:>12}")
+        lines.append(f"{r['map']:<12} {r['what']:<34} {res:>8} {r['min_s'] * 1e3:>9.1f} "
+                     f"{r['median_s'] * 1e3:>12.1f} {r['p99_s'] * 1e3:>10.1f} {ln:>10} "
+                     f"{ratio:>8} {k:>11} {c:>12}")
+    lines += result.get("notes", [])
     lines.append("targets: " + "; ".join(f"{k} {v}" for k, v in result["targets"].items()))
     return "\n".join(lines)

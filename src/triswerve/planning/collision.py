@@ -342,7 +342,8 @@ class CollisionChecker:
                     # E + disc(margin) lies inside E scaled by (1 + margin / b) (E holds the
                     # disc of its smaller semi-axis b): footprints clear of the scaled
                     # ellipses keep the margin; only the others need the exact distance.
-                    sub = self._ell_overlap(xs, 1.0 + margin / self.er.min(axis=1)).any(axis=1)
+                    sub = np.asarray(self._ell_overlap(xs, 1.0 + margin / self.er.min(axis=1))
+                                     .any(axis=1))
                     if sub.any():
                         sub[sub] = (self._ell_dist(xs[sub]) < margin).any(axis=1)
                 hit[near] |= sub
