@@ -28,6 +28,7 @@ from triswerve.errors import (
 from triswerve.geometry import rotation
 from triswerve.planning.collision import CollisionChecker, min_width
 from triswerve.planning.maps import Map
+from triswerve.planning.passages import bridge_passages
 from triswerve.planning.se2_astar import (
     Lattice,
     LatticeConfig,
@@ -287,8 +288,28 @@ class FootprintPlanner:
             self._lattices[cfg] = build_lattice(self.map, self.footprint, cfg, self.checker)
         return self._lattices[cfg]
 
+    def _triangulated(self) -> FreeSpaceTriangulation:
+        if self._triangulation is None:
+            self._triangulation = triangulate_free_space(self.map)
+        return self._triangulation
+
     def _lattice_raw(self, s: FloatArray, g: FloatArray, cfg: LatticeConfig) -> FloatArray:
-        return plan_lattice(self.map, self.footprint, s, g, cfg, self.checker, self.lattice(cfg))
+        """The lattice's raw path; where the lattice finds none, the triangulation route's
+        narrow passages crossed exactly and the lattice between them
+        (:func:`~triswerve.planning.passages.bridge_passages`)."""
+        lat = self.lattice(cfg)
+
+        def on_lattice(a: FloatArray, b: FloatArray) -> FloatArray:
+            return plan_lattice(self.map, self.footprint, a, b, cfg, self.checker, lat)
+
+        try:
+            return on_lattice(s, g)
+        except NoValidPathCouldBeFound as e:
+            try:
+                return bridge_passages(self.footprint, self.checker, self._triangulated(), s, g,
+                                       cfg, on_lattice)
+            except NoValidPathCouldBeFound as e2:
+                raise NoValidPathCouldBeFound(f"{e}; {e2}") from None
 
     def plan(self, start: Pose | ArrayLike, goal: Pose | ArrayLike) -> PlannedPath:
         """Plan a smoothed collision-free path for the footprint.
@@ -304,10 +325,8 @@ class FootprintPlanner:
         name = self.method
         if self.method == "triangulation":
             try:
-                if self._triangulation is None:
-                    self._triangulation = triangulate_free_space(self.map)
                 raw = _triangulation_raw(self.map, self.footprint, self.checker, s, g,
-                                         cfg.margin, self._triangulation)
+                                         cfg.margin, self._triangulated())
             except NoValidPathCouldBeFound:
                 if not self.fallback:
                     raise

@@ -55,6 +55,8 @@ class TriangleRoute:
     """Shortest crossed edge [m]."""
     required_width: float
     """Edge length required: the footprint's smallest width plus twice the margin [m]."""
+    portal_widths: FloatArray
+    """Length of each crossed edge before the portals were shrunk [m], shape (n - 1,)."""
 
 
 def _subdivide(poly: FloatArray, spacing: float) -> FloatArray:
@@ -236,4 +238,4 @@ def find_route(ft: FreeSpaceTriangulation, start: FloatArray, goal: FloatArray,
     poly = _funnel(np.asarray(start, float), np.asarray(goal, float), portals)
     portal_arr = np.array([[p[0], p[1]] for p in portals]).reshape(-1, 2, 2)
     return TriangleRoute(np.array(chain), portal_arr, poly,
-                         min(widths) if widths else math.inf, need)
+                         min(widths) if widths else math.inf, need, np.array(widths))
