@@ -145,9 +145,7 @@ class ExecutionCheck:
 
 
 def _nearest(world_map: Map, checker: CollisionChecker, pose: FloatArray) -> str:
-    d = checker.distances(pose[None])[0]
-    i = int(np.argmin(d))
-    return "the walls" if i == len(d) - 1 else f"obstacle {i} ({world_map.obstacles[i].kind})"
+    return checker.describe(int(np.argmin(checker.distances(pose[None])[0])))
 
 
 def check_execution(world_map: Map, footprint: ArrayLike, t: ArrayLike, poses: ArrayLike, *,

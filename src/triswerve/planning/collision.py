@@ -209,6 +209,15 @@ class CollisionChecker:
         pi = iter(range(self.n_poly))
         ei = iter(range(self.n_poly, self.n_poly + self.n_ell))
         self._order = np.array([next(pi) if k else next(ei) for k in kinds], dtype=int)
+        self.grid = world_map.grid
+
+    def describe(self, column: int) -> str:
+        """What column ``column`` of :meth:`distances` is (``"obstacle 3 (polygon)"``,
+        ``"the occupied cells"``, ``"the walls"``)."""
+        n = len(self.map.obstacles)
+        if column < n:
+            return f"obstacle {column} ({self.map.obstacles[column].kind})"
+        return "the occupied cells" if self.grid is not None and column == n else "the walls"
 
     # -- polygons ---------------------------------------------------------------------
     def _poly_sep(self, x: FloatArray) -> FloatArray:
@@ -286,7 +295,9 @@ class CollisionChecker:
 
     # -- public -----------------------------------------------------------------------
     def distances(self, poses: ArrayLike) -> FloatArray:
-        """Signed distances (K, n_obstacles + 1) [m]: each obstacle (map order), then walls."""
+        """Signed distances (K, n_obstacles + 1) [m]: each obstacle (map order), then walls
+        (with an occupancy grid: (K, n_obstacles + 2), the grid's cells before the walls;
+        see :meth:`describe`)."""
         x = footprint_at(self.footprint, poses)
         cols = [np.zeros((len(x), 0))]
         if self.n_poly:
@@ -294,7 +305,8 @@ class CollisionChecker:
         if self.n_ell:
             cols.append(self._ell_dist(x))
         d = np.concatenate(cols, axis=1)[:, self._order]
-        return np.concatenate([d, wall_clearance(self.map, x)[:, None]], axis=1)
+        extra = [] if self.grid is None else [self.grid.signed_distance(x)[:, None]]
+        return np.concatenate([d, *extra, wall_clearance(self.map, x)[:, None]], axis=1)
 
     def clearance(self, poses: ArrayLike) -> FloatArray:
         """Minimum signed distance from the footprint to any obstacle or wall (K,) [m].
@@ -308,6 +320,8 @@ class CollisionChecker:
         p = np.atleast_2d(np.asarray(poses, dtype=float))
         x = footprint_at(self.footprint, p)
         best = wall_clearance(self.map, x)
+        if self.grid is not None:
+            best = np.minimum(best, self.grid.signed_distance(x))
         for ob, box in zip(self.map.obstacles, self._boxes, strict=False):
             dx = np.maximum(np.maximum(box[0] - p[:, 0], p[:, 0] - box[1]), 0.0)
             dy = np.maximum(np.maximum(box[2] - p[:, 1], p[:, 1] - box[3]), 0.0)
@@ -324,12 +338,16 @@ class CollisionChecker:
     def collides(self, poses: ArrayLike, margin: float = 0.0) -> np.ndarray:
         """Whether the footprint comes closer than ``margin`` [m] to an obstacle or wall
         (boolean (K,)).  With ``margin = 0`` this is the exact overlap test (touching is
-        free); with a margin, polygons use the separating-axis gap (conservative) and
-        ellipses the exact distance."""
+        free); with a margin, polygons use the separating-axis gap (conservative),
+        ellipses and grid cells the exact distance."""
         x = footprint_at(self.footprint, poses)
         hit = wall_clearance(self.map, x) < margin
         if self.n_poly:
             hit |= (self._poly_sep(x) < margin).any(axis=1)
+        if self.grid is not None and not hit.all():
+            free = ~hit
+            # Only "closer than the margin?" is asked: the search stops at the margin.
+            hit[free] = self.grid.signed_distance(x[free], cap=margin + 1e-9) < margin
         if self.n_ell:
             near = (np.linalg.norm(np.atleast_2d(poses)[:, None, :2] - self.ec[None], axis=-1)
                     < self.radius + self.emax[None] + margin).any(axis=1)

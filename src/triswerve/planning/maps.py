@@ -10,9 +10,9 @@ and the field.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import linprog
@@ -20,6 +20,9 @@ from scipy.optimize import linprog
 from triswerve.errors import MapError
 from triswerve.io import read_named_document
 from triswerve.types import FloatArray
+
+if TYPE_CHECKING:
+    from triswerve.planning.grid import OccupancyGrid
 
 BUILTIN_MAPS = ("paper", "doorway")
 _EPS = 1e-9
@@ -116,6 +119,9 @@ class Map:
     """Suggested goal pose ``(x [m], y [m], theta [rad])``, if the file gives one."""
     source: str = "<map>"
     """Where the map came from (file path or ``map 'name'``), used in messages."""
+    grid: OccupancyGrid | None = None
+    """Occupied cells of an occupancy grid (:mod:`triswerve.planning.grid`), if any: they
+    are obstacles too (outside the grid's extent only the bounds and obstacles apply)."""
 
     @property
     def polygons(self) -> tuple[PolygonObstacle, ...]:
@@ -331,6 +337,17 @@ def map_from_dict(data: Any, source: str = "<dict>") -> Map:
 
 
 def load_map(name_or_path: str | Path) -> Map:
-    """Load a built-in map by name (``paper``, ``doorway``) or a TOML / JSON map file."""
+    """Load a built-in map by name (``paper``, ``doorway``), a TOML / JSON map file (which
+    may name an occupancy grid in ``grid``), or a ROS / Nav2 ``map.yaml``
+    (:mod:`triswerve.planning.grid`)."""
+    if str(name_or_path).lower().endswith((".yaml", ".yml")):
+        from triswerve.planning.grid import load_grid_map
+
+        return load_grid_map(name_or_path)
     data, source = read_named_document(str(name_or_path), BUILTIN_MAPS, "maps", "map", MapError)
+    if isinstance(data, dict) and "grid" in data:
+        from triswerve.planning.grid import split_grid_field
+
+        data, grid = split_grid_field(data, source)
+        return replace(map_from_dict(data, source=source), grid=grid)
     return map_from_dict(data, source=source)

@@ -106,8 +106,7 @@ def check_endpoints(world_map: Map, checker: CollisionChecker, start: FloatArray
         d = checker.distances(p[None])[0]
         if d.min() < 0:
             i = int(np.argmin(d))
-            what = "the walls" if i == len(d) - 1 else (
-                f"obstacle {i} ({world_map.obstacles[i].kind})")
+            what = checker.describe(i)
             raise err(f"{name} pose ({p[0]:g}, {p[1]:g}, {p[2]:g}) puts the footprint into "
                       f"{what} (overlap {-d[i]:.3f} m)")
 

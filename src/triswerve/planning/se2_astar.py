@@ -29,7 +29,8 @@ from scipy.spatial import ConvexHull
 
 from triswerve.errors import NoValidPathCouldBeFound, PlannerTimedOut
 from triswerve.geometry import rotation
-from triswerve.planning.collision import CollisionChecker, point_segment_distance
+from triswerve.planning.collision import CollisionChecker, footprint_at, point_segment_distance
+from triswerve.planning.grid import footprint_blocked
 from triswerve.planning.maps import EllipseObstacle, Map
 from triswerve.types import FloatArray
 
@@ -175,6 +176,15 @@ def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
             blk = np.zeros_like(cand)
             blk[cand] = sub
             sl[j0:j1, i0:i1] &= ~blk
+        if world_map.grid is not None and sl.any():
+            blk = footprint_blocked(world_map.grid, fp, xs, ys, m)
+            if blk is None:  # nodes not at one offset in the cells: exact node by node
+                jj, ii = np.nonzero(sl)
+                at = np.column_stack([xs[ii], ys[jj], np.full(len(ii), th)])
+                blk = np.zeros_like(sl)
+                blk[jj, ii] = world_map.grid.signed_distance(footprint_at(footprint, at),
+                                                             cap=m + 1e-9) < m
+            sl &= ~blk
         # The outermost ring is never free, so moves never leave the grid.
         sl[0, :] = sl[-1, :] = False
         sl[:, 0] = sl[:, -1] = False
@@ -205,8 +215,6 @@ class EllipseOnly:
 
     def collides(self, poses: FloatArray, margin: float) -> np.ndarray:
         """Whether each pose (K, 3) is closer than ``margin`` to this ellipse."""
-        from triswerve.planning.collision import footprint_at
-
         x = footprint_at(self.c.footprint, poses)
         c = self.c
         if margin <= 0:

@@ -4,7 +4,9 @@ The free space is triangulated from samples of the walls and obstacle boundaries
 (``scipy.spatial.Delaunay``, Qhull; the Delaunay triangulation is unique for points in
 general position, so it is the one the paper's Bowyer-Watson would build).  Ellipses are
 replaced by circumscribed polygons (conservative: the chords never cut into the ellipse).
-Triangles that overlap an obstacle are dropped.  A* runs over the remaining triangles
+On occupancy grids the corners of the boundary cells are samples too (so the triangles
+follow the cells exactly).  Triangles that overlap an obstacle or an occupied cell are
+dropped.  A* runs over the remaining triangles
 (nodes are the midpoints of crossed edges); an edge is crossed only when it is longer
 than the footprint's **smallest width** (its minimum over headings) plus twice the
 margin -- a necessary condition for the robot to pass, not a sufficient one: the route
@@ -85,7 +87,8 @@ def triangulate_free_space(world_map: Map, spacing: float = 0.15) -> FreeSpaceTr
     xmin, xmax, ymin, ymax = world_map.bounds
     walls = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]])
     polys = obstacle_polygons(world_map)
-    pts = np.vstack([_subdivide(walls, spacing)] + [_subdivide(p, spacing) for p in polys])
+    pts = np.vstack([_subdivide(walls, spacing)] + [_subdivide(p, spacing) for p in polys]
+                    + ([] if world_map.grid is None else [world_map.grid.boundary_corners()]))
     # Obstacles may touch the walls or each other: merge coincident samples.
     pts = np.unique(np.round(pts, 9), axis=0)
     tri = Delaunay(pts)
@@ -101,6 +104,8 @@ def triangulate_free_space(world_map: Map, spacing: float = 0.15) -> FreeSpaceTr
     bad = np.abs(cross) < 1e-12
     for p in polys:
         bad |= convex_polygons_overlap(v, p, tol=1e-9)
+    if world_map.grid is not None:  # triangles overlapping occupied cells (exact)
+        bad[~bad] = world_map.grid.signed_distance(v[~bad]) < -1e-9
     keep = ~bad
     new_index = -np.ones(len(simp), dtype=int)
     new_index[keep] = np.arange(int(keep.sum()))
