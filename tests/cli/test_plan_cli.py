@@ -86,3 +86,36 @@ def test_plan_bad_map_exit_2(tmp_path, capsys):
     rc = main(["plan", "--map", str(p), "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "obstacles[1].radius" in err[0] and str(p) in err[0]
+
+
+def _grid_yaml(folder) -> str:
+    from PIL import Image
+
+    img = np.full((32, 48), 254, dtype=np.uint8)
+    img[:, 23:25] = 0
+    img[13:20, 23:25] = 254  # a 35 cm door
+    Image.fromarray(img).save(folder / "map.pgm")
+    (folder / "map.yaml").write_text("image: map.pgm\nresolution: 0.05\n"
+                                     "origin: [0.0, 0.0, 0.0]\n")
+    return str(folder / "map.yaml")
+
+
+def test_plan_on_a_map_yaml_with_a_nav2_footprint(tmp_path):
+    out = tmp_path / "o"
+    rc = main(["plan", "--map", _grid_yaml(tmp_path), "--start", "0.4,0.3,0",
+               "--goal", "2.0,1.3,1.0", "--footprint", "[[0.1, 0.08], [-0.1, 0.08], "
+               "[-0.1, -0.08], [0.1, -0.08]]", "--out", str(out)])
+    assert rc == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["planner"] == "se2" and summary["min_clearance_m"] >= 0.005
+
+
+@pytest.mark.parametrize(("footprint", "text"), [
+    ("[[0, 0], [1, 0]]", "at least 3 points"),
+    ("[[0, 0], [1, 1], [1, 0], [0, 1]]", "--footprint"),  # self-intersecting: not convex
+])
+def test_plan_bad_footprint_exit_2(tmp_path, capsys, footprint, text):
+    rc = main(["plan", "--map", _grid_yaml(tmp_path), "--start", "0.4,0.3,0",
+               "--goal", "2.0,1.3,1.0", "--footprint", footprint, "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and text in err[0], err

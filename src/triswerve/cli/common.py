@@ -25,9 +25,32 @@ def add_robot_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_footprint_argument(parser: argparse.ArgumentParser) -> None:
+    """``--footprint "[[x, y], ...]"``: a Nav2 footprint string replacing the robot's."""
+    parser.add_argument(
+        "--footprint", default=None, metavar="[[X,Y],...]",
+        help="the robot's footprint as a Nav2 footprint string (convex polygon in the body "
+             "frame [m]; default: the robot's own)")
+
+
 def robot_from_args(args: argparse.Namespace) -> RobotParams:
-    """The robot named by ``--robot``."""
-    return load_robot(args.robot)
+    """The robot named by ``--robot`` (with ``--footprint``'s polygon, where given)."""
+    robot = load_robot(args.robot)
+    text = getattr(args, "footprint", None)
+    if text is None:
+        return robot
+    from dataclasses import replace
+
+    from triswerve.planning.grid import parse_footprint
+
+    try:
+        fp = parse_footprint(text, "--footprint")
+    except ValueError as e:
+        raise ConfigError(str(e)) from None
+    try:
+        return replace(robot, footprint=fp)
+    except ConfigError as e:
+        raise ConfigError(f"--footprint: {e}") from None
 
 
 def add_out_argument(parser: argparse.ArgumentParser, required: bool = True) -> None:

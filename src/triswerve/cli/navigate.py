@@ -8,6 +8,7 @@ from typing import Any
 
 from triswerve.cli.common import (
     EXIT_UNHEALTHY,
+    add_footprint_argument,
     add_out_argument,
     add_robot_argument,
     add_tracking_arguments,
@@ -26,7 +27,8 @@ ORDER = 25
 
 def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--map", default="paper", metavar="paper|doorway|FILE",
-                        help="built-in map name or a map TOML/JSON file (default: paper)")
+                        help="built-in map name, a map TOML/JSON file, or a ROS/Nav2 "
+                             "occupancy grid map.yaml (default: paper)")
     parser.add_argument("--start", default=None, metavar="X,Y,THETA",
                         help="start pose [m, m, rad] (default: the map's start)")
     parser.add_argument("--goal", default=None, metavar="X,Y,THETA",
@@ -43,6 +45,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                              "limits.reference_fraction of its max body speed, leaving the "
                              "tracker room to correct)")
     add_robot_argument(parser)
+    add_footprint_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
 

@@ -5,7 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from triswerve.cli.common import add_out_argument, add_robot_argument, parse_floats, robot_from_args
+from triswerve.cli.common import (
+    add_footprint_argument,
+    add_out_argument,
+    add_robot_argument,
+    parse_floats,
+    robot_from_args,
+)
 from triswerve.errors import ConfigError
 
 COMMAND = "plan"
@@ -15,7 +21,8 @@ ORDER = 20
 
 def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--map", default="paper", metavar="paper|doorway|FILE",
-                        help="built-in map name or a map TOML/JSON file (default: paper)")
+                        help="built-in map name, a map TOML/JSON file, or a ROS/Nav2 "
+                             "occupancy grid map.yaml (default: paper)")
     parser.add_argument("--start", default=None, metavar="X,Y,THETA",
                         help="start pose [m, m, rad] (default: the map's start)")
     parser.add_argument("--goal", default=None, metavar="X,Y,THETA",
@@ -27,6 +34,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--heading-bins", type=int, default=36, metavar="N",
                         help="heading bins per turn (default: 36)")
     add_robot_argument(parser)
+    add_footprint_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
 

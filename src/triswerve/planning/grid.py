@@ -103,6 +103,21 @@ class OccupancyGrid:
         out: tuple[FloatArray, cKDTree | None, FloatArray] = self._cache["boundary"]
         return out
 
+    def _occupied_in_boxes(self, lo: FloatArray, hi: FloatArray) -> np.ndarray:
+        """Number of occupied cells meeting each box ``[lo, hi]`` (N, 2) [m] (N,)."""
+        if "integral" not in self._cache:
+            self._cache["integral"] = np.pad(self.occupied.astype(np.int64).cumsum(0).cumsum(1),
+                                             ((1, 0), (1, 0)))
+        ii = self._cache["integral"]
+        rows, cols = self.occupied.shape
+        x0, y0 = self.origin
+        c0 = np.clip(np.floor((lo[:, 0] - x0) / self.resolution).astype(int), 0, cols)
+        c1 = np.clip(np.floor((hi[:, 0] - x0) / self.resolution).astype(int) + 1, 0, cols)
+        r0 = np.clip(np.floor((lo[:, 1] - y0) / self.resolution).astype(int), 0, rows)
+        r1 = np.clip(np.floor((hi[:, 1] - y0) / self.resolution).astype(int) + 1, 0, rows)
+        out: np.ndarray = ii[r1, c1] - ii[r0, c1] - ii[r1, c0] + ii[r0, c0]
+        return out
+
     def boundary_corners(self) -> FloatArray:
         """The corners (P, 2) [m] of the boundary cells (the samples a free-space
         triangulation of the grid needs)."""
@@ -120,25 +135,40 @@ class OccupancyGrid:
         out = np.full(k, float(cap))
         if tree is None or k == 0:
             return out
+        # Polygons whose bounding box, grown by the cap, holds no occupied cell are at
+        # least the cap away (an integral image counts the occupied cells of a box).
+        lo = polys.min(axis=1) - cap
+        hi = polys.max(axis=1) + cap
+        todo = np.flatnonzero(self._occupied_in_boxes(lo, hi) > 0)
         h = 0.5 * math.sqrt(2.0) * self.resolution
-        cen = polys.mean(axis=1)
-        reach = np.linalg.norm(polys - cen[:, None], axis=-1).max(axis=1)
-        row, col, inside = self.cell_of(cen)
-        # Upper bound on the distance from the centroid to the nearest occupied square:
-        # its cell centre's distance to an occupied centre plus the way to that centre.
-        bound = np.full(k, np.inf)
-        bound[inside] = edt[row[inside], col[inside]] + h
-        radius = reach + np.minimum(bound, cap) + h
-        hits = tree.query_ball_point(cen, radius)
-        lens = np.fromiter((len(x) for x in hits), int, k)
-        if lens.sum():
-            pose = np.repeat(np.arange(k), lens)
-            cell = np.concatenate([np.asarray(x, dtype=int) for x in hits if len(x)])
-            d = _polygon_square_distance(polys[pose], centres[cell], self.resolution)
-            np.minimum.at(out, pose, d)
-        centre_in = np.zeros(k, dtype=bool)
-        centre_in[inside] = self.occupied[row[inside], col[inside]]
-        out[centre_in] = np.minimum(out[centre_in], -0.5 * self.resolution)
+        # Bounded memory: pose-cell pairs are evaluated in chunks.
+        for part in np.array_split(todo, max(1, math.ceil(len(todo) / 4096))):
+            if len(part) == 0:
+                continue
+            pp = polys[part]
+            cen = pp.mean(axis=1)
+            reach = np.linalg.norm(pp - cen[:, None], axis=-1).max(axis=1)
+            row, col, inside = self.cell_of(cen)
+            # Upper bound on the distance from the centroid to the nearest occupied
+            # square: its cell centre's distance to an occupied centre plus the way there.
+            bound = np.full(len(part), np.inf)
+            bound[inside] = edt[row[inside], col[inside]] + h
+            radius = reach + np.minimum(bound, cap) + h
+            hits = tree.query_ball_point(cen, radius)
+            lens = np.fromiter((len(x) for x in hits), int, len(part))
+            sub = out[part]
+            flat = np.concatenate([np.asarray(x, dtype=int) for x in hits if len(x)] or
+                                  [np.zeros(0, dtype=int)])
+            which = np.repeat(np.arange(len(part)), lens)
+            for a in range(0, len(flat), 200_000):
+                w = which[a:a + 200_000]
+                d = _polygon_square_distance(pp[w], centres[flat[a:a + 200_000]],
+                                             self.resolution)
+                np.minimum.at(sub, w, d)
+            centre_in = np.zeros(len(part), dtype=bool)
+            centre_in[inside] = self.occupied[row[inside], col[inside]]
+            sub[centre_in] = np.minimum(sub[centre_in], -0.5 * self.resolution)
+            out[part] = sub
         return np.minimum(out, cap)
 
 
@@ -181,7 +211,9 @@ def footprint_blocked(grid: OccupancyGrid, footprint_rot: FloatArray, xs: FloatA
     rg = grid.resolution
     x0, y0 = grid.origin
     fx, fy = (xs - x0) / rg - 0.5, (ys - y0) / rg - 0.5  # node in cell-centre units
-    ix, iy = np.floor(fx + 0.5), np.floor(fy + 0.5)  # (np.round rounds halves to even)
+    # Nearest cell centre; nodes exactly between two (cell corners, the usual case) go to
+    # the upper one, whatever the rounding of fx (np.round would round halves to even).
+    ix, iy = np.floor(fx + 0.5 + 1e-6), np.floor(fy + 0.5 + 1e-6)
     dx, dy = fx - ix, fy - iy
     if np.ptp(dx) > 1e-6 or np.ptp(dy) > 1e-6:
         return None

@@ -13,9 +13,9 @@ from triswerve.planning.planner import PlannedPath
 
 def plot_plan(world_map: Map, path: PlannedPath, footprint: np.ndarray,
               every_m: float = 0.4) -> Any:
-    """A matplotlib figure: obstacles, walls, the path, footprints every ``every_m`` [m]
-    along it (the pose of least clearance in red), and the curvature profile.  Uses the
-    Agg backend; the caller saves it."""
+    """A matplotlib figure: obstacles (and occupied grid cells), walls, the path,
+    footprints every ``every_m`` [m] along it (the pose of least clearance in red), and
+    the curvature profile.  Uses the Agg backend; the caller saves it."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -27,6 +27,11 @@ def plot_plan(world_map: Map, path: PlannedPath, footprint: np.ndarray,
     fig, (ax, axk) = plt.subplots(2, 1, figsize=(10, 10 * aspect + 2.5),
                                   gridspec_kw={"height_ratios": [10 * aspect, 2.0]})
     ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, ec="k", lw=2))
+    if world_map.grid is not None:
+        g = world_map.grid
+        gx0, gx1, gy0, gy1 = g.extent
+        ax.imshow(np.where(g.occupied, 0.55, 1.0), cmap="gray", vmin=0.0, vmax=1.0,
+                  origin="lower", extent=(gx0, gx1, gy0, gy1), interpolation="nearest")
     for ob in world_map.obstacles:
         v = ob.vertices if isinstance(ob, PolygonObstacle) else ob.boundary(96)
         ax.add_patch(Polygon(v, closed=True, fc="0.55", ec="0.3", lw=0.8))
