@@ -7,8 +7,9 @@ interleaved so that load on the machine hits all alike; the SE(2) planner at sev
 resolutions; the lattice build and search alone; the triangulation route alone.  With
 OMPL installed (the ``bench`` extra), OMPL's BIT* (10 s budget) plans the same query with
 the same footprint checker (:mod:`triswerve.benchmarks.ompl_peer`) and each planner's
-length is reported against it.  Targets: ``paper`` end to end <= 100 ms for both
-planners; length within 1 % of BIT*'s.
+length is reported against it.  Last, both planners on a generated 1000 x 1000 occupancy
+grid at 5 cm (:func:`office_grid`), first plan and reused.  Targets: ``paper`` end to
+end <= 100 ms for both planners; length within 1 % of BIT*'s.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 from triswerve.benchmarks.ompl_peer import MISSING, ompl_modules, plan_ompl
 from triswerve.io import ProgressFn, no_progress
 from triswerve.planning.collision import CollisionChecker
+from triswerve.planning.grid import OccupancyGrid
 from triswerve.planning.maps import Map, load_map, map_from_dict
 from triswerve.planning.planner import PLANNERS, FootprintPlanner, PlannedPath, plan
 from triswerve.planning.se2_astar import LatticeConfig, build_lattice, plan_lattice
@@ -58,6 +60,53 @@ def cluttered_map(seed: int = 0, n: int = 25) -> Map:
                                                    "ymax": 4.0},
             "obstacles": obstacles, "start": [0.5, 0.5, 0.0], "goal": [5.5, 3.5, 0.0]}
     return map_from_dict(data, source="cluttered map")
+
+
+def office_grid(n: int = 1000, resolution: float = 0.05, seed: int = 0) -> Map:
+    """A SLAM-sized occupancy-grid map: ``n`` x ``n`` cells (50 m x 50 m at 5 cm) of 5 m
+    rooms, 10 cm walls with a 1 m door in every wall segment, and 400 random furniture
+    blocks (seeded)."""
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((n, n), dtype=bool)
+    occ[:2, :] = occ[-2:, :] = occ[:, :2] = occ[:, -2:] = True
+    room = round(5.0 / resolution)
+    door = round(1.0 / resolution)
+    for k in range(room, n - 1, room):
+        occ[k - 1:k + 1, :] = True
+        occ[:, k - 1:k + 1] = True
+    for k in range(room, n - 1, room):
+        for j in range(0, n - room + 1, room):
+            d = j + int(rng.integers(door, room - 2 * door))
+            occ[k - 1:k + 1, d:d + door] = False
+            d = j + int(rng.integers(door, room - 2 * door))
+            occ[d:d + door, k - 1:k + 1] = False
+    for _ in range(400):
+        r, c = rng.integers(5, n - 25, 2)
+        h, w = rng.integers(4, 20, 2)
+        occ[r:r + h, c:c + w] = True
+    grid = OccupancyGrid(occ, resolution, (0.0, 0.0), source="office grid")
+    return Map(f"office-{n}", grid.extent, (), start=(2.5, 2.5, 0.0),
+               goal=(n * resolution - 2.5, n * resolution - 2.5, 0.0), source="office grid",
+               grid=grid)
+
+
+def _grid_rows(robot: RobotParams, reps: int) -> list[dict[str, Any]]:
+    """Both planners on :func:`office_grid` (lattice 0.1 m: two cells), first plan
+    (building the lattice or triangulation) and reused."""
+    m = office_grid()
+    start, goal = np.array(m.start), np.array(m.goal)
+    cfg = LatticeConfig(resolution=0.1)
+    rows = []
+    for k in PLANNERS:
+        p = FootprintPlanner(m, robot, method=k, lattice=cfg)
+        t0 = time.perf_counter()
+        path = p.plan(start, goal)
+        first = time.perf_counter() - t0
+        rows.append(_path_row(m, f"{k} plan (first: builds)", _stats([first]), path))
+        rows.append(_path_row(m, f"{k} plan (reused planner)",
+                              _time(partial(p.plan, start, goal), reps), path))
+        rows[-1]["resolution_m"] = rows[-2]["resolution_m"] = 0.1
+    return rows
 
 
 def _stats(ts: list[float]) -> dict[str, float]:
@@ -129,7 +178,7 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
     resolutions = (0.1, 0.05) if quick else (0.1, 0.05, 0.025)
     reps = 2 if quick else 7
     rows: list[dict[str, Any]] = []
-    tasks = len(maps) * (2 * len(resolutions) + 2)
+    tasks = len(maps) * (2 * len(resolutions) + 2) + 1
     done = 0
     ompl_s = 2.0 if quick else 10.0
     for m in maps:
@@ -164,6 +213,9 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
                      "heading_bins": None, **t})
         done += 1
         progress(done, tasks, f"{m.name} triangulation route")
+    rows += _grid_rows(robot, 1 if quick else 3)
+    done += 1
+    progress(done, tasks, "office grid")
     notes = [] if ompl_modules() is not None else [MISSING]
     return {"benchmark": "planning", "quick": quick, "robot": robot.name, "rows": rows,
             "notes": notes,
@@ -184,7 +236,7 @@ def format_table(result: dict[str, Any]) -> str:
         ratio = "" if "length_vs_bitstar" not in r else f"{r['length_vs_bitstar']:.4f}"
         k = "" if "max_curvature_per_m" not in r else f"{r['max_curvature_per_m']:.2f}"
         c = "" if "min_clearance_m" not in r else f"{r['min_clearance_m'] * 1000:.1f}"
-        lines.append(f"{r['map']:<12} {r['what']:<34} {res:>8} {r['min_s'] * 1e3:>9.1f} "
+        lines.append(f"{r['map']:<12.12} {r['what']:<34} {res:>8} {r['min_s'] * 1e3:>9.1f} "
                      f"{r['median_s'] * 1e3:>12.1f} {r['p99_s'] * 1e3:>10.1f} {ln:>10} "
                      f"{ratio:>8} {k:>11} {c:>12}")
     lines += result.get("notes", [])
