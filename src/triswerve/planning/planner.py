@@ -6,7 +6,9 @@ protocol a user's planner implements.  Two methods share one output: ``"se2"`` (
 an (x, y, heading) lattice with exact per-heading footprint checks) and
 ``"triangulation"`` (the paper's free-space Delaunay triangulation + A* + funnel, with
 tangent-aligned headings where they fit).  Both end in the same smoother, whose output
-is verified for the real footprint at <= 1 cm / <= 1 degree spacing.
+is verified for the real footprint at its poses (<= 1 cm / <= 1 degree apart) and along
+the straight segments between them (<= 5 mm / <= 1 degree).  Where the lattice finds no
+path, narrow passages are crossed exactly (:mod:`triswerve.planning.passages`).
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ from triswerve.planning.triangulation import (
     find_route,
     triangulate_free_space,
 )
+from triswerve.reference.parametrise import trajectory_from_path
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 from triswerve.types import FloatArray, Pose
@@ -81,8 +84,6 @@ class PlannedPath:
         """The time-parametrised reference of this path: its points and headings, with a
         speed profile within the robot's limits (and ``speed`` [m/s], if given), sampled
         every ``dt`` [s] (:func:`~triswerve.reference.parametrise.trajectory_from_path`)."""
-        from triswerve.reference.parametrise import trajectory_from_path
-
         return trajectory_from_path(params, self.poses[:, :2], heading=self.poses[:, 2],
                                     speed=speed, dt=dt, name=name)
 
