@@ -169,3 +169,26 @@ def test_a_collision_makes_the_navigation_unhealthy(runs):
     assert health.healthy and navigation_reasons(health, runs["kinematic"].execution) == ()
     reasons = navigation_reasons(health, hit)
     assert len(reasons) == 1 and "collides at 1 poses" in reasons[0]
+
+
+def test_navigate_takes_a_configured_planner():
+    from triswerve.planning.planner import FootprintPlanner, Planner
+
+    room = map_from_dict({"bounds": {"xmin": 0.0, "xmax": 2.0, "ymin": 0.0, "ymax": 1.0}},
+                         source="room")
+    robot = load_robot("paper")
+
+    class Counting:  # a user's planner: the built-in one, counted
+        def __init__(self) -> None:
+            self.inner, self.calls = FootprintPlanner(room, robot), 0
+
+        def plan(self, start, goal):
+            self.calls += 1
+            return self.inner.plan(start, goal)
+
+    mine = Counting()
+    assert isinstance(mine, Planner)
+    result = navigate(room, robot, (0.4, 0.5, 0.0), (1.4, 0.5, 0.0), planner=mine,
+                      plant="kinematic", model="body", seed=0)
+    assert mine.calls == 1 and result.healthy
+    np.testing.assert_allclose(result.plan.poses[-1, :2], [1.4, 0.5], atol=1e-6)

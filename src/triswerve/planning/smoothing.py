@@ -206,11 +206,13 @@ def _select(f: _Fine, th: FloatArray) -> np.ndarray:
     prog = np.concatenate([[0.0], np.cumsum(np.maximum(ds / DENSE_STEP_M,
                                                         np.abs(np.diff(th)) / DENSE_STEP_RAD))])
     n = len(prog)
+    # The farthest reachable sample from every sample at once; then follow the chain.
+    nxt = np.searchsorted(prog, prog + 0.9, side="right") - 1
+    nxt = np.minimum(np.maximum(nxt, np.arange(1, n + 1)), n - 1).tolist()
     out = [0]
     i = 0
     while i < n - 1:
-        j = int(np.searchsorted(prog, prog[i] + 0.9, side="right")) - 1
-        i = min(max(j, i + 1), n - 1)
+        i = nxt[i]
         out.append(i)
     return np.array(out)
 
