@@ -188,7 +188,9 @@ def test_navigate_takes_a_configured_planner():
 
     mine = Counting()
     assert isinstance(mine, Planner)
-    result = navigate(room, robot, (0.4, 0.5, 0.0), (1.4, 0.5, 0.0), planner=mine,
+    from triswerve import Pose
+
+    result = navigate(room, robot, Pose(0.4, 0.5, 0.0), (1.4, 0.5, 0.0), planner=mine,
                       plant="kinematic", model="body", seed=0)
     assert mine.calls == 1 and result.healthy
     np.testing.assert_allclose(result.plan.poses[-1, :2], [1.4, 0.5], atol=1e-6)

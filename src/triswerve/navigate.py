@@ -34,14 +34,14 @@ from triswerve.config import RunConfig
 from triswerve.io import ProgressFn, save_figure, write_csv, write_json
 from triswerve.planning.collision import CollisionChecker, footprint_at
 from triswerve.planning.maps import Map, PolygonObstacle
-from triswerve.planning.planner import PlannedPath, Planner, plan
+from triswerve.planning.planner import PlannedPath, Planner, plan, pose_array
 from triswerve.planning.se2_astar import LatticeConfig
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import Plant
 from triswerve.sim.health import DEFAULT_MAX_DEVIATION_M, RunHealth
 from triswerve.tracking import TrackResult, track
-from triswerve.types import FloatArray
+from triswerve.types import FloatArray, Pose
 
 PLANNER_MARGIN_M = LatticeConfig().margin
 """Clearance the lattice keeps from everything [m]; executed poses closer than this are
@@ -226,7 +226,8 @@ class NavigationResult:
     """The JSON summary ``navigate`` writes (plan, trajectory, tracking, execution)."""
 
 
-def navigate(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayLike, *,
+def navigate(world_map: Map, params: RobotParams, start: Pose | ArrayLike,
+             goal: Pose | ArrayLike, *,
              planner: str | Planner = "se2", controller: str = "dmpc", model: str | None = None,
              plant: str | Plant = "actuated", config: RunConfig | None = None,
              seed: int | None = 0, max_deviation_m: float = DEFAULT_MAX_DEVIATION_M,
@@ -241,7 +242,7 @@ def navigate(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayL
         The map (:func:`triswerve.planning.maps.load_map`).
     params : RobotParams
         The robot: footprint for planning and checking, limits for the reference.
-    start, goal : array (3,)
+    start, goal : Pose or array (3,)
         Poses ``[x, y, theta]`` in {W} [m, m, rad].
     planner : {"se2", "triangulation"} or Planner
         As in :func:`~triswerve.planning.planner.plan`, or a configured planner (a
@@ -264,6 +265,7 @@ def navigate(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayL
     OutsideMap, StartOccupied, GoalOccupied, NoValidPathCouldBeFound, PlannerTimedOut
         When planning fails (exit status 3 in the CLI).
     """
+    start, goal = pose_array(start, "start"), pose_array(goal, "goal")
     if isinstance(planner, str):
         path = plan(world_map, params, start, goal, planner=planner, resolution=resolution,
                     heading_bins=heading_bins)
