@@ -34,15 +34,14 @@ from triswerve.config import RunConfig
 from triswerve.io import ProgressFn, save_figure, write_csv, write_json
 from triswerve.planning.collision import CollisionChecker, footprint_at
 from triswerve.planning.maps import Map, PolygonObstacle
-from triswerve.planning.planner import PlannedPath, plan
+from triswerve.planning.planner import PlannedPath, Planner, plan, pose_array
 from triswerve.planning.se2_astar import LatticeConfig
-from triswerve.reference.parametrise import trajectory_from_path
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import Plant
 from triswerve.sim.health import DEFAULT_MAX_DEVIATION_M, RunHealth
 from triswerve.tracking import TrackResult, track
-from triswerve.types import FloatArray
+from triswerve.types import FloatArray, Pose
 
 PLANNER_MARGIN_M = LatticeConfig().margin
 """Clearance the lattice keeps from everything [m]; executed poses closer than this are
@@ -80,8 +79,7 @@ def trajectory_from_plan(params: RobotParams, path: PlannedPath, *, speed: float
     name : str
         The trajectory's name.
     """
-    return trajectory_from_path(params, path.poses[:, :2], heading=path.poses[:, 2],
-                                speed=speed, dt=dt, name=name)
+    return path.to_trajectory(params, speed=speed, dt=dt, name=name)
 
 
 @dataclass(frozen=True)
@@ -147,9 +145,7 @@ class ExecutionCheck:
 
 
 def _nearest(world_map: Map, checker: CollisionChecker, pose: FloatArray) -> str:
-    d = checker.distances(pose[None])[0]
-    i = int(np.argmin(d))
-    return "the walls" if i == len(d) - 1 else f"obstacle {i} ({world_map.obstacles[i].kind})"
+    return checker.describe(int(np.argmin(checker.distances(pose[None])[0])))
 
 
 def check_execution(world_map: Map, footprint: ArrayLike, t: ArrayLike, poses: ArrayLike, *,
@@ -230,8 +226,9 @@ class NavigationResult:
     """The JSON summary ``navigate`` writes (plan, trajectory, tracking, execution)."""
 
 
-def navigate(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayLike, *,
-             planner: str = "se2", controller: str = "dmpc", model: str | None = None,
+def navigate(world_map: Map, params: RobotParams, start: Pose | ArrayLike,
+             goal: Pose | ArrayLike, *,
+             planner: str | Planner = "se2", controller: str = "dmpc", model: str | None = None,
              plant: str | Plant = "actuated", config: RunConfig | None = None,
              seed: int | None = 0, max_deviation_m: float = DEFAULT_MAX_DEVIATION_M,
              speed: float | None = None, horizon: int | None = None,
@@ -245,10 +242,12 @@ def navigate(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayL
         The map (:func:`triswerve.planning.maps.load_map`).
     params : RobotParams
         The robot: footprint for planning and checking, limits for the reference.
-    start, goal : array (3,)
+    start, goal : Pose or array (3,)
         Poses ``[x, y, theta]`` in {W} [m, m, rad].
-    planner : {"se2", "triangulation"}
-        As in :func:`~triswerve.planning.planner.plan`.
+    planner : {"se2", "triangulation"} or Planner
+        As in :func:`~triswerve.planning.planner.plan`, or a configured planner (a
+        :class:`~triswerve.planning.planner.FootprintPlanner` or the user's own) for this
+        map and robot (``resolution`` and ``heading_bins`` are then not used).
     controller, model, plant, config, seed, max_deviation_m, horizon
         As in :func:`~triswerve.tracking.track`.
     speed : float, optional
@@ -266,8 +265,12 @@ def navigate(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayL
     OutsideMap, StartOccupied, GoalOccupied, NoValidPathCouldBeFound, PlannerTimedOut
         When planning fails (exit status 3 in the CLI).
     """
-    path = plan(world_map, params, start, goal, planner=planner, resolution=resolution,
-                heading_bins=heading_bins)
+    start, goal = pose_array(start, "start"), pose_array(goal, "goal")
+    if isinstance(planner, str):
+        path = plan(world_map, params, start, goal, planner=planner, resolution=resolution,
+                    heading_bins=heading_bins)
+    else:
+        path = planner.plan(start, goal)
     cap = reference_speed(params) if speed is None else float(speed)
     traj = trajectory_from_plan(params, path, speed=cap, dt=dt,
                                 name=f"{world_map.name} {path.planner} plan")

@@ -209,14 +209,29 @@ class CollisionChecker:
         pi = iter(range(self.n_poly))
         ei = iter(range(self.n_poly, self.n_poly + self.n_ell))
         self._order = np.array([next(pi) if k else next(ei) for k in kinds], dtype=int)
+        self.grid = world_map.grid
+
+    def describe(self, column: int) -> str:
+        """What column ``column`` of :meth:`distances` is (``"obstacle 3 (polygon)"``,
+        ``"the occupied cells"``, ``"the walls"``)."""
+        n = len(self.map.obstacles)
+        if column < n:
+            return f"obstacle {column} ({self.map.obstacles[column].kind})"
+        return "the occupied cells" if self.grid is not None and column == n else "the walls"
 
     # -- polygons ---------------------------------------------------------------------
     def _poly_sep(self, x: FloatArray) -> FloatArray:
         """SAT separation (K, P) of footprints x (K, M, 2) from every polygon."""
-        sep_q = (np.einsum("kmi,pvi->kpmv", x, self.pn).min(axis=2) - self.pb[None]).max(axis=2)
+        # Matrix products (BLAS) rather than einsum: several times faster at these sizes.
+        k, m = x.shape[:2]
+        p, v = self.pn.shape[:2]
+        pn, pv = self.pn.reshape(-1, 2).T, self.pv.reshape(-1, 2).T
+        proj = (x.reshape(-1, 2) @ pn).reshape(k, m, p, v)
+        sep_q = (proj.min(axis=1) - self.pb[None]).max(axis=2)
         n = _edge_normals(x)
         bp = np.einsum("kmi,kmi->km", n, x)
-        sep_p = (np.einsum("kmi,pvi->kpmv", n, self.pv).min(axis=3) - bp[:, None, :]).max(axis=2)
+        proj = (n.reshape(-1, 2) @ pv).reshape(k, m, p, v)
+        sep_p = (proj.min(axis=3) - bp[:, :, None]).max(axis=1)
         return np.maximum(sep_q, sep_p)
 
     def _poly_dist(self, x: FloatArray) -> FloatArray:
@@ -230,10 +245,12 @@ class CollisionChecker:
         return np.where(sep > 0, np.minimum(d1, d2), sep)
 
     # -- ellipses ---------------------------------------------------------------------
-    def _ell_overlap(self, x: FloatArray) -> np.ndarray:
-        """Exact overlap (K, E) of footprints x (K, M, 2) with every ellipse."""
+    def _ell_overlap(self, x: FloatArray, scale: FloatArray | None = None) -> np.ndarray:
+        """Exact overlap (K, E) of footprints x (K, M, 2) with every ellipse (scaled about
+        its centre by ``scale`` (E,), if given)."""
         u = np.einsum("kemi,eij->kemj", x[:, None] - self.ec[None, :, None], self.erot)
-        u = u / self.er[None, :, None]
+        er = self.er if scale is None else self.er * scale[:, None]
+        u = u / er[None, :, None]
         ua, ub = u, np.roll(u, -1, axis=2)
         d = point_segment_distance(np.zeros(2), ua, ub).min(axis=2)
         cross = ua[..., 0] * ub[..., 1] - ua[..., 1] * ub[..., 0]
@@ -278,7 +295,9 @@ class CollisionChecker:
 
     # -- public -----------------------------------------------------------------------
     def distances(self, poses: ArrayLike) -> FloatArray:
-        """Signed distances (K, n_obstacles + 1) [m]: each obstacle (map order), then walls."""
+        """Signed distances (K, n_obstacles + 1) [m]: each obstacle (map order), then walls
+        (with an occupancy grid: (K, n_obstacles + 2), the grid's cells before the walls;
+        see :meth:`describe`)."""
         x = footprint_at(self.footprint, poses)
         cols = [np.zeros((len(x), 0))]
         if self.n_poly:
@@ -286,7 +305,8 @@ class CollisionChecker:
         if self.n_ell:
             cols.append(self._ell_dist(x))
         d = np.concatenate(cols, axis=1)[:, self._order]
-        return np.concatenate([d, wall_clearance(self.map, x)[:, None]], axis=1)
+        extra = [] if self.grid is None else [self.grid.signed_distance(x)[:, None]]
+        return np.concatenate([d, *extra, wall_clearance(self.map, x)[:, None]], axis=1)
 
     def clearance(self, poses: ArrayLike) -> FloatArray:
         """Minimum signed distance from the footprint to any obstacle or wall (K,) [m].
@@ -300,6 +320,8 @@ class CollisionChecker:
         p = np.atleast_2d(np.asarray(poses, dtype=float))
         x = footprint_at(self.footprint, p)
         best = wall_clearance(self.map, x)
+        if self.grid is not None:
+            best = np.minimum(best, self.grid.signed_distance(x))
         for ob, box in zip(self.map.obstacles, self._boxes, strict=False):
             dx = np.maximum(np.maximum(box[0] - p[:, 0], p[:, 0] - box[1]), 0.0)
             dy = np.maximum(np.maximum(box[2] - p[:, 1], p[:, 1] - box[3]), 0.0)
@@ -316,19 +338,32 @@ class CollisionChecker:
     def collides(self, poses: ArrayLike, margin: float = 0.0) -> np.ndarray:
         """Whether the footprint comes closer than ``margin`` [m] to an obstacle or wall
         (boolean (K,)).  With ``margin = 0`` this is the exact overlap test (touching is
-        free); with a margin, polygons use the separating-axis gap (conservative) and
-        ellipses the exact distance."""
+        free); with a margin, polygons use the separating-axis gap (conservative),
+        ellipses and grid cells the exact distance."""
         x = footprint_at(self.footprint, poses)
         hit = wall_clearance(self.map, x) < margin
         if self.n_poly:
             hit |= (self._poly_sep(x) < margin).any(axis=1)
+        if self.grid is not None and not hit.all():
+            free = ~hit
+            # Only "closer than the margin?" is asked: the search stops at the margin.
+            hit[free] = self.grid.signed_distance(x[free], cap=margin + 1e-9) < margin
         if self.n_ell:
             near = (np.linalg.norm(np.atleast_2d(poses)[:, None, :2] - self.ec[None], axis=-1)
                     < self.radius + self.emax[None] + margin).any(axis=1)
+            near &= ~hit  # poses already hitting need no ellipse test
             if near.any():
                 xs = x[near]
-                sub = self._ell_overlap(xs).any(axis=1) if margin <= 0 else (
-                    self._ell_dist(xs) < margin).any(axis=1)
+                if margin <= 0:
+                    sub = self._ell_overlap(xs).any(axis=1)
+                else:
+                    # E + disc(margin) lies inside E scaled by (1 + margin / b) (E holds the
+                    # disc of its smaller semi-axis b): footprints clear of the scaled
+                    # ellipses keep the margin; only the others need the exact distance.
+                    sub = np.asarray(self._ell_overlap(xs, 1.0 + margin / self.er.min(axis=1))
+                                     .any(axis=1))
+                    if sub.any():
+                        sub[sub] = (self._ell_dist(xs[sub]) < margin).any(axis=1)
                 hit[near] |= sub
         return hit
 

@@ -29,7 +29,8 @@ from scipy.spatial import ConvexHull
 
 from triswerve.errors import NoValidPathCouldBeFound, PlannerTimedOut
 from triswerve.geometry import rotation
-from triswerve.planning.collision import CollisionChecker, point_segment_distance
+from triswerve.planning.collision import CollisionChecker, footprint_at, point_segment_distance
+from triswerve.planning.grid import footprint_blocked
 from triswerve.planning.maps import EllipseObstacle, Map
 from triswerve.types import FloatArray
 
@@ -59,6 +60,23 @@ class LatticeConfig:
     """Expansion budget before PlannerTimedOut."""
     max_time_s: float = 30.0
     """Wall-clock budget of one search [s] before PlannerTimedOut."""
+
+    def __post_init__(self) -> None:
+        for f in ("resolution", "w_rot", "clear_ref", "max_time_s"):
+            v = getattr(self, f)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"LatticeConfig.{f}: expected a positive number, got {v!r}")
+        for f in ("margin", "w_clear"):
+            v = getattr(self, f)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"LatticeConfig.{f}: expected a number >= 0, got {v!r}")
+        for f in ("heading_bins", "max_expansions"):
+            v = getattr(self, f)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                raise ValueError(f"LatticeConfig.{f}: expected a positive integer, got {v!r}")
+        if not (math.isfinite(self.heuristic_weight) and self.heuristic_weight >= 1.0):
+            raise ValueError("LatticeConfig.heuristic_weight: expected a number >= 1, got "
+                             f"{self.heuristic_weight!r}")
 
 
 @dataclass(frozen=True)
@@ -158,6 +176,15 @@ def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
             blk = np.zeros_like(cand)
             blk[cand] = sub
             sl[j0:j1, i0:i1] &= ~blk
+        if world_map.grid is not None and sl.any():
+            blk = footprint_blocked(world_map.grid, fp, xs, ys, m)
+            if blk is None:  # nodes not at one offset in the cells: exact node by node
+                jj, ii = np.nonzero(sl)
+                at = np.column_stack([xs[ii], ys[jj], np.full(len(ii), th)])
+                blk = np.zeros_like(sl)
+                blk[jj, ii] = world_map.grid.signed_distance(footprint_at(footprint, at),
+                                                             cap=m + 1e-9) < m
+            sl &= ~blk
         # The outermost ring is never free, so moves never leave the grid.
         sl[0, :] = sl[-1, :] = False
         sl[:, 0] = sl[:, -1] = False
@@ -188,8 +215,6 @@ class EllipseOnly:
 
     def collides(self, poses: FloatArray, margin: float) -> np.ndarray:
         """Whether each pose (K, 3) is closer than ``margin`` to this ellipse."""
-        from triswerve.planning.collision import footprint_at
-
         x = footprint_at(self.c.footprint, poses)
         c = self.c
         if margin <= 0:
