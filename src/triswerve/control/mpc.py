@@ -215,7 +215,7 @@ class LtvMpc:
         sh = self._shapes.get(key)
         if sh is None:
             sh = QpShape(np_, nc, self.model.m, self._q, self._r, self._s, self._bound,
-                          self._rho)
+                         self._rho)
             self._shapes[key] = sh
         return sh
 
