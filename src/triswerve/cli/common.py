@@ -88,6 +88,13 @@ def check_tracking_arguments(args: argparse.Namespace) -> None:
         raise ConfigError(f"--horizon: expected an integer >= 1, got {args.horizon}")
     check_positive(args.speed, "--speed", "m/s")
     check_positive(args.max_deviation, "--max-deviation", "m")
+    check_seed(args.seed)
+
+
+def check_seed(seed: int) -> None:
+    """A ConfigError unless ``seed`` is an integer numpy's generators accept (0..2^63-1)."""
+    if not 0 <= seed < 2**63:
+        raise ConfigError(f"--seed: expected an integer in 0..2^63-1, got {seed}")
 
 
 def parse_floats(text: str, count: int, name: str) -> tuple[float, ...]:

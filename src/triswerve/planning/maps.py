@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 
+from triswerve.bounds import MAX_MAP_EXTENT
 from triswerve.errors import MapError
 from triswerve.io import read_named_document
 from triswerve.types import FloatArray
@@ -301,6 +302,10 @@ def map_from_dict(data: Any, source: str = "<dict>") -> Map:
                 raise MapError(f"bounds.{k}: missing required field [m]")
             vals.append(_number(bd[k], f"bounds.{k}"))
         xmin, xmax, ymin, ymax = vals
+        far = max(vals, key=abs)
+        if abs(far) > MAX_MAP_EXTENT:
+            raise MapError(f"bounds: {far:g} m is beyond the limit of "
+                           f"+-{MAX_MAP_EXTENT:g} m; is the map in metres?")
         if xmax <= xmin or ymax <= ymin:
             raise MapError(f"bounds: expected xmin < xmax and ymin < ymax, got {vals}")
         obs_raw = data.get("obstacles", [])

@@ -27,7 +27,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import ConvexHull
 
-from triswerve.errors import NoValidPathCouldBeFound, PlannerTimedOut
+from triswerve.bounds import MAX_LATTICE_CELLS, check_size
+from triswerve.errors import MapError, NoValidPathCouldBeFound, PlannerTimedOut
 from triswerve.geometry import rotation
 from triswerve.planning.collision import CollisionChecker, point_segment_distance
 from triswerve.planning.maps import EllipseObstacle, Map
@@ -91,6 +92,10 @@ def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
     checker = checker or CollisionChecker(world_map, footprint)
     xmin, xmax, ymin, ymax = world_map.bounds
     res = cfg.resolution
+    cells = ((xmax - xmin) / res + 1) * ((ymax - ymin) / res + 1) * cfg.heading_bins
+    check_size(cells, MAX_LATTICE_CELLS,
+               f"{world_map.source}: lattice cells at resolution {res:g} m and "
+               f"{cfg.heading_bins} heading bins", MapError, "use a coarser --resolution")
     nx = math.floor((xmax - xmin) / res) + 1
     ny = math.floor((ymax - ymin) / res) + 1
     xs = (xmin + res * np.arange(nx)).astype(np.float64)

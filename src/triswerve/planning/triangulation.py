@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import Delaunay
 
-from triswerve.errors import NoValidPathCouldBeFound
+from triswerve.bounds import MAX_BOUNDARY_POINTS, check_size
+from triswerve.errors import MapError, NoValidPathCouldBeFound
 from triswerve.planning.collision import convex_polygons_overlap, min_width
 from triswerve.planning.maps import EllipseObstacle, Map
 from triswerve.types import FloatArray
@@ -83,6 +84,11 @@ def triangulate_free_space(world_map: Map, spacing: float = 0.15) -> FreeSpaceTr
     xmin, xmax, ymin, ymax = world_map.bounds
     walls = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]])
     polys = obstacle_polygons(world_map)
+    perimeter = sum(float(np.sum(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)))
+                    for p in [walls, *polys])
+    check_size(perimeter / spacing + len(polys) * 24, MAX_BOUNDARY_POINTS,
+               f"{world_map.source}: boundary samples {spacing:g} m apart", MapError,
+               "is the map in metres?")
     pts = np.vstack([_subdivide(walls, spacing)] + [_subdivide(p, spacing) for p in polys])
     # Obstacles may touch the walls or each other: merge coincident samples.
     pts = np.unique(np.round(pts, 9), axis=0)

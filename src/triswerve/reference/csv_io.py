@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
+from triswerve.bounds import MAX_SAMPLES, MAX_TABLE_ROWS, check_size
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import se2_log_step, world_to_body
 from triswerve.io import write_csv
@@ -99,6 +100,8 @@ def read_table(path: str | Path) -> tuple[list[str], FloatArray, list[int]]:
             row.append(v)
         rows.append(row)
         lines.append(lineno)
+        if len(rows) > MAX_TABLE_ROWS:
+            check_size(len(rows), MAX_TABLE_ROWS, f"{p}: data rows", TrajectoryError)
     if header is None:
         raise TrajectoryError(f"{p}: empty file: expected {_EXPECTED} and data rows")
     if not rows:
@@ -135,7 +138,12 @@ def trajectory_from_samples(
     q[:, 2] = np.unwrap(q[:, 2])
     k = min(3, len(t) - 1)
     spline = make_interp_spline(t - t[0], q, k=k, axis=0)
-    n = int(np.floor((t[-1] - t[0]) / dt + 1e-9))
+    span = float(t[-1] - t[0])
+    n = check_size(
+        np.floor(span / dt + 1e-9), MAX_SAMPLES, f"{name}: samples at dt = {dt} s over "
+        f"{span:.6g} s", TrajectoryError,
+        "are the times in seconds (not ms, us or ns)?" if span > 1e5 else "use a larger dt",
+    )
     if n < 1:
         raise TrajectoryError(
             f"{name}: lasts {t[-1] - t[0]:.6g} s, expected at least one period dt = {dt} s"

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from triswerve.bounds import MAX_GRID_NODES, MAX_SAMPLES, check_size
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import se2_log_step, world_to_body
 from triswerve.reference.heading import HeadingProfile, resolve_heading
@@ -61,7 +62,9 @@ def time_samples(profile: SpeedProfile, dt: float) -> tuple[FloatArray, float]:
     seg_t = 2.0 * ds / vsum
     t_n = np.concatenate([[0.0], np.cumsum(seg_t)])
     total = float(t_n[-1])
-    n = max(int(np.ceil(total / dt - 1e-9)), 1)
+    n = max(check_size(np.ceil(total / dt - 1e-9), MAX_SAMPLES,
+                       f"samples at dt = {dt} s over the profile's {total:.6g} s",
+                       TrajectoryError, "are the robot's limits or the path's units right?"), 1)
     scale = total / (n * dt)
     tau = np.arange(n + 1) * dt * scale
     idx = np.clip(np.searchsorted(t_n, tau, side="right") - 1, 0, len(s_n) - 2)
@@ -112,7 +115,9 @@ def arc_grid(geometry: PathGeometry, heading: HeadingProfile, spacing: float) ->
     the curvature is unbounded at one point, so the robot must stop there) or a tight
     turn of the heading.  At most 40 bisections (5 mm / 2^40 ~ 5e-15 m).
     """
-    n = max(int(np.ceil(geometry.length / spacing - 1e-9)), 2)
+    what = f"speed-profile grid nodes ({spacing:g} m apart along {geometry.length:.6g} m)"
+    n = max(check_size(np.ceil(geometry.length / spacing - 1e-9), MAX_GRID_NODES, what,
+                       TrajectoryError, "is the path in metres?"), 2)
     s = np.linspace(0.0, geometry.length, n + 1)
     for _ in range(40):
         turn = np.maximum(np.abs(np.diff(geometry.tangent_angle(s))),
@@ -120,6 +125,8 @@ def arc_grid(geometry: PathGeometry, heading: HeadingProfile, spacing: float) ->
         split = (turn > _MAX_TURN_PER_NODE) & (np.diff(s) > 1e-12)
         if not np.any(split):
             break
+        check_size(len(s) + int(np.sum(split)), MAX_GRID_NODES, what, TrajectoryError,
+                   "the path turns sharply too often; smooth it (--smooth) or thin it")
         s = np.sort(np.concatenate([s, 0.5 * (s[:-1] + s[1:])[split]]))
     return s
 

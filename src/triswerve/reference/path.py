@@ -92,31 +92,18 @@ def _local_circles(
     hi = np.clip(np.maximum(hi, i + 1), 0, m - 1)
     hi = np.where(lo == 0, np.maximum(hi, 2), hi)
     lo = np.where(hi == m - 1, np.minimum(lo, m - 3), lo)
-    width = int(np.max(hi - lo)) + 1
-    idx = lo[:, None] + np.arange(width)[None, :]
-    mask = (idx <= hi[:, None]).astype(float)
-    idx = np.minimum(idx, m - 1)
-
     # Local frame at each point: u along the window's chord (the travel direction).
     chord = xy[hi] - xy[lo]
     d = chord / np.linalg.norm(chord, axis=1, keepdims=True)
     n = np.stack([-d[:, 1], d[:, 0]], axis=1)
-    rel = xy[idx] - xy[:, None, :]
-    u = np.einsum("mwk,mk->mw", rel, d)
-    w = np.einsum("mwk,mk->mw", rel, n)
-    # Scale each window to unit size so the normal equations stay well conditioned.
-    ell = np.max(np.abs(u) * mask + np.abs(w) * mask, axis=1)
-    ell = np.where(ell > 0, ell, 1.0)
-    uh, wh = u / ell[:, None], w / ell[:, None]
-    z = np.stack([uh**2 + wh**2, uh, np.ones_like(uh)], axis=-1) * mask[..., None]
-    # Least squares by batched QR (normal equations would square the conditioning).
-    q, r = np.linalg.qr(z)
-    rhs = np.einsum("mwi,mw->mi", q, wh * mask)
-    r = r + 1e-13 * np.eye(3)  # only bites for < 3 distinct points
-    coef = np.linalg.solve(r, rhs[..., None])[..., 0]
-    a = coef[:, 0] / ell
-    b = coef[:, 1]
-    c0 = coef[:, 2] * ell
+    a, b, c0 = np.empty(m), np.empty(m), np.empty(m)
+    # Blocks of points whose windows together hold about _FIT_BLOCK entries: memory stays
+    # linear in M whatever the window (a window of W points costs W entries per point).
+    width = int(np.max(hi - lo)) + 1
+    block = max(1, _FIT_BLOCK // width)
+    for start in range(0, m, block):
+        sl = slice(start, min(start + block, m))
+        a[sl], b[sl], c0[sl] = _fit_circles(xy, sl, lo[sl], hi[sl], d[sl], n[sl])
     # Circle A(u^2 + w^2) + B u - w + D = 0: centre (-B/2A, 1/2A), tangent at the origin
     # along (1, B).  kappa = 1/R, positive when the centre lies left of the direction of
     # travel.  That is the window's chord direction (u) while the window turns through
@@ -143,6 +130,35 @@ def _local_circles(
         pu, pw = pu - f * gu / g2, pw - f * gw / g2
     smoothed = xy + pu[:, None] * d + pw[:, None] * n
     return kappa, smoothed, d
+
+
+_FIT_BLOCK = 1_000_000
+"""Window entries fitted at once by :func:`_local_circles` (about 100 MB of work arrays)."""
+
+
+def _fit_circles(xy: FloatArray, sl: slice, lo: np.ndarray, hi: np.ndarray, d: FloatArray,
+                 n: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Least-squares circles ``w = A (u^2 + w^2) + B u + D`` (coefficients A, B, D) in the
+    local frames ``(d, n)`` of the points ``xy[sl]``, each over its window ``lo..hi``."""
+    width = int(np.max(hi - lo)) + 1
+    m = len(xy)
+    idx = lo[:, None] + np.arange(width)[None, :]
+    mask = (idx <= hi[:, None]).astype(float)
+    idx = np.minimum(idx, m - 1)
+    rel = xy[idx] - xy[sl][:, None, :]
+    u = np.einsum("mwk,mk->mw", rel, d)
+    w = np.einsum("mwk,mk->mw", rel, n)
+    # Scale each window to unit size so the normal equations stay well conditioned.
+    ell = np.max(np.abs(u) * mask + np.abs(w) * mask, axis=1)
+    ell = np.where(ell > 0, ell, 1.0)
+    uh, wh = u / ell[:, None], w / ell[:, None]
+    z = np.stack([uh**2 + wh**2, uh, np.ones_like(uh)], axis=-1) * mask[..., None]
+    # Least squares by batched QR (normal equations would square the conditioning).
+    q, r = np.linalg.qr(z)
+    rhs = np.einsum("mwi,mw->mi", q, wh * mask)
+    r = r + 1e-13 * np.eye(3)  # only bites for < 3 distinct points
+    coef = np.linalg.solve(r, rhs[..., None])[..., 0]
+    return coef[:, 0] / ell, coef[:, 1], coef[:, 2] * ell
 
 
 def curvature(xy: ArrayLike, *, window: float = 0.0) -> FloatArray:
@@ -192,7 +208,23 @@ def smooth_points(xy: ArrayLike, window: float) -> FloatArray:
 
 def _smooth(xy: FloatArray, window: float) -> tuple[FloatArray, np.ndarray]:
     """Project distinct points onto local circles, then thin to a spacing of at least
-    window / 2; returns the points and the indices of the input points they come from."""
+    window / 2; returns the points and the indices of the input points they come from.
+
+    Points far denser than the window are first averaged in runs of ``g`` consecutive
+    points spanning at most window / _POINTS_PER_WINDOW (a box filter much shorter than
+    the window, so the fit barely changes) to keep the work per point bounded."""
+    origin = np.arange(len(xy))
+    if len(xy) > 3:
+        g = int(window / (_POINTS_PER_WINDOW * float(np.median(np.diff(arc_length(xy))))))
+        if g >= 2 and len(xy) // g >= 3:
+            cut = len(xy) // g * g
+            head = xy[:cut].reshape(-1, g, 2).mean(axis=1)
+            xy = np.vstack([xy[:1], head[1:], xy[cut:] if cut < len(xy) else xy[-1:]])
+            origin = np.concatenate([[0], np.arange(2 * g - 1, cut, g),
+                                     np.arange(cut, len(origin)) if cut < len(origin)
+                                     else [len(origin) - 1]])
+            distinct = distinct_mask(xy)
+            xy, origin = xy[distinct], origin[distinct]
     _, proj, d = _local_circles(xy, window)
     step = window / 2.0
     keep = [0]
@@ -206,7 +238,11 @@ def _smooth(xy: FloatArray, window: float) -> tuple[FloatArray, np.ndarray]:
             keep.append(len(proj) - 1)
     idx = np.asarray(keep)
     idx = idx[distinct_mask(proj[idx])]
-    return proj[idx], idx
+    return proj[idx], origin[idx]
+
+
+_POINTS_PER_WINDOW = 32
+"""Fewest points per smoothing window [1] that :func:`_smooth` pre-averages down to."""
 
 
 @dataclass(frozen=True)

@@ -89,6 +89,25 @@ def _neighbour_min(a: FloatArray) -> FloatArray:
     return out
 
 
+_CHUNK = 4096
+"""Grid nodes per block of the pairwise interval test (keeps its memory linear in K)."""
+
+
+def _interval_cap(slope: FloatArray, half: FloatArray) -> FloatArray:
+    """Largest x at each node for which the a-intervals ``[-half + slope x, half + slope
+    x]`` of all constraints intersect: ``-half_j + slope_j x <= half_k + slope_k x`` for
+    every pair.  Computed in blocks of nodes: the pairs take C^2 values per node."""
+    out = np.empty(slope.shape[0])
+    for i in range(0, slope.shape[0], _CHUNK):
+        sl, hf = slope[i:i + _CHUNK], half[i:i + _CHUNK]
+        coef = sl[:, :, None] - sl[:, None, :]
+        room = hf[:, :, None] + hf[:, None, :]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            pair = np.where(coef > 0, room / coef, np.inf)
+        out[i:i + _CHUNK] = np.min(pair.reshape(len(sl), -1), axis=1)
+    return out
+
+
 def speed_profile(
     params: RobotParams,
     s: ArrayLike,
@@ -180,12 +199,7 @@ def speed_profile(
     half = np.where(free, np.inf, big_a / np.abs(gs))  # a in [-half + slope x, half + slope x]
     with np.errstate(divide="ignore", over="ignore"):
         x_caps = [np.min(np.where(free, big_a / np.abs(h), np.inf), axis=1)]
-    # Non-empty intersection of the a-intervals: -half_j + slope_j x <= half_k + slope_k x.
-    coef = slope[:, :, None] - slope[:, None, :]
-    room = half[:, :, None] + half[:, None, :]
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        pair = np.where(coef > 0, room / coef, np.inf)
-    x_caps.append(np.min(pair.reshape(k, -1), axis=1))
+    x_caps.append(_interval_cap(slope, half))
 
     v_cap = np.minimum.reduce(caps)
     x_cap = _neighbour_min(np.minimum(v_cap**2, np.minimum.reduce(x_caps)))
