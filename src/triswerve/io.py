@@ -17,6 +17,7 @@ from typing import IO, Any
 import numpy as np
 
 from triswerve.errors import TriswerveError
+from triswerve.outputs import umask
 
 
 @contextmanager
@@ -36,6 +37,8 @@ def atomic_path(target: str | Path, suffix: str = "") -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        # mkstemp makes the file 0600; results get the usual mode (0666 less the umask).
+        os.chmod(tmp_path, 0o666 & ~umask())
         os.replace(tmp_path, target)
     finally:
         if tmp_path.exists():

@@ -6,7 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from triswerve.cli.common import add_robot_argument, progress_printer, robot_from_args
+from triswerve.cli.common import add_robot_argument, robot_from_args
+from triswerve.cli.progress import progress_printer
 
 COMMAND = "animate"
 HELP = "animate a run log (footprint, steering angles, reference) as a GIF or MP4"
@@ -40,6 +41,7 @@ def register(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from triswerve.errors import ConfigError
+    from triswerve.outputs import check_output_file
 
     if not (args.fps > 0 and args.speed > 0
             and (args.max_frames is None or args.max_frames >= 2)):
@@ -49,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
     from triswerve.analysis.video import check_video_suffix, render_video
 
     check_video_suffix(args.out)  # fail before any work
+    check_output_file(args.out, "--out")
     params = robot_from_args(args)
     track = load_track(args.log)
     reference = None

@@ -7,9 +7,10 @@ import importlib
 import sys
 from pathlib import Path
 
-from triswerve.cli.common import progress_printer
+from triswerve.cli.progress import progress_printer
 from triswerve.errors import ConfigError
 from triswerve.io import write_json
+from triswerve.outputs import check_output_file
 
 COMMAND = "benchmark"
 HELP = "time controllers, planners or the physics loop; print a table and write JSON"
@@ -38,13 +39,14 @@ def register(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    out = args.out or Path(f"benchmark-{args.name}.json")
+    check_output_file(out, "--out")
     try:
         mod = importlib.import_module(BENCHMARKS[args.name])
     except ModuleNotFoundError as e:
         raise ConfigError(f"benchmark '{args.name}' is not available: {e}") from None
     result = mod.run_benchmark(quick=args.quick, progress=progress_printer(args.name))
     print(mod.format_table(result))
-    out = args.out or Path(f"benchmark-{args.name}.json")
     write_json(out, result)
     print(f"wrote {out}", file=sys.stderr)
     return 0

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 from triswerve.errors import ConfigError
+from triswerve.outputs import output_folder
 from triswerve.robot.params import BUILTIN_ROBOTS, RobotParams, load_robot
 from triswerve.sim.health import DEFAULT_MAX_DEVIATION_M
 
@@ -37,8 +38,17 @@ def add_out_argument(parser: argparse.ArgumentParser, required: bool = True) -> 
         type=Path,
         required=required,
         metavar="DIR",
-        help="output folder (created if missing)",
+        help="output folder (created if missing; a results folder of an earlier run "
+             "is replaced as a whole, any other non-empty folder needs --force)",
     )
+    parser.add_argument("--force", action="store_true",
+                        help="replace --out even if it holds files triswerve did not write")
+
+
+def out_folder(args: argparse.Namespace) -> AbstractContextManager[Path]:
+    """The temporary folder the command writes into; it replaces ``--out`` when the
+    command succeeds (:func:`triswerve.outputs.output_folder`)."""
+    return output_folder(args.out, force=args.force)
 
 
 CONTROLLERS = ("dmpc", "mpc")
@@ -107,13 +117,3 @@ def parse_floats(text: str, count: int, name: str) -> tuple[float, ...]:
     if len(vals) != count or not all(v == v and abs(v) != float("inf") for v in vals):
         raise ConfigError(f"{name}: expected {count} comma-separated finite numbers, got '{text}'")
     return vals
-
-
-def progress_printer(label: str):
-    """A progress callback ``(done, total, what)`` that rewrites one stderr line."""
-
-    def report(done: int, total: int, what: str) -> None:
-        end = "\n" if done >= total else ""
-        print(f"\r{label}: {done}/{total} {what}\033[K", end=end, file=sys.stderr, flush=True)
-
-    return report

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from triswerve.cli.common import add_out_argument, add_robot_argument, robot_from_args
+from triswerve.cli.common import add_out_argument, add_robot_argument, out_folder, robot_from_args
 
 COMMAND = "evaluate"
 HELP = "evaluate a recorded pose log (t,x,y,theta) against a reference; write summary and figure"
@@ -88,22 +88,23 @@ def run(args: argparse.Namespace) -> int:
     from triswerve.reference import load_trajectory
 
     params = robot_from_args(args)
-    pose_log = load_pose_log(args.log, sort=args.sort)
-    reference = load_trajectory(args.reference, params, speed=args.speed)
-    window: float | None = args.window  # None (also with --global-search): continuous
-    ev = evaluate_log(pose_log, reference, time_offset=args.time_offset, window=window)
-    summary = summary_dict(
-        ev.metrics, reference=reference.name, robot=params.name, **ev.report(pose_log)
-    )
     out: Path = args.out
-    write_json(out / "summary.json", summary)
-    plot_tracking(
-        ev.log,
-        reference,
-        out / "tracking.png",
-        window=window,
-        title=f"recorded log {args.log.name} against {reference.name}",
-    )
+    with out_folder(args) as tmp:
+        pose_log = load_pose_log(args.log, sort=args.sort)
+        reference = load_trajectory(args.reference, params, speed=args.speed)
+        window: float | None = args.window  # None (also with --global-search): continuous
+        ev = evaluate_log(pose_log, reference, time_offset=args.time_offset, window=window)
+        summary = summary_dict(
+            ev.metrics, reference=reference.name, robot=params.name, **ev.report(pose_log)
+        )
+        write_json(tmp / "summary.json", summary)
+        plot_tracking(
+            ev.log,
+            reference,
+            tmp / "tracking.png",
+            window=window,
+            title=f"recorded log {args.log.name} against {reference.name}",
+        )
     m = ev.metrics
     print(
         f"{args.log}: {m.steps} samples against {reference.name}: lateral max "

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from triswerve.cli.common import add_out_argument
+from triswerve.cli.common import add_out_argument, out_folder
 
 COMMAND = "fit-horizon"
 HELP = "fit the DMPC horizon law (b0, b1) to kappa->Np samples; write JSON and a plot"
@@ -41,46 +41,46 @@ def run(args: argparse.Namespace) -> int:
                           f"{args.np_min}, {args.np_max}")
     if not (args.kappa_max > 0 and np.isfinite(args.kappa_max)):
         raise ConfigError(f"--kappa-max: expected a positive number [1/m], got {args.kappa_max}")
-    samples = load_samples(args.table)
-    kw = {"np_min": args.np_min, "np_max": args.np_max, "kappa_max": args.kappa_max}
-    gd = fit_gradient_descent(samples.kappa, samples.np_star, **kw)
-    ls = fit_least_squares(samples.kappa, samples.np_star, **kw)
-    law = HorizonLaw(b0=ls.b0, b1=ls.b1, **kw)
     out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    result = {
-        "source": samples.source,
-        "law": "Np = clamp(np_min + round(b0 (1 - exp(-b1 k/kappa_max)) / (1 - exp(-b1))"
-               " (np_max - np_min)), np_min, np_max)",
-        "params": {**kw, "b0": ls.b0, "b1": ls.b1},
-        "samples": {"kappa_per_m": samples.kappa, "np_star": samples.np_star,
-                    "np_fitted": law.horizon(samples.kappa)},
-        "gradient_descent": gd.as_dict(),
-        "least_squares": ls.as_dict(),
-        "methods_agree": {"b0_diff": abs(gd.b0 - ls.b0), "b1_diff": abs(gd.b1 - ls.b1)},
-    }
-    write_json(out / "horizon_fit.json", result)
+    with out_folder(args) as tmp:
+        samples = load_samples(args.table)
+        kw = {"np_min": args.np_min, "np_max": args.np_max, "kappa_max": args.kappa_max}
+        gd = fit_gradient_descent(samples.kappa, samples.np_star, **kw)
+        ls = fit_least_squares(samples.kappa, samples.np_star, **kw)
+        law = HorizonLaw(b0=ls.b0, b1=ls.b1, **kw)
+        result = {
+            "source": samples.source,
+            "law": "Np = clamp(np_min + round(b0 (1 - exp(-b1 k/kappa_max)) / (1 - exp(-b1))"
+                   " (np_max - np_min)), np_min, np_max)",
+            "params": {**kw, "b0": ls.b0, "b1": ls.b1},
+            "samples": {"kappa_per_m": samples.kappa, "np_star": samples.np_star,
+                        "np_fitted": law.horizon(samples.kappa)},
+            "gradient_descent": gd.as_dict(),
+            "least_squares": ls.as_dict(),
+            "methods_agree": {"b0_diff": abs(gd.b0 - ls.b0), "b1_diff": abs(gd.b1 - ls.b1)},
+        }
+        write_json(tmp / "horizon_fit.json", result)
 
-    import matplotlib
+        import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4))
-    kk = np.linspace(0.0, max(float(samples.kappa.max()), args.kappa_max) * 1.05, 300)
-    ax.plot(samples.kappa, samples.np_star, "ko", label=f"samples ({samples.source})")
-    for fit, style in ((gd, "-"), (ls, "--")):
-        f = HorizonLaw(b0=fit.b0, b1=fit.b1, **kw)
-        ax.plot(kk, f.continuous(kk), style,
-                label=f"{fit.method}: b0={fit.b0:.4f}, b1={fit.b1:.4f}, "
-                      f"rms={fit.residual_rms:.3f}")
-    ax.step(kk, law.horizon(kk), where="post", color="0.5", lw=1,
-            label="rounded and clamped law")
-    ax.set_xlabel("curvature κ [1/m]")
-    ax.set_ylabel("prediction horizon Np [steps]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    save_figure(fig, out / "horizon_fit.png", dpi=120, bbox_inches="tight")
+        fig, ax = plt.subplots(figsize=(6, 4))
+        kk = np.linspace(0.0, max(float(samples.kappa.max()), args.kappa_max) * 1.05, 300)
+        ax.plot(samples.kappa, samples.np_star, "ko", label=f"samples ({samples.source})")
+        for fit, style in ((gd, "-"), (ls, "--")):
+            f = HorizonLaw(b0=fit.b0, b1=fit.b1, **kw)
+            ax.plot(kk, f.continuous(kk), style,
+                    label=f"{fit.method}: b0={fit.b0:.4f}, b1={fit.b1:.4f}, "
+                          f"rms={fit.residual_rms:.3f}")
+        ax.step(kk, law.horizon(kk), where="post", color="0.5", lw=1,
+                label="rounded and clamped law")
+        ax.set_xlabel("curvature κ [1/m]")
+        ax.set_ylabel("prediction horizon Np [steps]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        save_figure(fig, tmp / "horizon_fit.png", dpi=120, bbox_inches="tight")
     print(f"gradient descent: b0={gd.b0:.6f} b1={gd.b1:.6f} rms={gd.residual_rms:.4f} "
           f"({gd.iterations} iterations, converged={gd.converged})")
     print(f"least squares:    b0={ls.b0:.6f} b1={ls.b1:.6f} rms={ls.residual_rms:.4f} "

@@ -13,10 +13,11 @@ from triswerve.cli.common import (
     add_tracking_arguments,
     check_positive,
     check_tracking_arguments,
+    out_folder,
     parse_floats,
-    progress_printer,
     robot_from_args,
 )
+from triswerve.cli.progress import progress_printer
 from triswerve.errors import ConfigError
 
 COMMAND = "navigate"
@@ -62,13 +63,15 @@ def run(args: argparse.Namespace) -> int:
     goal = _pose(args.goal, world_map.goal, "--goal", world_map.name)
     params = robot_from_args(args)
     cfg = load_run_config(args.config)
-    result = navigate(world_map, params, start, goal, planner=args.planner,
-                      controller=args.controller, model=args.model, plant=args.plant,
-                      config=cfg, seed=args.seed, max_deviation_m=args.max_deviation,
-                      speed=args.speed, horizon=args.horizon, resolution=args.resolution,
-                      heading_bins=args.heading_bins,
-                      progress=progress_printer(f"navigate {world_map.name}"))
-    files = save_navigation(args.out, result, world_map, params)
+    with out_folder(args) as tmp:
+        result = navigate(world_map, params, start, goal, planner=args.planner,
+                          controller=args.controller, model=args.model, plant=args.plant,
+                          config=cfg, seed=args.seed, max_deviation_m=args.max_deviation,
+                          speed=args.speed, horizon=args.horizon, resolution=args.resolution,
+                          heading_bins=args.heading_bins,
+                          progress=progress_printer(f"navigate {world_map.name}"))
+        files = [args.out / f.relative_to(tmp)
+                 for f in save_navigation(tmp, result, world_map, params)]
     print(_format(result.summary))
     print(f"wrote {', '.join(str(f) for f in files)}", file=sys.stderr)
     if not result.healthy:

@@ -5,7 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from triswerve.cli.common import add_out_argument, add_robot_argument, parse_floats, robot_from_args
+from triswerve.cli.common import (
+    add_out_argument,
+    add_robot_argument,
+    out_folder,
+    parse_floats,
+    robot_from_args,
+)
 from triswerve.errors import ConfigError
 
 COMMAND = "plan"
@@ -56,20 +62,20 @@ def run(args: argparse.Namespace) -> int:
 
     start = pose(args.start, world_map.start, "--start")
     goal = pose(args.goal, world_map.goal, "--goal")
-    path = plan(world_map, robot, start, goal, planner=args.planner,
-                resolution=args.resolution, heading_bins=args.heading_bins)
     out = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    rows = np.column_stack([path.s, path.poses, path.kappa])
-    write_csv(out / "path.csv", ["s", "x", "y", "theta", "kappa"], rows)
-    write_json(out / "summary.json", {
-        "map": world_map.name,
-        "robot": robot.name,
-        "start": list(start),
-        "goal": list(goal),
-        **path.summary(),
-    })
-    save_figure(plot_plan(world_map, path, robot.footprint), out / "plan.png", dpi=110)
+    with out_folder(args) as tmp:
+        path = plan(world_map, robot, start, goal, planner=args.planner,
+                    resolution=args.resolution, heading_bins=args.heading_bins)
+        rows = np.column_stack([path.s, path.poses, path.kappa])
+        write_csv(tmp / "path.csv", ["s", "x", "y", "theta", "kappa"], rows)
+        write_json(tmp / "summary.json", {
+            "map": world_map.name,
+            "robot": robot.name,
+            "start": list(start),
+            "goal": list(goal),
+            **path.summary(),
+        })
+        save_figure(plot_plan(world_map, path, robot.footprint), tmp / "plan.png", dpi=110)
     print(f"{path.planner}: {path.length_m:.3f} m in {path.planning_time_s:.2f} s, "
           f"min clearance {path.min_clearance_m * 1000:.1f} mm, "
           f"max curvature {path.max_curvature_per_m:.2f} 1/m -> {out}", file=sys.stderr)

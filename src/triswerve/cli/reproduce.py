@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from triswerve.cli.common import add_out_argument, add_robot_argument, progress_printer
+from triswerve.cli.common import add_out_argument, add_robot_argument, out_folder
+from triswerve.cli.progress import progress_printer
 
 COMMAND = "reproduce"
 HELP = "reproduce the paper's experiments (Table 1, fits, Table 2, Figs. 7-12, trade-off)"
@@ -46,9 +47,10 @@ def run(args: argparse.Namespace) -> int:
     executor = make_executor(args.jobs, args.scheduler)
     print(f"reproduce: {'quick' if args.quick else 'default'} settings, executor "
           f"{executor.name}, output {args.out}", file=sys.stderr)
-    res = reproduce(args.out, plant=args.plant, quick=args.quick, robot=args.robot,
-                    executor=executor, progress=progress_printer("reproduce"))
+    with out_folder(args) as tmp:
+        res = reproduce(tmp, plant=args.plant, quick=args.quick, robot=args.robot,
+                        executor=executor, progress=progress_printer("reproduce"))
     print(f"plant: {res.plant.name} ({res.plant.reason})", file=sys.stderr)
-    print(f"wrote {len(res.files)} files into {res.out_dir} in {res.wall_s:.1f} s; "
-          f"see {res.out_dir / 'REPORT.md'}")
+    print(f"wrote {len(res.files)} files into {args.out} in {res.wall_s:.1f} s; "
+          f"see {args.out / 'REPORT.md'}")
     return 0

@@ -11,8 +11,9 @@ from triswerve.cli.common import (
     PLANT_NAMES,
     add_out_argument,
     add_robot_argument,
-    progress_printer,
+    out_folder,
 )
+from triswerve.cli.progress import progress_printer
 
 COMMAND = "stress"
 HELP = "stress campaign: random feasible references tracked and checked against every limit"
@@ -21,6 +22,7 @@ ORDER = 25
 MODELS = ("body", "module")
 EXIT_FAILED = EXIT_UNHEALTHY
 """Exit status when any case failed (that of a failed run)."""
+
 
 
 def register(parser: argparse.ArgumentParser) -> None:
@@ -63,6 +65,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(func=run)
 
 
+
 def run(args: argparse.Namespace) -> int:
     from triswerve.experiments.executor import make_executor
     from triswerve.robot.params import load_robot
@@ -77,9 +80,10 @@ def run(args: argparse.Namespace) -> int:
     executor = make_executor(args.jobs if args.jobs is not None else 1, args.scheduler)
     print(f"stress: {settings.runs} cases, seed {settings.seed}, executor {executor.name}, "
           f"output {args.out}", file=sys.stderr)
-    result = run_campaign(settings, params=params, executor=executor,
-                          progress=progress_printer("stress"))
-    write_report(result, args.out)
+    with out_folder(args) as tmp:
+        result = run_campaign(settings, params=params, executor=executor,
+                              progress=progress_printer("stress"))
+        write_report(result, tmp)
     print(format_table(result))
     failed = len(result.failures)
     if failed:

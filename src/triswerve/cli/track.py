@@ -13,14 +13,16 @@ from triswerve.cli.common import (
     add_robot_argument,
     add_tracking_arguments,
     check_tracking_arguments,
+    out_folder,
     parse_floats,
-    progress_printer,
     robot_from_args,
 )
+from triswerve.cli.progress import progress_printer
 
 COMMAND = "track"
 HELP = "track a trajectory with MPC / DMPC on a simulated robot; write summary, log, figure"
 ORDER = 20
+
 
 
 def register(parser: argparse.ArgumentParser) -> None:
@@ -47,16 +49,19 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(func=run)
 
 
+
 def _check_args(args: argparse.Namespace) -> tuple[float, float, float]:
     offset = parse_floats(args.initial_offset, 3, "--initial-offset")
     check_tracking_arguments(args)
     return offset  # type: ignore[return-value]
 
 
+
 def run(args: argparse.Namespace) -> int:
     from triswerve.analysis.plots import plot_tracking
     from triswerve.config import load_run_config
     from triswerve.io import write_json
+    from triswerve.outputs import check_output_file
     from triswerve.reference import load_trajectory
     from triswerve.sim.faults import FaultConfig
     from triswerve.tracking import track
@@ -66,23 +71,25 @@ def run(args: argparse.Namespace) -> int:
         from triswerve.analysis.video import check_video_suffix
 
         check_video_suffix(args.video)  # a bad name fails before the run, not after
+        check_output_file(args.video, "--video")
     params = robot_from_args(args)
     cfg = load_run_config(args.config)
     traj = load_trajectory(args.trajectory, params, speed=args.speed, dt=0.01)
-    result = track(params, traj, controller=args.controller, plant=args.plant,
-                   model=args.model, config=cfg, horizon=args.horizon,
-                   faults=FaultConfig.from_cli(args.fault), seed=args.seed,
-                   initial_offset=offset, offset_frame=args.offset_frame,
-                   max_deviation_m=args.max_deviation,
-                   progress=progress_printer(f"track {traj.name}"),
-                   meta={"config": str(args.config) if args.config else None})
-    summary, log = result.summary, result.log
     out: Path = args.out
-    write_json(out / "summary.json", summary)
-    log.to_csv(out / "log.csv")
-    plot_tracking(log, traj, out / "tracking.png",
-                  title=f"{args.controller} ({summary['model']} model) on {args.plant}: "
-                        f"{traj.name}")
+    with out_folder(args) as tmp:
+        result = track(params, traj, controller=args.controller, plant=args.plant,
+                       model=args.model, config=cfg, horizon=args.horizon,
+                       faults=FaultConfig.from_cli(args.fault), seed=args.seed,
+                       initial_offset=offset, offset_frame=args.offset_frame,
+                       max_deviation_m=args.max_deviation,
+                       progress=progress_printer(f"track {traj.name}"),
+                       meta={"config": str(args.config) if args.config else None})
+        summary, log = result.summary, result.log
+        write_json(tmp / "summary.json", summary)
+        log.to_csv(tmp / "log.csv")
+        plot_tracking(log, traj, tmp / "tracking.png",
+                      title=f"{args.controller} ({summary['model']} model) on {args.plant}: "
+                            f"{traj.name}")
     print(_format(summary))
     print(f"wrote {out / 'summary.json'}, {out / 'log.csv'}, {out / 'tracking.png'}",
           file=sys.stderr)
@@ -93,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return EXIT_UNHEALTHY
     return 0
+
 
 
 def _render_video(path: Path, log: Any, params: Any) -> None:
@@ -107,6 +115,7 @@ def _render_video(path: Path, log: Any, params: Any) -> None:
         print(f"triswerve track: video skipped: {e}", file=sys.stderr)
         return
     print(f"wrote {path}", file=sys.stderr)
+
 
 
 def _format(s: dict[str, Any]) -> str:

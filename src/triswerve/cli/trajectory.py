@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from triswerve.cli.common import add_out_argument, add_robot_argument, robot_from_args
+from triswerve.cli.common import add_out_argument, add_robot_argument, out_folder, robot_from_args
 from triswerve.errors import TrajectoryError
 
 COMMAND = "trajectory"
@@ -50,11 +50,12 @@ def run(args: argparse.Namespace) -> int:
     _positive(args.dt, "--dt")
     _positive(args.smooth, "--smooth", allow_zero=True)
     params = robot_from_args(args)
-    traj = load_trajectory(args.spec, params, speed=args.speed, dt=args.dt,
-                           smoothing=args.smooth)
     out = args.out
-    write_trajectory_csv(out / "trajectory.csv", traj)
-    save_figure(plot_trajectory(traj, params), out / "trajectory.png", dpi=120)
+    with out_folder(args) as tmp:
+        traj = load_trajectory(args.spec, params, speed=args.speed, dt=args.dt,
+                               smoothing=args.smooth)
+        write_trajectory_csv(tmp / "trajectory.csv", traj)
+        save_figure(plot_trajectory(traj, params), tmp / "trajectory.png", dpi=120)
     print(
         f"{traj.name}: duration {traj.duration:.2f} s, length {traj.s[-1]:.3f} m, "
         f"max speed {float(np.max(traj.speed)):.3f} m/s, "
