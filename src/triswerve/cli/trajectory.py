@@ -23,8 +23,9 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="cap on the body speed [m/s] (not for time-stamped CSV)")
     parser.add_argument("--dt", type=float, default=0.01, metavar="S",
                         help="sample period [s] (default 0.01)")
-    parser.add_argument("--smooth", type=float, default=0.0, metavar="M",
-                        help="local-fit window [m] for noisy CSV points (default 0: as given)")
+    parser.add_argument("--smooth", type=float, default=None, metavar="M",
+                        help="local-fit window [m] for noisy CSV points (0: as given; "
+                             "default: 0.01 for points closer than 5 mm, else 0)")
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)

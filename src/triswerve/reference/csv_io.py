@@ -169,14 +169,32 @@ def _sample_curvature(xy: FloatArray, window: float) -> FloatArray:
     return np.asarray(geometry.curvature(geometry.point_s), dtype=float)[np.cumsum(keep) - 1]
 
 
+DENSE_SPACING = 5e-3
+"""Median point spacing [m] below which a CSV's points are smoothed by default: closer
+points carry no shape the 5 mm speed-profile grid could follow, but their rounding does
+(a 1e6-point circle of radius 3 m written to the micrometre had curvature spikes of
+1e4 m^-1 where the true curvature is 0.33)."""
+AUTO_SMOOTHING = 0.01
+"""Smoothing window [m] used for dense points (:data:`DENSE_SPACING`) when none is given:
+micrometre rounding then leaves ~3e-3 m^-1 of curvature noise."""
+
+
+def default_smoothing(xy: FloatArray) -> float:
+    """:data:`AUTO_SMOOTHING` for points denser than :data:`DENSE_SPACING`, else 0."""
+    gaps = np.hypot(*np.diff(xy, axis=0).T)
+    gaps = gaps[gaps > 0]
+    return AUTO_SMOOTHING if len(gaps) and float(np.median(gaps)) < DENSE_SPACING else 0.0
+
+
 def load_trajectory_csv(
     path: str | Path, params: RobotParams, *, speed: float | None = None, dt: float = 0.01,
-    smoothing: float = 0.0,
+    smoothing: float | None = None,
 ) -> Trajectory:
     """Load a CSV trajectory or path (see the module docstring).
 
     ``speed`` caps a path's speed profile; for a time-stamped file, whose times fix the
-    speed, it is an error.  ``smoothing`` [m] is the local-fit window for noisy points.
+    speed, it is an error.  ``smoothing`` [m] is the local-fit window for noisy points
+    (None: :func:`default_smoothing`, 0: the points as given).
     """
     p = Path(path)
     columns, data, lines = read_table(p)
@@ -191,6 +209,8 @@ def load_trajectory_csv(
             f"expected {_EXPECTED}, got '{','.join(columns)}'"
         )
     xy = data[:, [_column(columns, "x"), _column(columns, "y")]]
+    if smoothing is None:
+        smoothing = default_smoothing(xy)
     if timed:
         if speed is not None:
             raise TrajectoryError(

@@ -13,7 +13,7 @@ from triswerve.robot.params import RobotParams
 
 def load_trajectory(
     spec: str, params: RobotParams, *, speed: float | None = None, dt: float = 0.01,
-    smoothing: float = 0.0,
+    smoothing: float | None = None,
 ) -> Trajectory:
     """A reference trajectory from a built-in name or a CSV file.
 
@@ -29,8 +29,10 @@ def load_trajectory(
         Cap on the body speed [m/s].
     dt : float
         Sample period [s].
-    smoothing : float
-        Local-fit window [m] for noisy CSV points (0: use them as given).
+    smoothing : float, optional
+        Local-fit window [m] for noisy CSV points (0: use them as given; default: 1 cm
+        for points closer than 5 mm, else 0, see
+        :func:`~triswerve.reference.csv_io.default_smoothing`).
 
     Raises
     ------

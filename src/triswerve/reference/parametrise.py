@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 from triswerve.bounds import MAX_GRID_NODES, MAX_SAMPLES, check_size
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import se2_log_step, world_to_body
+from triswerve.reference.checks import headroom_excess
 from triswerve.reference.heading import HeadingProfile, resolve_heading
 from triswerve.reference.path import PathGeometry, fit_path
 from triswerve.reference.speed_profile import SpeedProfile, speed_profile
@@ -64,7 +65,8 @@ def time_samples(profile: SpeedProfile, dt: float) -> tuple[FloatArray, float]:
     total = float(t_n[-1])
     n = max(check_size(np.ceil(total / dt - 1e-9), MAX_SAMPLES,
                        f"samples at dt = {dt} s over the profile's {total:.6g} s",
-                       TrajectoryError, "are the robot's limits or the path's units right?"), 1)
+                       TrajectoryError, "check the robot's limits and the path's units, or smooth "
+                       "the path (--smooth)"), 1)
     scale = total / (n * dt)
     tau = np.arange(n + 1) * dt * scale
     idx = np.clip(np.searchsorted(t_n, tau, side="right") - 1, 0, len(s_n) - 2)
@@ -203,8 +205,43 @@ def trajectory_from_path(
     s = arc_grid(geometry, profile_h, spacing)
     if profile_h.mode == "tangent":
         _reject_cusps(geometry, s, name)
-    prof = speed_profile(
-        params, s, geometry.tangent_angle(s), profile_h.at(geometry, s), geometry.curvature(s),
-        speed=speed, v_start=v_start, v_end=v_end,
-    )
-    return trajectory_from_profile(geometry, profile_h, prof, dt, name)
+    args = (params, s, geometry.tangent_angle(s), profile_h.at(geometry, s),
+            geometry.curvature(s))
+    prof = speed_profile(*args, speed=speed, v_start=v_start, v_end=v_end)
+    traj = trajectory_from_profile(geometry, profile_h, prof, dt, name)
+    # The profile holds its limits on the grid; sampled every dt, accelerations can
+    # overshoot them (by up to 43 % of the yaw-acceleration headroom on random paths with
+    # sharp corners and per-point headings).  Where a sample breaks the promise, lower
+    # the speed cap of the grid nodes it spans and build again.
+    extra = np.full(len(s), np.inf)
+    for _ in range(_REPAIRS):
+        excess = headroom_excess(traj, params)
+        if float(np.max(excess)) <= 1.0 + HEADROOM_TOLERANCE:
+            return traj
+        bad = np.flatnonzero(excess > 1.0)
+        lo = np.searchsorted(s, traj.s[np.maximum(bad - 2, 0)], side="left")
+        hi = np.searchsorted(s, traj.s[np.minimum(bad + 2, len(traj) - 1)], side="right")
+        factor = np.full(len(s), np.inf)
+        for i, j, e in zip(lo, hi, excess[bad], strict=True):
+            factor[max(i - 1, 0):j + 1] = np.minimum(factor[max(i - 1, 0):j + 1],
+                                                     _REPAIR_MARGIN / np.sqrt(e))
+        hit = np.isfinite(factor)
+        extra[hit] = np.minimum(extra[hit], prof.v[hit] * factor[hit])
+        prof = speed_profile(*args, speed=speed, v_start=v_start, v_end=v_end,
+                             extra_cap=extra)
+        traj = trajectory_from_profile(geometry, profile_h, prof, dt, name)
+    worst = float(np.max(headroom_excess(traj, params)))
+    if worst > 1.0 + HEADROOM_TOLERANCE:
+        raise TrajectoryError(
+            f"{name}: the speed profile still exceeds the robot's limits with headroom by "
+            f"{100 * (worst - 1):.1f} % after {_REPAIRS} repairs; smooth the path")
+    return traj
+
+
+HEADROOM_TOLERANCE = 0.01
+"""How far a path's reference may exceed the headroom it promises [1]: 1 % (of the
+reference fraction of each rate and acceleration limit, checked per 10 ms sample)."""
+_REPAIRS = 12
+"""Rebuilds of the profile with lowered caps before giving up."""
+_REPAIR_MARGIN = 0.97
+"""A lowered cap aims this much below what the overshoot alone would need."""

@@ -118,6 +118,7 @@ def speed_profile(
     speed: float | None = None,
     v_start: float = 0.0,
     v_end: float = 0.0,
+    extra_cap: FloatArray | None = None,
 ) -> SpeedProfile:
     """The fastest speed along a path within the robot's limits.
 
@@ -136,6 +137,9 @@ def speed_profile(
     v_start, v_end : float
         Speed at the first and last node [m/s]; 0 starts and ends at rest.  Lowered if
         the limits do not allow them.
+    extra_cap : array (K,), optional
+        A further speed cap per node [m/s] (the repair of
+        :func:`~triswerve.reference.parametrise.trajectory_from_path`).
 
     Returns
     -------
@@ -201,6 +205,8 @@ def speed_profile(
         x_caps = [np.min(np.where(free, big_a / np.abs(h), np.inf), axis=1)]
     x_caps.append(_interval_cap(slope, half))
 
+    if extra_cap is not None:
+        caps.append(np.asarray(extra_cap, dtype=float))
     v_cap = np.minimum.reduce(caps)
     x_cap = _neighbour_min(np.minimum(v_cap**2, np.minimum.reduce(x_caps)))
     cap = np.sqrt(x_cap)
