@@ -41,6 +41,9 @@ def register(parser: argparse.ArgumentParser) -> None:
                              "low_friction, slow_steering, stuck_module, pose_dropout, "
                              "noise_burst, payload, safety (the watchdogs' settings); e.g. "
                              "stuck_module:module=1,angle=0.5,start=1 (see docs/config.md)")
+    parser.add_argument("--retime", action="store_true",
+                        help="time-stamped CSV: drop its times and time its poses within the "
+                             "robot's limits (without it, a file beyond them is refused)")
     parser.add_argument("--video", type=Path, default=None, metavar="FILE.mp4|FILE.gif",
                         help="also render the run offscreen with MuJoCo (needs an OpenGL "
                              "backend; skipped with a one-line note when there is none)")
@@ -74,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.video, "--video")
     params = robot_from_args(args)
     cfg = load_run_config(args.config)
-    traj = load_trajectory(args.trajectory, params, speed=args.speed, dt=0.01)
+    traj = load_trajectory(args.trajectory, params, speed=args.speed, dt=0.01,
+                           retime=args.retime)
     out: Path = args.out
     with out_folder(args) as tmp:
         result = track(params, traj, controller=args.controller, plant=args.plant,

@@ -26,6 +26,9 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--smooth", type=float, default=None, metavar="M",
                         help="local-fit window [m] for noisy CSV points (0: as given; "
                              "default: 0.01 for points closer than 5 mm, else 0)")
+    parser.add_argument("--retime", action="store_true",
+                        help="time-stamped CSV: drop its times and time its poses within the "
+                             "robot's limits (without it, a file beyond them is refused)")
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
@@ -54,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     out = args.out
     with out_folder(args) as tmp:
         traj = load_trajectory(args.spec, params, speed=args.speed, dt=args.dt,
-                               smoothing=args.smooth)
+                               smoothing=args.smooth, retime=args.retime)
         write_trajectory_csv(tmp / "trajectory.csv", traj)
         save_figure(plot_trajectory(traj, params), tmp / "trajectory.png", dpi=120)
     print(

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 from triswerve.errors import ConfigError
+from triswerve.validation import integer, known_keys, number
 
 MODELS = ("body", "module")
 INCREMENTS = ("total", "error")
@@ -47,15 +48,7 @@ SOLVER_NAMES = ("daqp", "piqp")
 
 def _number(value: Any, where: str, *, positive: bool = False) -> float:
     """A finite, non-negative (or positive) float, or a ConfigError naming ``where``."""
-    if not isinstance(value, (int, float)) or isinstance(value, bool):
-        raise ConfigError(f"{where}: expected a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
-    if v < 0 or (positive and v == 0):
-        rel = ">" if positive else ">="
-        raise ConfigError(f"{where}: expected a number {rel} 0, got {value!r}")
-    return v
+    return number(value, where, minimum=0.0, strict=positive)
 
 
 def _vector(value: Any, n: int, where: str, *, positive: bool = False) -> tuple[float, ...]:
@@ -65,11 +58,7 @@ def _vector(value: Any, n: int, where: str, *, positive: bool = False) -> tuple[
 
 
 def _integer(value: Any, where: str, *, minimum: int = 1) -> int:
-    if not isinstance(value, int) or isinstance(value, bool):
-        raise ConfigError(f"{where}: expected an integer, got {value!r}")
-    if value < minimum:
-        raise ConfigError(f"{where}: expected an integer >= {minimum}, got {value!r}")
-    return int(value)
+    return integer(value, where, minimum=minimum)
 
 
 def _choice(value: Any, options: tuple[str, ...], where: str) -> str:
@@ -88,13 +77,7 @@ def _control_horizon(value: Any, where: str) -> int | None:
 
 
 def _table(d: Any, cls: type, where: str) -> dict[str, Any]:
-    if not isinstance(d, dict):
-        raise ConfigError(f"{where}: expected a table, got {d!r}")
-    known = sorted(f.name for f in fields(cls))
-    for key in d:
-        if key not in known:
-            raise ConfigError(f"{where}.{key}: unknown field; expected one of {known}")
-    return d
+    return known_keys(d, (f.name for f in fields(cls)), where)
 
 
 def _check_weights(obj: Any, where: str) -> None:

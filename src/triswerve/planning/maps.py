@@ -17,10 +17,12 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linprog
 
+from triswerve import validation
 from triswerve.bounds import MAX_MAP_EXTENT
 from triswerve.errors import MapError
 from triswerve.io import read_named_document
 from triswerve.types import FloatArray
+from triswerve.validation import number, number_array
 
 BUILTIN_MAPS = ("paper", "doorway")
 _EPS = 1e-9
@@ -139,65 +141,18 @@ class Map:
 
 
 def _number(v: Any, where: str, positive: bool = False) -> float:
-    if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
-        raise MapError(f"{where}: expected a finite number, got {v!r}")
-    if positive and v <= 0:
-        raise MapError(f"{where}: expected a positive number [m], got {v!r}")
-    return float(v)
+    return number(v, where, error=MapError, minimum=0.0 if positive else -math.inf,
+                  strict=positive)
 
 
 def _array(v: Any, where: str, shape: tuple[int | None, ...]) -> FloatArray:
-    try:
-        a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        raise MapError(f"{where}: expected numbers of shape {shape}, got {v!r}") from None
-    ok = a.ndim == len(shape) and all(s is None or s == d
-                                      for s, d in zip(shape, a.shape, strict=False))
-    if not ok:
-        raise MapError(f"{where}: expected shape {shape}, got {list(a.shape)} ({v!r})")
-    if not np.all(np.isfinite(a)):
-        raise MapError(f"{where}: expected finite numbers, got {v!r}")
-    return a
+    return number_array(v, where, shape, error=MapError)
 
 
 def convex_polygon_ccw(poly: FloatArray, where: str) -> FloatArray:
-    """Validate a convex simple polygon and return it counter-clockwise.
-
-    Raises
-    ------
-    MapError
-        Fewer than 3 vertices, zero area, repeated vertices, non-convex or
-        self-intersecting (winding more than once) polygons.
-    """
-    if poly.shape[0] < 3:
-        raise MapError(f"{where}: expected at least 3 vertices, got {poly.shape[0]}")
-    d = np.roll(poly, -1, axis=0) - poly
-    lengths = np.linalg.norm(d, axis=1)
-    scale = max(float(np.ptp(poly, axis=0).max()), 1e-12)
-    if np.any(lengths < 1e-9 * scale):
-        i = int(np.argmin(lengths))
-        raise MapError(f"{where}: vertices {i} and {(i + 1) % len(poly)} coincide")
-    area2 = float(np.sum(poly[:, 0] * np.roll(poly[:, 1], -1)
-                         - np.roll(poly[:, 0], -1) * poly[:, 1]))
-    if abs(area2) < 1e-9 * scale * scale:
-        raise MapError(f"{where}: degenerate polygon (zero area)")
-    if area2 < 0:
-        poly = poly[::-1].copy()
-        d = np.roll(poly, -1, axis=0) - poly
-    dn = np.roll(d, -1, axis=0)
-    cross = d[:, 0] * dn[:, 1] - d[:, 1] * dn[:, 0]
-    if np.any(cross < -1e-12 * scale * scale):
-        i = int(np.argmin(cross))
-        raise MapError(
-            f"{where}: polygon is not convex (turns the other way at vertex "
-            f"{(i + 1) % len(poly)}); expected a convex polygon"
-        )
-    # All turns one way but winding more than once (a pentagram) is self-intersecting.
-    turning = np.sum(np.arctan2(cross, np.einsum("ij,ij->i", d, dn)))
-    if turning > 2.0 * math.pi + 1e-6:
-        raise MapError(f"{where}: polygon is self-intersecting "
-                       f"(winds {turning / (2 * math.pi):.0f} times)")
-    return poly
+    """Validate a convex simple polygon and return it counter-clockwise
+    (:func:`triswerve.validation.convex_polygon_ccw` raising MapError)."""
+    return validation.convex_polygon_ccw(poly, where, error=MapError)
 
 
 def halfspaces_to_polygon(a: FloatArray, b: FloatArray, where: str) -> FloatArray:

@@ -25,6 +25,7 @@ from triswerve.bounds import MAX_SAMPLES, MAX_TABLE_ROWS, check_size
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import se2_log_step, world_to_body
 from triswerve.io import write_csv
+from triswerve.reference.checks import sample_usage
 from triswerve.reference.parametrise import check_dt, trajectory_from_path
 from triswerve.reference.path import arc_length, distinct_mask, fit_path
 from triswerve.reference.trajectory import Trajectory
@@ -87,6 +88,8 @@ def read_table(path: str | Path) -> tuple[list[str], FloatArray, list[int]]:
         row = []
         for name, field in zip(header, fields, strict=True):
             try:
+                if "_" in field:  # Python's float reads "3_0" as 30
+                    raise ValueError(field)
                 v = float(field)
             except ValueError:
                 raise TrajectoryError(
@@ -188,13 +191,15 @@ def default_smoothing(xy: FloatArray) -> float:
 
 def load_trajectory_csv(
     path: str | Path, params: RobotParams, *, speed: float | None = None, dt: float = 0.01,
-    smoothing: float | None = None,
+    smoothing: float | None = None, retime: bool = False,
 ) -> Trajectory:
     """Load a CSV trajectory or path (see the module docstring).
 
     ``speed`` caps a path's speed profile; for a time-stamped file, whose times fix the
     speed, it is an error.  ``smoothing`` [m] is the local-fit window for noisy points
-    (None: :func:`default_smoothing`, 0: the points as given).
+    (None: :func:`default_smoothing`, 0: the points as given).  A time-stamped file must
+    stay within the robot's limits (:func:`check_timed_limits`); with ``retime`` its
+    times are dropped and its poses time-parametrised as a path with per-point headings.
     """
     p = Path(path)
     columns, data, lines = read_table(p)
@@ -202,6 +207,11 @@ def load_trajectory_csv(
         dup = next(c for c in columns if columns.count(c) > 1)
         raise TrajectoryError(f"{p}: column '{dup}' appears twice in the header")
     timed = all(c in columns for c in ("t", "x", "y", "theta"))
+    if "t" in columns and not timed and "x" in columns and "y" in columns:
+        raise TrajectoryError(
+            f"{p}: column 't' without 'theta': a time-stamped trajectory needs "
+            "t,x,y,theta; for a path give x,y[,theta] (without t)"
+        )
     if not timed and not ("x" in columns and "y" in columns):
         missing = [c for c in ("x", "y") if c not in columns]
         raise TrajectoryError(
@@ -225,20 +235,27 @@ def load_trajectory_csv(
                 f"{p}:{lines[i]}: column 't': expected increasing time, got {t[i]:g} after "
                 f"{t[i - 1]:g} (line {lines[i - 1]})"
             )
-        poses = np.column_stack([xy, data[:, _column(columns, "theta")]])
+        theta = data[:, _column(columns, "theta")]
+        _check_radians(p, theta, lines)
+        poses = np.column_stack([xy, theta])
+        if retime:
+            return _retimed(p, params, xy, theta, dt, smoothing)
         distinct = np.unique(poses, axis=0).shape[0]
         if distinct < 2:
             raise TrajectoryError(
                 f"{p}: expected at least 2 distinct poses (x, y, theta), got {distinct}"
             )
-        return trajectory_from_samples(t, poses, dt=dt, name=str(p),
+        traj = trajectory_from_samples(t, poses, dt=dt, name=str(p),
                                        curvature_window=smoothing)
+        check_timed_limits(p, traj, params, t, lines)
+        return traj
     distinct = np.unique(xy, axis=0).shape[0]
     if distinct < 2:
         raise TrajectoryError(f"{p}: expected at least 2 distinct points (x, y), got {distinct}")
     heading: str | FloatArray = "tangent"
     if "theta" in columns:
         heading = data[:, _column(columns, "theta")]
+        _check_radians(p, heading, lines)
     try:
         return trajectory_from_path(params, xy, heading=heading, speed=speed, dt=dt,
                                     name=str(p), smoothing=smoothing)
@@ -246,3 +263,62 @@ def load_trajectory_csv(
         if str(e).startswith(str(p)):
             raise
         raise TrajectoryError(f"{p}: {e}") from None
+
+
+def _check_radians(p: Path, theta: FloatArray, lines: list[int]) -> None:
+    """Headings that look like degrees: beyond a full turn, and either starting beyond
+    it, jumping by more than pi between rows, or all whole numbers.  (Radians past a
+    full turn are fine when reached by small steps: a robot spinning several times.)"""
+    big = np.abs(theta) > 2.0 * math.pi * 1.01
+    if not np.any(big):
+        return
+    steps = np.abs(np.diff(theta))
+    whole = len(np.unique(theta)) >= 3 and bool(np.all(theta == np.round(theta)))
+    if big[0] or np.any(steps > math.pi) or whole:
+        i = int(np.argmax(big))
+        raise TrajectoryError(
+            f"{p}:{lines[i]}: column 'theta': {theta[i]:g} looks like degrees; expected "
+            "radians (multiply degrees by pi/180)"
+        )
+
+
+TIMED_TOLERANCE = 0.01
+"""How far a time-stamped trajectory may exceed a limit before it is refused [1]."""
+
+
+def check_timed_limits(p: Path, traj: Trajectory, params: RobotParams, t: FloatArray,
+                       lines: list[int]) -> None:
+    """Refuse a time-stamped trajectory that exceeds one of the robot's limits (by more
+    than :data:`TIMED_TOLERANCE`), naming the first input line where it does; its times
+    are the user's, so the whole limit applies, not the profile's headroom."""
+    per = sample_usage(traj, params)
+    names = {"body_speed": "body speed", "lateral_accel": "lateral acceleration",
+             "yaw_rate": "yaw rate", "wheel_speed": "wheel speed",
+             "body_accel": "body acceleration", "yaw_accel": "yaw acceleration",
+             "wheel_accel": "wheel acceleration"}
+    first = None
+    for key, ratio in per.items():
+        over = np.flatnonzero(ratio > 1.0 + TIMED_TOLERANCE)
+        if len(over) and (first is None or over[0] < first[0]):
+            first = (int(over[0]), key, float(ratio[over[0]]))
+    if first is None:
+        return
+    k, key, worst = first
+    row = min(int(np.searchsorted(t - t[0], traj.t[k], side="left")), len(t) - 1)
+    raise TrajectoryError(
+        f"{p}:{lines[row]}: the trajectory's {names[key]} reaches {worst:.2f} times the "
+        f"robot's limit near t = {t[row]:g} s; slow it down, or pass --retime to time the "
+        "poses within the limits"
+    )
+
+
+def _retimed(p: Path, params: RobotParams, xy: FloatArray, theta: FloatArray, dt: float,
+             smoothing: float) -> Trajectory:
+    """The poses of a time-stamped file as a path with per-point headings (times
+    dropped), time-parametrised within the robot's limits."""
+    try:
+        return trajectory_from_path(params, xy, heading=theta, dt=dt, name=str(p),
+                                    smoothing=smoothing)
+    except TrajectoryError as e:
+        raise TrajectoryError(f"{p}: --retime: {e}") from None
+

@@ -13,7 +13,7 @@ from triswerve.robot.params import RobotParams
 
 def load_trajectory(
     spec: str, params: RobotParams, *, speed: float | None = None, dt: float = 0.01,
-    smoothing: float | None = None,
+    smoothing: float | None = None, retime: bool = False,
 ) -> Trajectory:
     """A reference trajectory from a built-in name or a CSV file.
 
@@ -33,6 +33,9 @@ def load_trajectory(
         Local-fit window [m] for noisy CSV points (0: use them as given; default: 1 cm
         for points closer than 5 mm, else 0, see
         :func:`~triswerve.reference.csv_io.default_smoothing`).
+    retime : bool
+        For a time-stamped CSV: drop its times and time-parametrise its poses within
+        the robot's limits (without it, a file beyond the limits is refused).
 
     Raises
     ------
@@ -43,7 +46,8 @@ def load_trajectory(
         return builtin_trajectory(spec, params, speed=speed, dt=dt)
     path = Path(spec)
     if path.suffix.lower() == ".csv" or path.is_file():
-        return load_trajectory_csv(path, params, speed=speed, dt=dt, smoothing=smoothing)
+        return load_trajectory_csv(path, params, speed=speed, dt=dt, smoothing=smoothing,
+                                   retime=retime)
     raise TrajectoryError(
         f"unknown trajectory '{spec}': expected a built-in ({', '.join(BUILTIN_TRAJECTORIES)}) "
         "or a CSV file"

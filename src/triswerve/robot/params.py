@@ -19,18 +19,22 @@ import numpy as np
 from triswerve.errors import ConfigError
 from triswerve.io import read_named_document
 from triswerve.types import FloatArray
+from triswerve.validation import (
+    convex_polygon_ccw,
+    distance_outside,
+    known_keys,
+    number,
+    number_array,
+    text,
+)
 
 
 def _require_positive_numbers(obj: Any, section: str) -> None:
     """Check that every field of a frozen dataclass is a positive finite number (stored
     as float); the error names ``section.field``."""
     for f in fields(obj):
-        v = getattr(obj, f.name)
-        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
-            raise ConfigError(f"{section}.{f.name}: expected a finite number, got {v!r}")
-        if v <= 0:
-            raise ConfigError(f"{section}.{f.name}: expected a positive number, got {v!r}")
-        object.__setattr__(obj, f.name, float(v))
+        v = number(getattr(obj, f.name), f"{section}.{f.name}", minimum=0.0, strict=True)
+        object.__setattr__(obj, f.name, v)
 
 
 @dataclass(frozen=True)
@@ -94,12 +98,8 @@ class PhysicalParams:
 
 
 def _as_points(value: Any, name: str, min_count: int) -> FloatArray:
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(
-            f"{name}: expected a list of [x, y] pairs of numbers, got {value!r}"
-        ) from None
+    a = number_array(value, name, (None, 2)) if not isinstance(value, np.ndarray) else (
+        np.asarray(value, dtype=float))
     if a.ndim != 2 or a.shape[1] != 2:
         raise ConfigError(f"{name}: expected a list of [x, y] pairs, got shape {a.shape}")
     if a.shape[0] < min_count:
@@ -107,22 +107,6 @@ def _as_points(value: Any, name: str, min_count: int) -> FloatArray:
     if not np.all(np.isfinite(a)):
         raise ConfigError(f"{name}: expected finite coordinates, got {a.tolist()}")
     return a
-
-
-def _convex_ccw(poly: FloatArray, name: str) -> FloatArray:
-    """Return the polygon counter-clockwise; reject non-convex or degenerate ones."""
-    d = np.roll(poly, -1, axis=0) - poly
-    cross = d[:, 0] * np.roll(d, -1, axis=0)[:, 1] - d[:, 1] * np.roll(d, -1, axis=0)[:, 0]
-    area2 = float(
-        np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
-    )
-    if abs(area2) < 1e-12:
-        raise ConfigError(f"{name}: polygon has zero area")
-    if area2 < 0:
-        poly, cross = poly[::-1].copy(), -cross[::-1]
-    if np.any(cross < -1e-12):
-        raise ConfigError(f"{name}: expected a convex polygon, got {poly.tolist()}")
-    return poly
 
 
 @dataclass(frozen=True)
@@ -162,7 +146,17 @@ class RobotParams:
             or wr <= 0
         ):
             raise ConfigError(f"wheel_radius: expected a positive number [m], got {wr!r}")
-        fp = _convex_ccw(_as_points(self.footprint, "footprint", 3), "footprint")
+        fp = convex_polygon_ccw(_as_points(self.footprint, "footprint", 3), "footprint")
+        # The modules hold the body up and the footprint is what collides: a footprint
+        # beside the modules, or modules far outside it, is a mistake in the file.
+        outside = distance_outside(pos, fp)
+        if np.max(outside) > wr + 1e-9:
+            k = int(np.argmax(outside))
+            raise ConfigError(
+                f"modules[{k}]: at {pos[k].tolist()} lies {outside[k]:.3g} m outside the "
+                f"footprint; expected every module inside it (to within the wheel radius "
+                f"{wr:g} m)"
+            )
         pos.setflags(write=False)
         fp.setflags(write=False)
         object.__setattr__(self, "module_positions", pos)
@@ -250,6 +244,7 @@ def robot_from_dict(data: dict[str, Any], source: str = "<dict>") -> RobotParams
         for i, m in enumerate(mods):
             if not isinstance(m, dict):
                 raise ConfigError(f"modules[{i}]: expected a table with x and y, got {m!r}")
+            known_keys(m, ("x", "y"), f"modules[{i}]")
             for k in ("x", "y"):
                 v = m.get(k)
                 if v is None:
@@ -258,7 +253,7 @@ def robot_from_dict(data: dict[str, Any], source: str = "<dict>") -> RobotParams
                     raise ConfigError(f"modules[{i}].{k}: expected a finite number [m], got {v!r}")
             pos.append([m["x"], m["y"]])
         return RobotParams(
-            name=str(data.get("name", Path(source).stem)),
+            name=text(data.get("name", Path(source).stem), "name"),
             module_positions=np.array(pos, dtype=float).reshape(-1, 2),
             wheel_radius=data["wheel_radius"],
             footprint=data["footprint"],

@@ -14,22 +14,14 @@ from typing import Any
 
 from triswerve.errors import ConfigError
 from triswerve.robot.params import RobotParams
+from triswerve.validation import known_keys, number
 
 
 def _number(value: Any, where: str, *, minimum: float = 0.0, strict: bool = False,
             allow_inf: bool = False, maximum: float | None = None) -> float:
     """A validated float: finite (or +inf when allowed), >= minimum (> when strict)."""
-    if not isinstance(value, (int, float)) or isinstance(value, bool):
-        raise ConfigError(f"{where}: expected a number, got {value!r}")
-    v = float(value)
-    if math.isnan(v) or (math.isinf(v) and not (allow_inf and v > 0)):
-        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
-    if v < minimum or (strict and v == minimum):
-        rel = ">" if strict else ">="
-        raise ConfigError(f"{where}: expected a number {rel} {minimum:g}, got {value!r}")
-    if maximum is not None and v >= maximum:
-        raise ConfigError(f"{where}: expected a number < {maximum:g}, got {value!r}")
-    return v
+    return number(value, where, minimum=minimum, strict=strict, allow_inf=allow_inf,
+                  maximum=maximum)
 
 
 def _triple(value: Any, where: str, *, nonneg: bool) -> tuple[float, float, float]:
@@ -49,13 +41,7 @@ def _per_module(value: Any, where: str, *, minimum: float) -> tuple[float, ...]:
 
 
 def _check_table(d: Any, cls: type, where: str) -> dict[str, Any]:
-    if not isinstance(d, dict):
-        raise ConfigError(f"{where}: expected a table, got {d!r}")
-    known = [f.name for f in fields(cls)]
-    for key in d:
-        if key not in known:
-            raise ConfigError(f"{where}.{key}: unknown field; expected one of {sorted(known)}")
-    return d
+    return known_keys(d, (f.name for f in fields(cls)), where)
 
 
 @dataclass(frozen=True)

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 from triswerve.errors import ConfigError
 from triswerve.robot.params import RobotParams
@@ -204,6 +205,36 @@ def servo_gains(params: RobotParams, timestep: float = 0.002) -> ServoGains:
     )
 
 
+STAND_MARGIN = 0.005
+"""How far inside the wheels' support polygon the centre of mass must lie [m]."""
+
+
+def check_stands(params: RobotParams) -> None:
+    """Raise a ConfigError unless the robot can stand on its wheels: its centre of mass
+    (chassis at the footprint's centroid, modules at their positions) at least
+    :data:`STAND_MARGIN` inside the convex hull of the modules.  Colinear modules (or
+    two) give no area to stand on, and the physics plant tips over."""
+    ph = params.physical
+    pos = params.module_positions
+    _, cen, _ = polygon_inertia(params.footprint)
+    com = (ph.body_mass * cen + ph.module_mass * pos.sum(axis=0)) / (
+        ph.body_mass + ph.module_mass * len(pos))
+    depth = -np.inf
+    if len(pos) >= 3:
+        try:
+            hull = ConvexHull(pos)
+            # Qhull's equations: n . p + c <= 0 inside, n unit.
+            depth = float(-np.max(hull.equations[:, :2] @ com + hull.equations[:, 2]))
+        except QhullError:  # colinear modules: a hull without area
+            pass
+    if depth < STAND_MARGIN:
+        raise ConfigError(
+            f"robot '{params.name}': its centre of mass ({com[0]:.3f}, {com[1]:.3f}) m is not "
+            f"inside the modules' support polygon (by {STAND_MARGIN * 1e3:g} mm); the physics "
+            "plant would tip over (colinear modules?); use the kinematic or actuated plant"
+        )
+
+
 def build_mjcf(params: RobotParams, options: ModelOptions | None = None) -> str:
     """The MJCF text of the robot on a flat floor.
 
@@ -211,6 +242,7 @@ def build_mjcf(params: RobotParams, options: ModelOptions | None = None) -> str:
     ``wheel{i}``, joints ``steer{i}`` / ``drive{i}``, actuators ``steer{i}`` / ``drive{i}``,
     wheel collider geom ``wheel{i}``, floor geom ``floor``.
     """
+    check_stands(params)
     opt = options or ModelOptions()
     ph = params.physical
     r = params.wheel_radius
