@@ -9,7 +9,6 @@ extra columns are ignored.  Frames are drawn with matplotlib (Agg) and written a
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -22,6 +21,7 @@ from triswerve.errors import LogError
 from triswerve.geometry import transform_points
 from triswerve.io import ProgressFn, no_progress
 from triswerve.robot.params import RobotParams
+from triswerve.tables import parse_number, read_rows, read_text
 from triswerve.types import FloatArray
 
 if TYPE_CHECKING:
@@ -71,7 +71,8 @@ def _module_columns(header: Sequence[str], prefix: str) -> list[int]:
 
 
 def load_track(path: str | Path) -> RobotTrack:
-    """Read a run log CSV into a :class:`RobotTrack` (columns found by name).
+    """Read a run log into a :class:`RobotTrack` (columns found by name; commas or
+    whitespace between fields, as :mod:`triswerve.tables` reads them).
 
     Raises
     ------
@@ -81,14 +82,7 @@ def load_track(path: str | Path) -> RobotTrack:
         do not increase.
     """
     path = Path(path)
-    try:
-        with open(path, newline="") as f:
-            rows = list(csv.reader(f))
-    except (OSError, UnicodeDecodeError) as e:
-        raise LogError(f"{path}: cannot read: {e}") from None
-    if not rows:
-        raise LogError(f"{path}: empty file; expected a header row with t,x,y,theta")
-    header = [h.strip() for h in rows[0]]
+    header, _, body = read_rows(read_text(path, LogError), str(path), LogError)
     missing = [c for c in ("t", "x", "y", "theta") if c not in header]
     if missing:
         raise LogError(f"{path}: missing column(s) {', '.join(missing)}; expected at least "
@@ -98,12 +92,11 @@ def load_track(path: str | Path) -> RobotTrack:
     has_ref = {"x_ref", "y_ref"} <= set(header)
     ref_cols = [header.index("x_ref"), header.index("y_ref")] if has_ref else []
     want = [header.index(c) for c in ("t", "x", "y", "theta")] + angle_cols + speed_cols + ref_cols
-    body = [(ln, r) for ln, r in enumerate(rows[1:], start=2) if r and any(c.strip() for c in r)]
     data = np.empty((len(body), len(want)))
     for i, (ln, r) in enumerate(body):
         for j, c in enumerate(want):
             try:
-                data[i, j] = float(r[c])
+                data[i, j] = parse_number(r[c])
             except (IndexError, ValueError):
                 val = r[c] if c < len(r) else "<missing>"
                 raise LogError(f"{path}:{ln}: column '{header[c]}': expected a number, "

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from triswerve.errors import LogError
+from triswerve.tables import parse_number
 from triswerve.types import FloatArray
 
 REQUIRED = ("t", "x", "y", "theta")
@@ -81,7 +82,7 @@ def load_pose_log(path: str | Path, *, sort: bool = False, gap_factor: float = 3
         vals = []
         for c, name in zip(cols, REQUIRED, strict=True):
             try:
-                v = float(fields[c])
+                v = parse_number(fields[c])
             except ValueError:
                 raise LogError(
                     f"{path}:{no}: column {name}: expected a number, got '{fields[c]}'"

@@ -16,7 +16,6 @@ shipped in ``triswerve/data/paper_table1.csv``) or ``kappa,np``.
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -27,6 +26,7 @@ from numpy.typing import ArrayLike
 
 from triswerve.control.horizon import law_fraction, law_fraction_db1
 from triswerve.errors import ConfigError
+from triswerve.tables import parse_number, read_rows, read_text
 from triswerve.types import FloatArray
 
 HEADERS = (("kappa_per_m", "np_star"), ("kappa", "np"))
@@ -42,6 +42,8 @@ class HorizonSamples:
     """Best horizon found at each curvature [steps], shape (n,)."""
     source: str
     """Where they came from (file name or ``paper Table 1``)."""
+    skipped: int = 0
+    """Rows without a horizon (``nan``: none met the threshold), left out [1]."""
 
 
 @dataclass(frozen=True)
@@ -71,6 +73,11 @@ class FitResult:
 def load_samples(path: str | Path | None = None) -> HorizonSamples:
     """Read a sample table; ``None`` loads the paper's Table 1.
 
+    The table has a curvature column (``kappa`` or ``kappa_per_m``) and a horizon column
+    (``np`` or ``np_star``), separated by commas or whitespace; other columns are
+    ignored, so the ``table1.csv`` that ``triswerve reproduce`` writes loads as it is.
+    Rows whose horizon is ``nan`` (no horizon met the threshold) are skipped and counted.
+
     Raises
     ------
     ConfigError
@@ -80,43 +87,39 @@ def load_samples(path: str | Path | None = None) -> HorizonSamples:
         text = resources.files("triswerve.data").joinpath("paper_table1.csv").read_text()
         name = "paper Table 1"
     else:
-        p = Path(path)
-        name = str(p)
+        name = str(path)
+        text = read_text(Path(path), ConfigError)
+    header, header_line, rows = read_rows(text, name, ConfigError)
+    cols = next(((header.index(k), header.index(n)) for k, n in HEADERS
+                 if k in header and n in header), None)
+    if cols is None:
+        raise ConfigError(f"{name}:{header_line}: header {','.join(header)!r}; expected columns "
+                          "'kappa,np' or 'kappa_per_m,np_star'")
+    kap, nps, skipped = [], [], 0
+    for i, row in rows:
+        if len(row) != len(header):
+            raise ConfigError(f"{name}:{i}: expected {len(header)} columns "
+                              f"({','.join(header)}), got {len(row)}")
         try:
-            text = p.read_text()
-        except (OSError, UnicodeDecodeError) as e:
-            raise ConfigError(f"{name}: cannot read horizon table: {e}") from None
-    rows = list(csv.reader(text.splitlines()))
-    if not rows:
-        raise ConfigError(f"{name}: empty file; expected a header 'kappa,np' or "
-                          "'kappa_per_m,np_star' and one row per sample")
-    header = tuple(c.strip().lower() for c in rows[0])
-    if header not in HEADERS:
-        raise ConfigError(f"{name}:1: header {','.join(rows[0])!r}; expected 'kappa,np' or "
-                          "'kappa_per_m,np_star'")
-    kap, nps = [], []
-    for i, row in enumerate(rows[1:], start=2):
-        if not row or all(not c.strip() for c in row):
-            continue
-        if len(row) != 2:
-            raise ConfigError(f"{name}:{i}: expected 2 columns (kappa, np), got {len(row)}")
-        try:
-            k, n = float(row[0]), float(row[1])
+            k, n = parse_number(row[cols[0]]), parse_number(row[cols[1]])
         except ValueError:
             got = ",".join(row)
             raise ConfigError(f"{name}:{i}: expected two numbers, got {got!r}") from None
+        if math.isnan(n) and math.isfinite(k):
+            skipped += 1
+            continue
         if not (math.isfinite(k) and k >= 0):
             raise ConfigError(
-                f"{name}:{i}: kappa must be a finite number >= 0 [1/m], got {row[0]!r}")
+                f"{name}:{i}: kappa must be a finite number >= 0 [1/m], got {row[cols[0]]!r}")
         if not (math.isfinite(n) and n >= 1):
             raise ConfigError(
-                f"{name}:{i}: np must be a finite number >= 1 [steps], got {row[1]!r}")
+                f"{name}:{i}: np must be a finite number >= 1 [steps], got {row[cols[1]]!r}")
         kap.append(k)
         nps.append(n)
     if len(kap) < 2:
         raise ConfigError(
             f"{name}: expected at least 2 samples to fit 2 parameters, got {len(kap)}")
-    return HorizonSamples(np.array(kap), np.array(nps), name)
+    return HorizonSamples(np.array(kap), np.array(nps), name, skipped)
 
 
 def _residuals(b: FloatArray, kappa: FloatArray, target: FloatArray, np_min: int,

@@ -1,7 +1,8 @@
 """Reading and writing trajectories as CSV.
 
-Accepted input (a header row first; blank lines and lines starting with ``#`` are
-skipped; extra columns are ignored, so a written ``trajectory.csv`` loads back):
+Accepted input (a header row first; fields separated by commas or whitespace; blank
+lines and lines starting with ``#`` are skipped; extra columns are ignored, so a written
+``trajectory.csv`` loads back; see :mod:`triswerve.tables`):
 
 * ``t,x,y,theta``: a time-stamped trajectory [s, m, m, rad].  Resampled every ``dt``
   from its first time (a cubic interpolating spline of x, y and the unwrapped heading),
@@ -14,14 +15,13 @@ skipped; extra columns are ignored, so a written ``trajectory.csv`` loads back):
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from triswerve.bounds import MAX_SAMPLES, MAX_TABLE_ROWS, check_size
+from triswerve.bounds import MAX_SAMPLES, check_size
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import se2_log_step, world_to_body
 from triswerve.io import write_csv
@@ -30,6 +30,7 @@ from triswerve.reference.parametrise import check_dt, trajectory_from_path
 from triswerve.reference.path import arc_length, distinct_mask, fit_path
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
+from triswerve.tables import parse_number, read_rows, read_text
 from triswerve.types import FloatArray
 
 TRAJECTORY_COLUMNS = ("t", "x", "y", "theta", "vx", "vy", "omega", "kappa")
@@ -63,23 +64,11 @@ def read_table(path: str | Path) -> tuple[list[str], FloatArray, list[int]]:
         Naming the file, the line and what was expected.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise TrajectoryError(f"{p}: no such file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise TrajectoryError(f"{p}: cannot read: {e}") from None
-    header: list[str] | None = None
-    header_line = 0
+    header, header_line, body = read_rows(read_text(p, TrajectoryError), str(p),
+                                          TrajectoryError, f"{_EXPECTED} and data rows")
     rows: list[list[float]] = []
     lines: list[int] = []
-    for lineno, fields in enumerate(csv.reader(text.splitlines()), start=1):
-        if not fields or not "".join(fields).strip() or fields[0].lstrip().startswith("#"):
-            continue
-        if header is None:
-            header = [f.strip().lower() for f in fields]
-            header_line = lineno
-            continue
+    for lineno, fields in body:
         if len(fields) != len(header):
             raise TrajectoryError(
                 f"{p}:{lineno}: expected {len(header)} values ({','.join(header)}), "
@@ -88,25 +77,18 @@ def read_table(path: str | Path) -> tuple[list[str], FloatArray, list[int]]:
         row = []
         for name, field in zip(header, fields, strict=True):
             try:
-                if "_" in field:  # Python's float reads "3_0" as 30
-                    raise ValueError(field)
-                v = float(field)
+                v = parse_number(field)
             except ValueError:
                 raise TrajectoryError(
-                    f"{p}:{lineno}: column '{name}': expected a number, got '{field.strip()}'"
+                    f"{p}:{lineno}: column '{name}': expected a number, got '{field}'"
                 ) from None
             if not math.isfinite(v):
                 raise TrajectoryError(
-                    f"{p}:{lineno}: column '{name}': expected a finite number, "
-                    f"got '{field.strip()}'"
+                    f"{p}:{lineno}: column '{name}': expected a finite number, got '{field}'"
                 )
             row.append(v)
         rows.append(row)
         lines.append(lineno)
-        if len(rows) > MAX_TABLE_ROWS:
-            check_size(len(rows), MAX_TABLE_ROWS, f"{p}: data rows", TrajectoryError)
-    if header is None:
-        raise TrajectoryError(f"{p}: empty file: expected {_EXPECTED} and data rows")
     if not rows:
         raise TrajectoryError(
             f"{p}: no data rows after the header on line {header_line}: expected at least 2"
