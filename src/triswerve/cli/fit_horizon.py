@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from triswerve.cli.common import add_out_argument, out_folder
@@ -44,6 +45,9 @@ def run(args: argparse.Namespace) -> int:
     out: Path = args.out
     with out_folder(args) as tmp:
         samples = load_samples(args.table)
+        if samples.skipped:
+            print(f"note: {samples.skipped} row(s) of {samples.source} without a horizon "
+                  "(nan) left out", file=sys.stderr)
         kw = {"np_min": args.np_min, "np_max": args.np_max, "kappa_max": args.kappa_max}
         gd = fit_gradient_descent(samples.kappa, samples.np_star, **kw)
         ls = fit_least_squares(samples.kappa, samples.np_star, **kw)
