@@ -199,6 +199,8 @@ def _obstacle(o: Any, where: str) -> Obstacle:
     if not isinstance(o, dict):
         raise MapError(f"{where}: expected a table with a 'type' field, got {o!r}")
     kind = o.get("type")
+    if not isinstance(kind, str):
+        raise MapError(f"{where}.type: expected a string, got {kind!r}")
     fields = {
         "polygon": {"type", "vertices"},
         "halfspaces": {"type", "A", "b"},

@@ -122,7 +122,6 @@ def trajectory_from_samples(
     q = np.array(poses, dtype=float)
     q[:, 2] = np.unwrap(q[:, 2])
     k = min(3, len(t) - 1)
-    spline = make_interp_spline(t - t[0], q, k=k, axis=0)
     span = float(t[-1] - t[0])
     n = check_size(
         np.floor(span / dt + 1e-9), MAX_SAMPLES, f"{name}: samples at dt = {dt} s over "
@@ -133,6 +132,12 @@ def trajectory_from_samples(
         raise TrajectoryError(
             f"{name}: lasts {t[-1] - t[0]:.6g} s, expected at least one period dt = {dt} s"
         )
+    rel = t - t[0]
+    if np.any(np.diff(rel) <= 0):  # increasing times that round together (1e30 s + 0.1 s)
+        i = int(np.argmax(np.diff(rel) <= 0)) + 1
+        raise TrajectoryError(f"{name}: times {t[i - 1]:.17g} and {t[i]:.17g} s are too far "
+                              "from the first time to tell apart; expected seconds")
+    spline = make_interp_spline(rel, q, k=k, axis=0)
     ts = np.arange(n + 1, dtype=np.float64) * dt
     states = np.asarray(spline(ts), dtype=float)
     controls = np.empty_like(states)

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline, CubicHermiteSpline, PchipInterpolator, make_interp_spline
 
+from triswerve.bounds import MAX_COORDINATE
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import wrap_angle
 from triswerve.types import FloatArray
@@ -44,6 +45,10 @@ def as_points(xy: ArrayLike, what: str = "path") -> FloatArray:
     if not np.all(np.isfinite(a)):
         bad = int(np.argwhere(~np.isfinite(a))[0, 0])
         raise TrajectoryError(f"{what}: point {bad} is not finite: {a[bad].tolist()}")
+    if np.any(np.abs(a) > MAX_COORDINATE):
+        bad = int(np.argwhere(np.abs(a) > MAX_COORDINATE)[0, 0])
+        raise TrajectoryError(f"{what}: point {bad} {a[bad].tolist()} is beyond "
+                              f"+-{MAX_COORDINATE:g} m; is the path in metres?")
     return a
 
 
