@@ -47,7 +47,7 @@ def test_dense_points_are_pre_averaged_and_keep_the_circle():
     assert np.max(np.abs(k - 0.5)) < 0.02
 
 
-@pytest.mark.parametrize("scale, hint", [(1e6, "metres"), (1.0, None)])
+@pytest.mark.parametrize("scale, hint", [(1e5, "metres"), (1.0, None)])
 def test_huge_path_is_refused_before_allocating(scale, hint):
     xy = scale * np.column_stack([np.linspace(0, 20, 50), np.zeros(50)])
     if hint is None:
