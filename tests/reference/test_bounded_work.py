@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from triswerve.errors import TrajectoryError
-from triswerve.reference import builtin_trajectory, trajectory_from_path
+from triswerve.reference import builtin_trajectory, load_trajectory, trajectory_from_path
 from triswerve.reference.path import curvature, fit_path
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
@@ -61,3 +61,15 @@ def test_tiny_limit_is_refused_by_sample_count():
     slow = PAPER.with_limits(max_yaw_rate=1e-9)
     with pytest.raises(TrajectoryError, match=r"samples at dt = 0.01 s.*limit of 2,000,000"):
         builtin_trajectory("circle", slow)
+
+
+def test_timed_csv_with_a_curvature_window_keeps_one_curvature_per_sample(tmp_path):
+    # Smoothing thins points; the curvature of a time-stamped file's samples used to be
+    # indexed through the thinned spline (IndexError).  A 1 m circle at 0.3 m/s.
+    t = np.arange(0.0, 6.0, 0.01)
+    f = tmp_path / "timed.csv"
+    rows = "".join(f"{ti:.2f},{np.sin(0.3 * ti):.9f},{1 - np.cos(0.3 * ti):.9f},{0.3 * ti:.9f}\n"
+                   for ti in t)
+    f.write_text("t,x,y,theta\n" + rows)
+    traj = load_trajectory(str(f), PAPER, smoothing=0.05)
+    assert len(traj.kappa) == len(traj) and np.allclose(traj.kappa[20:-20], 1.0, atol=0.01)

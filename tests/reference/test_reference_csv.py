@@ -74,9 +74,10 @@ def test_timed_csv_is_resampled_with_unwrapped_headings(tmp_path):
     rows = "\n".join(f"{ti:.6f},{xi:.12f},{yi:.12f},{ti2:.12f}"
                      for ti, xi, yi, ti2 in zip(t, x, y, th, strict=True))
     f.write_text("# recorded\nt,x,y,theta\n" + rows + "\n")
-    # 1.5 m/s on a 1 m circle is 2.25 m/s^2 of lateral acceleration: past the paper
-    # robot's 2, which a time-stamped file must respect (test_timed_csv_beyond_limits).
-    traj = load_trajectory(str(f), PAPER.with_limits(max_lateral_accel=2.5))
+    # 1.5 m/s on a 1 m circle is 2.25 m/s^2 of lateral (and body) acceleration: past the
+    # paper robot's 2, which a time-stamped file must respect (the bad-input catalogue).
+    traj = load_trajectory(str(f), PAPER.with_limits(max_lateral_accel=2.5,
+                                                     max_body_accel=2.5))
     assert traj.dt == 0.01 and traj.duration == pytest.approx(4.0)
     assert np.max(np.abs(np.diff(traj.states[:, 2]))) < 0.02
     assert traj.states[-1, 2] == pytest.approx(6.0, abs=1e-6)

@@ -27,7 +27,7 @@ from triswerve.geometry import se2_log_step, world_to_body
 from triswerve.io import write_csv
 from triswerve.reference.checks import sample_usage
 from triswerve.reference.parametrise import check_dt, trajectory_from_path
-from triswerve.reference.path import arc_length, distinct_mask, fit_path
+from triswerve.reference.path import arc_length, curvature, distinct_mask, fit_path
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 from triswerve.tables import parse_number, read_rows, read_text
@@ -151,11 +151,15 @@ def trajectory_from_samples(
 def _sample_curvature(xy: FloatArray, window: float) -> FloatArray:
     """Curvature at each sample: that of the path spline through the distinct samples
     (as for paths); a sample repeating a position (the robot at rest or turning in
-    place) gets the curvature of that position."""
+    place) gets the curvature of that position.  With a smoothing window, the local
+    circle fit's curvature at each sample instead (smoothing thins the points, so the
+    spline through them has no node per sample)."""
     keep = distinct_mask(xy)
     if int(np.sum(keep)) < 2:
         return np.zeros(len(xy))
-    geometry = fit_path(xy[keep], smoothing=window)
+    if window > 0.0:
+        return curvature(xy[keep], window=window)[np.cumsum(keep) - 1]
+    geometry = fit_path(xy[keep])
     return np.asarray(geometry.curvature(geometry.point_s), dtype=float)[np.cumsum(keep) - 1]
 
 
@@ -184,7 +188,8 @@ def load_trajectory_csv(
 
     ``speed`` caps a path's speed profile; for a time-stamped file, whose times fix the
     speed, it is an error.  ``smoothing`` [m] is the local-fit window for noisy points
-    (None: :func:`default_smoothing`, 0: the points as given).  A time-stamped file must
+    (None: :func:`default_smoothing` for a path, 0 for a time-stamped file, whose poses
+    are kept as given and whose curvature a window only smooths).  A time-stamped file must
     stay within the robot's limits (:func:`check_timed_limits`); with ``retime`` its
     times are dropped and its poses time-parametrised as a path with per-point headings.
     """
@@ -206,8 +211,6 @@ def load_trajectory_csv(
             f"expected {_EXPECTED}, got '{','.join(columns)}'"
         )
     xy = data[:, [_column(columns, "x"), _column(columns, "y")]]
-    if smoothing is None:
-        smoothing = default_smoothing(xy)
     if timed:
         if speed is not None:
             raise TrajectoryError(
@@ -226,19 +229,22 @@ def load_trajectory_csv(
         _check_radians(p, theta, lines)
         poses = np.column_stack([xy, theta])
         if retime:
-            return _retimed(p, params, xy, theta, dt, smoothing)
+            return _retimed(p, params, xy, theta, dt,
+                            default_smoothing(xy) if smoothing is None else smoothing)
         distinct = np.unique(poses, axis=0).shape[0]
         if distinct < 2:
             raise TrajectoryError(
                 f"{p}: expected at least 2 distinct poses (x, y, theta), got {distinct}"
             )
         traj = trajectory_from_samples(t, poses, dt=dt, name=str(p),
-                                       curvature_window=smoothing)
+                                       curvature_window=smoothing or 0.0)
         check_timed_limits(p, traj, params, t, lines)
         return traj
     distinct = np.unique(xy, axis=0).shape[0]
     if distinct < 2:
         raise TrajectoryError(f"{p}: expected at least 2 distinct points (x, y), got {distinct}")
+    if smoothing is None:
+        smoothing = default_smoothing(xy)
     heading: str | FloatArray = "tangent"
     if "theta" in columns:
         heading = data[:, _column(columns, "theta")]
@@ -277,8 +283,27 @@ def check_timed_limits(p: Path, traj: Trajectory, params: RobotParams, t: FloatA
                        lines: list[int]) -> None:
     """Refuse a time-stamped trajectory that exceeds one of the robot's limits (by more
     than :data:`TIMED_TOLERANCE`), naming the first input line where it does; its times
-    are the user's, so the whole limit applies, not the profile's headroom."""
+    are the user's, so the whole limit applies, not the profile's headroom.  Measured on
+    the resampled poses: speeds and wheel quantities as :func:`sample_usage`, the body's
+    acceleration in {W} (tangential and centripetal) and its lateral part."""
     per = sample_usage(traj, params)
+    # Accelerations of the samples in {W}: v^2 kappa is unreliable where the robot stops
+    # (a spline through nearly repeated points has huge curvature), so the body's
+    # acceleration is the norm of the world velocity's change and the lateral part its
+    # component across the velocity.
+    lim = params.limits
+    vel = np.diff(traj.states[:, :2], axis=0) / traj.dt
+    if len(vel) >= 2:
+        acc = np.diff(vel, axis=0) / traj.dt
+        mid = 0.5 * (vel[1:] + vel[:-1])
+        speed = np.hypot(mid[:, 0], mid[:, 1])
+        cross = np.abs(mid[:, 0] * acc[:, 1] - mid[:, 1] * acc[:, 0])
+        lateral = np.where(speed > 1e-6, cross / np.maximum(speed, 1e-6), 0.0)
+        pad = np.zeros(len(traj))
+        per["body_accel"] = pad.copy()
+        per["body_accel"][1:-1] = np.hypot(acc[:, 0], acc[:, 1]) / lim.max_body_accel
+        per["lateral_accel"] = pad
+        per["lateral_accel"][1:-1] = lateral / lim.max_lateral_accel
     names = {"body_speed": "body speed", "lateral_accel": "lateral acceleration",
              "yaw_rate": "yaw rate", "wheel_speed": "wheel speed",
              "body_accel": "body acceleration", "yaw_accel": "yaw acceleration",

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from triswerve.errors import TrajectoryError
 from triswerve.io import write_csv
 from triswerve.reference.csv_io import load_trajectory_csv
 from triswerve.reference.trajectory import Trajectory
@@ -156,7 +157,11 @@ def generate_case(seed: int, index: int, params: RobotParams, *, robot: str = "p
         rng = np.random.default_rng(np.random.SeedSequence([seed, index, attempt]))
         cap = min(float(rng.uniform(*space.speed_cap_mps)), params.limits.max_body_speed)
         t, poses = random_reference(rng, params, space, heading, cap, dt)
-        reference = read_back(t, poses, params, dt)
+        try:
+            reference = read_back(t, poses, params, dt)
+        except TrajectoryError as e:  # beyond the limits: refused, as track would refuse it
+            problems = [str(e)]
+            continue
         usage = reference_ratios(reference, params)
         problems = ratio_violations(usage, params, tolerance)
         if problems:
