@@ -24,7 +24,6 @@ EXIT_FAILED = EXIT_UNHEALTHY
 """Exit status when any case failed (that of a failed run)."""
 
 
-
 def register(parser: argparse.ArgumentParser) -> None:
     parser.description = (
         "Generate --runs random references within the robot's limits (smooth line / arc / "
