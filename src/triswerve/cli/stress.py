@@ -64,7 +64,6 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(func=run)
 
 
-
 def run(args: argparse.Namespace) -> int:
     from triswerve.experiments.executor import make_executor
     from triswerve.robot.params import load_robot

@@ -24,7 +24,6 @@ HELP = "track a trajectory with MPC / DMPC on a simulated robot; write summary, 
 ORDER = 20
 
 
-
 def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trajectory", required=True, metavar="NAME|FILE.csv",
                         help="a built-in (straight, circle, figure-eight, complex) or a CSV file")
@@ -52,12 +51,10 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(func=run)
 
 
-
 def _check_args(args: argparse.Namespace) -> tuple[float, float, float]:
     offset = parse_floats(args.initial_offset, 3, "--initial-offset")
     check_tracking_arguments(args)
     return offset  # type: ignore[return-value]
-
 
 
 def run(args: argparse.Namespace) -> int:
@@ -106,7 +103,6 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-
 def _render_video(path: Path, log: Any, params: Any) -> None:
     """Render the run offscreen; without a GL backend say so in one line and carry on."""
     from triswerve.analysis.animate import track_from_runlog
@@ -119,7 +115,6 @@ def _render_video(path: Path, log: Any, params: Any) -> None:
         print(f"triswerve track: video skipped: {e}", file=sys.stderr)
         return
     print(f"wrote {path}", file=sys.stderr)
-
 
 
 def _format(s: dict[str, Any]) -> str:
