@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from triswerve.cli.common import add_out_argument, add_robot_argument, robot_from_args
+from triswerve.cli.common import add_out_argument, add_robot_argument, out_folder, robot_from_args
 from triswerve.cli.exports import (
     add_bag_arguments,
     add_export_arguments,
@@ -99,26 +99,29 @@ def run(args: argparse.Namespace) -> int:
     from triswerve.io import write_json
 
     params = robot_from_args(args)
-    pose_log, reference = load_log_and_reference(args, params)
-    window: float | None = args.window  # None (also with --global-search): continuous
-    ev = evaluate_log(pose_log, reference, time_offset=args.time_offset, window=window)
-    summary = summary_dict(
-        ev.metrics, reference=reference.name, robot=params.name, **ev.report(pose_log)
-    )
     out: Path = args.out
-    write_json(out / "summary.json", summary)
-    plot_tracking(
-        ev.log,
-        reference,
-        out / "tracking.png",
-        window=window,
-        title=f"recorded log {args.log.name} against {reference.name}",
-    )
-    files = [out / "summary.json", out / "tracking.png"]
-    if args.export_tum:
-        ref = reference.states
-        ref_at = np.column_stack([np.interp(ev.log.t, reference.t, ref[:, i]) for i in range(3)])
-        files += write_tum_pair(out, pose_log.t, pose_log.poses, ref_at)
+    with out_folder(args) as tmp:
+        pose_log, reference = load_log_and_reference(args, params)
+        window: float | None = args.window  # None (also with --global-search): continuous
+        ev = evaluate_log(pose_log, reference, time_offset=args.time_offset, window=window)
+        summary = summary_dict(
+            ev.metrics, reference=reference.name, robot=params.name, **ev.report(pose_log)
+        )
+        write_json(tmp / "summary.json", summary)
+        plot_tracking(
+            ev.log,
+            reference,
+            tmp / "tracking.png",
+            window=window,
+            title=f"recorded log {args.log.name} against {reference.name}",
+        )
+        names = ["summary.json", "tracking.png"]
+        if args.export_tum:
+            ref = reference.states
+            ref_at = np.column_stack([np.interp(ev.log.t, reference.t, ref[:, i])
+                                      for i in range(3)])
+            names += [f.name for f in write_tum_pair(tmp, pose_log.t, pose_log.poses, ref_at)]
+    files = [out / n for n in names]
     m = ev.metrics
     print(
         f"{args.log}: {m.steps} samples against {reference.name}: lateral max "

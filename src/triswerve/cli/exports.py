@@ -58,11 +58,15 @@ def write_tum_pair(out: Path, t: ArrayLike, executed: ArrayLike, reference: Arra
 
 
 def write_run_exports(args: argparse.Namespace, log: RunLog, reference: Trajectory,
-                      params: RobotParams, world_map: Map | None = None) -> list[Path]:
-    """The files ``--export-tum`` and ``--mcap`` ask for, for a simulated run."""
+                      params: RobotParams, world_map: Map | None = None,
+                      out: Path | None = None) -> list[Path]:
+    """The files ``--export-tum`` and ``--mcap`` ask for, for a simulated run; the TUM
+    pair goes into ``out`` (default ``--out``: the folder being written), the bag to
+    ``--mcap``."""
     files: list[Path] = []
     if args.export_tum:
-        files += write_tum_pair(args.out, log.t, log.true_pose, log.ref_pose)
+        files += write_tum_pair(out if out is not None else args.out, log.t, log.true_pose,
+                                log.ref_pose)
     if getattr(args, "mcap", None) is not None:
         from triswerve.ros import write_run_mcap
 

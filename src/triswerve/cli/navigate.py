@@ -14,11 +14,12 @@ from triswerve.cli.common import (
     add_tracking_arguments,
     check_positive,
     check_tracking_arguments,
+    out_folder,
     parse_floats,
-    progress_printer,
     robot_from_args,
 )
 from triswerve.cli.exports import add_export_arguments, check_export_arguments, write_run_exports
+from triswerve.cli.progress import progress_printer
 from triswerve.errors import ConfigError
 
 COMMAND = "navigate"
@@ -68,15 +69,18 @@ def run(args: argparse.Namespace) -> int:
     goal = _pose(args.goal, world_map.goal, "--goal", world_map.name)
     params = robot_from_args(args)
     cfg = load_run_config(args.config)
-    result = navigate(world_map, params, start, goal, planner=args.planner,
-                      controller=args.controller, model=args.model, plant=args.plant,
-                      config=cfg, seed=args.seed, max_deviation_m=args.max_deviation,
-                      speed=args.speed, horizon=args.horizon, resolution=args.resolution,
-                      heading_bins=args.heading_bins,
-                      progress=progress_printer(f"navigate {world_map.name}"))
-    files = save_navigation(args.out, result, world_map, params)
-    files += write_run_exports(args, result.tracking.log, result.trajectory, params,
-                               world_map=world_map)
+    with out_folder(args) as tmp:
+        result = navigate(world_map, params, start, goal, planner=args.planner,
+                          controller=args.controller, model=args.model, plant=args.plant,
+                          config=cfg, seed=args.seed, max_deviation_m=args.max_deviation,
+                          speed=args.speed, horizon=args.horizon, resolution=args.resolution,
+                          heading_bins=args.heading_bins,
+                          progress=progress_printer(f"navigate {world_map.name}"))
+        written = save_navigation(tmp, result, world_map, params)
+        written += write_run_exports(args, result.tracking.log, result.trajectory, params,
+                                     world_map=world_map, out=tmp)
+        files = [args.out / f.relative_to(tmp) if f.is_relative_to(tmp) else f
+                 for f in written]
     print(_format(result.summary))
     print(f"wrote {', '.join(str(f) for f in files)}", file=sys.stderr)
     if not result.healthy:

@@ -11,8 +11,9 @@ from triswerve.cli.common import (
     PLANT_NAMES,
     add_out_argument,
     add_robot_argument,
-    progress_printer,
+    out_folder,
 )
+from triswerve.cli.progress import progress_printer
 
 COMMAND = "stress"
 HELP = "stress campaign: random feasible references tracked and checked against every limit"
@@ -84,11 +85,12 @@ def run(args: argparse.Namespace) -> int:
     executor = make_executor(args.jobs if args.jobs is not None else 1, args.scheduler)
     print(f"stress: {settings.runs} cases, seed {settings.seed}, executor {executor.name}, "
           f"output {args.out}", file=sys.stderr)
-    result = run_campaign(settings, params=params, executor=executor,
-                          progress=progress_printer("stress"))
-    write_report(result, args.out)
-    if args.mcap and result.failures:
-        write_case_bags(result.failures, args.out, params, progress_printer("stress bags"))
+    with out_folder(args) as tmp:
+        result = run_campaign(settings, params=params, executor=executor,
+                              progress=progress_printer("stress"))
+        write_report(result, tmp)
+        if args.mcap and result.failures:
+            write_case_bags(result.failures, tmp, params, progress_printer("stress bags"))
     print(format_table(result))
     failed = len(result.failures)
     if failed:

@@ -13,11 +13,12 @@ from triswerve.cli.common import (
     add_robot_argument,
     add_tracking_arguments,
     check_tracking_arguments,
+    out_folder,
     parse_floats,
-    progress_printer,
     robot_from_args,
 )
 from triswerve.cli.exports import add_export_arguments, check_export_arguments, write_run_exports
+from triswerve.cli.progress import progress_printer
 
 COMMAND = "track"
 HELP = "track a trajectory with MPC / DMPC on a simulated robot; write summary, log, figure"
@@ -40,6 +41,9 @@ def register(parser: argparse.ArgumentParser) -> None:
                              "low_friction, slow_steering, stuck_module, pose_dropout, "
                              "noise_burst, payload, safety (the watchdogs' settings); e.g. "
                              "stuck_module:module=1,angle=0.5,start=1 (see docs/config.md)")
+    parser.add_argument("--retime", action="store_true",
+                        help="time-stamped CSV: drop its times and time its poses within the "
+                             "robot's limits (without it, a file beyond them is refused)")
     parser.add_argument("--video", type=Path, default=None, metavar="FILE.mp4|FILE.gif",
                         help="also render the run offscreen with MuJoCo (needs an OpenGL "
                              "backend; skipped with a one-line note when there is none)")
@@ -60,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
     from triswerve.analysis.plots import plot_tracking
     from triswerve.config import load_run_config
     from triswerve.io import write_json
+    from triswerve.outputs import check_output_file
     from triswerve.reference import load_trajectory
     from triswerve.sim.faults import FaultConfig
     from triswerve.tracking import track
@@ -69,25 +74,29 @@ def run(args: argparse.Namespace) -> int:
         from triswerve.analysis.video import check_video_suffix
 
         check_video_suffix(args.video)  # a bad name fails before the run, not after
+        check_output_file(args.video, "--video")
     params = robot_from_args(args)
     cfg = load_run_config(args.config)
-    traj = load_trajectory(args.trajectory, params, speed=args.speed, dt=0.01)
-    result = track(params, traj, controller=args.controller, plant=args.plant,
-                   model=args.model, config=cfg, horizon=args.horizon,
-                   faults=FaultConfig.from_cli(args.fault), seed=args.seed,
-                   initial_offset=offset, offset_frame=args.offset_frame,
-                   max_deviation_m=args.max_deviation,
-                   progress=progress_printer(f"track {traj.name}"),
-                   meta={"config": str(args.config) if args.config else None})
-    summary, log = result.summary, result.log
+    traj = load_trajectory(args.trajectory, params, speed=args.speed, dt=0.01,
+                           retime=args.retime)
     out: Path = args.out
-    write_json(out / "summary.json", summary)
-    log.to_csv(out / "log.csv")
-    plot_tracking(log, traj, out / "tracking.png",
-                  title=f"{args.controller} ({summary['model']} model) on {args.plant}: "
-                        f"{traj.name}")
-    files = [out / "summary.json", out / "log.csv", out / "tracking.png"]
-    files += write_run_exports(args, log, traj, params)
+    with out_folder(args) as tmp:
+        result = track(params, traj, controller=args.controller, plant=args.plant,
+                       model=args.model, config=cfg, horizon=args.horizon,
+                       faults=FaultConfig.from_cli(args.fault), seed=args.seed,
+                       initial_offset=offset, offset_frame=args.offset_frame,
+                       max_deviation_m=args.max_deviation,
+                       progress=progress_printer(f"track {traj.name}"),
+                       meta={"config": str(args.config) if args.config else None})
+        summary, log = result.summary, result.log
+        write_json(tmp / "summary.json", summary)
+        log.to_csv(tmp / "log.csv")
+        plot_tracking(log, traj, tmp / "tracking.png",
+                      title=f"{args.controller} ({summary['model']} model) on {args.plant}: "
+                            f"{traj.name}")
+        written = [tmp / "summary.json", tmp / "log.csv", tmp / "tracking.png"]
+        written += write_run_exports(args, log, traj, params, out=tmp)
+        files = [out / f.relative_to(tmp) if f.is_relative_to(tmp) else f for f in written]
     print(_format(summary))
     print(f"wrote {', '.join(str(f) for f in files)}", file=sys.stderr)
     if args.video is not None:

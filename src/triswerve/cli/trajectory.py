@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from triswerve.cli.common import add_out_argument, add_robot_argument, robot_from_args
+from triswerve.cli.common import add_out_argument, add_robot_argument, out_folder, robot_from_args
 from triswerve.errors import TrajectoryError
 
 COMMAND = "trajectory"
@@ -23,8 +23,12 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="cap on the body speed [m/s] (not for time-stamped CSV)")
     parser.add_argument("--dt", type=float, default=0.01, metavar="S",
                         help="sample period [s] (default 0.01)")
-    parser.add_argument("--smooth", type=float, default=0.0, metavar="M",
-                        help="local-fit window [m] for noisy CSV points (default 0: as given)")
+    parser.add_argument("--smooth", type=float, default=None, metavar="M",
+                        help="local-fit window [m] for noisy CSV points (0: as given; "
+                             "default: 0.01 for points closer than 5 mm, else 0)")
+    parser.add_argument("--retime", action="store_true",
+                        help="time-stamped CSV: drop its times and time its poses within the "
+                             "robot's limits (without it, a file beyond them is refused)")
     add_robot_argument(parser)
     add_out_argument(parser)
     parser.set_defaults(func=run)
@@ -50,11 +54,12 @@ def run(args: argparse.Namespace) -> int:
     _positive(args.dt, "--dt")
     _positive(args.smooth, "--smooth", allow_zero=True)
     params = robot_from_args(args)
-    traj = load_trajectory(args.spec, params, speed=args.speed, dt=args.dt,
-                           smoothing=args.smooth)
     out = args.out
-    write_trajectory_csv(out / "trajectory.csv", traj)
-    save_figure(plot_trajectory(traj, params), out / "trajectory.png", dpi=120)
+    with out_folder(args) as tmp:
+        traj = load_trajectory(args.spec, params, speed=args.speed, dt=args.dt,
+                               smoothing=args.smooth, retime=args.retime)
+        write_trajectory_csv(tmp / "trajectory.csv", traj)
+        save_figure(plot_trajectory(traj, params), tmp / "trajectory.png", dpi=120)
     print(
         f"{traj.name}: duration {traj.duration:.2f} s, length {traj.s[-1]:.3f} m, "
         f"max speed {float(np.max(traj.speed)):.3f} m/s, "

@@ -13,7 +13,7 @@ from triswerve.robot.params import RobotParams
 
 def load_trajectory(
     spec: str, params: RobotParams, *, speed: float | None = None, dt: float = 0.01,
-    smoothing: float = 0.0,
+    smoothing: float | None = None, retime: bool = False,
 ) -> Trajectory:
     """A reference trajectory from a built-in name or a CSV file.
 
@@ -30,8 +30,13 @@ def load_trajectory(
         Cap on the body speed [m/s].
     dt : float
         Sample period [s].
-    smoothing : float
-        Local-fit window [m] for noisy CSV points (0: use them as given).
+    smoothing : float, optional
+        Local-fit window [m] for noisy CSV points (0: use them as given; default: 1 cm
+        for points closer than 5 mm, else 0, see
+        :func:`~triswerve.reference.csv_io.default_smoothing`).
+    retime : bool
+        For a time-stamped CSV: drop its times and time-parametrise its poses within
+        the robot's limits (without it, a file beyond the limits is refused).
 
     Raises
     ------
@@ -49,7 +54,8 @@ def load_trajectory(
                                   "--speed applies only to paths")
         return load_choreo(path, params, dt=dt)
     if path.suffix.lower() == ".csv" or path.is_file():
-        return load_trajectory_csv(path, params, speed=speed, dt=dt, smoothing=smoothing)
+        return load_trajectory_csv(path, params, speed=speed, dt=dt, smoothing=smoothing,
+                                   retime=retime)
     raise TrajectoryError(
         f"unknown trajectory '{spec}': expected a built-in ({', '.join(BUILTIN_TRAJECTORIES)}) "
         "or a CSV or Choreo .traj file"

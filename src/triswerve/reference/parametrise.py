@@ -13,8 +13,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from triswerve.bounds import MAX_GRID_NODES, MAX_SAMPLES, check_size
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import se2_log_step, world_to_body
+from triswerve.reference.checks import headroom_excess
 from triswerve.reference.heading import HeadingProfile, resolve_heading
 from triswerve.reference.path import PathGeometry, fit_path
 from triswerve.reference.speed_profile import SpeedProfile, speed_profile
@@ -61,7 +63,10 @@ def time_samples(profile: SpeedProfile, dt: float) -> tuple[FloatArray, float]:
     seg_t = 2.0 * ds / vsum
     t_n = np.concatenate([[0.0], np.cumsum(seg_t)])
     total = float(t_n[-1])
-    n = max(int(np.ceil(total / dt - 1e-9)), 1)
+    n = max(check_size(np.ceil(total / dt - 1e-9), MAX_SAMPLES,
+                       f"samples at dt = {dt} s over the profile's {total:.6g} s",
+                       TrajectoryError, "check the robot's limits and the path's units, or smooth "
+                       "the path (--smooth)"), 1)
     scale = total / (n * dt)
     tau = np.arange(n + 1) * dt * scale
     idx = np.clip(np.searchsorted(t_n, tau, side="right") - 1, 0, len(s_n) - 2)
@@ -112,7 +117,9 @@ def arc_grid(geometry: PathGeometry, heading: HeadingProfile, spacing: float) ->
     the curvature is unbounded at one point, so the robot must stop there) or a tight
     turn of the heading.  At most 40 bisections (5 mm / 2^40 ~ 5e-15 m).
     """
-    n = max(int(np.ceil(geometry.length / spacing - 1e-9)), 2)
+    what = f"speed-profile grid nodes ({spacing:g} m apart along {geometry.length:.6g} m)"
+    n = max(check_size(np.ceil(geometry.length / spacing - 1e-9), MAX_GRID_NODES, what,
+                       TrajectoryError, "is the path in metres?"), 2)
     s = np.linspace(0.0, geometry.length, n + 1)
     for _ in range(40):
         turn = np.maximum(np.abs(np.diff(geometry.tangent_angle(s))),
@@ -120,6 +127,8 @@ def arc_grid(geometry: PathGeometry, heading: HeadingProfile, spacing: float) ->
         split = (turn > _MAX_TURN_PER_NODE) & (np.diff(s) > 1e-12)
         if not np.any(split):
             break
+        check_size(len(s) + int(np.sum(split)), MAX_GRID_NODES, what, TrajectoryError,
+                   "the path turns sharply too often; smooth it (--smooth) or thin it")
         s = np.sort(np.concatenate([s, 0.5 * (s[:-1] + s[1:])[split]]))
     return s
 
@@ -196,8 +205,43 @@ def trajectory_from_path(
     s = arc_grid(geometry, profile_h, spacing)
     if profile_h.mode == "tangent":
         _reject_cusps(geometry, s, name)
-    prof = speed_profile(
-        params, s, geometry.tangent_angle(s), profile_h.at(geometry, s), geometry.curvature(s),
-        speed=speed, v_start=v_start, v_end=v_end,
-    )
-    return trajectory_from_profile(geometry, profile_h, prof, dt, name)
+    args = (params, s, geometry.tangent_angle(s), profile_h.at(geometry, s),
+            geometry.curvature(s))
+    prof = speed_profile(*args, speed=speed, v_start=v_start, v_end=v_end)
+    traj = trajectory_from_profile(geometry, profile_h, prof, dt, name)
+    # The profile holds its limits on the grid; sampled every dt, accelerations can
+    # overshoot them (by up to 43 % of the yaw-acceleration headroom on random paths with
+    # sharp corners and per-point headings).  Where a sample breaks the promise, lower
+    # the speed cap of the grid nodes it spans and build again.
+    extra = np.full(len(s), np.inf)
+    for _ in range(_REPAIRS):
+        excess = headroom_excess(traj, params)
+        if float(np.max(excess)) <= 1.0 + HEADROOM_TOLERANCE:
+            return traj
+        bad = np.flatnonzero(excess > 1.0)
+        lo = np.searchsorted(s, traj.s[np.maximum(bad - 2, 0)], side="left")
+        hi = np.searchsorted(s, traj.s[np.minimum(bad + 2, len(traj) - 1)], side="right")
+        factor = np.full(len(s), np.inf)
+        for i, j, e in zip(lo, hi, excess[bad], strict=True):
+            factor[max(i - 1, 0):j + 1] = np.minimum(factor[max(i - 1, 0):j + 1],
+                                                     _REPAIR_MARGIN / np.sqrt(e))
+        hit = np.isfinite(factor)
+        extra[hit] = np.minimum(extra[hit], prof.v[hit] * factor[hit])
+        prof = speed_profile(*args, speed=speed, v_start=v_start, v_end=v_end,
+                             extra_cap=extra)
+        traj = trajectory_from_profile(geometry, profile_h, prof, dt, name)
+    worst = float(np.max(headroom_excess(traj, params)))
+    if worst > 1.0 + HEADROOM_TOLERANCE:
+        raise TrajectoryError(
+            f"{name}: the speed profile still exceeds the robot's limits with headroom by "
+            f"{100 * (worst - 1):.1f} % after {_REPAIRS} repairs; smooth the path")
+    return traj
+
+
+HEADROOM_TOLERANCE = 0.01
+"""How far a path's reference may exceed the headroom it promises [1]: 1 % (of the
+reference fraction of each rate and acceleration limit, checked per 10 ms sample)."""
+_REPAIRS = 12
+"""Rebuilds of the profile with lowered caps before giving up."""
+_REPAIR_MARGIN = 0.97
+"""A lowered cap aims this much below what the overshoot alone would need."""

@@ -89,6 +89,25 @@ def _neighbour_min(a: FloatArray) -> FloatArray:
     return out
 
 
+_CHUNK = 4096
+"""Grid nodes per block of the pairwise interval test (keeps its memory linear in K)."""
+
+
+def _interval_cap(slope: FloatArray, half: FloatArray) -> FloatArray:
+    """Largest x at each node for which the a-intervals ``[-half + slope x, half + slope
+    x]`` of all constraints intersect: ``-half_j + slope_j x <= half_k + slope_k x`` for
+    every pair.  Computed in blocks of nodes: the pairs take C^2 values per node."""
+    out = np.empty(slope.shape[0])
+    for i in range(0, slope.shape[0], _CHUNK):
+        sl, hf = slope[i:i + _CHUNK], half[i:i + _CHUNK]
+        coef = sl[:, :, None] - sl[:, None, :]
+        room = hf[:, :, None] + hf[:, None, :]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            pair = np.where(coef > 0, room / coef, np.inf)
+        out[i:i + _CHUNK] = np.min(pair.reshape(len(sl), -1), axis=1)
+    return out
+
+
 def speed_profile(
     params: RobotParams,
     s: ArrayLike,
@@ -99,6 +118,7 @@ def speed_profile(
     speed: float | None = None,
     v_start: float = 0.0,
     v_end: float = 0.0,
+    extra_cap: FloatArray | None = None,
 ) -> SpeedProfile:
     """The fastest speed along a path within the robot's limits.
 
@@ -117,6 +137,9 @@ def speed_profile(
     v_start, v_end : float
         Speed at the first and last node [m/s]; 0 starts and ends at rest.  Lowered if
         the limits do not allow them.
+    extra_cap : array (K,), optional
+        A further speed cap per node [m/s] (the repair of
+        :func:`~triswerve.reference.parametrise.trajectory_from_path`).
 
     Returns
     -------
@@ -180,13 +203,10 @@ def speed_profile(
     half = np.where(free, np.inf, big_a / np.abs(gs))  # a in [-half + slope x, half + slope x]
     with np.errstate(divide="ignore", over="ignore"):
         x_caps = [np.min(np.where(free, big_a / np.abs(h), np.inf), axis=1)]
-    # Non-empty intersection of the a-intervals: -half_j + slope_j x <= half_k + slope_k x.
-    coef = slope[:, :, None] - slope[:, None, :]
-    room = half[:, :, None] + half[:, None, :]
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        pair = np.where(coef > 0, room / coef, np.inf)
-    x_caps.append(np.min(pair.reshape(k, -1), axis=1))
+    x_caps.append(_interval_cap(slope, half))
 
+    if extra_cap is not None:
+        caps.append(np.asarray(extra_cap, dtype=float))
     v_cap = np.minimum.reduce(caps)
     x_cap = _neighbour_min(np.minimum(v_cap**2, np.minimum.reduce(x_caps)))
     cap = np.sqrt(x_cap)
