@@ -43,7 +43,14 @@ from triswerve.validation import integer, known_keys, number
 MODELS = ("body", "module")
 INCREMENTS = ("total", "error")
 LINEARISATIONS = ("reference", "frozen")
-SOLVER_NAMES = ("daqp", "piqp")
+
+
+def solver_choices() -> tuple[str, ...]:
+    """The QP backends a config may name: the solver registry's
+    (:func:`triswerve.control.qp.register_solver` adds yours)."""
+    from triswerve.control.qp import solver_names
+
+    return solver_names()
 
 
 def _number(value: Any, where: str, *, positive: bool = False) -> float:
@@ -280,6 +287,20 @@ class TrackerConfig:
     """Horizon law of DMPC."""
 
     def __post_init__(self) -> None:
+        # Valid once constructed, not only when read from TOML: a misspelt option would
+        # otherwise mean something else (the MPC compares these strings with ==).
+        where = "tracker"
+        _choice(self.model, MODELS, f"{where}.model")
+        _choice(self.increments, INCREMENTS, f"{where}.increments")
+        _choice(self.linearisation, LINEARISATIONS, f"{where}.linearisation")
+        _choice(self.solver, solver_choices(), f"{where}.solver")
+        object.__setattr__(self, "prediction_horizon",
+                           _integer(self.prediction_horizon, f"{where}.prediction_horizon"))
+        if self.control_horizon is not None:
+            object.__setattr__(self, "control_horizon",
+                               _integer(self.control_horizon, f"{where}.control_horizon"))
+        object.__setattr__(self, "slack_weight",
+                           _number(self.slack_weight, f"{where}.slack_weight", positive=True))
         object.__setattr__(self, "error_cap", _number(self.error_cap, "tracker.error_cap",
                                                       positive=True))
         nc = self.control_horizon
@@ -313,7 +334,7 @@ class TrackerConfig:
             kw["linearisation"] = _choice(d["linearisation"], LINEARISATIONS,
                                           f"{where}.linearisation")
         if "solver" in d:
-            kw["solver"] = _choice(d["solver"], SOLVER_NAMES, f"{where}.solver")
+            kw["solver"] = _choice(d["solver"], solver_choices(), f"{where}.solver")
         if "slack_weight" in d:
             kw["slack_weight"] = _number(d["slack_weight"], f"{where}.slack_weight",
                                          positive=True)
