@@ -101,10 +101,11 @@ def _grid_yaml(folder) -> str:
 
 
 def test_plan_on_a_map_yaml_with_a_nav2_footprint(tmp_path):
+    # A Nav2 footprint string for the paper robot: a rectangle round its three modules.
     out = tmp_path / "o"
     rc = main(["plan", "--map", _grid_yaml(tmp_path), "--start", "0.4,0.3,0",
-               "--goal", "2.0,1.3,1.0", "--footprint", "[[0.1, 0.08], [-0.1, 0.08], "
-               "[-0.1, -0.08], [0.1, -0.08]]", "--out", str(out)])
+               "--goal", "2.0,1.3,1.0", "--footprint", "[[0.17, 0.14], [-0.09, 0.14], "
+               "[-0.09, -0.14], [0.17, -0.14]]", "--out", str(out)])
     assert rc == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["planner"] == "se2" and summary["min_clearance_m"] >= 0.005
@@ -119,3 +120,12 @@ def test_plan_bad_footprint_exit_2(tmp_path, capsys, footprint, text):
                "--goal", "2.0,1.3,1.0", "--footprint", footprint, "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and text in err[0], err
+
+
+def test_a_footprint_that_leaves_the_wheels_outside_is_refused(tmp_path, capsys):
+    rc = main(["plan", "--map", _grid_yaml(tmp_path), "--start", "0.4,0.3,0",
+               "--goal", "2.0,1.3,1.0", "--footprint", "[[0.1, 0.08], [-0.1, 0.08], "
+               "[-0.1, -0.08], [0.1, -0.08]]", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "outside the footprint" in err[0], err
+    assert not (tmp_path / "o").exists()
