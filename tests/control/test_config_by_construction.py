@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from triswerve.control.config import TrackerConfig
 from triswerve.control import qp
+from triswerve.control.config import TrackerConfig
 from triswerve.control.qp import DaqpSolver, register_solver
 from triswerve.errors import ConfigError
 

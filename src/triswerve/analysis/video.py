@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from triswerve.analysis.animate import RobotTrack, frame_times
+from triswerve.analysis.robot_track import RobotTrack, frame_times
 from triswerve.errors import TriswerveError
 from triswerve.io import ProgressFn, atomic_path, no_progress
 from triswerve.robot.params import RobotParams
@@ -196,7 +196,7 @@ def render_video_frames(track: RobotTrack, params: RobotParams, *,
     width, height : int
         Frame size [pixels] (at most 1920 x 1080, the model's offscreen buffer).
     fps, speed, max_frames
-        See :func:`triswerve.analysis.animate.frame_times`.
+        See :func:`triswerve.analysis.robot_track.frame_times`.
     camera : str
         ``"follow"`` (oblique, centred on the robot) or ``"overview"`` (top-down, the
         whole run in view).

@@ -30,7 +30,6 @@ from scipy.spatial import cKDTree
 
 from triswerve.errors import MapError
 from triswerve.planning.collision import point_segment_distance
-from triswerve.planning.maps import Map
 from triswerve.types import FloatArray
 
 CLEARANCE_CAP_M = 0.25
@@ -318,13 +317,6 @@ def load_occupancy_grid(path: str | Path, *, unknown_occupied: bool = True) -> O
     if unknown_occupied:
         occupied |= unknown
     return OccupancyGrid(np.ascontiguousarray(occupied[::-1]), res, (ox, oy), source=where)
-
-
-def load_grid_map(path: str | Path, *, unknown_occupied: bool = True) -> Map:
-    """A map of one occupancy grid (``map.yaml``): walls at the grid's extent, no convex
-    obstacles, no suggested start or goal."""
-    grid = load_occupancy_grid(path, unknown_occupied=unknown_occupied)
-    return Map(Path(path).stem, grid.extent, (), source=str(path), grid=grid)
 
 
 def split_grid_field(data: dict[str, Any], source: str) -> tuple[dict[str, Any], OccupancyGrid]:

@@ -298,13 +298,20 @@ def map_from_dict(data: Any, source: str = "<dict>") -> Map:
         raise MapError(f"{source}: {e}") from None
 
 
+def load_grid_map(path: str | Path, *, unknown_occupied: bool = True) -> Map:
+    """A map of one occupancy grid (``map.yaml``, :mod:`triswerve.planning.grid`): walls
+    at the grid's extent, no convex obstacles, no suggested start or goal."""
+    from triswerve.planning.grid import load_occupancy_grid
+
+    grid = load_occupancy_grid(path, unknown_occupied=unknown_occupied)
+    return Map(Path(path).stem, grid.extent, (), source=str(path), grid=grid)
+
+
 def load_map(name_or_path: str | Path) -> Map:
     """Load a built-in map by name (``paper``, ``doorway``), a TOML / JSON map file (which
     may name an occupancy grid in ``grid``), or a ROS / Nav2 ``map.yaml``
     (:mod:`triswerve.planning.grid`)."""
     if str(name_or_path).lower().endswith((".yaml", ".yml")):
-        from triswerve.planning.grid import load_grid_map
-
         return load_grid_map(name_or_path)
     data, source = read_named_document(str(name_or_path), BUILTIN_MAPS, "maps", "map", MapError)
     if isinstance(data, dict) and "grid" in data:
