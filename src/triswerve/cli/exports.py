@@ -70,8 +70,17 @@ def write_run_exports(args: argparse.Namespace, log: RunLog, reference: Trajecto
     if getattr(args, "mcap", None) is not None:
         from triswerve.ros import write_run_mcap
 
-        write_run_mcap(args.mcap, log, reference, params, world_map=world_map)
-        files.append(args.mcap)
+        target = Path(args.mcap)
+        if out is not None:
+            # A bag inside --out goes into the folder being written, which replaces --out
+            # as a whole at the end (a bag written into the old --out would be lost).
+            try:
+                target = out / target.resolve().relative_to(Path(args.out).resolve())
+            except ValueError:
+                pass
+            target.parent.mkdir(parents=True, exist_ok=True)
+        write_run_mcap(target, log, reference, params, world_map=world_map)
+        files.append(target)
     return files
 
 
