@@ -2,18 +2,28 @@
 
 Public API::
 
-    make_tracker(params, config, "mpc" | "dmpc", horizon=..., model=..., solver=...)
+    make_tracker(params, config, "mpc" | "dmpc", horizon=..., model=..., solver=...,
+                 policy=...)
     TrackerConfig.from_dict(table)          # the [tracker] table of a run TOML
     LtvMpc, Dmpc                            # the trackers (control.base.Tracker)
     BodyModel, ModuleModel                  # control models (control.model_base.ControlModel)
     DaqpSolver, PiqpSolver, FailingSolver   # QP backends (control.qp.QpSolver)
+    HorizonPolicy, FixedHorizon, CurvatureHorizon, PreviewHorizon  # horizon policies
     HorizonLaw, fit_gradient_descent, fit_least_squares, load_samples
 """
 
 from triswerve.control.config import BodyWeights, DmpcConfig, ModuleWeights, TrackerConfig
 from triswerve.control.dmpc import Dmpc
 from triswerve.control.factory import make_tracker
-from triswerve.control.horizon import CurvatureHorizon, FixedHorizon, HorizonLaw
+from triswerve.control.horizon import (
+    CurvatureHorizon,
+    FixedHorizon,
+    HorizonLaw,
+    HorizonPolicy,
+    PreviewHorizon,
+    preview_demand,
+    preview_law,
+)
 from triswerve.control.horizon_fit import (
     FitResult,
     fit_gradient_descent,
@@ -37,12 +47,14 @@ __all__ = [
     "FitResult",
     "FixedHorizon",
     "HorizonLaw",
+    "HorizonPolicy",
     "LtvMpc",
     "ModelWeights",
     "ModuleModel",
     "ModuleWeights",
     "PeriodRows",
     "PiqpSolver",
+    "PreviewHorizon",
     "QpResult",
     "QpSolver",
     "TrackerConfig",
@@ -50,4 +62,6 @@ __all__ = [
     "fit_least_squares",
     "load_samples",
     "make_tracker",
+    "preview_demand",
+    "preview_law",
 ]

@@ -14,7 +14,7 @@ constraint of every QP).
 from __future__ import annotations
 
 from triswerve.control.config import DmpcConfig, TrackerConfig
-from triswerve.control.horizon import CurvatureHorizon, HorizonLaw
+from triswerve.control.horizon import CurvatureHorizon, HorizonLaw, HorizonPolicy
 from triswerve.control.model_base import ControlModel
 from triswerve.control.mpc import LtvMpc
 from triswerve.control.qp import QpSolver
@@ -28,14 +28,18 @@ def horizon_law(cfg: DmpcConfig) -> HorizonLaw:
 
 
 class Dmpc(LtvMpc):
-    """LTV-MPC whose horizon follows the reference curvature (see module docstring)."""
+    """LTV-MPC whose horizon follows the reference curvature (see module docstring), or
+    the reference as your ``policy`` reads it (any
+    :class:`~triswerve.control.horizon.HorizonPolicy`)."""
 
     def __init__(self, params: RobotParams, config: TrackerConfig | None = None, *,
                  model: str | ControlModel | None = None,
-                 solver: QpSolver | None = None) -> None:
+                 solver: QpSolver | None = None, policy: HorizonPolicy | None = None
+                 ) -> None:
         cfg = config or TrackerConfig()
         d = cfg.dmpc
-        policy = CurvatureHorizon(horizon_law(d), d.lookahead_steps, d.control_horizon)
+        if policy is None:
+            policy = CurvatureHorizon(horizon_law(d), d.lookahead_steps, d.control_horizon)
         super().__init__(params, cfg, policy=policy, model=model, solver=solver)
 
     @property

@@ -5,7 +5,7 @@ from __future__ import annotations
 from triswerve.control.base import Tracker
 from triswerve.control.config import TrackerConfig
 from triswerve.control.dmpc import Dmpc
-from triswerve.control.horizon import FixedHorizon
+from triswerve.control.horizon import FixedHorizon, HorizonPolicy
 from triswerve.control.model_base import ControlModel
 from triswerve.control.mpc import LtvMpc
 from triswerve.control.qp import QpSolver, make_solver
@@ -18,7 +18,8 @@ CONTROLLERS = ("mpc", "dmpc")
 def make_tracker(params: RobotParams, config: TrackerConfig | None = None,
                  controller: str = "dmpc", *, horizon: int | None = None,
                  model: str | ControlModel | None = None,
-                 solver: QpSolver | str | None = None) -> Tracker:
+                 solver: QpSolver | str | None = None,
+                 policy: HorizonPolicy | None = None) -> Tracker:
     """A configured tracker.
 
     Parameters
@@ -37,17 +38,27 @@ def make_tracker(params: RobotParams, config: TrackerConfig | None = None,
     solver : QpSolver or str, optional
         A backend instance (e.g. a fault-injecting wrapper) or a name; overrides
         ``config.solver``.
+    policy : HorizonPolicy, optional
+        Your own horizon policy (e.g. :class:`~triswerve.control.horizon.PreviewHorizon`)
+        in place of the controller's (the curvature law of ``"dmpc"``, the fixed horizon
+        of ``"mpc"``); not allowed together with ``horizon``.
     """
     cfg = config or TrackerConfig()
     qp = make_solver(solver) if isinstance(solver, str) else solver
+    if policy is not None and not isinstance(policy, HorizonPolicy):
+        raise ConfigError(f"policy: expected a HorizonPolicy (np_max and tables()), got "
+                          f"{type(policy).__name__}")
+    if policy is not None and horizon is not None:
+        raise ConfigError("horizon: give a fixed horizon or a policy, not both")
     if controller == "dmpc":
         if horizon is not None:
             raise ConfigError("horizon: a fixed horizon applies to 'mpc' only, not 'dmpc'")
-        return Dmpc(params, cfg, model=model, solver=qp)
+        return Dmpc(params, cfg, model=model, solver=qp, policy=policy)
     if controller == "mpc":
         np_ = cfg.prediction_horizon if horizon is None else horizon
         if not isinstance(np_, int) or isinstance(np_, bool) or np_ < 1:
             raise ConfigError(f"horizon: expected an integer >= 1, got {np_!r}")
-        policy = FixedHorizon(np_, cfg.resolved_nc(np_))
+        if policy is None:
+            policy = FixedHorizon(np_, cfg.resolved_nc(np_))
         return LtvMpc(params, cfg, policy=policy, model=model, solver=qp)
     raise ConfigError(f"controller: expected one of {list(CONTROLLERS)}, got {controller!r}")

@@ -1,4 +1,12 @@
-"""Prediction-horizon policies: fixed, or curvature-adaptive (DMPC, SPEC §5).
+"""Prediction-horizon policies: fixed, curvature-adaptive (the paper's DMPC, SPEC §5), or
+preview-demand (ours), and the protocol a user's own policy implements.
+
+A policy is asked once per run, at the tracker's reset, for the (Np, Nc) of every
+reference sample (:meth:`HorizonPolicy.tables`): the horizons are known ahead, so the
+body model's condensed costs can be prebuilt (:mod:`triswerve.control.prebuilt`).  Any
+object with an ``np_max`` attribute and that ``tables`` method plugs into
+:class:`~triswerve.control.mpc.LtvMpc`, :class:`~triswerve.control.dmpc.Dmpc` and
+:func:`~triswerve.control.factory.make_tracker` (``policy=``).
 
 The horizon law used here (the paper's Eq. 27 lost its form in extraction)::
 
@@ -17,6 +25,7 @@ halves away from zero.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -94,18 +103,26 @@ def lookahead_curvature(kappa: ArrayLike, window: int) -> FloatArray:
     return np.lib.stride_tricks.sliding_window_view(padded, w).max(axis=1)
 
 
-class HorizonPolicy:
-    """Base of the horizon policies: per-sample (Np, Nc) tables built at reset."""
+@runtime_checkable
+class HorizonPolicy(Protocol):
+    """What a horizon policy provides: per-sample (Np, Nc) tables, built at reset.
+
+    Implement it to plug your own policy into the trackers: ``np_max`` sizes the
+    reference padding (no Np in the tables may exceed it), and ``tables`` sees the whole
+    reference of the run (the horizon of sample k may depend on the reference ahead of
+    it, never on the measured state, so that the costs can be built ahead).
+    """
 
     np_max: int
     """The largest Np the policy can ask for [steps] (sizes the reference padding)."""
 
     def tables(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
-        """(Np, Nc) for every sample of ``traj``, integer arrays of shape (K,)."""
-        raise NotImplementedError
+        """(Np, Nc) for every sample of ``traj``: integer arrays of shape (K,) with
+        1 <= Nc <= Np <= ``np_max``."""
+        ...
 
 
-class FixedHorizon(HorizonPolicy):
+class FixedHorizon:
     """The same (Np, Nc) at every step."""
 
     def __init__(self, np_: int, nc: int) -> None:
@@ -118,7 +135,7 @@ class FixedHorizon(HorizonPolicy):
         return np.full(k, self.np), np.full(k, self.nc)
 
 
-class CurvatureHorizon(HorizonPolicy):
+class CurvatureHorizon:
     """DMPC: Np from the largest |kappa| in a look-ahead window of the reference.
 
     Parameters
@@ -142,5 +159,99 @@ class CurvatureHorizon(HorizonPolicy):
     def tables(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
         kap = lookahead_curvature(traj.kappa, self.lookahead)
         np_ = self.law.horizon(kap)
-        nc = np_ if self.control_horizon is None else np.minimum(np_, self.control_horizon)
-        return np_, np.asarray(nc, dtype=int)
+        return np_, _nc_table(np_, self.control_horizon)
+
+
+def _nc_table(np_: np.ndarray, control_horizon: int | None) -> np.ndarray:
+    nc = np_ if control_horizon is None else np.minimum(np_, control_horizon)
+    return np.asarray(nc, dtype=int)
+
+
+PREVIEW_V_FLOOR = 0.1
+"""Speed below which the preview demand divides by this instead [m/s] (a robot turning on
+the spot has |omega|/v unbounded; its demand is then set by this floor)."""
+
+
+def preview_demand(traj: Trajectory, tau: float = 0.1, v_floor: float = PREVIEW_V_FLOOR
+                   ) -> FloatArray:
+    """Per-sample demand for preview [1/m], shape (K,): the largest of
+
+    * |kappa|, the path's curvature;
+    * |omega_r| / v, the reference yaw rate per metre travelled (a heading manoeuvre on a
+      gentle path, which curvature does not see);
+    * tau · |d omega_r / dt| / v, the change of the heading rate ahead;
+    * |dv_r / dt| / v², the change of the reference speed per metre.
+
+    Every term has units of 1/m and equals |kappa| on a steady arc with a tangent heading,
+    so the same law that maps curvature to Np on the paper's arcs (Table 1) maps demand to
+    Np.  ``v`` is the reference speed, at least ``v_floor``.
+    """
+    u = np.asarray(traj.controls, dtype=float)
+    v = np.maximum(np.hypot(u[:, 0], u[:, 1]), v_floor)
+    dt = float(traj.dt)
+    w = u[:, 2]
+    dw = np.abs(np.diff(w, append=w[-1:])) / dt if len(w) else np.zeros(0)
+    sp = np.hypot(u[:, 0], u[:, 1])
+    dv = np.abs(np.diff(sp, append=sp[-1:])) / dt if len(sp) else np.zeros(0)
+    terms = (np.abs(np.asarray(traj.kappa, dtype=float)), np.abs(w) / v, tau * dw / v,
+             dv / v**2)
+    return np.maximum.reduce(terms)
+
+
+class PreviewHorizon:
+    """Ours: Np from the largest *preview demand* (:func:`preview_demand`) in a look-ahead
+    window, through a :class:`HorizonLaw` (its ``kappa_max`` read as the demand scale).
+
+    Curvature alone misses the main demand of a reference whose heading turns on a gentle
+    path (the built-in ``complex`` curve turns its heading by ±0.5 rad at up to 1.6 rad/s
+    where kappa is 0.1 1/m).  The law is fitted the way the paper fits its b0, b1 (the
+    demand equals kappa on the paper's arcs), over a wider range (Np_max = 20 by default,
+    see :func:`preview_law`).
+
+    Parameters
+    ----------
+    law : HorizonLaw
+        demand -> Np.
+    lookahead : int or None
+        Window [steps] from the current sample; None = ``law.np_max``.
+    control_horizon : int or None
+        Nc = min(this, Np); None for Nc = Np.
+    tau : float
+        Time scale of the heading-rate-change term [s].
+    """
+
+    def __init__(self, law: HorizonLaw, lookahead: int | None = None,
+                 control_horizon: int | None = 5, tau: float = 0.1) -> None:
+        look = law.np_max if lookahead is None else int(lookahead)
+        if look < 1:
+            raise ConfigError(f"preview horizon lookahead: expected >= 1, got {lookahead}")
+        if not (tau >= 0 and np.isfinite(tau)):
+            raise ConfigError(f"preview horizon tau: expected a number >= 0, got {tau!r}")
+        if control_horizon is not None and control_horizon < 1:
+            raise ConfigError(f"preview horizon control_horizon: expected >= 1 or None, got "
+                              f"{control_horizon}")
+        self.law = law
+        self.lookahead = look
+        self.control_horizon = control_horizon
+        self.tau = float(tau)
+        self.np_max = law.np_max
+
+    def demand(self, traj: Trajectory) -> FloatArray:
+        """max preview demand over the look-ahead window of every sample [1/m]."""
+        return lookahead_curvature(preview_demand(traj, self.tau), self.lookahead)
+
+    def tables(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+        np_ = self.law.horizon(self.demand(traj))
+        return np_, _nc_table(np_, self.control_horizon)
+
+
+def preview_law(b0: float = 1.0, b1: float = 3.0, np_min: int = 5, np_max: int = 20,
+                kappa_max: float = 4.0) -> HorizonLaw:
+    """The default law of :class:`PreviewHorizon`: the paper's law shape over Np 5..20
+    with a strong saturation (b1 = 3: 63 % of the range at a quarter of the demand scale
+    ``kappa_max`` = 4 1/m, 1/m demand -> Np 15).  Chosen from a sweep on the MuJoCo plant
+    (complex curve and straight, seed 10, default weights; kappa_max 0.5, 1, 2, 4 and
+    b1 1, 3 all within 1 % on the complex curve): lateral RMSE 0.544 mm on ``complex``
+    (mean Np 11.7) against 0.552 mm for fixed Np = 20, Nc = 5 and 0.575 mm for Np = 15,
+    Nc = 5, and 0.105 mm on the straight against 0.116 mm for Np = 10, Nc = 5."""
+    return HorizonLaw(b0=b0, b1=b1, np_min=np_min, np_max=np_max, kappa_max=kappa_max)

@@ -1,0 +1,103 @@
+"""Horizon policies as an extension point: the protocol, a user's policy in the trackers,
+and the preview-demand policy (curvature, yaw rate per metre, changes of the controls)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from ctl_helpers import run_loop, straight, trajectory_from_poses
+
+from triswerve.control import (
+    CurvatureHorizon,
+    FixedHorizon,
+    HorizonLaw,
+    HorizonPolicy,
+    PreviewHorizon,
+    TrackerConfig,
+    make_tracker,
+    preview_demand,
+    preview_law,
+)
+from triswerve.errors import ConfigError
+from triswerve.reference.trajectory import Trajectory
+from triswerve.robot.params import RobotParams
+from triswerve.types import Pose
+
+PAPER = RobotParams.paper()
+
+
+def spin_on_straight(speed: float = 0.5, yaw_rate: float = 1.0) -> Trajectory:
+    """A straight path (kappa = 0) whose heading turns at ``yaw_rate`` for 0.5 s mid-way."""
+    n = 300
+    t = np.arange(n) * 0.01
+    th = np.cumsum(np.where((t > 1.0) & (t <= 1.5), yaw_rate * 0.01, 0.0))
+    states = np.stack([speed * t, np.zeros(n), th], axis=1)
+    return trajectory_from_poses(states, np.zeros(n), "spin")
+
+
+class EveryOther:
+    """A user's policy: Np alternates 4 / 8 every 10 samples, Nc = 3."""
+
+    np_max = 8
+
+    def tables(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+        k = np.arange(len(traj))
+        return np.where((k // 10) % 2 == 0, 4, 8), np.full(len(traj), 3)
+
+
+def test_builtin_and_user_policies_satisfy_the_protocol() -> None:
+    for pol in (FixedHorizon(10, 5), CurvatureHorizon(HorizonLaw(1.0, 0.4), 15, 5),
+                PreviewHorizon(preview_law()), EveryOther()):
+        assert isinstance(pol, HorizonPolicy)
+    assert not isinstance(object(), HorizonPolicy)
+
+
+def test_a_user_policy_drives_the_tracker() -> None:
+    traj = straight(length=1.0, speed=0.5)
+    for kind in ("mpc", "dmpc"):
+        tracker = make_tracker(PAPER, TrackerConfig(), kind, policy=EveryOther())
+        _, _, infos = run_loop(tracker, traj, Pose.from_array(traj.states[0]), steps=40)
+        h = [i.horizon for i in infos]
+        assert h[:10] == [4] * 10 and h[10:20] == [8] * 10
+        assert {i.control_horizon for i in infos} == {3}
+    with pytest.raises(ConfigError, match="policy"):
+        make_tracker(PAPER, TrackerConfig(), "dmpc", policy=object())  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="not both"):
+        make_tracker(PAPER, TrackerConfig(), "mpc", horizon=10, policy=EveryOther())
+
+
+def test_demand_is_curvature_on_a_steady_arc_and_sees_heading_manoeuvres() -> None:
+    # Steady arc with a tangent heading: omega / v = kappa, no control changes.
+    n, v, kap = 200, 0.6, 2.0
+    t = np.arange(n) * 0.01
+    phi = v * kap * t
+    states = np.stack([np.sin(phi) / kap, (1 - np.cos(phi)) / kap, phi], axis=1)
+    arc = trajectory_from_poses(states, np.full(n, kap), "arc")
+    d = preview_demand(arc)
+    assert np.allclose(d[5:-5], kap, rtol=1e-3)
+    # A heading turn on a straight: kappa is 0, the demand is omega / v = 2 1/m there.
+    spin = spin_on_straight(speed=0.5, yaw_rate=1.0)
+    d = preview_demand(spin, tau=0.0)
+    inside = (spin.t > 1.05) & (spin.t < 1.45)
+    assert np.allclose(d[inside], 2.0, rtol=1e-4) and np.all(spin.kappa == 0)
+    assert np.all(d[spin.t < 0.95] < 1e-9)
+    # The rate-change term: tau · |d omega / dt| / v at the turn's start.
+    d_tau = preview_demand(spin, tau=0.1)
+    assert d_tau.max() == pytest.approx(0.1 * 1.0 / 0.01 / 0.5, rel=1e-4)
+
+
+def test_preview_horizon_grows_before_a_heading_turn_that_curvature_misses() -> None:
+    spin = spin_on_straight()
+    law = preview_law()
+    np_, nc = PreviewHorizon(law, control_horizon=5).tables(spin)
+    first = int(np.argmax(spin.t > 1.0))  # first sample of the turn
+    assert np.all(np_[:first - law.np_max - 1] == law.np_min)
+    assert np.all(np_[first - law.np_max + 1 : first] > law.np_min)  # ahead of the turn
+    assert np_.max() <= law.np_max and np.array_equal(nc, np.minimum(np_, 5))
+    # The paper's curvature law sees nothing here.
+    cnp, _ = CurvatureHorizon(HorizonLaw(1.0064, 0.4265), 15, 5).tables(spin)
+    assert np.all(cnp == 5)
+    with pytest.raises(ConfigError, match="lookahead"):
+        PreviewHorizon(law, lookahead=0)
+    with pytest.raises(ConfigError, match="tau"):
+        PreviewHorizon(law, tau=-1.0)
