@@ -40,3 +40,16 @@ def test_plot_tracking_writes_png(tmp_path):
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
     assert plt.get_fignums() == []
     assert [p.name for p in out.parent.iterdir()] == ["tracking.png"]  # no temp files left
+
+
+def test_events_are_fault_onsets_and_the_safety_stop(tmp_path):
+    from triswerve.analysis.plots import run_events
+    from triswerve.sim.faults import FaultConfig
+
+    faults = FaultConfig.from_cli(["stuck_module:start=1.2", "low_friction"]).faults
+    events = run_events(faults, 2.5)
+    assert events == [(1.2, "stuck_module onset"), (2.5, "safety stop")]
+    assert run_events((), None) == []
+    log, traj = synthetic()
+    out = plot_tracking(log, traj, tmp_path / "tracking.png", events=events)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

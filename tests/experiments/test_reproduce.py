@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,7 @@ from triswerve.cli import main
 from triswerve.control.config import DmpcConfig
 from triswerve.control.horizon import HorizonLaw
 from triswerve.experiments.executor import DaskExecutor, ProcessExecutor, SerialExecutor
+from triswerve.experiments.report import findings
 from triswerve.experiments.reproduce import TRACE_COLUMNS, reproduce
 from triswerve.experiments.settings import tiny_settings
 from triswerve.experiments.table1 import table1_tasks
@@ -29,8 +31,9 @@ from triswerve.robot.params import load_robot
 FILES = ["table1.csv", "table1.png", "table1_sweep.csv", "horizon_fit.json", "table2.csv",
          "table2.md", "tradeoff.csv", "tradeoff.png", "straight_overlay.png",
          "straight_heading.png", "complex_overlay.png", "complex_horizon.png",
-         "complex_lateral.png", "complex_heading.png", "traces.csv", "results.json",
-         "REPORT.md"]
+         "complex_lateral.png", "complex_heading.png", "complex_manoeuvre.png",
+         "complex_tangent_overlay.png", "complex_tangent_heading.png", "traces.csv",
+         "results.json", "REPORT.md"]
 
 
 def _read_csv(path: Path) -> tuple[list[str], list[dict[str, str]]]:
@@ -67,19 +70,30 @@ def test_quick_writes_every_file_with_its_columns(quick_out: Path) -> None:
     header, rows = _read_csv(quick_out / "table2.csv")
     assert header == TABLE2_COLUMNS
     methods = {(r["source"], r["experiment"], r["method"], r["increments"]) for r in rows}
-    for exp in ("complex", "straight"):
+    for exp in ("complex", "complex_tangent", "straight"):
         for sem in ("total", "error"):
-            assert {("ours", exp, "MPC", sem), ("ours", exp, "DMPC", sem)} <= methods
+            assert {("ours", exp, m, sem) for m in ("MPC", "MPC Np=15", "DMPC", "Preview")} \
+                <= methods
     assert ("paper", "complex", "DMPC", "") in methods
     for r in rows:
-        if r["source"] == "ours":
-            assert float(r["compute_median_us"]) > 0 and float(r["compute_p99_us"]) >= \
-                float(r["compute_median_us"])
+        if r["source"] == "ours" and r["increments"] == "total":  # the timed runs
+            med = float(r["compute_median_us"])
+            assert med > 0 and float(r["compute_p99_us"]) >= med
+            assert float(r["compute_max_us"]) >= float(r["compute_p999_us"]) >= \
+                float(r["compute_p99_us"])
+            assert float(r["prebuild_amortised_us"]) > 0 and float(r["online_median_us"]) > 0
+            assert float(r["compute_spread_us"]) >= 0
+        elif r["source"] == "ours":
+            assert math.isnan(float(r["compute_median_us"]))
     header, rows = _read_csv(quick_out / "tradeoff.csv")
     assert header == TRADEOFF_COLUMNS
     assert {r["increments"] for r in rows} == {"total", "error"}
     names = {r["controller"] for r in rows}
-    assert {"MPC Np=5 Nc=Np", "MPC Np=15 Nc=Np", "MPC Np=15 Nc=5", "DMPC"} <= names
+    assert {"MPC Np=5 Nc=Np", "MPC Np=15 Nc=Np", "MPC Np=15 Nc=5", "MPC Np=20 Nc=5", "DMPC",
+            "Preview"} <= names
+    # R is chosen on the sweep's seed; the tuned rows are the reported seed's runs.
+    seeds = {(r["tuned"], r["seed"]) for r in rows}
+    assert seeds == {("0", "110"), ("1", "10")}
     header, _ = _read_csv(quick_out / "traces.csv")
     assert header == TRACE_COLUMNS
     fits = json.loads((quick_out / "horizon_fit.json").read_text())
@@ -130,16 +144,69 @@ def _strip_compute(rows: list) -> list:  # type: ignore[type-arg]
     out = []
     for r in rows:
         d = dict(r.__dict__)
-        for k in ("compute_median_us", "compute_p99_us", "compute_mean_us"):
-            d.pop(k, None)
+        for k in list(d):
+            if "compute" in k or k.startswith("online") or k in ("amortised_us",
+                                                                  "prebuild_amortised_us"):
+                d.pop(k)
         out.append(d)
     return out
 
 
-def test_results_identical_for_one_and_two_jobs(tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def tiny_pair(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    tmp_path = tmp_path_factory.mktemp("tiny")
     s = tiny_settings()
     a = reproduce(tmp_path / "j1", settings=s, executor=SerialExecutor(), figures_on=False)
     b = reproduce(tmp_path / "j2", settings=s, executor=ProcessExecutor(2), figures_on=False)
+    return tmp_path, a, b
+
+
+def _with_timing(res, rng: np.random.Generator, noise: float):  # type: ignore[no-untyped-def]
+    """``res`` with every compute number replaced by a model of the true cost (online
+    grows 20 % of Np=5's per step of Np, prebuilt is flat) times (1 + U(-noise, noise)),
+    and spreads of 4 % of the value times U(0.5, 1.5)."""
+    def cost(np_mean: float, online: bool) -> float:
+        true = 100.0 + (20.0 if online else 0.5) * (np_mean - 5.0)
+        return true * (1.0 + rng.uniform(-noise, noise))
+
+    def spread(v: float) -> float:
+        return 0.04 * v * rng.uniform(0.5, 1.5)
+
+    t2 = []
+    for r in res.table2:
+        if not math.isfinite(r.compute_median_us):
+            t2.append(r)
+            continue
+        hz = float(r.horizon.split("mean ")[1].rstrip(")")) if "mean" in r.horizon else \
+            float(r.horizon.split()[0].split("=")[1])
+        pre, onl = cost(hz, False), cost(hz, True)
+        t2.append(replace(r, compute_median_us=pre, compute_spread_us=spread(pre),
+                          prebuild_amortised_us=0.01 * pre, online_median_us=onl))
+    tr = []
+    for r in res.tradeoff:
+        if not r.tuned:
+            tr.append(r)
+            continue
+        pre, onl = cost(r.horizon_mean, False), cost(r.horizon_mean, True)
+        tr.append(replace(r, compute_us=pre, compute_spread_us=spread(pre), amortised_us=0.0,
+                          online_us=onl, online_spread_us=spread(onl)))
+    return replace(res, table2=t2, tradeoff=tr)
+
+
+def test_findings_do_not_change_with_timing_noise(tiny_pair) -> None:  # type: ignore[no-untyped-def]
+    _, a, _ = tiny_pair
+    rng = np.random.default_rng(7)
+    texts = [findings(_with_timing(a, rng, 0.02)) for _ in range(4)]
+    assert all(t == texts[0] for t in texts)
+    joined = "\n".join(texts[0])
+    assert "µs" not in joined  # no raw compute number in the findings
+    # ... while a real difference in compute is stated: the online cost grows with Np.
+    assert "and dearer than it condensing online" in joined
+    assert "on the front" in joined or "dominated" in joined
+
+
+def test_results_identical_for_one_and_two_jobs(tiny_pair) -> None:  # type: ignore[no-untyped-def]
+    tmp_path, a, b = tiny_pair
     assert _views(a) == _views(b)
     assert repr(a.table1) == repr(b.table1)  # NaN-aware exact comparison
     assert a.fits == b.fits

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -12,13 +13,25 @@ from triswerve.io import save_figure
 from triswerve.reference.trajectory import Trajectory
 
 
+def run_events(faults: Iterable[Any], stop_time_s: float | None) -> list[tuple[float, str]]:
+    """(time [s], label) of each fault's onset (faults with a ``start`` time) and of the
+    safety stop, for :func:`plot_tracking`'s ``events``."""
+    out = [(float(f.start), f"{f.kind} onset") for f in faults
+           if isinstance(getattr(f, "start", None), (int, float))]
+    if stop_time_s is not None:
+        out.append((float(stop_time_s), "safety stop"))
+    return out
+
+
 def plot_tracking(log: Any, trajectory: Trajectory, path: str | Path, *,
-                  title: str | None = None, window: float | None = DEFAULT_WINDOW_M) -> Path:
+                  title: str | None = None, window: float | None = DEFAULT_WINDOW_M,
+                  events: Sequence[tuple[float, str]] = ()) -> Path:
     """Write ``tracking.png``-style figure of a run.
 
-    Left: reference and actual path in {W} (equal axes), start and end marked.  Right,
-    over time: lateral error [mm], heading error [deg], reference curvature [1/m]
-    with the prediction horizon used [steps] on a second axis.
+    Left: reference and actual path in {W} (equal axes), start, the robot's end and the
+    reference's end marked, and the robot's position at each event.  Right, over time:
+    lateral error [mm], heading error [deg], reference curvature [1/m] with the
+    prediction horizon used [steps] on a second axis; events as vertical lines.
 
     Parameters
     ----------
@@ -32,6 +45,8 @@ def plot_tracking(log: Any, trajectory: Trajectory, path: str | Path, *,
         Figure title (default: the trajectory's name).
     window : float or None
         Nearest-point search window of the path errors [m], as in the metrics.
+    events : sequence of (float, str)
+        (time [s], label), e.g. fault onsets and the safety stop (:func:`run_events`).
 
     Returns
     -------
@@ -57,7 +72,13 @@ def plot_tracking(log: Any, trajectory: Trajectory, path: str | Path, *,
                  label="robot (true)")
     # Hollow start ring, small end square: closed paths (figure-eight) show both.
     ax_path.plot(*ref[0, :2], "o", mfc="none", mec="C2", mew=2, ms=11, label="start")
-    ax_path.plot(*ref[-1, :2], "s", color="C3", ms=5, label="end")
+    ax_path.plot(*log.true_pose[-1, :2], "s", color="C3", ms=6, label="robot's end")
+    ax_path.plot(*ref[-1, :2], "x", color="0.35", ms=7, mew=1.5, label="reference end")
+    t = log.t
+    for j, (te, what) in enumerate(events):
+        i = min(int(np.searchsorted(t, te)), len(t) - 1)
+        ax_path.plot(*log.true_pose[i, :2], "v^D*"[j % 4], color=f"C{(j + 4) % 10}", ms=8,
+                     label=f"{what} (t = {te:.2f} s)")
     ax_path.set_aspect("equal", adjustable="datalim")
     ax_path.set_xlabel("x [m]")
     ax_path.set_ylabel("y [m]")
@@ -65,7 +86,6 @@ def plot_tracking(log: Any, trajectory: Trajectory, path: str | Path, *,
     ax_path.legend(loc="best", fontsize=8)
     ax_path.set_title("path in {W}")
 
-    t = log.t
     ax_lat.plot(t, 1e3 * e.lateral, color="C0", lw=1.0)
     ax_lat.axhline(0.0, color="0.5", lw=0.6)
     ax_lat.set_ylabel("lateral error [mm]\n(left +)")
@@ -86,6 +106,12 @@ def plot_tracking(log: Any, trajectory: Trajectory, path: str | Path, *,
         ax_np.set_ylabel("Np [steps]", color="C2")
         lo, hi = int(np.min(log.horizon)), int(np.max(log.horizon))
         ax_np.set_ylim(lo - 1, hi + 1)
+    for j, (te, what) in enumerate(events):
+        for ax in (ax_lat, ax_head, ax_k):
+            ax.axvline(te, color=f"C{(j + 4) % 10}", lw=1.0, ls="--",
+                       label=what if ax is ax_lat else None)
+    if events:
+        ax_lat.legend(fontsize=8, loc="best")
     for label in ax_lat.get_xticklabels() + ax_head.get_xticklabels():
         label.set_visible(False)
 

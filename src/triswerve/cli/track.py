@@ -54,7 +54,7 @@ def _check_args(args: argparse.Namespace) -> tuple[float, float, float]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from triswerve.analysis.plots import plot_tracking
+    from triswerve.analysis.plots import plot_tracking, run_events
     from triswerve.config import load_run_config
     from triswerve.io import write_json
     from triswerve.reference import load_trajectory
@@ -80,9 +80,11 @@ def run(args: argparse.Namespace) -> int:
     out: Path = args.out
     write_json(out / "summary.json", summary)
     log.to_csv(out / "log.csv")
+    faults = cfg.faults.merged(FaultConfig.from_cli(args.fault)).faults
     plot_tracking(log, traj, out / "tracking.png",
                   title=f"{args.controller} ({summary['model']} model) on {args.plant}: "
-                        f"{traj.name}")
+                        f"{traj.name}",
+                  events=run_events(faults, summary.get("safety_stop_time_s")))
     print(_format(summary))
     print(f"wrote {out / 'summary.json'}, {out / 'log.csv'}, {out / 'tracking.png'}",
           file=sys.stderr)

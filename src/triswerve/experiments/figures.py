@@ -36,7 +36,17 @@ def _plt() -> Any:
 
 
 def _style(name: str) -> dict[str, Any]:
-    return STYLE.get(name.split()[0], {"color": "C2", "ls": "-."})
+    if name in STYLE:
+        return STYLE[name]
+    if name.startswith("Preview"):
+        return {"color": "C2", "ls": "-"}
+    return {"color": "C1", "ls": ":"}
+
+
+def _mm_formatter() -> Any:
+    from matplotlib.ticker import FuncFormatter
+
+    return FuncFormatter(lambda v, _pos: f"{1e3 * v:g}")
 
 
 def plot_overlay(trajectory: Trajectory, runs: Mapping[str, RunTrace], path: Path, *,
@@ -73,7 +83,14 @@ def plot_overlay(trajectory: Trajectory, runs: Mapping[str, RunTrace], path: Pat
     ins.set_xlim(x0, x1)
     ins.set_ylim(y0, y1)
     ins.set_aspect("auto")
-    ins.tick_params(labelsize=6)
+    # The zoom spans millimetres: label it in mm, with units, at a readable size.
+    mm = _mm_formatter()
+    ins.xaxis.set_major_formatter(mm)
+    ins.yaxis.set_major_formatter(mm)
+    ins.set_xlabel("x [mm]", fontsize=8, labelpad=1)
+    ins.set_ylabel("y [mm]", fontsize=8, labelpad=1)
+    ins.tick_params(labelsize=8)
+    ins.locator_params(nbins=4)
     ins.grid(alpha=0.3)
     ax.indicate_inset_zoom(ins, edgecolor="0.4")
     save_figure(fig, path, dpi=DPI)
@@ -98,14 +115,14 @@ def plot_error(runs: Mapping[str, RunTrace], path: Path, *, which: str, title: s
 
 
 def plot_horizon(trace: RunTrace, path: Path, *, title: str) -> Path:
-    """Curvature and DMPC's horizon along the trajectory index (paper Fig. 10)."""
+    """Curvature and DMPC's horizon against time (paper Fig. 10, which uses the index)."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7.5, 3.2), layout="constrained")
-    idx = np.arange(len(trace.t))
+    idx = trace.t
     ax.plot(idx, np.abs(trace.kappa), color="C4", lw=0.9, label="|κ| at the sample")
     ax.plot(idx, trace.kappa_lookahead, color="C4", lw=0.8, ls=":",
             label="max |κ| over the look-ahead")
-    ax.set_xlabel("trajectory index (10 ms)")
+    ax.set_xlabel("t [s]")
     ax.set_ylabel("curvature [1/m]", color="C4")
     ax.grid(alpha=0.3)
     ax2 = ax.twinx()
@@ -186,53 +203,83 @@ def plot_table1(rows: Sequence[Table1Row], sweep: np.ndarray, fits: Mapping[str,
     return path
 
 
-def plot_tradeoff(rows: Sequence[TradeoffRow], path: Path) -> Path:
-    """Lateral RMSE against mean compute per step, one panel per semantics.
-
-    Filled markers: each controller at its tuned R; the vertical bar spans its R sweep.
-    """
+def plot_manoeuvre(runs: Mapping[str, RunTrace], path: Path, *, t_peak: float,
+                   title: str, half_width: float = 1.0) -> Path:
+    """Lateral error (top) and horizon with the reference's preview demand (bottom)
+    against time, in a window of ± ``half_width`` [s] around ``t_peak``: where the
+    curvature law loses."""
     plt = _plt()
-    sems = [s for s in ("total", "error") if any(r.increments == s for r in rows)]
-    fig, axes = plt.subplots(1, len(sems), figsize=(6 * len(sems), 4.6), layout="constrained",
-                             squeeze=False)
-    for ax, sem in zip(axes[0], sems, strict=True):
-        rs = [r for r in rows if r.increments == sem]
-        tuned = [r for r in rs if r.tuned]
+    fig, (a0, a1) = plt.subplots(2, 1, figsize=(7.5, 5.0), sharex=True, layout="constrained")
+    for name, tr in runs.items():
+        sel = np.abs(tr.t - t_peak) <= half_width
+        a0.plot(tr.t[sel], 1e3 * tr.lateral[sel], lw=1.0, label=name, **_style(name))
+        if name in ("DMPC", "Preview"):
+            a1.step(tr.t[sel], tr.horizon[sel], where="post", lw=1.1, label=f"{name} Np",
+                    **_style(name))
+    a0.axvline(t_peak, color="0.5", lw=0.7, ls=":")
+    a0.axhline(0.0, color="0.5", lw=0.6)
+    a0.set_ylabel("lateral error [mm]")
+    a0.grid(alpha=0.3)
+    a0.legend(fontsize=8, ncol=2)
+    a0.set_title(title, fontsize=10)
+    a1.set_ylabel("Np [steps]")
+    a1.set_xlabel("t [s]")
+    a1.grid(alpha=0.3)
+    ref = next(iter(runs.values()), None)
+    if ref is not None and ref.omega_ref is not None:
+        sel = np.abs(ref.t - t_peak) <= half_width
+        ax2 = a1.twinx()
+        ax2.plot(ref.t[sel], np.abs(ref.kappa[sel]), color="C4", lw=0.9, label="|κ| [1/m]")
+        ax2.plot(ref.t[sel], np.abs(ref.omega_ref[sel]), color="C5", lw=0.9, ls="--",
+                 label="|ω_ref| [rad/s]")
+        ax2.set_ylabel("|κ| [1/m], |ω_ref| [rad/s]")
+        h1, l1 = a1.get_legend_handles_labels()
+        h2, l2 = ax2.get_legend_handles_labels()
+        a1.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left")
+    a1.axvline(t_peak, color="0.5", lw=0.7, ls=":")
+    save_figure(fig, path, dpi=DPI)
+    return path
 
-        def line(ax: Any, sel: list[TradeoffRow], label: str, color: str, marker: str
-                 ) -> None:
+
+def plot_tradeoff(rows: Sequence[TradeoffRow], path: Path) -> Path:
+    """Lateral RMSE against compute per step of the tuned controllers ('total'), one
+    panel per accounting: prebuilt (per-step median plus the amortised prebuild) and
+    online condensing.  Horizontal bars: the spread of the replays' medians."""
+    plt = _plt()
+    tuned = [r for r in rows if r.tuned and r.increments == "total"]
+    accs = (("prebuilt", "costs prebuilt (per step + amortised prebuild)"),
+            ("online", "cost condensed every step (paper, MCU)"))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), layout="constrained", sharey=True)
+    for ax, (acc, what) in zip(axes, accs, strict=True):
+
+        def line(sel: list[TradeoffRow], label: str, color: str, marker: str,
+                 ax: Any = ax, acc: str = acc) -> None:
             sel = sorted(sel, key=lambda r: r.np)
             if not sel:
                 return
-            x = [r.compute_mean_us for r in sel]
-            ax.plot(x, [1e3 * r.lateral_rmse_m for r in sel], marker=marker, color=color,
-                    lw=0.8, label=label)
-            for r in sel:
-                ax.annotate(f"{r.np:g}", (r.compute_mean_us, 1e3 * r.lateral_rmse_m),
-                            fontsize=6, xytext=(2, 2), textcoords="offset points")
-
-        line(ax, [r for r in tuned if r.kind == "mpc" and not math.isfinite(r.nc)],
-             "MPC Nc = Np (label: Np)", "C3", "o")
-        line(ax, [r for r in tuned if r.kind == "mpc" and math.isfinite(r.nc)],
-             "MPC Nc = 5 (label: Np)", "C1", "s")
-        for i, r in enumerate(t for t in tuned if t.kind == "dmpc"):
-            ax.plot(r.compute_mean_us, 1e3 * r.lateral_rmse_m, marker="*DPX"[i % 4],
-                    ms=13 if i == 0 else 8, ls="none", color=("C0", "C2", "C4", "C9")[i % 4],
-                    label=f"{r.controller} (mean Np {r.horizon_mean:.1f})")
-        # R sweep extent per controller.
-        for name in {r.controller for r in rs}:
-            sel = [r for r in rs if r.controller == name]
+            xs = [r.cost(acc) for r in sel]
             ys = [1e3 * r.lateral_rmse_m for r in sel]
-            x = sel[0].compute_mean_us
-            if len(sel) > 1 and math.isfinite(x):
-                ax.vlines(x, min(ys), max(ys), color="0.7", lw=0.8, zorder=0)
-        ax.set_yscale("log")
-        ax.set_xlabel("mean compute per step [µs] (serial pass)")
-        ax.set_ylabel("lateral RMSE [mm] (complex curve)")
-        ax.grid(alpha=0.3, which="both")
+            ax.errorbar([x for x, _ in xs], ys, xerr=[0.5 * sp for _, sp in xs],
+                        marker=marker, color=color, lw=0.8, ms=5, capsize=2, label=label)
+            for (x, _), y, r in zip(xs, ys, sel, strict=True):
+                ax.annotate(f"{r.np:g}", (x, y), fontsize=7, xytext=(3, 3),
+                            textcoords="offset points")
+
+        line([r for r in tuned if r.kind == "mpc" and not math.isfinite(r.nc)],
+             "MPC Nc = Np (label: Np)", "C3", "o")
+        line([r for r in tuned if r.kind == "mpc" and math.isfinite(r.nc)],
+             "MPC Nc = 5 (label: Np)", "C1", "s")
+        pol = [t for t in tuned if t.kind != "mpc"]
+        for i, r in enumerate(pol):
+            x, sp = r.cost(acc)
+            ax.errorbar([x], [1e3 * r.lateral_rmse_m], xerr=[0.5 * sp], capsize=2,
+                        marker="*DPXv"[i % 5], ms=12 if r.controller == "Preview" else 8,
+                        ls="none", color=("C0", "C9", "C4", "C8", "C2")[i % 5],
+                        label=f"{r.controller} (mean Np {r.horizon_mean:.1f})")
+        ax.set_xlabel("compute per step [µs] (serial replays, least disturbed)")
+        ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-        ax.set_title(f"increments = '{sem}'" + (" (physical, default)" if sem == "total"
-                                                 else " (paper)") +
-                     "; bars: R sweep", fontsize=9)
+        ax.set_title(what, fontsize=9)
+    axes[0].set_ylabel("lateral RMSE [mm] (complex curve, tuned R)")
     save_figure(fig, path, dpi=DPI)
     return path

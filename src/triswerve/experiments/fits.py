@@ -24,9 +24,10 @@ LAW_TEXT = ("Np = clamp(np_min + round(b0 (1 - exp(-b1 k/kappa_max)) / (1 - exp(
 
 
 def _fit_one(kappa: np.ndarray, nps: np.ndarray, settings: ReproductionSettings,
-             source: str) -> dict[str, Any]:
-    kw: dict[str, Any] = {"np_min": settings.np_min, "np_max": settings.np_max,
-          "kappa_max": settings.kappa_max}
+             source: str, np_max: int | None = None) -> dict[str, Any]:
+    kw: dict[str, Any] = {"np_min": settings.np_min,
+                          "np_max": settings.np_max if np_max is None else np_max,
+                          "kappa_max": settings.kappa_max}
     out: dict[str, Any] = {"source": source, "kappa_per_m": kappa.tolist(),
                            "np_star": nps.tolist()}
     if len(kappa) < 2:
@@ -58,12 +59,21 @@ def horizon_fits(rows: Sequence[Table1Row], settings: ReproductionSettings) -> d
     ours["left_out_kappa_per_m"] = missing
     ours["left_out_reason"] = ("no Np in the tried range met the threshold"
                                if missing else "")
+    # Our preview horizon's law, the same way over its wider range: on the Table-1 arcs
+    # (tangent heading, constant speed) the preview demand is the curvature.
+    preview = _fit_one(np.array([r.kappa_per_m for r in ok], dtype=float),
+                       np.array([r.np_star for r in ok], dtype=float), settings,
+                       f"this run's Table 1, Np {settings.np_min}..{settings.preview_np_max} "
+                       f"(preview-demand law)", np_max=settings.preview_np_max)
+    preview["params"] = {"np_min": settings.np_min, "np_max": settings.preview_np_max,
+                         "kappa_max": settings.kappa_max}
     return {
         "law": LAW_TEXT,
         "params": {"np_min": settings.np_min, "np_max": settings.np_max,
                    "kappa_max": settings.kappa_max},
         "paper": _fit_one(pk, pn, settings, "paper Table 1"),
         "ours": ours,
+        "preview": preview,
     }
 
 

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from triswerve.experiments import table2 as t2mod
+from triswerve.experiments.timing import compare
 from triswerve.io import atomic_open
 
 if TYPE_CHECKING:
@@ -63,8 +64,10 @@ def _table1_md(res: ReproductionResult) -> str:
 def _fits_md(fits: dict[str, Any]) -> str:
     lines = ["| samples | method | b0 | b1 | residual RMS [steps] | iterations | converged |",
              "|---|---|---|---|---|---|---|"]
-    for which in ("paper", "ours"):
-        d = fits[which]
+    for which in ("paper", "ours", "preview"):
+        d = fits.get(which)
+        if d is None:
+            continue
         for method in ("gradient_descent", "least_squares"):
             f = d.get(method)
             if not f:
@@ -78,37 +81,94 @@ def _fits_md(fits: dict[str, Any]) -> str:
 
 def _tuned_md(rows: list[TradeoffRow]) -> str:
     lines = ["| increments | controller | tuned R factor | lat. RMSE [mm] | lat. max [mm] | "
-             "head. RMSE [deg] | mean Np | mean compute [µs] |",
-             "|---|---|---|---|---|---|---|---|"]
+             "head. RMSE [deg] | mean Np | prebuilt: per step ± half-range [µs] | "
+             "+ prebuild per step [µs] | p99.9 [µs] | online: per step ± half-range [µs] | "
+             "p99.9 [µs] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted((r for r in rows if r.tuned), key=lambda r: (r.increments != "total",
-                                                                 r.kind, r.compute_mean_us)):
+                                                                 r.kind, r.np, r.nc)):
         lines.append(f"| {r.increments} | {r.controller} | {r.r_scale:g} | "
-                     f"{1e3 * r.lateral_rmse_m:.2f} | {1e3 * r.lateral_max_m:.2f} | "
+                     f"{1e3 * r.lateral_rmse_m:.3f} | {1e3 * r.lateral_max_m:.2f} | "
                      f"{r.heading_rmse_deg:.3f} | {r.horizon_mean:.1f} | "
-                     f"{r.compute_mean_us:.0f} |")
+                     f"{_f(r.compute_us, '.0f')}{_half(r.compute_spread_us)} | "
+                     f"{_f(r.amortised_us, '.1f')} | {_f(r.compute_p999_us, '.0f')} | "
+                     f"{_f(r.online_us, '.0f')}{_half(r.online_spread_us)} | "
+                     f"{_f(r.online_p999_us, '.0f')} |")
     return "\n".join(lines) + "\n"
 
 
-COMPUTE_TOLERANCE = 0.10
-"""Compute times within this fraction count as equal (timing noise on a shared machine)."""
+def _seeds(res: ReproductionResult) -> dict[str, int]:
+    from triswerve.experiments.reproduce import plant_seeds
+
+    return plant_seeds(res.settings)
 
 
-def _dominating(rows: list[TradeoffRow], sem: str, name: str) -> list[TradeoffRow]:
-    """Tuned fixed-horizon controllers at least as accurate as ``name`` and no more than
-    :data:`COMPUTE_TOLERANCE` slower."""
+def _seed_text(res: ReproductionResult) -> str:
+    sd = _seeds(res)
+    return ", ".join(f"{sd[e]} ({e})" for e in ("straight", "complex", "complex_tangent"))
+
+
+def _half(spread: float) -> str:
+    return f" ± {spread / 2:.0f}" if math.isfinite(spread) else ""
+
+
+POLICIES = ("DMPC", "DMPC Nc=Np", "DMPC no look-ahead", "DMPC own law", "Preview",
+            "Preview own law")
+"""The horizon policies of the trade-off (controllers that are not one fixed Np)."""
+COMPUTE_WORDS = {-1: "cheaper than", 0: "within noise of", 1: "dearer than"}
+"""How :func:`~triswerve.experiments.timing.compare` reads in a sentence."""
+
+
+def front_status(rows: list[TradeoffRow], sem: str, name: str, accounting: str
+                 ) -> list[TradeoffRow] | None:
+    """The tuned fixed-horizon MPCs that dominate policy ``name`` under ``accounting``:
+    strictly more accurate (lateral RMSE) and not dearer (cheaper, or within the measured
+    noise, :func:`~triswerve.experiments.timing.compare`).  Empty: ``name`` is on the
+    front; None: ``name`` was not run or not timed."""
     tuned = [r for r in rows if r.tuned and r.increments == sem]
     me = next((r for r in tuned if r.controller == name), None)
-    if me is None:
-        return []
-    return [r for r in tuned if r.kind == "mpc" and r.lateral_rmse_m <= me.lateral_rmse_m
-            and r.compute_mean_us <= me.compute_mean_us * (1.0 + COMPUTE_TOLERANCE)]
+    if me is None or not math.isfinite(me.cost(accounting)[0]):
+        return None
+    c, sp = me.cost(accounting)
+    return [r for r in tuned if r.kind == "mpc" and r.lateral_rmse_m < me.lateral_rmse_m
+            and compare(*r.cost(accounting), c, sp) <= 0]
 
 
-def _findings(res: ReproductionResult) -> list[str]:
+def _front_findings(res: ReproductionResult) -> list[str]:
+    """Per accounting: is each horizon policy on the accuracy-compute front of the tuned
+    fixed horizons?  No compute number enters the sentence (they differ run to run; the
+    tables hold them): only comparisons that exceed the measured spread."""
+    out = []
+    for acc, what in (("prebuilt", "costs prebuilt, prebuild amortised per step"),
+                      ("online", "cost condensed every step")):
+        parts = []
+        for name in POLICIES:
+            dom = front_status(res.tradeoff, "total", name, acc)
+            if dom is None:
+                continue
+            if not dom:
+                parts.append(f"{name}: on the front")
+            else:
+                best = min(dom, key=lambda r: r.lateral_rmse_m)
+                parts.append(f"{name}: dominated by {len(dom)} (most accurate "
+                             f"{best.controller})")
+        if parts:
+            out.append(f"**Front, complex curve, 'total', {what}:** " + "; ".join(parts)
+                       + ". Dominated = a tuned fixed horizon is more accurate and no dearer "
+                       "(cheaper, or within the measured noise).")
+    return out
+
+
+def findings(res: ReproductionResult) -> list[str]:
+    """The Findings section's bullets.  Accuracy comes from seeded runs (identical on
+    every machine); compute enters only as comparisons beyond the measured spread, so two
+    runs that differ only by timing noise give the same text."""
     rows, cfg = res.table2, res.settings
     out: list[str] = []
     check = t2mod.paper_claim_check()
-    imp = check["implied_by_table2_pct"]
+    imp, claimed = check["implied_by_table2_pct"], check["claimed_pct"]
+    paper = t2mod.paper_table2()
+    text = t2mod.paper_claims()
     mpc_c, dmpc_c = _row(rows, "complex", "total", "MPC"), _row(rows, "complex", "total", "DMPC")
     if mpc_c and dmpc_c:
         il, ih = dmpc_c.improvement_pct[1], dmpc_c.improvement_pct[3]
@@ -118,9 +178,11 @@ def _findings(res: ReproductionResult) -> list[str]:
             f"**Complex curve, total-increment bounds (default):** DMPC changes the lateral "
             f"RMSE by {_pct(il)} and the heading RMSE by {_pct(ih)} against the MPC baseline "
             f"(Np={cfg.baseline_np}, Nc={cfg.baseline_nc}); positive = DMPC better. This "
-            f"{verdict} (claimed +62.94 % lateral, +34.81 % heading; its Table 2 implies "
+            f"{verdict} (claimed {claimed['lateral']:+.2f} % lateral, "
+            f"{claimed['heading']:+.2f} % heading; its Table 2 implies "
             f"{imp['lateral_rmse_m']:+.1f} % / {imp['heading_rmse_deg']:+.1f} % on RMSE, "
             f"{imp['lateral_max_m']:+.1f} % / {imp['heading_max_deg']:+.1f} % on max).")
+    out.extend(_policy_findings(res))
     mpc_e, dmpc_e = _row(rows, "complex", "error", "MPC"), _row(rows, "complex", "error", "DMPC")
     if mpc_e and dmpc_e:
         out.append(
@@ -133,61 +195,35 @@ def _findings(res: ReproductionResult) -> list[str]:
         out.append(
             f"**Magnitude:** our complex-curve lateral errors are "
             f"{1e3 * mpc_c.lateral_max_m:.1f} mm (MPC) and {1e3 * dmpc_c.lateral_max_m:.1f} mm "
-            f"(DMPC) at most, against the paper's 4 mm and 2 mm. Our curve, speed profile, "
+            f"(DMPC) at most, against the paper's {1e3 * paper['MPC']['lateral_max_m']:g} mm "
+            f"and {1e3 * paper['DMPC']['lateral_max_m']:g} mm. Our curve, speed profile, "
             f"plant and tuning are not the paper's robot, so only the comparison between "
             f"controllers, not the absolute numbers, can be expected to carry over.")
     mpc_s, dmpc_s = _row(rows, "straight", "total", "MPC"), _row(rows, "straight", "total", "DMPC")
     if mpc_s and dmpc_s:
-        same = abs(dmpc_s.lateral_rmse_m - mpc_s.lateral_rmse_m) <= \
-            0.2 * max(mpc_s.lateral_rmse_m, 1e-12)
+        pm, pd = text["straight_heading_max_mpc_deg"], text["straight_heading_max_dmpc_deg"]
+        same = abs(dmpc_s.heading_max_deg - mpc_s.heading_max_deg) <= \
+            0.2 * max(mpc_s.heading_max_deg, 1e-12)
         out.append(
-            f"**Straight line:** lateral RMSE {1e3 * mpc_s.lateral_rmse_m:.2f} mm (MPC) vs "
-            f"{1e3 * dmpc_s.lateral_rmse_m:.2f} mm (DMPC), heading max "
-            f"{mpc_s.heading_max_deg:.3f}° vs {dmpc_s.heading_max_deg:.3f}°. The paper "
-            f"reports both nearly identical (0.1° vs 0.05°): "
-            + ("ours agree (within 20 %)." if same else "ours differ by more than 20 %.")
+            f"**Straight line:** heading max {mpc_s.heading_max_deg:.3f}° (MPC) vs "
+            f"{dmpc_s.heading_max_deg:.3f}° (DMPC), lateral RMSE "
+            f"{1e3 * mpc_s.lateral_rmse_m:.3f} mm vs {1e3 * dmpc_s.lateral_rmse_m:.3f} mm. The "
+            f"paper calls the two nearly identical ({pm:g}° vs {pd:g}° heading max): ours "
+            + ("agree (heading max within 20 %)." if same
+               else "differ by more than 20 % in heading max.")
             + " On a straight DMPC runs at Np_min, so it is a shorter-horizon MPC there.")
-    if mpc_c and dmpc_c and math.isfinite(mpc_c.compute_median_us):
-        ratio = dmpc_c.compute_median_us / mpc_c.compute_median_us
-        out.append(
-            f"**Compute:** median per step {mpc_c.compute_median_us:.0f} µs (MPC) vs "
-            f"{dmpc_c.compute_median_us:.0f} µs (DMPC), ratio {ratio:.2f}; p99 "
-            f"{mpc_c.compute_p99_us:.0f} vs {dmpc_c.compute_p99_us:.0f} µs. The condensed cost of "
-            f"every sample is prebuilt ahead of use, and with Nc fixed at 5 the QP has the same "
-            f"size for every Np, so a shorter horizon saves little time.")
-    for sem in ("total", "error"):
-        dom = _dominating(res.tradeoff, sem, "DMPC")
-        tuned = [r for r in res.tradeoff if r.tuned and r.increments == sem]
-        me = next((r for r in tuned if r.controller == "DMPC"), None)
-        if me is None:
-            continue
-        fixed = [r for r in tuned if r.kind == "mpc"]
-        best = min(fixed, key=lambda r: r.lateral_rmse_m) if fixed else None
-        if dom:
-            top = min(dom, key=lambda r: r.lateral_rmse_m)
-            cheap = min(dom, key=lambda r: r.compute_mean_us)
-            out.append(f"**Trade-off ('{sem}'):** tuned DMPC ({1e3 * me.lateral_rmse_m:.2f} mm, "
-                       f"{me.compute_mean_us:.0f} µs) is matched or beaten on accuracy, at "
-                       f"a compute within {100 * COMPUTE_TOLERANCE:.0f} % of DMPC's or less, "
-                       f"by {len(dom)} tuned fixed-horizon MPCs; the most accurate of them is "
-                       f"{top.controller} ({1e3 * top.lateral_rmse_m:.2f} mm, "
-                       f"{top.compute_mean_us:.0f} µs), the cheapest {cheap.controller} "
-                       f"({1e3 * cheap.lateral_rmse_m:.2f} mm, {cheap.compute_mean_us:.0f} µs).")
-        elif best is not None:
-            out.append(f"**Trade-off ('{sem}'):** no tuned fixed-horizon MPC is both as "
-                       f"accurate and as cheap (within {100 * COMPUTE_TOLERANCE:.0f} %) as "
-                       f"tuned DMPC ({1e3 * me.lateral_rmse_m:.2f} mm, "
-                       f"{me.compute_mean_us:.0f} µs); the most accurate fixed one is "
-                       f"{best.controller} ({1e3 * best.lateral_rmse_m:.2f} mm, "
-                       f"{best.compute_mean_us:.0f} µs).")
+    out.extend(_compute_findings(res))
+    out.extend(_front_findings(res))
     if res.settings.extra_seeds:
-        from triswerve.experiments.reproduce import seed_spread
+        from triswerve.experiments.reproduce import plant_seeds, seed_spread
 
         spread = seed_spread(res.runs, res.settings)
-        seeds = ", ".join(str(s) for s in (res.settings.seed, *res.settings.extra_seeds))
+        ps = plant_seeds(res.settings)
+        seeds = ", ".join(str(v) for v in (ps["complex"], *(ps[f"extra_{s}"]
+                                                            for s in res.settings.extra_seeds)))
         parts = [f"'{sem}' {min(v):+.1f} % to {max(v):+.1f} %" for sem, v in spread.items() if v]
-        out.append(f"**Noise seeds {seeds}:** DMPC's lateral-RMSE change against the MPC "
-                   f"baseline on the complex curve ranges " + "; ".join(parts) + ".")
+        out.append(f"**Plant-noise seeds {seeds}:** DMPC's lateral-RMSE change against the "
+                   f"MPC baseline on the complex curve ranges " + "; ".join(parts) + ".")
     out.extend(_tradeoff_findings(res))
     t1 = [r for r in res.table1 if math.isfinite(r.np_star_paper)]
     if t1:
@@ -202,6 +238,85 @@ def _findings(res: ReproductionResult) -> list[str]:
             f"ours {'rises monotonically' if rising else 'does not rise monotonically'} with "
             f"κ. Np* depends on the threshold, the speed on the arc and the entry transient, "
             f"none of which the paper states beyond the 0.01 m threshold.")
+    return out
+
+
+def _policy_findings(res: ReproductionResult) -> list[str]:
+    """Table 2's horizon policies against MPC Np = 15 Nc = 5 on every experiment, and
+    where DMPC loses (the heading manoeuvre)."""
+    rows, cfg, out = res.table2, res.settings, []
+    long_name = f"MPC Np={cfg.np_max}"
+    parts = []
+    for exp in ("complex", "complex_tangent", "straight"):
+        base, long_ = _row(rows, exp, "total", "MPC"), _row(rows, exp, "total", long_name)
+        cells = []
+        for name in ("DMPC", "Preview"):
+            me = _row(rows, exp, "total", name)
+            if me is None or base is None:
+                continue
+            vs = f"{_pct(me.improvement_pct[1])} vs MPC"
+            if long_ is not None:
+                gain = t2mod.relative_improvement(long_.lateral_rmse_m, me.lateral_rmse_m)
+                vs += f", {_pct(gain)} vs {long_name} Nc={cfg.small_nc}"
+            cells.append(f"{name} {vs}")
+        if cells:
+            parts.append(f"{exp}: " + ", ".join(cells))
+    if parts:
+        out.append("**Horizon policies, lateral RMSE ('total', positive = the policy better):** "
+                   + "; ".join(parts) + ".")
+    man = manoeuvre_window(res)
+    if man is not None:
+        t_peak, omega, kap = man
+        out.append(
+            f"**Where DMPC loses:** DMPC's largest lateral error on the complex curve is at "
+            f"t = {t_peak:.2f} s, where the reference heading turns at up to {omega:.2f} rad/s "
+            f"while |κ| is only {kap:.2f} 1/m: the curvature law keeps a short horizon through "
+            f"a heading manoeuvre it cannot see (complex_manoeuvre.png). Our preview horizon "
+            f"reads the yaw rate per metre (|ω|/v) and the change of the controls ahead, and "
+            f"lengthens the horizon there.")
+    return out
+
+
+def manoeuvre_window(res: ReproductionResult) -> tuple[float, float, float] | None:
+    """(time of DMPC's largest |lateral error| [s], the reference's largest
+    |yaw rate| within ±0.5 s of it [rad/s], the largest |κ| there [1/m]) on the complex
+    curve ('total'), or None without the runs."""
+    from triswerve.experiments.reproduce import experiment_key
+
+    r = res.runs.get(experiment_key("complex", "total", "DMPC"))
+    if r is None or r.trace is None or not len(r.trace.t):
+        return None
+    tr = r.trace
+    i = int(np.argmax(np.abs(tr.lateral)))
+    t_peak = float(tr.t[i])
+    near = np.abs(tr.t - t_peak) <= 0.5
+    omega = float(np.max(np.abs(tr.omega_ref[near]))) if tr.omega_ref is not None else math.nan
+    return t_peak, omega, float(np.max(np.abs(tr.kappa[near])))
+
+
+def _compute_findings(res: ReproductionResult) -> list[str]:
+    """Table 2's compute, as comparisons beyond the measured spread only."""
+    rows = res.table2
+    out: list[str] = []
+    mpc = _row(rows, "complex", "total", "MPC")
+    if mpc is None or not math.isfinite(mpc.compute_median_us):
+        return out
+    parts = []
+    for name in ("DMPC", "Preview", f"MPC Np={res.settings.np_max}"):
+        r = _row(rows, "complex", "total", name)
+        if r is None or not math.isfinite(r.compute_median_us):
+            continue
+        pre = compare(r.compute_median_us + r.prebuild_amortised_us, r.compute_spread_us,
+                      mpc.compute_median_us + mpc.prebuild_amortised_us, mpc.compute_spread_us)
+        onl = compare(r.online_median_us, r.compute_spread_us,
+                      mpc.online_median_us, mpc.compute_spread_us)
+        parts.append(f"{name} is {COMPUTE_WORDS[pre]} MPC with prebuilt costs and "
+                     f"{COMPUTE_WORDS[onl]} it condensing online")
+    if parts:
+        out.append("**Compute (complex curve, per step, medians over the least disturbed of "
+                   f"{res.settings.timing_repeats} interleaved replays; numbers in Table 2):** "
+                   + "; ".join(parts) + ". A difference is stated only where it exceeds both "
+                   "controllers' spread across replays (at least 5 %).")
     return out
 
 
@@ -228,42 +343,29 @@ def _tuned(rows: list[TradeoffRow], sem: str, name: str) -> TradeoffRow | None:
 
 
 def _tradeoff_findings(res: ReproductionResult) -> list[str]:
-    """Tuned comparisons: DMPC against the tuned baseline, the look-ahead, Np=15 Nc=5."""
+    """Tuned comparisons: DMPC and ours against the tuned baseline, Np=15 Nc=5 and the
+    look-ahead (accuracy only; compute is in the front findings)."""
     cfg, rows, out = res.settings, res.tradeoff, []
     base = f"MPC Np={cfg.baseline_np} Nc={cfg.baseline_nc}"
-    long_ = f"MPC Np={max(cfg.tradeoff_horizons)} Nc={cfg.small_nc}"
+    long_ = f"MPC Np={cfg.np_max} Nc={cfg.small_nc}"
     for sem in ("total", "error"):
-        d = _tuned(rows, sem, "DMPC")
-        if d is None:
-            continue
-        parts = []
-        for name in (base, long_):
-            b = _tuned(rows, sem, name)
-            if b is not None:
-                gain = t2mod.relative_improvement(b.lateral_rmse_m, d.lateral_rmse_m)
-                parts.append(f"{_pct(gain)} lateral RMSE against tuned {name} "
-                             f"({b.compute_mean_us:.0f} µs vs DMPC's {d.compute_mean_us:.0f} µs)")
-        nl = _tuned(rows, sem, "DMPC no look-ahead")
-        if nl is not None:
-            gain = t2mod.relative_improvement(nl.lateral_rmse_m, d.lateral_rmse_m)
-            parts.append(f"{_pct(gain)} against DMPC without look-ahead")
-        if parts:
-            out.append(f"**Tuned ('{sem}'), positive = DMPC better:** " + "; ".join(parts) + ".")
-        dn = _tuned(rows, sem, "DMPC Nc=Np")
-        family = [r for r in rows if r.tuned and r.increments == sem and r.kind == "mpc"
-                  and not math.isfinite(r.nc)]
-        if dn is not None and family:
-            near = min(family, key=lambda r: abs(r.compute_mean_us - dn.compute_mean_us))
-            better = [r for r in family if r.lateral_rmse_m <= dn.lateral_rmse_m]
-            cheapest = min(better, key=lambda r: r.compute_mean_us) if better else None
-            out.append(
-                f"**Nc = Np family ('{sem}'):** DMPC Nc=Np {1e3 * dn.lateral_rmse_m:.2f} mm at "
-                f"{dn.compute_mean_us:.0f} µs; the fixed Nc = Np horizon of nearest compute, "
-                f"{near.controller}, {1e3 * near.lateral_rmse_m:.2f} mm at "
-                f"{near.compute_mean_us:.0f} µs; "
-                + (f"the cheapest fixed one at least as accurate, {cheapest.controller}, needs "
-                   f"{cheapest.compute_mean_us:.0f} µs." if cheapest is not None else
-                   "no fixed Nc = Np horizon is as accurate."))
+        for who in ("DMPC", "Preview"):
+            d = _tuned(rows, sem, who)
+            if d is None:
+                continue
+            parts = []
+            for name in (base, long_):
+                b = _tuned(rows, sem, name)
+                if b is not None:
+                    gain = t2mod.relative_improvement(b.lateral_rmse_m, d.lateral_rmse_m)
+                    parts.append(f"{_pct(gain)} lateral RMSE against tuned {name}")
+            nl = _tuned(rows, sem, "DMPC no look-ahead")
+            if nl is not None and who == "DMPC":
+                gain = t2mod.relative_improvement(nl.lateral_rmse_m, d.lateral_rmse_m)
+                parts.append(f"{_pct(gain)} against DMPC without look-ahead")
+            if parts:
+                out.append(f"**Tuned ('{sem}'), positive = {who} better:** "
+                           + "; ".join(parts) + ".")
     out.extend(_why_adaptive_findings(res))
     if len(cfg.r_scales) > 1:
         out.extend(_r_sweep_findings(rows, sorted(cfg.r_scales)))
@@ -271,7 +373,8 @@ def _tradeoff_findings(res: ReproductionResult) -> list[str]:
 
 
 def _why_adaptive_findings(res: ReproductionResult) -> list[str]:
-    """Does accuracy keep rising with Np, and does compute depend on Np at fixed Nc?"""
+    """Does accuracy keep rising with Np, and does compute depend on Np at fixed Nc (as a
+    comparison beyond the spread, per accounting)?"""
     cfg, out = res.settings, []
     for sem in ("total",):
         fam = sorted((r for r in res.tradeoff if r.tuned and r.increments == sem
@@ -281,23 +384,27 @@ def _why_adaptive_findings(res: ReproductionResult) -> list[str]:
             continue
         errs = [r.lateral_rmse_m for r in fam]
         falling = sum(1 for a, b in itertools.pairwise(errs) if b < a)
-        us = [r.compute_mean_us for r in fam]
-        flat = max(us) <= 1.25 * min(us)
+        lo, hi = fam[0], fam[-1]
+        words = {acc: COMPUTE_WORDS[compare(*hi.cost(acc), *lo.cost(acc))]
+                 for acc in ("prebuilt", "online")}
         out.append(
             f"**Accuracy and compute against Np ('{sem}', Nc = {cfg.small_nc}):** "
             f"the tuned lateral RMSE falls with Np in {falling} of {len(fam) - 1} steps from "
-            f"Np = {fam[0].np:g} ({1e3 * errs[0]:.2f} mm) to Np = {fam[-1].np:g} "
-            f"({1e3 * errs[-1]:.2f} mm), while the mean compute goes from {us[0]:.0f} to "
-            f"{us[-1]:.0f} µs (range over the family {min(us):.0f}–{max(us):.0f} µs)"
-            + (": with Nc fixed the QP has the same size for every Np, so a shorter horizon "
-               "on gentle parts gives up accuracy and saves almost no time."
-               if flat and errs[-1] < errs[0] else "."))
+            f"Np = {lo.np:g} ({1e3 * errs[0]:.3f} mm) to Np = {hi.np:g} "
+            f"({1e3 * errs[-1]:.3f} mm); Np = {hi.np:g} is {words['prebuilt']} Np = "
+            f"{lo.np:g} with prebuilt costs (prebuild amortised) and {words['online']} it "
+            f"condensing online, where the condensing grows with Np every step.")
     return out
 
 
 def _r_sweep_findings(rows: list[TradeoffRow], scales: list[float]) -> list[str]:
-    """Where the tuned R lies in the sweep, and whether the sweep's edge is flat there."""
-    tuned = [r for r in rows if r.tuned]
+    """Where the tuned R lies in the sweep, and whether the sweep's edge is flat there (on
+    the sweep's own runs: the tuning seed)."""
+    sweep = [r for r in rows if not r.tuned]
+    tuned = [next(r for r in sweep if r.controller == t.controller
+                  and r.increments == t.increments and r.r_scale == t.r_scale)
+             for t in rows if t.tuned]
+    rows = sweep
     edge, steep = 0, []
     for t in tuned:
         if t.r_scale not in (scales[0], scales[-1]):
@@ -348,7 +455,7 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
              f"{res.wall_s:.0f} s before this report).\n")
     s.append(f"Plant: **{res.plant.name}** — {res.plant.reason}.\n")
     s.append("## Findings\n")
-    s.extend(f"- {line}\n" for line in _findings(res))
+    s.extend(f"- {line}\n" for line in findings(res))
     s.append("\n## Table 1: horizon against curvature, generated the paper's way\n")
     s.append(
         f"Each curvature κ is an arc after a {cfg.arc_lead_in:g} m straight lead-in "
@@ -375,14 +482,26 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
     s.append(
         f"MPC baseline: **Np = {cfg.baseline_np}, Nc = {cfg.baseline_nc}** (the paper does "
         f"not give its MPC horizon; this is the library default, midway between Np_min and "
-        f"Np_max; every other fixed horizon is in the trade-off below). DMPC: the library "
-        f"default (law fitted to the paper's Table 1, look-ahead Np_max samples, Nc = "
-        f"{cfg.small_nc}); 'DMPC own law' uses the law fitted to our Table 1. Δ columns: "
+        f"Np_max; every other fixed horizon is in the trade-off below); **MPC Np = "
+        f"{cfg.np_max}** (Nc = {cfg.small_nc}): the strongest fixed horizon at about DMPC's "
+        f"compute. DMPC: the library default (law fitted to the paper's Table 1, look-ahead "
+        f"Np_max samples, Nc = {cfg.small_nc}); 'DMPC own law' uses the law fitted to our "
+        f"Table 1; **Preview** is ours (Np {cfg.np_min}..{cfg.preview_np_max} from the "
+        f"largest preview demand ahead: |κ|, |ω_ref|/v and the change of the reference "
+        f"controls, `triswerve.control.PreviewHorizon`). Experiments: the straight line, the "
+        f"complex curve with the planner's headings, and the same path with a tangent "
+        f"heading (`complex_tangent`); plant-noise seeds {_seed_text(res)}. Δ columns: "
         f"(MPC − method)/MPC as the paper computes its improvements, positive = better than "
-        f"the MPC row of the same experiment and semantics. Compute: the controller's own "
-        f"time per step, measured in a serial pass in the main process after the parallel "
-        f"sweeps ({cfg.timing_repeats} repetition(s) pooled); other programs on the machine "
-        f"still add noise.\n\n")
+        f"the MPC row of the same experiment and semantics.\n\n"
+        f"Compute: the controller's own time per step, measured in a serial pass in the main "
+        f"process after the parallel sweeps, {cfg.timing_repeats} interleaved replays per "
+        f"run and accounting ('total' runs only): the median of the least disturbed replay, "
+        f"± half the range of the replays' medians; p99.9 and max of the per-step minimum "
+        f"over replays. *Prebuilt* (the library): the condensed costs are built ahead, the "
+        f"first two blocks at reset — shown amortised per step — and the rest one bounded "
+        f"task per period inside the step. *Online*: the cost condensed every step from the "
+        f"linearised reference, as the paper's controller and an MCU do; commands equal to "
+        f"1e-9. Other programs on the machine still add noise.\n\n")
     with open(path.parent / "table2.md") as f:
         s.append(f.read())
     s.append(
@@ -398,20 +517,27 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
                       ("complex_overlay.png", "Fig. 9: complex curve, zoom at max curvature"),
                       ("complex_horizon.png", "Fig. 10: curvature and DMPC horizon"),
                       ("complex_lateral.png", "Fig. 11: complex-curve lateral error"),
-                      ("complex_heading.png", "Fig. 12: complex-curve heading error")):
+                      ("complex_heading.png", "Fig. 12: complex-curve heading error"),
+                      ("complex_manoeuvre.png", "Where DMPC loses: error and horizon at the "
+                                                "heading manoeuvre"),
+                      ("complex_tangent_overlay.png", "complex path, tangent heading"),
+                      ("complex_tangent_heading.png", "complex path, tangent heading: "
+                                                      "heading error")):
         s.append(f"{alt}\n\n")
         s.append(fig(name, alt))
         s.append("\n")
     s.append("Per-step data of these runs: [traces.csv](traces.csv).\n")
     s.append("\n## Trade-off: accuracy against compute ([tradeoff.csv](tradeoff.csv))\n")
     s.append(
-        f"Every fixed Np in {min(cfg.tradeoff_horizons)}..{max(cfg.tradeoff_horizons)} with "
-        f"Nc = Np and with Nc = {cfg.small_nc}, and DMPC variants, on the complex curve, under "
-        f"both increment semantics, each with R scaled by "
+        f"Fixed Np in {', '.join(str(n) for n in cfg.tradeoff_horizons)} with "
+        f"Nc = Np and with Nc = {cfg.small_nc}, DMPC variants and our preview horizon, on the "
+        f"complex curve, under both increment semantics, each with R scaled by "
         f"{', '.join(f'{r:g}' for r in cfg.r_scales)} "
-        f"(Q/R = {1000 / max(cfg.r_scales):g}..{1000 / min(cfg.r_scales):g} on position). Each "
-        f"controller is shown at its own best R (tuned); the bars span the R sweep. Compute is "
-        f"measured once per controller at its tuned R in the serial pass.\n\n")
+        f"(Q/R = {1000 / max(cfg.r_scales):g}..{1000 / min(cfg.r_scales):g} on position). R is "
+        f"chosen on the sweep's own seed ({_seeds(res)['r_sweep']}); each tuned controller is "
+        f"then run on the reported seed ({_seeds(res)['complex']}) and timed there ('total' "
+        f"only) under both accountings, {cfg.tradeoff_timing_repeats} interleaved replays "
+        f"each; the bars are the spread of the replays' medians.\n\n")
     s.append(fig("tradeoff.png", "accuracy against compute"))
     s.append("\n" + _tuned_md(res.tradeoff))
     s.append("\n## Why results differ from the paper\n")

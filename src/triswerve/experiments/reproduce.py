@@ -4,12 +4,16 @@
 :func:`reproduce` runs, in order:
 
 1. through the executor (any number of workers, results in task order): the Table-1
-   arc sweep, the straight-line and complex-curve experiments (MPC baseline against
-   DMPC, both increment semantics) and the trade-off sweep;
-2. the fits of the horizon law to the paper's Table 1 and to ours, then (executor
-   again) DMPC with the law fitted to our table;
-3. in this process, serially, the timing pass that fills the compute columns;
-4. the files: tables (CSV / Markdown / JSON), figures and ``REPORT.md``.
+   arc sweep, the straight-line, complex-curve and tangent-heading complex-curve
+   experiments (MPC baseline, MPC Np = 15 Nc = 5, DMPC and our preview horizon, both
+   increment semantics) and the trade-off's R sweep (on its own seed);
+2. the fits of the horizon law to the paper's Table 1 and to ours (and of our preview
+   law, over Np 5..20, to ours), then (executor again) DMPC with the law fitted to our
+   table, and in the trade-off the preview horizon with its fitted law;
+3. (executor) every tuned trade-off controller on the reported seed;
+4. in this process, serially, the timing pass that fills the compute columns (both
+   accountings, :mod:`~triswerve.experiments.timing`);
+5. the files: tables (CSV / Markdown / JSON), figures and ``REPORT.md``.
 
 Accuracy results depend only on the tasks (each seeded by itself), never on the
 executor; only compute times do.
@@ -40,9 +44,19 @@ from triswerve.experiments.timing import TimingStats, timing_pass
 from triswerve.io import ProgressFn, atomic_open, no_progress, write_csv, write_json
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams, load_robot
+from triswerve.types import FloatArray
 
-EXPERIMENTS = ("straight", "complex")
-"""The paper's two tracking experiments (§4.2, §4.3)."""
+EXPERIMENTS = ("straight", "complex", "complex_tangent")
+"""The paper's two tracking experiments (§4.2, §4.3), and the complex curve's path with a
+tangent heading (no heading manoeuvre: where the paper's curvature law sees the demand)."""
+TIMED_SEMANTICS = "total"
+"""The increment semantics whose runs are timed (see :func:`reproduce`, step 4)."""
+EXPERIMENT_SEED_STEP = 10
+"""Plant-noise seed of experiment i: ``settings.seed + EXPERIMENT_SEED_STEP * i``."""
+TUNE_SEED_OFFSET = 100
+"""The trade-off's R sweep runs on seed ``complex seed + TUNE_SEED_OFFSET``; each tuned
+controller is then run again on the complex experiment's own seed, which is reported (R is
+never chosen on the runs it is reported on)."""
 STRAIGHT_ZOOM_X = (2.55, 2.80)
 """The paper's Fig. 7 zoom segment along the straight line [m]."""
 
@@ -79,8 +93,8 @@ class ReproductionResult:
     """Trade-off rows."""
     runs: dict[str, RunResult]
     """Every run by task key."""
-    timings: dict[str, TimingStats]
-    """Serial-pass compute times by task key."""
+    timings: dict[str, dict[str, TimingStats]]
+    """Serial-pass compute times by task key and accounting."""
     files: list[Path] = field(default_factory=list)
     """Files written."""
     wall_s: float = 0.0
@@ -127,13 +141,73 @@ def experiment_trajectories(params: RobotParams, settings: ReproductionSettings
         straight = trajectory_from_path(
             params, np.array([[0.0, 0.0], [settings.straight_length, 0.0]]), speed=1.5,
             name=f"straight {settings.straight_length:g} m")
-    complex_ = truncate(load_trajectory("complex", params), settings.complex_steps)
-    return {"straight": straight, "complex": complex_}
+    from triswerve.reference.builtin import COMPLEX_SMOOTHING
+
+    poses, scale = complex_poses(params)
+    if scale == 1.0:
+        complex_ = load_trajectory("complex", params)
+    else:
+        complex_ = trajectory_from_path(params, poses[:, :2], heading=poses[:, 2],
+                                        smoothing=COMPLEX_SMOOTHING,
+                                        name=f"complex (map scaled x{scale:.2f})")
+    complex_ = truncate(complex_, settings.complex_steps)
+    tangent = truncate(trajectory_from_path(params, poses[:, :2], heading="tangent",
+                                            dt=complex_.dt, smoothing=COMPLEX_SMOOTHING,
+                                            name="complex path, tangent heading"),
+                       settings.complex_steps)
+    return {"straight": straight, "complex": complex_, "complex_tangent": tangent}
+
+
+def complex_poses(params: RobotParams) -> tuple[FloatArray, float]:
+    """The complex curve's planned poses (M, 3) for ``params``, and the map's scale.
+
+    The ``paper`` map's gaps are sized for the paper's triangle.  A robot whose footprint
+    does not pass them gets the map scaled by its circumradius over the triangle's (and
+    more, in steps of 10 %, until a path is found): the path is planned for the footprint
+    shrunk by that factor on the original map, then its positions scaled back up, which is
+    the same as planning the real footprint on the scaled map.
+    """
+    from triswerve.errors import NoValidPathCouldBeFound
+    from triswerve.planning.builtin import complex_path_poses
+
+    try:
+        return np.asarray(complex_path_poses(params), dtype=float), 1.0
+    except NoValidPathCouldBeFound:
+        pass
+    fp = np.asarray(params.footprint, dtype=float)
+    ref = np.asarray(RobotParams.paper().footprint, dtype=float)
+    scale = max(float(np.max(np.hypot(*fp.T)) / np.max(np.hypot(*ref.T))), 1.0)
+    for _ in range(5):
+        try:
+            small = replace(params, footprint=fp / scale)
+            poses = np.asarray(complex_path_poses(small), dtype=float).copy()
+        except NoValidPathCouldBeFound:
+            scale *= 1.1
+            continue
+        poses[:, :2] *= scale
+        return poses, scale
+    raise NoValidPathCouldBeFound(f"complex curve: no path on the paper map for robot "
+                                  f"'{params.name}', even scaled x{scale:.2f}")
 
 
 def baseline_spec(settings: ReproductionSettings) -> ControllerSpec:
     """The MPC baseline of Table 2 (the paper does not give its horizon)."""
     return ControllerSpec("mpc", np=settings.baseline_np, nc=settings.baseline_nc, label="MPC")
+
+
+def long_spec(settings: ReproductionSettings) -> ControllerSpec:
+    """MPC Np = 15, Nc = 5: the strongest fixed horizon at about DMPC's compute."""
+    return ControllerSpec("mpc", np=settings.np_max, nc=settings.small_nc,
+                          label=f"MPC Np={settings.np_max}")
+
+
+def preview_spec(settings: ReproductionSettings, law: tuple[float, float] | None = None,
+                 label: str = "Preview") -> ControllerSpec:
+    """Our preview-demand horizon (:class:`~triswerve.control.horizon.PreviewHorizon`,
+    default law :func:`~triswerve.control.horizon.preview_law`), Nc = small_nc."""
+    return ControllerSpec("preview", nc=settings.small_nc, law=law, label=label,
+                          np_min=settings.np_min, np_max=settings.preview_np_max,
+                          kappa_max=settings.kappa_max)
 
 
 def dmpc_spec(settings: ReproductionSettings, law: tuple[float, float] | None = None,
@@ -159,7 +233,8 @@ def _experiment_tasks(params: RobotParams, plant: str, trajs: dict[str, Trajecto
                 s = replace(spec, increments=sem)
                 tasks.append(RunTask(key=experiment_key(exp, sem, s.name), params=params,
                                      trajectory=trajs[exp], plant=plant, controller=s,
-                                     seed=seed + 10 * i, keep_trace=True))
+                                     seed=seed + EXPERIMENT_SEED_STEP * i,
+                                     keep_trace=True))
     return tasks
 
 
@@ -171,7 +246,8 @@ def seed_key(sem: str, name: str, seed: int) -> str:
 def _seed_tasks(params: RobotParams, plant: str, traj: Trajectory,
                 specs: list[ControllerSpec], seeds: tuple[int, ...]) -> list[RunTask]:
     return [RunTask(key=seed_key(sem, spec.name, sd), params=params, trajectory=traj,
-                    plant=plant, controller=replace(spec, increments=sem), seed=sd + 10)
+                    plant=plant, controller=replace(spec, increments=sem),
+                    seed=sd + EXPERIMENT_SEED_STEP)
             for sd in seeds for sem in tradeoff.SEMANTICS for spec in specs]
 
 
@@ -193,10 +269,25 @@ def seed_spread(runs: dict[str, RunResult], settings: ReproductionSettings
     return out
 
 
+def plant_seeds(settings: ReproductionSettings) -> dict[str, int]:
+    """The plant-noise seed of every run group (what the report labels)."""
+    c = settings.seed + EXPERIMENT_SEED_STEP * EXPERIMENTS.index("complex")
+    out = {exp: settings.seed + EXPERIMENT_SEED_STEP * i for i, exp in enumerate(EXPERIMENTS)}
+    out["r_sweep"] = c + TUNE_SEED_OFFSET
+    for sd in settings.extra_seeds:
+        out[f"extra_{sd}"] = sd + EXPERIMENT_SEED_STEP
+    return out
+
+
 def _tradeoff_tasks(params: RobotParams, plant: str, traj: Trajectory,
-                    specs: list[ControllerSpec], seed: int) -> list[RunTask]:
-    return [RunTask(key=tradeoff.tradeoff_key(s), params=params, trajectory=traj, plant=plant,
-                    controller=s, seed=seed + 10) for s in specs]
+                    specs: list[ControllerSpec], seed: int, *, tuned: bool = False
+                    ) -> list[RunTask]:
+    """The R sweep's runs (on the tuning seed) or, ``tuned``, the tuned controllers' runs
+    on the complex experiment's seed."""
+    c = seed + EXPERIMENT_SEED_STEP * EXPERIMENTS.index("complex")
+    key = tradeoff.tuned_key if tuned else tradeoff.tradeoff_key
+    return [RunTask(key=key(s), params=params, trajectory=traj, plant=plant,
+                    controller=s, seed=c if tuned else c + TUNE_SEED_OFFSET) for s in specs]
 
 
 def _staged(progress: ProgressFn, stage: str) -> ProgressFn:
@@ -215,17 +306,19 @@ def _run(executor: Executor, tasks: list[RunTask], progress: ProgressFn, stage: 
     return {t.key: r for t, r in zip(tasks, results, strict=True)}
 
 
-def _table2_rows(runs: dict[str, RunResult], timings: dict[str, TimingStats],
+def _table2_rows(runs: dict[str, RunResult], timings: dict[str, dict[str, TimingStats]],
                  specs: list[ControllerSpec]) -> list[table2.Table2Row]:
     rows = table2.paper_rows()
-    for exp in ("complex", "straight"):
+    nan = math.nan
+    for exp in ("complex", "complex_tangent", "straight"):
         for sem in tradeoff.SEMANTICS:
             for spec in specs:
                 key = experiment_key(exp, sem, spec.name)
                 if key not in runs:
                     continue
                 m = runs[key].metrics
-                ts = timings.get(key)
+                tk = timings.get(key, {})
+                ts, to = tk.get("prebuilt"), tk.get("online")
                 if spec.kind == "mpc":
                     hz = f"Np={spec.np} Nc={spec.nc if spec.nc is not None else spec.np}"
                 else:
@@ -233,8 +326,14 @@ def _table2_rows(runs: dict[str, RunResult], timings: dict[str, TimingStats],
                 rows.append(table2.Table2Row(
                     exp, "ours", spec.name, sem, hz, m.lateral_error_max_m,
                     m.lateral_error_rmse_m, m.heading_error_max_deg, m.heading_error_rmse_deg,
-                    ts.median_us if ts else math.nan, ts.p99_us if ts else math.nan,
-                    (math.nan,) * 4))
+                    ts.median_us if ts else nan, ts.p99_us if ts else nan, (nan,) * 4,
+                    compute_spread_us=ts.spread_us if ts else nan,
+                    compute_p999_us=ts.p999_us if ts else nan,
+                    compute_max_us=ts.max_us if ts else nan,
+                    prebuild_amortised_us=ts.amortised_us if ts else nan,
+                    online_median_us=to.median_us if to else nan,
+                    online_p999_us=to.p999_us if to else nan,
+                    online_max_us=to.max_us if to else nan))
     return table2.with_improvements(rows)
 
 
@@ -293,45 +392,57 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     trajs = experiment_trajectories(params, cfg)
 
     # 1. Everything that does not need our Table 1.
-    base_specs = [baseline_spec(cfg), dmpc_spec(cfg)]
+    base_specs = [baseline_spec(cfg), long_spec(cfg), dmpc_spec(cfg), preview_spec(cfg)]
     trade_specs = tradeoff.sweep(tradeoff.tradeoff_controllers(cfg, None), cfg)
     tasks = (table1.table1_tasks(params, choice.name, cfg)
              + _experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed)
              + _tradeoff_tasks(params, choice.name, trajs["complex"], trade_specs, cfg.seed)
-             + _seed_tasks(params, choice.name, trajs["complex"], base_specs, cfg.extra_seeds))
+             + _seed_tasks(params, choice.name, trajs["complex"],
+                           [baseline_spec(cfg), dmpc_spec(cfg)], cfg.extra_seeds))
     runs = _run(ex, tasks, progress, "table 1, experiments, trade-off")
 
     # 2. Table 1, the fits, and DMPC with the law fitted to our Table 1.
     t1 = table1.build_table1(runs, cfg)
     fits = horizon_fits(t1, cfg)
     own = fitted_law(fits, "ours")
+    own_preview = fitted_law(fits, "preview")
     specs = list(base_specs)
     if own is not None:
         own_spec = dmpc_spec(cfg, own, "DMPC own law")
         specs.append(own_spec)
-        own_trade = [s for s in tradeoff.sweep(tradeoff.tradeoff_controllers(cfg, own), cfg)
-                     if s.label == "DMPC own law"]
+        own_trade = [s for s in tradeoff.sweep(tradeoff.tradeoff_controllers(
+                         cfg, own, own_preview), cfg)
+                     if s.label in ("DMPC own law", "Preview own law")]
         trade_specs = trade_specs + own_trade
         tasks2 = (_experiment_tasks(params, choice.name, trajs, [own_spec], cfg.seed)
                   + _tradeoff_tasks(params, choice.name, trajs["complex"], own_trade,
                                     cfg.seed))
         runs.update(_run(ex, tasks2, progress, "DMPC with our law"))
 
-    # 3. Compute times: replayed serially here, after the parallel work.
-    exp_tasks = _experiment_tasks(params, choice.name, trajs, specs, cfg.seed)
-    timings = timing_pass(exp_tasks, runs, cfg.timing_repeats,
-                          _staged(progress, "timing, Table 2"))
+    # 3. The tuned controllers (R chosen on the sweep's seed) on the reported seed.
     tuned = tradeoff.tuned_specs(trade_specs, runs)
     tuned_tasks = _tradeoff_tasks(params, choice.name, trajs["complex"], list(tuned.values()),
-                                  cfg.seed)
-    timings.update(timing_pass(tuned_tasks, runs, cfg.tradeoff_timing_repeats,
+                                  cfg.seed, tuned=True)
+    runs.update(_run(ex, tuned_tasks, progress, "tuned controllers"))
+
+    # 4. Compute times: replayed serially here, after the parallel work, under both
+    # accountings; 'total' semantics only (the QP's shape, not the bound's semantics,
+    # sets the compute; timing both would double the pass).
+    exp_tasks = [t for t in _experiment_tasks(params, choice.name, trajs, specs, cfg.seed)
+                 if t.controller.increments == TIMED_SEMANTICS]
+    timings = timing_pass(exp_tasks, runs, cfg.timing_repeats,
+                          _staged(progress, "timing, Table 2"))
+    timings.update(timing_pass([t for t in tuned_tasks
+                                if t.controller.increments == TIMED_SEMANTICS], runs,
+                               cfg.tradeoff_timing_repeats,
                                _staged(progress, "timing, trade-off")))
-    trade_compute = {k: timings[tradeoff.tradeoff_key(s)].mean_us for k, s in tuned.items()}
 
     t2 = _table2_rows(runs, timings, specs)
-    trows = tradeoff.tradeoff_rows(trade_specs, runs, trade_compute)
+    seeds = plant_seeds(cfg)
+    trows = tradeoff.tradeoff_rows(trade_specs, runs, timings, seeds["r_sweep"],
+                                   seeds["complex"])
 
-    # 4. Files.
+    # 5. Files.
     files: list[Path] = []
 
     def wrote(p: Path) -> Path:
@@ -392,7 +503,8 @@ def _write_figures(out: Path, runs: dict[str, RunResult], trajs: dict[str, Traje
     figures.plot_tradeoff(trows, wrote(out / "tradeoff.png"))
     sem = "total"
     for exp in EXPERIMENTS:
-        pair = {n: runs[experiment_key(exp, sem, n)].trace for n in ("MPC", "DMPC")}
+        pair = {n: runs[experiment_key(exp, sem, n)].trace for n in ("MPC", "DMPC", "Preview")
+                if experiment_key(exp, sem, n) in runs}
         tr = {n: t for n, t in pair.items() if t is not None}
         traj = trajs[exp]
         if exp == "straight":
@@ -407,10 +519,11 @@ def _write_figures(out: Path, runs: dict[str, RunResult], trajs: dict[str, Traje
             zoom: tuple[float, float, float, float] | None = (x0, x1, -h, h)
         else:
             zoom = None
-        what = f"{exp} ({traj.name}), MPC Np={cfg.baseline_np} Nc={cfg.baseline_nc} vs DMPC"
+        what = (f"{traj.name}: MPC Np={cfg.baseline_np} Nc={cfg.baseline_nc}, DMPC, "
+                f"Preview")
         figures.plot_overlay(traj, tr, wrote(out / f"{exp}_overlay.png"), zoom=zoom,
-                             title=f"tracking: {what}",
-                             inset=(0.1, 0.45, 0.8, 0.45) if exp == "straight"
+                             title=f"tracking, {what}",
+                             inset=(0.52, 0.55, 0.45, 0.4) if exp == "straight"
                              else (0.56, 0.56, 0.42, 0.42))
         figures.plot_error(tr, wrote(out / f"{exp}_heading.png"), which="heading",
                            title=f"heading error: {what}")
@@ -419,6 +532,14 @@ def _write_figures(out: Path, runs: dict[str, RunResult], trajs: dict[str, Traje
                                title=f"lateral error: {what}")
             figures.plot_horizon(tr["DMPC"], wrote(out / "complex_horizon.png"),
                                  title="curvature and DMPC horizon along the complex curve")
+            man = {n: runs[experiment_key(exp, sem, n)].trace
+                   for n in ("MPC", long_spec(cfg).name, "DMPC", "Preview")
+                   if experiment_key(exp, sem, n) in runs}
+            d = tr["DMPC"]
+            t_peak = float(d.t[int(np.argmax(np.abs(d.lateral)))])
+            figures.plot_manoeuvre({n: t for n, t in man.items() if t is not None},
+                                   wrote(out / "complex_manoeuvre.png"), t_peak=t_peak,
+                                   title=f"{traj.name}: around DMPC's largest lateral error")
 
 
 def _results_json(r: ReproductionResult) -> dict[str, Any]:
@@ -437,8 +558,10 @@ def _results_json(r: ReproductionResult) -> dict[str, Any]:
         "settings": {k: nan_none(v) for k, v in asdict(r.settings).items()},
         "plant": asdict(r.plant), "executor": r.executor,
         "paper_claim_check": table2.paper_claim_check(),
-        "timings_serial_us": {k: {kk: nan_none(vv) for kk, vv in asdict(v).items()}
-                              for k, v in r.timings.items()},
+        "timings_serial_us": {k: {acc: {kk: nan_none(vv) for kk, vv in asdict(v).items()}
+                                  for acc, v in d.items()}
+                              for k, d in r.timings.items()},
+        "plant_seeds": plant_seeds(r.settings),
         "runs": runs,
         "wall_s_before_report": r.wall_s,
     }

@@ -45,7 +45,10 @@ class ReproductionSettings:
     np_max: int = 15
     """Np_max of the law (paper)."""
     kappa_max: float = 4.0
-    """kappa_max of the law [1/m] (paper's complex curve)."""
+    """kappa_max of the law [1/m] (paper's complex curve); also the demand scale of our
+    preview horizon."""
+    preview_np_max: int = 20
+    """Np_max of our preview-demand horizon [steps] (the longest horizon of Table 1)."""
     # -- MPC baseline of Table 2 -----------------------------------------------------
     baseline_np: int = 10
     """Np of the MPC baseline [steps] (the paper does not give it; the library default,
@@ -53,12 +56,12 @@ class ReproductionSettings:
     baseline_nc: int = 5
     """Nc of the MPC baseline [steps] (library default)."""
     # -- trade-off -------------------------------------------------------------------
-    tradeoff_horizons: tuple[int, ...] = tuple(range(5, 16))
+    tradeoff_horizons: tuple[int, ...] = (5, 6, 8, 10, 12, 15, 20)
     """Fixed Np of the trade-off sweep [steps], each with Nc = Np and Nc = ``small_nc``."""
     small_nc: int = 5
     """The small fixed control horizon of the sweep [steps]."""
     dmpc_variants: tuple[str, ...] = ("DMPC", "DMPC Nc=Np", "DMPC no look-ahead",
-                                      "DMPC own law")
+                                      "DMPC own law", "Preview", "Preview own law")
     """DMPC variants of the trade-off (see
     :func:`triswerve.experiments.tradeoff.tradeoff_controllers`)."""
     r_scales: tuple[float, ...] = (0.01, 0.1, 1.0, 10.0, 100.0)
@@ -70,10 +73,11 @@ class ReproductionSettings:
     extra_seeds: tuple[int, ...] = (1, 2)
     """Further noise seeds of the complex-curve MPC-vs-DMPC comparison (default weights,
     both semantics): how much of Table 2's difference is noise."""
-    timing_repeats: int = 3
-    """Serial replays of each Table-2 run for the compute-time columns."""
-    tradeoff_timing_repeats: int = 2
-    """Serial replays of each tuned trade-off controller for its compute time."""
+    timing_repeats: int = 5
+    """Interleaved serial replays of each timed Table-2 run, per accounting (the compute
+    is the least disturbed one's, :mod:`~triswerve.experiments.timing`)."""
+    tradeoff_timing_repeats: int = 5
+    """Interleaved serial replays of each tuned trade-off controller, per accounting."""
     complex_steps: int | None = None
     """Truncate the complex curve to this many samples (None: the whole curve)."""
     straight_length: float | None = None
@@ -113,8 +117,8 @@ def quick_settings() -> ReproductionSettings:
     """``--quick``: 4 curvatures, 6 horizons, 3 trade-off horizons, one R (under a minute)."""
     return replace(ReproductionSettings(), name="quick", kappas=(0.0, 2.0, 4.0, 5.0),
                    table1_horizons=(5, 7, 9, 11, 13, 15), arc_length=1.0,
-                   tradeoff_horizons=(5, 10, 15), r_scales=(1.0,), timing_repeats=1,
-                   tradeoff_timing_repeats=1, dmpc_variants=("DMPC", "DMPC own law"),
+                   tradeoff_horizons=(5, 10, 15, 20), r_scales=(1.0,), timing_repeats=5,
+                   tradeoff_timing_repeats=5, dmpc_variants=("DMPC", "Preview"),
                    extra_seeds=())
 
 
@@ -123,8 +127,8 @@ def tiny_settings() -> ReproductionSettings:
     return replace(ReproductionSettings(), name="tiny", kappas=(0.0, 4.0),
                    table1_horizons=(5, 15), arc_lead_in=0.5, arc_length=0.8,
                    tradeoff_horizons=(5, 15), r_scales=(1.0,), timing_repeats=1,
-                   tradeoff_timing_repeats=1, dmpc_variants=("DMPC", "DMPC own law"),
-                   complex_steps=750, straight_length=1.5, extra_seeds=())
+                   tradeoff_timing_repeats=1, dmpc_variants=("DMPC", "Preview"),
+                   complex_steps=600, straight_length=1.5, extra_seeds=())
 
 
 PRESETS = {"default": default_settings, "quick": quick_settings, "tiny": tiny_settings}

@@ -17,8 +17,13 @@ from typing import Any
 
 METRICS = ("lateral_max_m", "lateral_rmse_m", "heading_max_deg", "heading_rmse_deg")
 """The paper's four Table-2 columns."""
-PAPER_CLAIMS_PCT = {"lateral": 62.94, "heading": 34.81}
-"""The improvements the paper's abstract and conclusion claim [%]."""
+
+
+def paper_claims() -> dict[str, float]:
+    """The numbers the paper states in its text, not its tables (``paper_claims.csv``):
+    the claimed improvements [%] and the straight line's largest heading errors [deg]."""
+    text = resources.files("triswerve.data").joinpath("paper_claims.csv").read_text()
+    return {r["name"]: float(r["value"]) for r in csv.DictReader(text.splitlines())}
 
 
 def relative_improvement(mpc: float, dmpc: float) -> float:
@@ -46,7 +51,9 @@ def paper_claim_check() -> dict[str, Any]:
         "heading": t["MPC"]["heading_rmse_deg"] > t["MPC"]["heading_max_deg"]
         or t["DMPC"]["heading_rmse_deg"] > t["DMPC"]["heading_max_deg"],
     }
-    return {"claimed_pct": dict(PAPER_CLAIMS_PCT), "implied_by_table2_pct": implied,
+    c = paper_claims()
+    claimed = {"lateral": c["lateral_improvement_pct"], "heading": c["heading_improvement_pct"]}
+    return {"claimed_pct": claimed, "implied_by_table2_pct": implied,
             "rmse_exceeds_max": rmse_above_max}
 
 
@@ -73,17 +80,38 @@ class Table2Row:
     heading_rmse_deg: float
     """RMS heading error [deg]."""
     compute_median_us: float
-    """Median compute time per step [µs] from the serial timing pass (NaN: not measured)."""
+    """Median compute time per step [µs], prebuilt costs, from the serial timing pass
+    (min over repetitions, :class:`~triswerve.experiments.timing.TimingStats`; NaN: not
+    measured)."""
     compute_p99_us: float
-    """99th percentile of the compute time per step [µs] (serial timing pass)."""
+    """99th percentile of the compute time per step [µs] (prebuilt costs)."""
     improvement_pct: tuple[float, float, float, float]
     """(MPC - this) / MPC for the four metrics [%], against the MPC row of the same
     experiment, source and semantics (NaN on MPC rows)."""
+    compute_spread_us: float = math.nan
+    """Range of the repetitions' medians [µs] (prebuilt costs)."""
+    compute_p999_us: float = math.nan
+    """99.9th percentile per step [µs] (prebuilt costs)."""
+    compute_max_us: float = math.nan
+    """Largest step [µs] (prebuilt costs)."""
+    prebuild_amortised_us: float = math.nan
+    """The reset's prebuild spread over the run's steps [µs/step]."""
+    online_median_us: float = math.nan
+    """Median per step [µs] with the cost condensed every step (paper, MCU)."""
+    online_p999_us: float = math.nan
+    """99.9th percentile per step [µs], condensed every step."""
+    online_max_us: float = math.nan
+    """Largest step [µs], condensed every step."""
 
 
+COMPUTE_EXTRA = ("compute_spread_us", "compute_p999_us", "compute_max_us",
+                 "prebuild_amortised_us", "online_median_us", "online_p999_us",
+                 "online_max_us")
+"""The compute columns after the improvements: spread, worst case, the prebuild's share,
+and the online-condensing accounting."""
 COLUMNS = ["experiment", "source", "method", "increments", "horizon", *METRICS,
            "compute_median_us", "compute_p99_us",
-           *(f"{m}_improvement_pct" for m in METRICS)]
+           *(f"{m}_improvement_pct" for m in METRICS), *COMPUTE_EXTRA]
 """Header of ``table2.csv``."""
 
 
@@ -121,7 +149,7 @@ def row_values(r: Table2Row) -> list[Any]:
     """The CSV cells of a row."""
     return [r.experiment, r.source, r.method, r.increments, r.horizon,
             *(getattr(r, m) for m in METRICS), r.compute_median_us, r.compute_p99_us,
-            *r.improvement_pct]
+            *r.improvement_pct, *(getattr(r, c) for c in COMPUTE_EXTRA)]
 
 
 def _fmt(v: Any, spec: str) -> str:
@@ -130,19 +158,28 @@ def _fmt(v: Any, spec: str) -> str:
     return str(v)
 
 
+def _pm(spread: float) -> str:
+    return f" ± {spread / 2:.0f}" if math.isfinite(spread) else ""
+
+
 def markdown(rows: list[Table2Row]) -> str:
     """Table 2 as a Markdown table (errors in mm / deg, improvements in %)."""
     head = ("| experiment | source | method | increments | horizon | lat. max [mm] | "
             "lat. RMSE [mm] | head. max [deg] | head. RMSE [deg] | compute median [µs] | "
-            "compute p99 [µs] | Δ lat. max | Δ lat. RMSE | Δ head. max | Δ head. RMSE |")
-    lines = [head, "|" + "---|" * 15]
+            "compute p99.9 / max [µs] | prebuild per step [µs] | online median [µs] | "
+            "online p99.9 / max [µs] | Δ lat. max | Δ lat. RMSE | Δ head. max | "
+            "Δ head. RMSE |")
+    lines = [head, "|" + "---|" * 18]
     for r in rows:
         imp = [_fmt(v, "+.1f") + (" %" if math.isfinite(v) else "") for v in r.improvement_pct]
         lines.append(
             f"| {r.experiment} | {r.source} | {r.method} | {r.increments or '–'} | {r.horizon} "
             f"| {_fmt(1e3 * r.lateral_max_m, '.2f')} | {_fmt(1e3 * r.lateral_rmse_m, '.2f')} "
             f"| {_fmt(r.heading_max_deg, '.3f')} | {_fmt(r.heading_rmse_deg, '.3f')} "
-            f"| {_fmt(r.compute_median_us, '.0f')} | {_fmt(r.compute_p99_us, '.0f')} | "
+            f"| {_fmt(r.compute_median_us, '.0f')}{_pm(r.compute_spread_us)} "
+            f"| {_fmt(r.compute_p999_us, '.0f')} / {_fmt(r.compute_max_us, '.0f')} "
+            f"| {_fmt(r.prebuild_amortised_us, '.1f')} | {_fmt(r.online_median_us, '.0f')} "
+            f"| {_fmt(r.online_p999_us, '.0f')} / {_fmt(r.online_max_us, '.0f')} | "
             + " | ".join(imp) + " |")
     return "\n".join(lines) + "\n"
 

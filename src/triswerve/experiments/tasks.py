@@ -16,8 +16,9 @@ from typing import Any
 import numpy as np
 
 from triswerve.analysis.metrics import TrackingMetrics, metrics_from_log, path_errors
+from triswerve.control.base import Tracker
 from triswerve.control.config import BodyWeights, DmpcConfig, TrackerConfig
-from triswerve.control.horizon import lookahead_curvature
+from triswerve.control.horizon import HorizonLaw, PreviewHorizon, lookahead_curvature, preview_law
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 from triswerve.sim.config import PlantConfig
@@ -32,7 +33,9 @@ class ControllerSpec:
     """Which tracker a run uses (everything else is the library default)."""
 
     kind: str
-    """``"mpc"`` (fixed horizon) or ``"dmpc"`` (curvature-adaptive horizon)."""
+    """``"mpc"`` (fixed horizon), ``"dmpc"`` (the paper's curvature-adaptive horizon) or
+    ``"preview"`` (ours: :class:`~triswerve.control.horizon.PreviewHorizon`, the law's
+    fields below read as its demand law)."""
     np: int | None = None
     """Np of ``"mpc"`` [steps]; None for ``"dmpc"``."""
     nc: int | None = None
@@ -64,15 +67,30 @@ class ControllerSpec:
             nc = "Np" if self.nc is None else str(self.nc)
             return f"MPC Np={self.np} Nc={nc}"
         nc = "Np" if self.nc is None else str(self.nc)
-        return f"DMPC Nc={nc}"
+        return f"{'DMPC' if self.kind == 'dmpc' else 'Preview'} Nc={nc}"
+
+    def make(self, params: RobotParams) -> Tracker:
+        """A fresh tracker of this controller for ``params``."""
+        from triswerve.control.factory import make_tracker
+
+        cfg = self.tracker_config()
+        if self.kind == "preview":
+            d = cfg.dmpc
+            law = HorizonLaw(b0=d.b0, b1=d.b1, np_min=d.np_min, np_max=d.np_max,
+                             kappa_max=d.kappa_max)
+            policy = PreviewHorizon(law, self.lookahead, self.nc)
+            return make_tracker(params, cfg, "dmpc", policy=policy)
+        return make_tracker(params, cfg, self.kind,
+                            horizon=self.np if self.kind == "mpc" else None)
 
     def tracker_config(self) -> TrackerConfig:
         """The :class:`TrackerConfig` of this controller."""
         base = BodyWeights()
         body = BodyWeights(q=base.q, r=tuple(self.r_scale * r for r in base.r))  # type: ignore[arg-type]
-        if self.kind == "dmpc":
+        if self.kind in ("dmpc", "preview"):
             d = DmpcConfig()
-            b0, b1 = self.law if self.law is not None else (d.b0, d.b1)
+            dflt = preview_law() if self.kind == "preview" else d
+            b0, b1 = self.law if self.law is not None else (dflt.b0, dflt.b1)
             dmpc = DmpcConfig(b0=b0, b1=b1, np_min=self.np_min, np_max=self.np_max,
                               kappa_max=self.kappa_max, lookahead=self.lookahead,
                               control_horizon=self.nc)
@@ -126,6 +144,8 @@ class RunTrace:
     """Prediction horizon used [steps]."""
     compute_us: FloatArray
     """Controller compute time per step [µs] (machine-dependent)."""
+    omega_ref: FloatArray | None = None
+    """Reference yaw rate at the time-indexed sample [rad/s]."""
 
 
 @dataclass(frozen=True)
@@ -153,14 +173,12 @@ class RunResult:
 
 def run_task(task: RunTask) -> RunResult:
     """Run one task (module-level so that worker processes can import it)."""
-    from triswerve.control.factory import make_tracker
     from triswerve.sim.factory import make_plant
     from triswerve.sim.runner import run_closed_loop
 
     spec = task.controller
     cfg = spec.tracker_config()
-    tracker = make_tracker(task.params, cfg, spec.kind,
-                           horizon=spec.np if spec.kind == "mpc" else None)
+    tracker = spec.make(task.params)
     plant = make_plant(task.plant, task.params, task.plant_config, dt=task.trajectory.dt)
     log = run_closed_loop(plant, tracker, task.trajectory, seed=task.seed, params=task.params)
     m = metrics_from_log(log, task.trajectory)
@@ -171,7 +189,8 @@ def run_task(task: RunTask) -> RunResult:
         kl = lookahead_curvature(task.trajectory.kappa, look)[: len(log.t)]
         trace = RunTrace(t=log.t.copy(), true_pose=log.true_pose.copy(), lateral=e.lateral,
                          heading=e.heading, kappa=log.kappa_ref.copy(), kappa_lookahead=kl,
-                         horizon=log.horizon.astype(float), compute_us=log.compute_us.copy())
+                         horizon=log.horizon.astype(float), compute_us=log.compute_us.copy(),
+                         omega_ref=log.ref_twist[:, 2].copy())
     mean_us = float(np.mean(log.compute_us)) if len(log.compute_us) else math.nan
     return RunResult(key=task.key, controller=spec, metrics=m, compute_mean_us=mean_us,
                      meas_pose=log.meas_pose.copy(), cmd_twist=log.cmd_twist.copy(),

@@ -1,19 +1,36 @@
-"""Compute time per step, measured in a dedicated serial pass in the main process.
+"""Compute time per step, measured in a dedicated serial pass in the main process, under
+two accountings, in a way whose comparisons do not flip between runs.
 
-Times measured inside parallel workers include the other workers' load, so the
-compute columns of Table 2 and of the trade-off come from here instead.  After the
-parallel sweeps, each run's controller is *replayed* here: a fresh tracker is reset
-and fed, step by step, the very poses the run gave its tracker.  The tracker is
-deterministic, so the replay repeats the run's computations exactly (same QPs, same
-active sets, same commands — :func:`replay_timing` checks that) without paying for the
-plant again.  Repetitions are interleaved across runs so that a change of machine load
-affects every controller alike, and the per-step times of all repetitions are pooled.
-Other programs on the machine still add noise; the report says so.
+Times measured inside parallel workers include the other workers' load, so the compute
+columns of Table 2 and of the trade-off come from here instead.  After the parallel
+sweeps, each run's controller is *replayed* here: a fresh tracker is reset and fed,
+step by step, the very poses the run gave its tracker.  The tracker is deterministic, so
+the replay repeats the run's computations exactly (same QPs, same active sets, same
+commands — :func:`replay_timing` checks that) without paying for the plant again.
+
+Two accountings (:data:`ACCOUNTINGS`):
+
+* ``prebuilt`` — the library's trackers: the body model's condensed costs are built
+  ahead of use (:mod:`triswerve.control.prebuilt`), the first two blocks at reset and the
+  rest one bounded task per period (inside the per-step time).  The reset's share is
+  reported amortised per step beside it (``reset_us / steps``).
+* ``online`` — the cost condensed every period from the linearised reference, what the
+  paper's controller and an MCU without the memory for prebuilt costs do: here compute
+  grows with Np every step.  The commands agree with the prebuilt run's to round-off
+  (checked at 1e-9).
+
+Noise: repetitions are interleaved across runs (a change of machine load affects every
+controller alike); a run's compute is the *minimum over the repetitions* of each
+repetition's median (the least disturbed repetition), its spread the range of those
+medians; the worst case (p99.9, max) is taken over the per-step minimum across
+repetitions, which removes a spike that hit one repetition but not the computation
+itself.  :func:`compare` states a difference only when it exceeds both spreads.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -23,68 +40,142 @@ from triswerve.experiments.tasks import RunResult, RunTask
 from triswerve.io import ProgressFn, no_progress
 from triswerve.types import FloatArray, Pose
 
+ACCOUNTINGS = ("prebuilt", "online")
+"""Compute accountings: costs prebuilt ahead (the library), condensed every step."""
+ONLINE_TOLERANCE = 1e-9
+"""Largest difference [m/s, rad/s] allowed between the online replay's commands and the
+run's (the prebuilt costs equal the online ones to round-off, not bit for bit)."""
+
 
 @dataclass(frozen=True)
 class TimingStats:
-    """Controller compute time per step, pooled over the repetitions of one run."""
+    """Controller compute time per step of one run under one accounting."""
 
     median_us: float
-    """Median [µs]."""
+    """min over the repetitions of each repetition's median [µs]."""
+    spread_us: float
+    """max - min of the repetitions' medians [µs] (0 for one repetition)."""
     p99_us: float
-    """99th percentile [µs] (linear interpolation)."""
+    """99th percentile of the per-step minimum over repetitions [µs]."""
+    p999_us: float
+    """99.9th percentile of the same [µs]."""
+    max_us: float
+    """Largest per-step minimum over repetitions [µs]."""
     mean_us: float
-    """Mean [µs]."""
+    """Mean of the per-step minimum over repetitions [µs]."""
+    reset_us: float
+    """min over the repetitions of the reset's time [µs] (linearisation and, prebuilt,
+    the first two blocks of costs)."""
     steps: int
-    """Steps pooled."""
+    """Steps per repetition."""
+    repeats: int
+    """Repetitions."""
+
+    @property
+    def amortised_us(self) -> float:
+        """The reset's time spread over the run's steps [µs/step]."""
+        return self.reset_us / self.steps if self.steps else math.nan
+
+    @property
+    def total_us(self) -> float:
+        """Median per step plus the amortised reset [µs]."""
+        return self.median_us + self.amortised_us
+
+    @classmethod
+    def from_samples(cls, per_step: Sequence[FloatArray], resets: Sequence[float]
+                     ) -> TimingStats:
+        """Stats of repetitions ``per_step`` (each (K,) [µs]) and their reset times [µs]."""
+        if not per_step or not per_step[0].size:
+            nan = math.nan
+            return cls(nan, nan, nan, nan, nan, nan, nan, 0, len(per_step))
+        a = np.stack([np.asarray(p, dtype=float) for p in per_step])
+        meds = np.median(a, axis=1)
+        low = a.min(axis=0)
+        return cls(median_us=float(meds.min()), spread_us=float(meds.max() - meds.min()),
+                   p99_us=float(np.percentile(low, 99)),
+                   p999_us=float(np.percentile(low, 99.9)), max_us=float(low.max()),
+                   mean_us=float(low.mean()), reset_us=float(min(resets)),
+                   steps=int(a.shape[1]), repeats=int(a.shape[0]))
+
+
+def compare(a: float, spread_a: float, b: float, spread_b: float) -> int:
+    """-1 if ``a`` is cheaper than ``b`` by more than both spreads, 1 if dearer, 0 within
+    noise.  A spread is never taken below 5 % of the value: with few repetitions a range
+    can come out near zero by chance."""
+    if not (math.isfinite(a) and math.isfinite(b)):
+        return 0
+    noise = max(spread_a, 0.05 * a) + max(spread_b, 0.05 * b)
+    if a < b - noise:
+        return -1
+    if a > b + noise:
+        return 1
+    return 0
 
 
 class ReplayMismatch(RuntimeError):
     """A replay did not reproduce the run's commands (the tracker is not deterministic)."""
 
 
-def replay_timing(task: RunTask, meas_pose: FloatArray, commands: FloatArray | None = None
-                  ) -> FloatArray:
-    """Compute time per step [µs] of ``task``'s controller fed ``meas_pose`` (K, 3).
+def replay_timing(task: RunTask, meas_pose: FloatArray, commands: FloatArray | None = None,
+                  accounting: str = "prebuilt") -> tuple[FloatArray, float]:
+    """Compute time per step [µs] of ``task``'s controller fed ``meas_pose`` (K, 3), and
+    the reset's time [µs], under ``accounting`` (:data:`ACCOUNTINGS`).
 
     ``commands`` (the body twists the run commanded, (K, 3)), when given, must be
-    reproduced exactly, or :class:`ReplayMismatch` is raised.
+    reproduced (exactly for ``prebuilt``, to :data:`ONLINE_TOLERANCE` online), or
+    :class:`ReplayMismatch` is raised.
     """
-    from triswerve.control.factory import make_tracker
+    if accounting not in ACCOUNTINGS:
+        raise ValueError(f"accounting: expected one of {ACCOUNTINGS}, got {accounting!r}")
+    from triswerve.control.mpc import LtvMpc
 
-    spec = task.controller
-    tracker = make_tracker(task.params, spec.tracker_config(), spec.kind,
-                           horizon=spec.np if spec.kind == "mpc" else None)
+    tracker = task.controller.make(task.params)
     poses = [Pose.from_array(p) for p in np.asarray(meas_pose, dtype=float)]
+    t0 = time.perf_counter()
     tracker.reset(task.trajectory, poses[0])
+    if accounting == "online" and isinstance(tracker, LtvMpc):
+        # Without its prebuilt costs the tracker condenses each period from the
+        # linearised reference (LtvMpc._cost, the definition the prebuilt costs are
+        # tested against); the reset's prebuild then is not part of this accounting.
+        tracker._prebuilt = None
+        reset_us = 0.0
+    else:
+        reset_us = (time.perf_counter() - t0) * 1e6
     out = np.empty(len(poses))
     cmds = np.empty((len(poses), 3))
     for k, pose in enumerate(poses):
         cmd, info = tracker.compute(k, pose)
         out[k] = info.compute_time_s * 1e6
         cmds[k] = cmd.twist.as_array()
-    if commands is not None and not np.array_equal(cmds, np.asarray(commands)):
-        raise ReplayMismatch(f"{task.key}: the replay commanded other twists than the run")
-    return out
+    if commands is not None:
+        ref = np.asarray(commands)
+        same = np.array_equal(cmds, ref) if accounting == "prebuilt" else \
+            bool(np.all(np.abs(cmds - ref) <= ONLINE_TOLERANCE))
+        if not same:
+            raise ReplayMismatch(f"{task.key}: the {accounting} replay commanded other "
+                                 f"twists than the run")
+    return out, reset_us
 
 
 def timing_pass(tasks: Sequence[RunTask], results: dict[str, RunResult], repeats: int,
-                progress: ProgressFn = no_progress) -> dict[str, TimingStats]:
-    """Replay every task's controller ``repeats`` times here; key -> pooled timing."""
-    pooled: dict[str, list[np.ndarray]] = {t.key: [] for t in tasks}
-    total, done = len(tasks) * repeats, 0
+                progress: ProgressFn = no_progress,
+                accountings: Sequence[str] = ACCOUNTINGS
+                ) -> dict[str, dict[str, TimingStats]]:
+    """Replay every task's controller ``repeats`` times per accounting, interleaved;
+    key -> accounting -> stats."""
+    samples: dict[tuple[str, str], list[FloatArray]] = {}
+    resets: dict[tuple[str, str], list[float]] = {}
+    total, done = len(tasks) * repeats * len(accountings), 0
     for _ in range(repeats):
-        for t in tasks:
-            r = results[t.key]
-            if r.meas_pose is not None and len(r.meas_pose):
-                pooled[t.key].append(replay_timing(t, r.meas_pose, r.cmd_twist))
-            done += 1
-            progress(done, total, "timing replays")
-    out = {}
-    for key, parts in pooled.items():
-        a = np.concatenate(parts) if parts else np.zeros(0)
-        if a.size:
-            out[key] = TimingStats(float(np.median(a)), float(np.percentile(a, 99)),
-                                   float(np.mean(a)), int(a.size))
-        else:
-            out[key] = TimingStats(math.nan, math.nan, math.nan, 0)
-    return out
+        for acc in accountings:
+            for t in tasks:
+                r = results[t.key]
+                if r.meas_pose is not None and len(r.meas_pose):
+                    us, rs = replay_timing(t, r.meas_pose, r.cmd_twist, acc)
+                    samples.setdefault((t.key, acc), []).append(us)
+                    resets.setdefault((t.key, acc), []).append(rs)
+                done += 1
+                progress(done, total, "timing replays")
+    return {t.key: {acc: TimingStats.from_samples(samples.get((t.key, acc), []),
+                                                  resets.get((t.key, acc), [0.0]))
+                    for acc in accountings} for t in tasks}

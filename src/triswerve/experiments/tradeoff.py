@@ -3,9 +3,12 @@ the complex curve, under both increment-bound semantics, over a sweep of R.
 
 SPEC §5: untuned short horizons make any adaptive horizon look good, so each
 controller is reported at its own best R (lowest lateral RMSE over the sweep) and the
-whole sweep is kept in ``tradeoff.csv``.  Compute per step is measured for each
-controller at its tuned R in a serial pass in the main process (see
-:mod:`triswerve.experiments.timing`); it depends on (Np, Nc) far more than on R.
+whole sweep is kept in ``tradeoff.csv``.  R is chosen on a sweep run with its own noise
+seed, and the tuned controller is then run again on the reported seed (rows with
+``tuned`` = 1), so the reported accuracy is not the best of five noisy draws.  Compute
+per step is measured for each tuned controller in a serial pass in the main process,
+under both accountings (see :mod:`triswerve.experiments.timing`); it depends on (Np, Nc)
+far more than on R.
 """
 
 from __future__ import annotations
@@ -17,19 +20,24 @@ from typing import Any
 
 from triswerve.experiments.settings import ReproductionSettings
 from triswerve.experiments.tasks import ControllerSpec, RunResult
+from triswerve.experiments.timing import TimingStats
 
 SEMANTICS = ("total", "error")
 """Increment-bound semantics: the physical default and the paper's."""
 
 
 def tradeoff_controllers(settings: ReproductionSettings,
-                         own_law: tuple[float, float] | None) -> list[ControllerSpec]:
+                         own_law: tuple[float, float] | None,
+                         preview_law: tuple[float, float] | None = None
+                         ) -> list[ControllerSpec]:
     """The controllers of the sweep, at R factor 1 and ``total`` semantics.
 
     Fixed Np in ``settings.tradeoff_horizons`` with Nc = Np and with Nc =
     ``settings.small_nc`` (when smaller than Np), DMPC with the library's law (fit to
     the paper's Table 1) with Nc = small_nc (the default) and Nc = Np, DMPC without
-    look-ahead (current curvature only), and DMPC with the law fitted to our Table 1.
+    look-ahead (current curvature only), DMPC with the law fitted to our Table 1, and
+    our preview-demand horizon (``Preview``: its default law; ``Preview own law``: the
+    law fitted to our Table 1 over its range, ``preview_law``).
     """
     lawkw: dict[str, Any] = {"np_min": settings.np_min, "np_max": settings.np_max,
                              "kappa_max": settings.kappa_max}
@@ -43,6 +51,14 @@ def tradeoff_controllers(settings: ReproductionSettings,
     if own_law is not None:
         dmpc.append(ControllerSpec("dmpc", nc=settings.small_nc, law=own_law,
                                    label="DMPC own law", **lawkw))
+    dmpc.append(ControllerSpec("preview", nc=settings.small_nc, label="Preview",
+                               np_min=settings.np_min, np_max=settings.preview_np_max,
+                               kappa_max=settings.kappa_max))
+    if preview_law is not None:
+        dmpc.append(ControllerSpec("preview", nc=settings.small_nc, law=preview_law,
+                                   label="Preview own law", np_min=settings.np_min,
+                                   np_max=settings.preview_np_max,
+                                   kappa_max=settings.kappa_max))
     out += [c for c in dmpc if c.label in settings.dmpc_variants]
     return out
 
@@ -55,8 +71,13 @@ def sweep(controllers: Sequence[ControllerSpec], settings: ReproductionSettings
 
 
 def tradeoff_key(spec: ControllerSpec) -> str:
-    """Task key of one trade-off run."""
+    """Task key of one run of the R sweep."""
     return f"tradeoff/{spec.name}/{spec.increments}/r{spec.r_scale:g}"
+
+
+def tuned_key(spec: ControllerSpec) -> str:
+    """Task key of a tuned controller's run on the reported seed."""
+    return f"tuned/{spec.name}/{spec.increments}/r{spec.r_scale:g}"
 
 
 @dataclass(frozen=True)
@@ -86,15 +107,37 @@ class TradeoffRow:
     horizon_mean: float
     """Mean Np used [steps]."""
     tuned: bool
-    """True on the R factor with the lowest lateral RMSE of this (controller, semantics)."""
-    compute_mean_us: float
-    """Mean compute per step [µs] of this controller at its tuned R, from the serial
-    timing pass (the same value on every R row of the controller and semantics)."""
+    """True: the tuned controller (R chosen on the sweep) run on the reported seed; False:
+    a run of the R sweep (tuning seed)."""
+    seed: int
+    """Plant-noise seed of the run."""
+    compute_us: float = math.nan
+    """Median compute per step [µs], prebuilt costs (min over repetitions; tuned rows)."""
+    compute_spread_us: float = math.nan
+    """Range of the repetitions' medians [µs] (prebuilt)."""
+    compute_p999_us: float = math.nan
+    """99.9th percentile per step [µs] (prebuilt)."""
+    amortised_us: float = math.nan
+    """The reset's prebuild spread over the run's steps [µs/step]."""
+    online_us: float = math.nan
+    """Median compute per step [µs], cost condensed every step."""
+    online_spread_us: float = math.nan
+    """Range of the repetitions' medians [µs] (online)."""
+    online_p999_us: float = math.nan
+    """99.9th percentile per step [µs] (online)."""
+
+    def cost(self, accounting: str) -> tuple[float, float]:
+        """(compute [µs/step], spread [µs]) under ``accounting``: ``prebuilt`` is the
+        per-step median plus the amortised prebuild, ``online`` the online median."""
+        if accounting == "online":
+            return self.online_us, self.online_spread_us
+        return self.compute_us + self.amortised_us, self.compute_spread_us
 
 
 COLUMNS = ["controller", "kind", "np", "nc", "increments", "r_scale", "lateral_rmse_m",
            "lateral_max_m", "heading_rmse_deg", "heading_max_deg", "horizon_mean", "tuned",
-           "compute_mean_us"]
+           "seed", "compute_us", "compute_spread_us", "compute_p999_us", "amortised_us",
+           "online_us", "online_spread_us", "online_p999_us"]
 """Header of ``tradeoff.csv``."""
 
 
@@ -116,20 +159,34 @@ def tuned_specs(specs: Sequence[ControllerSpec], results: dict[str, RunResult]
     return best
 
 
+def _row(s: ControllerSpec, r: RunResult, tuned: bool, seed: int,
+         ts: dict[str, TimingStats] | None) -> TradeoffRow:
+    m = r.metrics
+    nan = math.nan
+    pb, on = (ts or {}).get("prebuilt"), (ts or {}).get("online")
+    return TradeoffRow(
+        controller=s.name, kind=s.kind, np=float(s.np) if s.np is not None else nan,
+        nc=float(s.nc) if s.nc is not None else nan, increments=s.increments,
+        r_scale=s.r_scale, lateral_rmse_m=m.lateral_error_rmse_m,
+        lateral_max_m=m.lateral_error_max_m, heading_rmse_deg=m.heading_error_rmse_deg,
+        heading_max_deg=m.heading_error_max_deg,
+        horizon_mean=m.horizon_mean if m.horizon_mean is not None else nan, tuned=tuned,
+        seed=seed, compute_us=pb.median_us if pb else nan,
+        compute_spread_us=pb.spread_us if pb else nan,
+        compute_p999_us=pb.p999_us if pb else nan,
+        amortised_us=pb.amortised_us if pb else nan,
+        online_us=on.median_us if on else nan, online_spread_us=on.spread_us if on else nan,
+        online_p999_us=on.p999_us if on else nan)
+
+
 def tradeoff_rows(specs: Sequence[ControllerSpec], results: dict[str, RunResult],
-                  compute_us: dict[tuple[str, str], float]) -> list[TradeoffRow]:
-    """Rows of ``tradeoff.csv`` (``compute_us`` keyed like :func:`tuned_specs`)."""
-    best = tuned_specs(specs, results)
-    rows = []
-    for s in specs:
-        m = results[tradeoff_key(s)].metrics
-        k = (s.name, s.increments)
-        rows.append(TradeoffRow(
-            controller=s.name, kind=s.kind, np=float(s.np) if s.np is not None else math.nan,
-            nc=float(s.nc) if s.nc is not None else math.nan, increments=s.increments,
-            r_scale=s.r_scale, lateral_rmse_m=m.lateral_error_rmse_m,
-            lateral_max_m=m.lateral_error_max_m, heading_rmse_deg=m.heading_error_rmse_deg,
-            heading_max_deg=m.heading_error_max_deg,
-            horizon_mean=m.horizon_mean if m.horizon_mean is not None else math.nan,
-            tuned=best[k] == s, compute_mean_us=compute_us.get(k, math.nan)))
+                  timings: dict[str, dict[str, TimingStats]], sweep_seed: int,
+                  report_seed: int) -> list[TradeoffRow]:
+    """Rows of ``tradeoff.csv``: the whole R sweep, then each tuned controller's run on
+    the reported seed (with its compute from ``timings``, keyed by :func:`tuned_key`)."""
+    rows = [_row(s, results[tradeoff_key(s)], False, sweep_seed, None) for s in specs]
+    for s in tuned_specs(specs, results).values():
+        k = tuned_key(s)
+        if k in results:
+            rows.append(_row(s, results[k], True, report_seed, timings.get(k)))
     return rows
