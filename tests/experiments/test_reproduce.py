@@ -76,7 +76,8 @@ def test_quick_writes_every_file_with_its_columns(quick_out: Path) -> None:
                 <= methods
     assert ("paper", "complex", "DMPC", "") in methods
     for r in rows:
-        if r["source"] == "ours" and r["increments"] == "total":  # the timed runs
+        if r["source"] == "ours" and r["increments"] == "total" \
+                and r["experiment"] == "complex":  # the timed runs of --quick
             med = float(r["compute_median_us"])
             assert med > 0 and float(r["compute_p99_us"]) >= med
             assert float(r["compute_max_us"]) >= float(r["compute_p999_us"]) >= \
@@ -91,9 +92,9 @@ def test_quick_writes_every_file_with_its_columns(quick_out: Path) -> None:
     names = {r["controller"] for r in rows}
     assert {"MPC Np=5 Nc=Np", "MPC Np=15 Nc=Np", "MPC Np=15 Nc=5", "MPC Np=20 Nc=5", "DMPC",
             "Preview"} <= names
-    # R is chosen on the sweep's seed; the tuned rows are the reported seed's runs.
-    seeds = {(r["tuned"], r["seed"]) for r in rows}
-    assert seeds == {("0", "110"), ("1", "10")}
+    # One R factor: nothing is tuned, the sweep runs on the reported seed (with several,
+    # R is chosen on seed 110 and the tuned rows rerun on 10: test_r_is_tuned_on_...).
+    assert {(r["tuned"], r["seed"]) for r in rows} == {("0", "10"), ("1", "10")}
     header, _ = _read_csv(quick_out / "traces.csv")
     assert header == TRACE_COLUMNS
     fits = json.loads((quick_out / "horizon_fit.json").read_text())

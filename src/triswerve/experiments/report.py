@@ -393,7 +393,10 @@ def _why_adaptive_findings(res: ReproductionResult) -> list[str]:
             f"Np = {lo.np:g} ({1e3 * errs[0]:.3f} mm) to Np = {hi.np:g} "
             f"({1e3 * errs[-1]:.3f} mm); Np = {hi.np:g} is {words['prebuilt']} Np = "
             f"{lo.np:g} with prebuilt costs (prebuild amortised) and {words['online']} it "
-            f"condensing online, where the condensing grows with Np every step.")
+            f"condensing online"
+            + (", where the condensing grows with Np every step." if words["online"] ==
+               COMPUTE_WORDS[1] else f": with Nc = {cfg.small_nc} the condensing's growth "
+               f"with Np stays within the replays' noise here."))
     return out
 
 
@@ -495,7 +498,8 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         f"the MPC row of the same experiment and semantics.\n\n"
         f"Compute: the controller's own time per step, measured in a serial pass in the main "
         f"process after the parallel sweeps, {cfg.timing_repeats} interleaved replays per "
-        f"run and accounting ('total' runs only): the median of the least disturbed replay, "
+        f"run and accounting ('total' runs of "
+        f"{', '.join(cfg.timed_experiments)}): the median of the least disturbed replay, "
         f"± half the range of the replays' medians; p99.9 and max of the per-step minimum "
         f"over replays. *Prebuilt* (the library): the condensed costs are built ahead, the "
         f"first two blocks at reset — shown amortised per step — and the rest one bounded "

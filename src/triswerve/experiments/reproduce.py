@@ -270,24 +270,25 @@ def seed_spread(runs: dict[str, RunResult], settings: ReproductionSettings
 
 
 def plant_seeds(settings: ReproductionSettings) -> dict[str, int]:
-    """The plant-noise seed of every run group (what the report labels)."""
+    """The plant-noise seed of every run group (what the report labels).  With a single
+    R factor nothing is tuned, and the sweep runs on the reported seed."""
     c = settings.seed + EXPERIMENT_SEED_STEP * EXPERIMENTS.index("complex")
     out = {exp: settings.seed + EXPERIMENT_SEED_STEP * i for i, exp in enumerate(EXPERIMENTS)}
-    out["r_sweep"] = c + TUNE_SEED_OFFSET
+    out["r_sweep"] = c + TUNE_SEED_OFFSET if len(settings.r_scales) > 1 else c
     for sd in settings.extra_seeds:
         out[f"extra_{sd}"] = sd + EXPERIMENT_SEED_STEP
     return out
 
 
 def _tradeoff_tasks(params: RobotParams, plant: str, traj: Trajectory,
-                    specs: list[ControllerSpec], seed: int, *, tuned: bool = False
-                    ) -> list[RunTask]:
+                    specs: list[ControllerSpec], settings: ReproductionSettings, *,
+                    tuned: bool = False) -> list[RunTask]:
     """The R sweep's runs (on the tuning seed) or, ``tuned``, the tuned controllers' runs
     on the complex experiment's seed."""
-    c = seed + EXPERIMENT_SEED_STEP * EXPERIMENTS.index("complex")
+    seeds = plant_seeds(settings)
     key = tradeoff.tuned_key if tuned else tradeoff.tradeoff_key
-    return [RunTask(key=key(s), params=params, trajectory=traj, plant=plant,
-                    controller=s, seed=c if tuned else c + TUNE_SEED_OFFSET) for s in specs]
+    return [RunTask(key=key(s), params=params, trajectory=traj, plant=plant, controller=s,
+                    seed=seeds["complex"] if tuned else seeds["r_sweep"]) for s in specs]
 
 
 def _staged(progress: ProgressFn, stage: str) -> ProgressFn:
@@ -396,7 +397,7 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     trade_specs = tradeoff.sweep(tradeoff.tradeoff_controllers(cfg, None), cfg)
     tasks = (table1.table1_tasks(params, choice.name, cfg)
              + _experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed)
-             + _tradeoff_tasks(params, choice.name, trajs["complex"], trade_specs, cfg.seed)
+             + _tradeoff_tasks(params, choice.name, trajs["complex"], trade_specs, cfg)
              + _seed_tasks(params, choice.name, trajs["complex"],
                            [baseline_spec(cfg), dmpc_spec(cfg)], cfg.extra_seeds))
     runs = _run(ex, tasks, progress, "table 1, experiments, trade-off")
@@ -415,21 +416,25 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
                      if s.label in ("DMPC own law", "Preview own law")]
         trade_specs = trade_specs + own_trade
         tasks2 = (_experiment_tasks(params, choice.name, trajs, [own_spec], cfg.seed)
-                  + _tradeoff_tasks(params, choice.name, trajs["complex"], own_trade,
-                                    cfg.seed))
+                  + _tradeoff_tasks(params, choice.name, trajs["complex"], own_trade, cfg))
         runs.update(_run(ex, tasks2, progress, "DMPC with our law"))
 
     # 3. The tuned controllers (R chosen on the sweep's seed) on the reported seed.
     tuned = tradeoff.tuned_specs(trade_specs, runs)
     tuned_tasks = _tradeoff_tasks(params, choice.name, trajs["complex"], list(tuned.values()),
-                                  cfg.seed, tuned=True)
-    runs.update(_run(ex, tuned_tasks, progress, "tuned controllers"))
+                                  cfg, tuned=True)
+    if len(cfg.r_scales) > 1:
+        runs.update(_run(ex, tuned_tasks, progress, "tuned controllers"))
+    else:  # one R: nothing was tuned, the sweep ran on the reported seed already
+        runs.update({t.key: replace(runs[tradeoff.tradeoff_key(t.controller)], key=t.key)
+                     for t in tuned_tasks})
 
     # 4. Compute times: replayed serially here, after the parallel work, under both
     # accountings; 'total' semantics only (the QP's shape, not the bound's semantics,
     # sets the compute; timing both would double the pass).
     exp_tasks = [t for t in _experiment_tasks(params, choice.name, trajs, specs, cfg.seed)
-                 if t.controller.increments == TIMED_SEMANTICS]
+                 if t.controller.increments == TIMED_SEMANTICS
+                 and t.key.split("/")[1] in cfg.timed_experiments]
     timings = timing_pass(exp_tasks, runs, cfg.timing_repeats,
                           _staged(progress, "timing, Table 2"))
     timings.update(timing_pass([t for t in tuned_tasks

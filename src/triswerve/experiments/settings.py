@@ -78,6 +78,8 @@ class ReproductionSettings:
     is the least disturbed one's, :mod:`~triswerve.experiments.timing`)."""
     tradeoff_timing_repeats: int = 5
     """Interleaved serial replays of each tuned trade-off controller, per accounting."""
+    timed_experiments: tuple[str, ...] = ("straight", "complex", "complex_tangent")
+    """Table-2 experiments whose runs are timed ('total' semantics)."""
     complex_steps: int | None = None
     """Truncate the complex curve to this many samples (None: the whole curve)."""
     straight_length: float | None = None
@@ -98,6 +100,10 @@ class ReproductionSettings:
             raise ConfigError(f"r_scales: expected positive factors, got {self.r_scales}")
         if self.threshold_m <= 0:
             raise ConfigError(f"threshold_m: expected > 0, got {self.threshold_m}")
+        bad = set(self.timed_experiments) - {"straight", "complex", "complex_tangent"}
+        if bad:
+            raise ConfigError(f"timed_experiments: unknown {sorted(bad)}; expected straight, "
+                              f"complex or complex_tangent")
         if min(self.timing_repeats, self.tradeoff_timing_repeats) < 1:
             raise ConfigError(f"timing_repeats: expected >= 1, got {self.timing_repeats}, "
                               f"{self.tradeoff_timing_repeats}")
@@ -114,12 +120,14 @@ def default_settings() -> ReproductionSettings:
 
 
 def quick_settings() -> ReproductionSettings:
-    """``--quick``: 4 curvatures, 6 horizons, 3 trade-off horizons, one R (under a minute)."""
+    """``--quick``: 4 curvatures, 6 horizons, 4 trade-off horizons, one R (no tuning), two
+    timing replays per accounting, on the complex curve only (about a minute on 2 idle
+    cores)."""
     return replace(ReproductionSettings(), name="quick", kappas=(0.0, 2.0, 4.0, 5.0),
                    table1_horizons=(5, 7, 9, 11, 13, 15), arc_length=1.0,
-                   tradeoff_horizons=(5, 10, 15, 20), r_scales=(1.0,), timing_repeats=5,
-                   tradeoff_timing_repeats=5, dmpc_variants=("DMPC", "Preview"),
-                   extra_seeds=())
+                   tradeoff_horizons=(5, 10, 15, 20), r_scales=(1.0,), timing_repeats=2,
+                   tradeoff_timing_repeats=2, dmpc_variants=("DMPC", "Preview"),
+                   timed_experiments=("complex",), extra_seeds=())
 
 
 def tiny_settings() -> ReproductionSettings:
@@ -128,7 +136,8 @@ def tiny_settings() -> ReproductionSettings:
                    table1_horizons=(5, 15), arc_lead_in=0.5, arc_length=0.8,
                    tradeoff_horizons=(5, 15), r_scales=(1.0,), timing_repeats=1,
                    tradeoff_timing_repeats=1, dmpc_variants=("DMPC", "Preview"),
-                   complex_steps=600, straight_length=1.5, extra_seeds=())
+                   complex_steps=600, straight_length=1.5, extra_seeds=(),
+                   timed_experiments=("complex",))
 
 
 PRESETS = {"default": default_settings, "quick": quick_settings, "tiny": tiny_settings}
