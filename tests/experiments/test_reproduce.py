@@ -226,3 +226,22 @@ def test_dask_local_cluster_gives_the_same_sub_sweep() -> None:
             distributed.Client(cluster) as client:
         remote = DaskExecutor(client=client).map(run_task, tasks)
     assert [accuracy_view(r) for r in remote] == [accuracy_view(r) for r in local]
+
+
+def test_every_builtin_robot_gets_a_complex_curve() -> None:
+    from triswerve.experiments.reproduce import complex_poses, experiment_trajectories
+    from triswerve.robot.params import BUILTIN_ROBOTS
+
+    for name in BUILTIN_ROBOTS:
+        params = load_robot(name)
+        poses, scale = complex_poses(params)
+        assert scale >= 1.0 and np.all(np.isfinite(poses))
+        # The paper map's start (0, 0) and goal (0, 3), scaled with the map.
+        assert np.allclose(poses[0, :2], 0.0, atol=1e-6)
+        assert np.allclose(poses[-1, :2], (0.0, 3.0 * scale), atol=1e-6)
+        trajs = experiment_trajectories(params, tiny_settings())
+        assert set(trajs) == {"straight", "complex", "complex_tangent"}
+        if name == "paper":
+            assert scale == 1.0
+        else:  # swerve4's square does not pass the triangle's gaps
+            assert scale > 1.0 and "scaled" in trajs["complex"].name
