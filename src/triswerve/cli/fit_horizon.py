@@ -15,7 +15,9 @@ ORDER = 60
 def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--table", type=Path, default=None, metavar="FILE.csv",
                         help="samples with header 'kappa,np' or 'kappa_per_m,np_star' "
-                             "(default: the paper's Table 1)")
+                             "(default: the paper's Table 1); e.g. a reproduce run's "
+                             "table1.csv, with --np-max 20 for the preview-demand law "
+                             "(PreviewHorizon)")
     add_out_argument(parser)
     parser.add_argument("--np-min", type=int, default=5, help="Np at kappa = 0 (default 5)")
     parser.add_argument("--np-max", type=int, default=15, help="largest Np (default 15)")
