@@ -273,8 +273,8 @@ def plot_tradeoff(rows: Sequence[TradeoffRow], path: Path) -> Path:
         for i, r in enumerate(pol):
             x, sp = r.cost(acc)
             ax.errorbar([x], [1e3 * r.lateral_rmse_m], xerr=[0.5 * sp], capsize=2,
-                        marker="*DPXv"[i % 5], ms=12 if r.controller == "Preview" else 8,
-                        ls="none", color=("C0", "C9", "C4", "C8", "C2")[i % 5],
+                        marker="*DPXv^"[i % 6], ms=12 if r.controller == "Preview" else 8,
+                        ls="none", color=("C0", "C9", "C4", "C8", "C2", "C5")[i % 6],
                         label=f"{r.controller} (mean Np {r.horizon_mean:.1f})")
         ax.set_xlabel("compute per step [µs] (serial replays, least disturbed)")
         ax.grid(alpha=0.3)
