@@ -137,6 +137,8 @@ def replay_timing(task: RunTask, meas_pose: FloatArray, commands: FloatArray | N
         # Without its prebuilt costs the tracker condenses each period from the
         # linearised reference (LtvMpc._cost, the definition the prebuilt costs are
         # tested against); the reset's prebuild then is not part of this accounting.
+        if "_prebuilt" not in vars(tracker):  # never time the prebuilt path as online
+            raise RuntimeError("online accounting: LtvMpc no longer holds '_prebuilt'")
         tracker._prebuilt = None
         reset_us = 0.0
     else:
