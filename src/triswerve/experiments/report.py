@@ -149,8 +149,10 @@ def _front_findings(res: ReproductionResult) -> list[str]:
             if not dom:
                 parts.append(f"{name}: on the front")
             else:
+                # The most accurate dominating horizon, not how many dominate: the count
+                # of those near the noise boundary differs from run to run.
                 best = min(dom, key=lambda r: r.lateral_rmse_m)
-                parts.append(f"{name}: dominated by {len(dom)} (most accurate "
+                parts.append(f"{name}: dominated (most accurate dominating: "
                              f"{best.controller})")
         if parts:
             out.append(f"**Front, complex curve, 'total', {what}:** " + "; ".join(parts)
