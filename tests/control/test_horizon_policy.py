@@ -66,6 +66,19 @@ def test_a_user_policy_drives_the_tracker() -> None:
         make_tracker(PAPER, TrackerConfig(), "mpc", horizon=10, policy=EveryOther())
 
 
+class TooLong(EveryOther):
+    """Asks for Np 8 while declaring np_max 6."""
+
+    np_max = 6
+
+
+def test_a_users_bad_tables_are_one_clear_error() -> None:
+    traj = straight(length=1.0, speed=0.5)
+    tracker = make_tracker(PAPER, TrackerConfig(), "dmpc", policy=TooLong())
+    with pytest.raises(ConfigError, match=r"TooLong: sample 10 has Np=8, Nc=3.*np_max \(6\)"):
+        tracker.reset(traj, Pose.from_array(traj.states[0]))
+
+
 def test_demand_is_curvature_on_a_steady_arc_and_sees_heading_manoeuvres() -> None:
     # Steady arc with a tangent heading: omega / v = kappa, no control changes.
     n, v, kap = 200, 0.6, 2.0

@@ -16,6 +16,7 @@ from triswerve.control.config import BodyWeights, DmpcConfig, ModuleWeights, Tra
 from triswerve.control.dmpc import Dmpc
 from triswerve.control.factory import make_tracker
 from triswerve.control.horizon import (
+    CheckedPolicy,
     CurvatureHorizon,
     FixedHorizon,
     HorizonLaw,
@@ -38,6 +39,7 @@ from triswerve.control.qp import DaqpSolver, FailingSolver, PiqpSolver, QpResult
 __all__ = [
     "BodyModel",
     "BodyWeights",
+    "CheckedPolicy",
     "ControlModel",
     "CurvatureHorizon",
     "DaqpSolver",

@@ -162,6 +162,33 @@ class CurvatureHorizon:
         return np_, _nc_table(np_, self.control_horizon)
 
 
+class CheckedPolicy:
+    """A user's policy whose tables are checked at every reset: integer arrays of the
+    reference's length with 1 <= Nc <= Np <= np_max (what the trackers rely on)."""
+
+    def __init__(self, policy: HorizonPolicy) -> None:
+        self.policy = policy
+        self.np_max = int(policy.np_max)
+
+    def tables(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+        np_, nc = (np.asarray(a) for a in self.policy.tables(traj))
+        name = type(self.policy).__name__
+        k = len(traj)
+        if np_.shape != (k,) or nc.shape != (k,):
+            raise ConfigError(f"policy {name}: tables() must return two arrays of shape "
+                              f"({k},), got {np_.shape} and {nc.shape}")
+        if not (np.issubdtype(np_.dtype, np.integer) and np.issubdtype(nc.dtype, np.integer)):
+            raise ConfigError(f"policy {name}: tables() must return integer arrays, got "
+                              f"{np_.dtype} and {nc.dtype}")
+        bad = (nc < 1) | (nc > np_) | (np_ > self.np_max)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ConfigError(f"policy {name}: sample {i} has Np={int(np_[i])}, "
+                              f"Nc={int(nc[i])}; expected 1 <= Nc <= Np <= np_max "
+                              f"({self.np_max})")
+        return np_.astype(int), nc.astype(int)
+
+
 def _nc_table(np_: np.ndarray, control_horizon: int | None) -> np.ndarray:
     nc = np_ if control_horizon is None else np.minimum(np_, control_horizon)
     return np.asarray(nc, dtype=int)
