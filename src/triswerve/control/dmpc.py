@@ -14,7 +14,7 @@ constraint of every QP).
 from __future__ import annotations
 
 from triswerve.control.config import DmpcConfig, TrackerConfig
-from triswerve.control.horizon import CurvatureHorizon, HorizonLaw, HorizonPolicy
+from triswerve.control.horizon import CurvatureHorizon, HorizonLaw, HorizonPolicy, checked
 from triswerve.control.model_base import ControlModel
 from triswerve.control.mpc import LtvMpc
 from triswerve.control.qp import QpSolver
@@ -40,6 +40,8 @@ class Dmpc(LtvMpc):
         d = cfg.dmpc
         if policy is None:
             policy = CurvatureHorizon(horizon_law(d), d.lookahead_steps, d.control_horizon)
+        else:
+            policy = checked(policy)
         super().__init__(params, cfg, policy=policy, model=model, solver=solver)
 
     @property

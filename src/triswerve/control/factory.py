@@ -5,13 +5,7 @@ from __future__ import annotations
 from triswerve.control.base import Tracker
 from triswerve.control.config import TrackerConfig
 from triswerve.control.dmpc import Dmpc
-from triswerve.control.horizon import (
-    CheckedPolicy,
-    CurvatureHorizon,
-    FixedHorizon,
-    HorizonPolicy,
-    PreviewHorizon,
-)
+from triswerve.control.horizon import FixedHorizon, HorizonPolicy, checked
 from triswerve.control.model_base import ControlModel
 from triswerve.control.mpc import LtvMpc
 from triswerve.control.qp import QpSolver, make_solver
@@ -56,9 +50,8 @@ def make_tracker(params: RobotParams, config: TrackerConfig | None = None,
                           f"{type(policy).__name__}")
     if policy is not None and horizon is not None:
         raise ConfigError("horizon: give a fixed horizon or a policy, not both")
-    if policy is not None and not isinstance(policy, (FixedHorizon, CurvatureHorizon,
-                                                      PreviewHorizon, CheckedPolicy)):
-        policy = CheckedPolicy(policy)  # a user's tables are checked at every reset
+    if policy is not None:
+        policy = checked(policy)  # a user's tables are checked at every reset
     if controller == "dmpc":
         if horizon is not None:
             raise ConfigError("horizon: a fixed horizon applies to 'mpc' only, not 'dmpc'")

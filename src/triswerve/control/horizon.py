@@ -189,6 +189,13 @@ class CheckedPolicy:
         return np_.astype(int), nc.astype(int)
 
 
+def checked(policy: HorizonPolicy) -> HorizonPolicy:
+    """``policy`` itself if it is a built-in one, else wrapped in :class:`CheckedPolicy`."""
+    if isinstance(policy, (FixedHorizon, CurvatureHorizon, PreviewHorizon, CheckedPolicy)):
+        return policy
+    return CheckedPolicy(policy)
+
+
 def _nc_table(np_: np.ndarray, control_horizon: int | None) -> np.ndarray:
     nc = np_ if control_horizon is None else np.minimum(np_, control_horizon)
     return np.asarray(nc, dtype=int)
