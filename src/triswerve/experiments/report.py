@@ -269,14 +269,40 @@ def _policy_findings(res: ReproductionResult) -> list[str]:
     man = manoeuvre_window(res)
     if man is not None:
         t_peak, omega, kap = man
-        out.append(
-            f"**Where DMPC loses:** DMPC's largest lateral error on the complex curve is at "
-            f"t = {t_peak:.2f} s, where the reference heading turns at up to {omega:.2f} rad/s "
-            f"while |κ| is only {kap:.2f} 1/m: the curvature law keeps a short horizon through "
-            f"a heading manoeuvre it cannot see (complex_manoeuvre.png). Our preview horizon "
-            f"reads the yaw rate per metre (|ω|/v) and the change of the controls ahead, and "
-            f"lengthens the horizon there.")
+        where = (f"DMPC's largest lateral error on the complex curve is at t = {t_peak:.2f} s, "
+                 f"where the reference heading turns at up to {omega:.2f} rad/s and |κ| "
+                 f"reaches {kap:.2f} 1/m")
+        hz = _horizons_near(res, t_peak)
+        if hz is not None and hz[1] >= hz[0] + 3 and hz[3] < hz[2]:
+            out.append(
+                f"**Where DMPC loses:** {where}: there the curvature law holds Np at "
+                f"{hz[0]:.1f} on average while our preview horizon, which reads the yaw rate "
+                f"per metre (|ω|/v) and the change of the controls ahead, runs at {hz[1]:.1f}, "
+                f"and its largest lateral error in that second is {1e3 * hz[3]:.2f} mm against "
+                f"DMPC's {1e3 * hz[2]:.2f} mm (complex_manoeuvre.png).")
+        else:
+            out.append(f"**DMPC's largest error:** {where} (complex_manoeuvre.png); our "
+                       f"preview horizon does not lengthen the horizon clearly more there, so "
+                       f"this run does not show a heading manoeuvre that curvature misses.")
     return out
+
+
+def _horizons_near(res: ReproductionResult, t_peak: float, half: float = 0.5
+                   ) -> tuple[float, float, float, float] | None:
+    """Mean Np of DMPC and of Preview within ± ``half`` [s] of ``t_peak``, and their largest
+    |lateral error| [m] there (complex curve, 'total'), or None without both runs."""
+    from triswerve.experiments.reproduce import experiment_key
+
+    d = res.runs.get(experiment_key("complex", "total", "DMPC"))
+    p = res.runs.get(experiment_key("complex", "total", "Preview"))
+    if d is None or p is None or d.trace is None or p.trace is None:
+        return None
+    nd, npv = np.abs(d.trace.t - t_peak) <= half, np.abs(p.trace.t - t_peak) <= half
+    if not (nd.any() and npv.any()):
+        return None
+    return (float(np.mean(d.trace.horizon[nd])), float(np.mean(p.trace.horizon[npv])),
+            float(np.max(np.abs(d.trace.lateral[nd]))),
+            float(np.max(np.abs(p.trace.lateral[npv]))))
 
 
 def manoeuvre_window(res: ReproductionResult) -> tuple[float, float, float] | None:
