@@ -61,7 +61,7 @@ def _check_args(args: argparse.Namespace) -> tuple[float, float, float]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from triswerve.analysis.plots import plot_tracking
+    from triswerve.analysis.plots import plot_tracking, run_events
     from triswerve.config import load_run_config
     from triswerve.io import write_json
     from triswerve.outputs import check_output_file
@@ -91,9 +91,11 @@ def run(args: argparse.Namespace) -> int:
         summary, log = result.summary, result.log
         write_json(tmp / "summary.json", summary)
         log.to_csv(tmp / "log.csv")
+        faults = cfg.faults.merged(FaultConfig.from_cli(args.fault)).faults
         plot_tracking(log, traj, tmp / "tracking.png",
                       title=f"{args.controller} ({summary['model']} model) on {args.plant}: "
-                            f"{traj.name}")
+                            f"{traj.name}",
+                      events=run_events(faults, summary.get("safety_stop_time_s")))
         written = [tmp / "summary.json", tmp / "log.csv", tmp / "tracking.png"]
         written += write_run_exports(args, log, traj, params, out=tmp)
         files = [out / f.relative_to(tmp) if f.is_relative_to(tmp) else f for f in written]
