@@ -98,7 +98,7 @@ def _tuned_md(rows: list[TradeoffRow]) -> str:
 
 
 def _seeds(res: ReproductionResult) -> dict[str, int]:
-    from triswerve.experiments.reproduce import plant_seeds
+    from triswerve.experiments.runs import plant_seeds
 
     return plant_seeds(res.settings)
 
@@ -217,7 +217,7 @@ def findings(res: ReproductionResult) -> list[str]:
     out.extend(_compute_findings(res))
     out.extend(_front_findings(res))
     if res.settings.extra_seeds:
-        from triswerve.experiments.reproduce import plant_seeds, seed_spread
+        from triswerve.experiments.runs import plant_seeds, seed_spread
 
         spread = seed_spread(res.runs, res.settings)
         ps = plant_seeds(res.settings)
@@ -291,7 +291,7 @@ def _horizons_near(res: ReproductionResult, t_peak: float, half: float = 0.5
                    ) -> tuple[float, float, float, float] | None:
     """Mean Np of DMPC and of Preview within ± ``half`` [s] of ``t_peak``, and their largest
     |lateral error| [m] there (complex curve, 'total'), or None without both runs."""
-    from triswerve.experiments.reproduce import experiment_key
+    from triswerve.experiments.runs import experiment_key
 
     d = res.runs.get(experiment_key("complex", "total", "DMPC"))
     p = res.runs.get(experiment_key("complex", "total", "Preview"))
@@ -309,7 +309,7 @@ def manoeuvre_window(res: ReproductionResult) -> tuple[float, float, float] | No
     """(time of DMPC's largest |lateral error| [s], the reference's largest
     |yaw rate| within ±0.5 s of it [rad/s], the largest |κ| there [1/m]) on the complex
     curve ('total'), or None without the runs."""
-    from triswerve.experiments.reproduce import experiment_key
+    from triswerve.experiments.runs import experiment_key
 
     r = res.runs.get(experiment_key("complex", "total", "DMPC"))
     if r is None or r.trace is None or not len(r.trace.t):

@@ -35,6 +35,13 @@ from triswerve.errors import ConfigError
 from triswerve.experiments import figures, table1, table2, tradeoff
 from triswerve.experiments.executor import Executor, SerialExecutor
 from triswerve.experiments.fits import fitted_law, horizon_fits
+from triswerve.experiments.runs import (
+    EXPERIMENT_SEED_STEP,
+    EXPERIMENTS,
+    experiment_key,
+    plant_seeds,
+    seed_key,
+)
 from triswerve.experiments.settings import (
     ReproductionSettings,
     default_settings,
@@ -53,17 +60,8 @@ from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams, load_robot
 from triswerve.types import FloatArray
 
-EXPERIMENTS = ("straight", "complex", "complex_tangent")
-"""The paper's two tracking experiments (§4.2, §4.3), and the complex curve's path with a
-tangent heading (no heading manoeuvre: where the paper's curvature law sees the demand)."""
 TIMED_SEMANTICS = "total"
 """The increment semantics whose runs are timed (see :func:`reproduce`, step 4)."""
-EXPERIMENT_SEED_STEP = 10
-"""Plant-noise seed of experiment i: ``settings.seed + EXPERIMENT_SEED_STEP * i``."""
-TUNE_SEED_OFFSET = 100
-"""The trade-off's R sweep runs on seed ``complex seed + TUNE_SEED_OFFSET``; each tuned
-controller is then run again on the complex experiment's own seed, which is reported (R is
-never chosen on the runs it is reported on)."""
 STRAIGHT_ZOOM_X = (2.55, 2.80)
 """The paper's Fig. 7 zoom segment along the straight line [m]."""
 
@@ -226,11 +224,6 @@ def dmpc_spec(settings: ReproductionSettings, law: tuple[float, float] | None = 
                           kappa_max=settings.kappa_max)
 
 
-def experiment_key(exp: str, sem: str, name: str) -> str:
-    """Task key of one Table-2 run."""
-    return f"exp/{exp}/{sem}/{name}"
-
-
 def _experiment_tasks(params: RobotParams, plant: str, trajs: dict[str, Trajectory],
                       specs: list[ControllerSpec], seed: int) -> list[RunTask]:
     tasks = []
@@ -245,46 +238,12 @@ def _experiment_tasks(params: RobotParams, plant: str, trajs: dict[str, Trajecto
     return tasks
 
 
-def seed_key(sem: str, name: str, seed: int) -> str:
-    """Task key of one extra-seed complex-curve run."""
-    return f"seed/complex/{sem}/{name}/s{seed}"
-
-
 def _seed_tasks(params: RobotParams, plant: str, traj: Trajectory,
                 specs: list[ControllerSpec], seeds: tuple[int, ...]) -> list[RunTask]:
     return [RunTask(key=seed_key(sem, spec.name, sd), params=params, trajectory=traj,
                     plant=plant, controller=replace(spec, increments=sem),
                     seed=sd + EXPERIMENT_SEED_STEP)
             for sd in seeds for sem in tradeoff.SEMANTICS for spec in specs]
-
-
-def seed_spread(runs: dict[str, RunResult], settings: ReproductionSettings
-                ) -> dict[str, list[float]]:
-    """Semantics -> DMPC's lateral-RMSE improvement over the MPC baseline [%] for the
-    main seed and every extra seed (complex curve, default weights)."""
-    out: dict[str, list[float]] = {}
-    for sem in tradeoff.SEMANTICS:
-        vals = []
-        keys = [(experiment_key("complex", sem, "MPC"), experiment_key("complex", sem, "DMPC"))]
-        keys += [(seed_key(sem, "MPC", s), seed_key(sem, "DMPC", s))
-                 for s in settings.extra_seeds]
-        for km, kd in keys:
-            if km in runs and kd in runs:
-                vals.append(table2.relative_improvement(
-                    runs[km].metrics.lateral_error_rmse_m, runs[kd].metrics.lateral_error_rmse_m))
-        out[sem] = vals
-    return out
-
-
-def plant_seeds(settings: ReproductionSettings) -> dict[str, int]:
-    """The plant-noise seed of every run group (what the report labels).  With a single
-    R factor nothing is tuned, and the sweep runs on the reported seed."""
-    c = settings.seed + EXPERIMENT_SEED_STEP * EXPERIMENTS.index("complex")
-    out = {exp: settings.seed + EXPERIMENT_SEED_STEP * i for i, exp in enumerate(EXPERIMENTS)}
-    out["r_sweep"] = c + TUNE_SEED_OFFSET if len(settings.r_scales) > 1 else c
-    for sd in settings.extra_seeds:
-        out[f"extra_{sd}"] = sd + EXPERIMENT_SEED_STEP
-    return out
 
 
 def _tradeoff_tasks(params: RobotParams, plant: str, traj: Trajectory,
