@@ -180,11 +180,14 @@ def complex_poses(params: RobotParams) -> tuple[FloatArray, float]:
     except NoValidPathCouldBeFound:
         pass
     fp = np.asarray(params.footprint, dtype=float)
+    pos = np.asarray(params.module_positions, dtype=float)
     ref = np.asarray(RobotParams.paper().footprint, dtype=float)
     scale = max(float(np.max(np.hypot(*fp.T)) / np.max(np.hypot(*ref.T))), 1.0)
     for _ in range(5):
         try:
-            small = replace(params, footprint=fp / scale)
+            # The whole robot shrunk (modules with the footprint, so that it stays a
+            # valid robot: its modules inside its footprint).
+            small = replace(params, footprint=fp / scale, module_positions=pos / scale)
             poses = np.asarray(complex_path_poses(small), dtype=float).copy()
         except NoValidPathCouldBeFound:
             scale *= 1.1
