@@ -17,7 +17,7 @@ their arithmetic, dominated the step).  The samples are built vectorised, all sa
 one (Np, Nc) at once, a block at a time (at most :data:`BLOCK_BYTES`).  Blocks 0 and 1
 are built at reset; while the run is in block b, each period builds one *task* of block
 b + 1 — the samples of one horizon, at most :attr:`PrebuiltCosts.chunk` of them, sized so
-that a task takes about :data:`BLOCK_BUDGET_US` (measured here: 4 µs a sample at
+that a task takes about :data:`BLOCK_BUDGET_US` (measured on a quiet machine: 4 µs a sample at
 Np = 10, Nc = 5 and 43 µs at Np = Nc = 20, plus ~50-80 µs a task) — and a block spans
 enough periods for all its tasks.  So no period builds more than one task (the trackers
 issue measured 72-181 ms periods when a 32 MB block was built mid-run, and whole DMPC
@@ -41,9 +41,11 @@ from triswerve.types import FloatArray
 
 BLOCK_BYTES = 8 * 2**20
 """Most memory one block of prebuilt costs may take [bytes]."""
-BLOCK_BUDGET_US = 250.0
-"""Target time to build one block [µs] (estimated from the QP size, see
-:func:`sample_cost_us`)."""
+BLOCK_BUDGET_US = 100.0
+"""Target time to build one task [µs] (estimated from the QP size, see
+:func:`sample_cost_us`).  The estimate is a quiet machine's: under load a task took 2-3
+times as long (stress, 1000 cases on a loaded 2-core machine: at 250 µs the periods that
+built a task took 0.6-1.3 ms of CPU, the only body-model steps over 1 ms)."""
 
 
 def sample_cost_us(np_: int, nu: int) -> float:
