@@ -25,7 +25,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from triswerve.geometry import transform_points
 from triswerve.planning.maps import EllipseObstacle, Map, PolygonObstacle
 from triswerve.types import FloatArray
 
@@ -33,24 +32,74 @@ from triswerve.types import FloatArray
 def footprint_at(footprint: ArrayLike, poses: ArrayLike) -> FloatArray:
     """Footprint vertices in {W} for each pose, shape (K, M, 2) (poses (K, 3) or (3,))."""
     p = np.atleast_2d(np.asarray(poses, dtype=float))
-    return transform_points(footprint, p)
+    fp = np.asarray(footprint, dtype=float)
+    # Component-wise (as :func:`~triswerve.geometry.transform_points`, without einsum):
+    # this runs on every collision and clearance query.
+    c, s = np.cos(p[:, 2])[:, None], np.sin(p[:, 2])[:, None]
+    fx, fy = fp[:, 0], fp[:, 1]
+    return np.stack([c * fx - s * fy + p[:, :1], s * fx + c * fy + p[:, 1:2]], axis=-1)
 
 
 def _edge_normals(poly: FloatArray) -> FloatArray:
     """Outward unit normals of CCW polygons (..., M, 2)."""
     d = np.roll(poly, -1, axis=-2) - poly
     n = np.stack([d[..., 1], -d[..., 0]], axis=-1)
-    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+    return n / np.hypot(d[..., 0], d[..., 1])[..., None]
+
+
+def _point_segment_sqdist(px: FloatArray, py: FloatArray, ax: FloatArray, ay: FloatArray,
+                          bx: FloatArray, by: FloatArray) -> FloatArray:
+    """Squared distance from points ``(px, py)`` to segments ``(ax, ay)``-``(bx, by)``
+    (broadcast), component-wise (a few times faster than vector einsum/norm)."""
+    abx, aby = bx - ax, by - ay
+    apx, apy = px - ax, py - ay
+    t = np.clip((apx * abx + apy * aby) / np.maximum(abx * abx + aby * aby, 1e-300), 0.0, 1.0)
+    dx, dy = apx - t * abx, apy - t * aby
+    return np.asarray(dx * dx + dy * dy)
 
 
 def point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """Distance from points ``p`` (..., 2) to segments ``a``-``b`` (broadcast), [m]."""
-    ab = b - a
-    t = np.einsum("...i,...i->...", p - a, ab) / np.maximum(np.einsum("...i,...i->...", ab, ab),
-                                                             1e-300)
-    t = np.clip(t, 0.0, 1.0)
-    q = a + t[..., None] * ab
-    return np.linalg.norm(p - q, axis=-1)
+    p, a, b = (np.asarray(v, dtype=float) for v in (p, a, b))
+    return np.sqrt(_point_segment_sqdist(p[..., 0], p[..., 1], a[..., 0], a[..., 1],
+                                         b[..., 0], b[..., 1]))
+
+
+def _sat_separation(p: FloatArray, q: FloatArray) -> FloatArray:
+    """Largest separation (K,) [m] of CCW convex polygons ``p`` (K, M, 2) from ``q``
+    (V, 2) over both polygons' edge normals: minus the penetration depth when they
+    overlap, and a lower bound on the gap when they do not (a projection's gap is no
+    larger than the distance)."""
+    nq = _edge_normals(q)  # (V, 2)
+    bq = np.einsum("vi,vi->v", nq, q)  # support of q along its own normals
+    # Along q's normals: min over p of n.p minus q's extent.
+    sep_q = (np.einsum("kmi,vi->kmv", p, nq).min(axis=1) - bq).max(axis=1)
+    np_ = _edge_normals(p)  # (K, M, 2)
+    bp = np.einsum("kmi,kmi->km", np_, p)
+    sep_p = (np.einsum("kmi,vi->kmv", np_, q).min(axis=2) - bp).max(axis=1)
+    return np.asarray(np.maximum(sep_q, sep_p))
+
+
+def _separated_gap(p: FloatArray, q: FloatArray) -> FloatArray:
+    """Exact gap (K,) [m] of separated convex polygons ``p`` (K, M, 2) and ``q`` (V, 2):
+    the minimum vertex-to-edge distance both ways."""
+    qa, qb = q, np.roll(q, -1, axis=0)
+    d1 = _point_segment_sqdist(p[:, :, None, 0], p[:, :, None, 1], qa[:, 0], qa[:, 1],
+                               qb[:, 0], qb[:, 1]).min(axis=(1, 2))
+    pa, pb = p[:, :, None], np.roll(p, -1, axis=1)[:, :, None]
+    d2 = _point_segment_sqdist(q[:, 0], q[:, 1], pa[..., 0], pa[..., 1], pb[..., 0],
+                               pb[..., 1]).min(axis=(1, 2))
+    return np.sqrt(np.minimum(d1, d2))
+
+
+def _signed_from_sep(p: FloatArray, q: FloatArray, sep: FloatArray) -> FloatArray:
+    """Signed distance (K,) from the SAT separation ``sep``: ``sep`` itself where the
+    polygons overlap, the exact gap (computed only there) where they do not."""
+    out = np.array(sep, dtype=float)
+    apart = np.flatnonzero(sep > 0)
+    if len(apart):
+        out[apart] = _separated_gap(p[apart], q)
+    return out
 
 
 def convex_polygons_signed_distance(p: FloatArray, q: FloatArray) -> FloatArray:
@@ -61,32 +110,13 @@ def convex_polygons_signed_distance(p: FloatArray, q: FloatArray) -> FloatArray:
     """
     p = np.asarray(p, dtype=float)
     q = np.asarray(q, dtype=float)
-    nq = _edge_normals(q)  # (V, 2)
-    bq = np.einsum("vi,vi->v", nq, q)  # support of q along its own normals
-    # Along q's normals: min over p of n.p minus q's extent.
-    sep_q = (np.einsum("kmi,vi->kmv", p, nq).min(axis=1) - bq).max(axis=1)
-    np_ = _edge_normals(p)  # (K, M, 2)
-    bp = np.einsum("kmi,kmi->km", np_, p)
-    sep_p = (np.einsum("kmi,vi->kmv", np_, q).min(axis=2) - bp).max(axis=1)
-    sep = np.maximum(sep_q, sep_p)
-    # Gap when separated: vertex-edge distances both ways.
-    qa, qb = q, np.roll(q, -1, axis=0)
-    d1 = point_segment_distance(p[:, :, None, :], qa[None, None], qb[None, None]).min(axis=(1, 2))
-    pa, pb = p, np.roll(p, -1, axis=1)
-    d2 = point_segment_distance(q[None, :, None, :], pa[:, None], pb[:, None]).min(axis=(1, 2))
-    return np.where(sep > 0, np.minimum(d1, d2), sep)
+    return _signed_from_sep(p, q, _sat_separation(p, q))
 
 
 def convex_polygons_overlap(p: FloatArray, q: FloatArray, tol: float = 0.0) -> np.ndarray:
     """Whether CCW convex polygons ``p`` (K, M, 2) and ``q`` (V, 2) overlap by more than
     ``tol`` [m] along every separating axis (boolean (K,)); cheaper than the distance."""
-    nq = _edge_normals(q)
-    bq = np.einsum("vi,vi->v", nq, q)
-    sep_q = (np.einsum("kmi,vi->kmv", p, nq).min(axis=1) - bq).max(axis=1)
-    np_ = _edge_normals(p)
-    bp = np.einsum("kmi,kmi->km", np_, p)
-    sep_p = (np.einsum("kmi,vi->kmv", np_, q).min(axis=2) - bp).max(axis=1)
-    return np.maximum(sep_q, sep_p) < -tol
+    return _sat_separation(p, q) < -tol
 
 
 def point_ellipse_distance(points: FloatArray, e: EllipseObstacle, iters: int = 64) -> FloatArray:
@@ -322,17 +352,47 @@ class CollisionChecker:
         best = wall_clearance(self.map, x)
         if self.grid is not None:
             best = np.minimum(best, self.grid.signed_distance(x))
-        for ob, box in zip(self.map.obstacles, self._boxes, strict=False):
+        # Lower bounds first (bounding box minus circumradius; for polygons also the SAT
+        # separation, exact where negative); then the exact distance of each pose's most
+        # promising obstacle; last, exact distances only where a bound is below the best.
+        n_ob = len(self.map.obstacles)
+        lb = np.full((len(p), n_ob), np.inf)
+        seps: dict[int, tuple[np.ndarray, FloatArray]] = {}
+        for o, (ob, box) in enumerate(zip(self.map.obstacles, self._boxes, strict=True)):
             dx = np.maximum(np.maximum(box[0] - p[:, 0], p[:, 0] - box[1]), 0.0)
             dy = np.maximum(np.maximum(box[2] - p[:, 1], p[:, 1] - box[3]), 0.0)
-            sel = np.flatnonzero(np.hypot(dx, dy) - self.radius < best)
+            bd = np.hypot(dx, dy) - self.radius
+            sel = np.flatnonzero(bd < best)
             if len(sel) == 0:
                 continue
             if isinstance(ob, PolygonObstacle):
-                d = convex_polygons_signed_distance(x[sel], ob.vertices)
+                sep = _sat_separation(x[sel], ob.vertices)
+                seps[o] = (sel, sep)
+                lb[sel, o] = np.maximum(bd[sel], sep)
             else:
-                d = polygon_ellipse_signed_distance(x[sel], ob)
-            best[sel] = np.minimum(best[sel], d)
+                lb[sel, o] = bd[sel]
+        done = np.zeros(lb.shape, dtype=bool)
+
+        def exact(o: int, rows: np.ndarray) -> None:
+            ob = self.map.obstacles[o]
+            if isinstance(ob, PolygonObstacle):
+                sel, sep = seps[o]
+                d = _signed_from_sep(x[rows], ob.vertices, sep[np.searchsorted(sel, rows)])
+            else:
+                d = polygon_ellipse_signed_distance(x[rows], ob)
+            best[rows] = np.minimum(best[rows], d)
+            done[rows, o] = True
+
+        if n_ob:
+            first = np.argmin(lb, axis=1)
+            for o in range(n_ob):
+                rows = np.flatnonzero((first == o) & (lb[:, o] < best))
+                if len(rows):
+                    exact(o, rows)
+            for o in range(n_ob):
+                rows = np.flatnonzero((lb[:, o] < best) & ~done[:, o])
+                if len(rows):
+                    exact(o, rows)
         return best
 
     def collides(self, poses: ArrayLike, margin: float = 0.0) -> np.ndarray:
