@@ -18,14 +18,13 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal, overload
 
 import numpy as np
 from scipy import ndimage
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
-from scipy.spatial import ConvexHull
 
 from triswerve.errors import NoValidPathCouldBeFound, PlannerTimedOut
 from triswerve.geometry import rotation
@@ -94,13 +93,41 @@ class Lattice:
     dist: FloatArray
     """Distance [m] from each free node to the nearest blocked node of its heading slice
     (a grid estimate of clearance, for the penalty), shape (K, ny, nx)."""
+    cache: dict[tuple[float, float], _SearchTables] = field(
+        default_factory=dict, repr=False, compare=False)
+    """What :func:`search` derives from the lattice for a penalty ``(w_clear, clear_ref)``,
+    computed on the first search and reused by later ones."""
+
+
+@dataclass(frozen=True)
+class _SearchTables:
+    """Per-lattice tables of the search (flat lists: the A* loop is pure Python)."""
+
+    free: list[bool]
+    pen: list[float]
+    graph: csr_matrix
+    """The heuristic's 2-D graph (reversed moves, penalised by the smallest penalty over
+    headings)."""
+
+
+def _from_lowest(poly: FloatArray) -> FloatArray:
+    """The CCW polygon's vertices starting at its lowest (then leftmost) one."""
+    i = int(np.lexsort((poly[:, 0], poly[:, 1]))[0])
+    return np.roll(poly, -i, axis=0)
 
 
 def _minkowski_cobstacle(obstacle: FloatArray, fp_rot: FloatArray) -> FloatArray:
-    """Vertices (CCW) of obstacle ⊕ (−footprint): robot positions where they overlap."""
-    pts = (obstacle[:, None, :] - fp_rot[None, :, :]).reshape(-1, 2)
-    hull = ConvexHull(pts)
-    return pts[hull.vertices]  # Qhull gives 2-D hull vertices counter-clockwise
+    """Vertices (CCW) of obstacle ⊕ (−footprint): robot positions where they overlap.
+
+    Both are convex and CCW (so is −footprint): from the sum of their lowest vertices,
+    the sum's edges are both polygons' edges merged by direction (edge directions of a
+    CCW convex polygon started at its lowest vertex increase through [0, 2 pi))."""
+    a, b = _from_lowest(np.asarray(obstacle, dtype=float)), _from_lowest(-fp_rot)
+    edges = np.vstack([np.roll(a, -1, axis=0) - a, np.roll(b, -1, axis=0) - b])
+    # From the lowest vertex no edge points down (dy >= 0 exactly), so atan2 >= 0.
+    ang = np.mod(np.arctan2(edges[:, 1], edges[:, 0]), 2.0 * math.pi)
+    edges = edges[np.argsort(ang, kind="stable")]
+    return a[0] + b[0] + np.vstack([np.zeros(2), np.cumsum(edges[:-1], axis=0)])
 
 
 def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
@@ -117,6 +144,8 @@ def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
     m = cfg.margin
     free = np.ones((cfg.heading_bins, ny, nx), dtype=bool)
     gx, gy = np.meshgrid(xs, ys)
+    ellipse_only = {id(e): EllipseOnly(checker, e) for e in world_map.ellipses
+                    if e.radii[0] != e.radii[1]}
     for k, th in enumerate(headings):
         fp = footprint @ rotation(th).T
         sl = free[k]
@@ -172,7 +201,7 @@ def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
                 if ring.any():
                     poses = np.column_stack([px[cand][ring], py[cand][ring],
                                              np.full(int(ring.sum()), th)])
-                    sub[ring] = EllipseOnly(checker, e).collides(poses, m)
+                    sub[ring] = ellipse_only[id(e)].collides(poses, m)
             blk = np.zeros_like(cand)
             blk[cand] = sub
             sl[j0:j1, i0:i1] &= ~blk
@@ -207,11 +236,14 @@ def _point_polygon_signed_distance(q: FloatArray, poly: FloatArray) -> FloatArra
 
 
 class EllipseOnly:
-    """Exact distance tests of a footprint against one ellipse (a checker restricted to it)."""
+    """Exact distance tests of a footprint against one ellipse (a checker restricted to it;
+    the single-ellipse checkers it needs are built once and reused)."""
 
     def __init__(self, checker: CollisionChecker, e: EllipseObstacle) -> None:
         self.c = checker
         self.i = next(i for i, x in enumerate(checker.ellipses) if x is e)
+        self._exact = CollisionChecker(_single_map(checker.map, e), checker.footprint)
+        self._scaled: dict[float, CollisionChecker] = {}
 
     def collides(self, poses: FloatArray, margin: float) -> np.ndarray:
         """Whether each pose (K, 3) is closer than ``margin`` to this ellipse."""
@@ -222,14 +254,15 @@ class EllipseOnly:
         # E + disc(margin) lies inside E scaled by (1 + margin / b) about its centre (E
         # holds the disc of its smaller semi-axis b): only poses overlapping that larger
         # ellipse need the exact (bisection) distance.
-        e = c.ellipses[self.i]
-        scaled = type(e)(e.center, e.radii * (1.0 + margin / float(e.radii.min())), e.angle)
-        cand = CollisionChecker(_single_map(c.map, scaled), c.footprint)._ell_overlap(x)[:, 0]
+        if margin not in self._scaled:
+            e = c.ellipses[self.i]
+            scaled = type(e)(e.center, e.radii * (1.0 + margin / float(e.radii.min())), e.angle)
+            self._scaled[margin] = CollisionChecker(_single_map(c.map, scaled), c.footprint)
+        cand = self._scaled[margin]._ell_overlap(x)[:, 0]
         out = c._ell_overlap(x)[:, self.i]
         cand &= ~out  # overlapping poses are blocked already; the ring needs distances
         if cand.any():
-            sub = CollisionChecker(_single_map(c.map, e), c.footprint)._ell_dist(x[cand])[:, 0]
-            out[cand] = sub < margin
+            out[cand] = self._exact._ell_dist(x[cand])[:, 0] < margin
         return out
 
 
@@ -238,11 +271,11 @@ def _single_map(world_map: Map, obstacle: EllipseObstacle) -> Map:
     return Map(world_map.name, world_map.bounds, (obstacle,), source=world_map.source)
 
 
-def _heuristic(lat: Lattice, goal_ij: tuple[int, int], minpen: FloatArray) -> FloatArray:
-    """Admissible cost-to-go (ny, nx): the 2-D shortest path to the goal over nodes free
-    for some heading, each move into node b costing ``length * (1 + minpen[b])`` where
-    ``minpen`` is the smallest clearance penalty of b over headings (a lower bound of
-    every lattice move into b)."""
+def _heuristic_graph(lat: Lattice, minpen: FloatArray) -> csr_matrix:
+    """The 2-D graph of the admissible cost-to-go: nodes free for some heading, each move
+    into node b costing ``length * (1 + minpen[b])`` where ``minpen`` is the smallest
+    clearance penalty of b over headings (a lower bound of every lattice move into b);
+    edges reversed, for a Dijkstra from the goal."""
     anyfree = np.asarray(lat.free.any(axis=0), dtype=bool)
     ny, nx = anyfree.shape
     idx = np.arange(ny * nx).reshape(ny, nx)
@@ -265,9 +298,19 @@ def _heuristic(lat: Lattice, goal_ij: tuple[int, int], minpen: FloatArray) -> Fl
     r = np.concatenate(rows)
     c = np.concatenate(cols)
     ww = np.concatenate(w)
-    g = coo_matrix((ww, (r, c)), shape=(ny * nx, ny * nx)).tocsr()
-    d = dijkstra(g, directed=True, indices=goal_ij[1] * nx + goal_ij[0])
-    return d.reshape(ny, nx)
+    return coo_matrix((ww, (r, c)), shape=(ny * nx, ny * nx)).tocsr()
+
+
+def _tables(lat: Lattice, cfg: LatticeConfig) -> _SearchTables:
+    """The search tables of ``lat`` for ``cfg``'s penalty (cached on the lattice)."""
+    key = (float(cfg.w_clear), float(cfg.clear_ref))
+    if key not in lat.cache:
+        pen_k = cfg.w_clear * np.clip(1.0 - lat.dist / cfg.clear_ref, 0.0, None)
+        minpen = np.where(lat.free, pen_k, np.inf).min(axis=0)
+        graph = _heuristic_graph(lat, np.where(np.isfinite(minpen), minpen, 0.0))
+        lat.cache[key] = _SearchTables(lat.free.reshape(-1).tolist(),
+                                       pen_k.reshape(-1).tolist(), graph)
+    return lat.cache[key]
 
 
 def search(lat: Lattice, start: tuple[int, int, int], goal: tuple[int, int, int],
@@ -284,17 +327,15 @@ def search(lat: Lattice, start: tuple[int, int, int], goal: tuple[int, int, int]
     nk, ny, nx = lat.free.shape
     res = float(lat.xs[1] - lat.xs[0])
     nxy = nx * ny
-    free = lat.free.reshape(-1).tolist()
-    pen_k = cfg.w_clear * np.clip(1.0 - lat.dist / cfg.clear_ref, 0.0, None)
-    minpen = np.where(lat.free, pen_k, np.inf).min(axis=0)
-    h2 = _heuristic(lat, (goal[0], goal[1]), np.where(np.isfinite(minpen), minpen, 0.0))
+    tables = _tables(lat, cfg)
+    free, pen = tables.free, tables.pen
+    h2 = dijkstra(tables.graph, directed=True, indices=goal[1] * nx + goal[0]).reshape(ny, nx)
     if not np.isfinite(h2[start[1], start[0]]):
         raise NoValidPathCouldBeFound(
             "no collision-free path: start and goal are in disconnected regions of the map "
             "for this footprint")
     hw = cfg.heuristic_weight
     hflat = np.where(np.isfinite(h2), h2 * hw, np.inf).reshape(-1).tolist()
-    pen = pen_k.reshape(-1).tolist()
     dtheta = 2.0 * math.pi / nk
     rot_cost = cfg.w_rot * dtheta
     moves = []
