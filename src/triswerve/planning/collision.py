@@ -221,6 +221,8 @@ class CollisionChecker:
             self.pv[i, :k], self.pv[i, k:] = v, v[0]
             self.pn[i, :k], self.pn[i, k:] = n, n[0]
         self.pb = np.einsum("pvi,pvi->pv", self.pn, self.pv)
+        self.pbox = np.column_stack([self.pv[..., 0].min(1), self.pv[..., 0].max(1),
+                                     self.pv[..., 1].min(1), self.pv[..., 1].max(1)])
         # Vertices of padded polygons must give edges from the true last vertex back to v0.
         self.pv_next = np.roll(self.pv, -1, axis=1)
         for i, p in enumerate(polys):
@@ -263,6 +265,28 @@ class CollisionChecker:
         proj = (n.reshape(-1, 2) @ pv).reshape(k, m, p, v)
         sep_p = (proj.min(axis=3) - bp[:, :, None]).max(axis=1)
         return np.maximum(sep_q, sep_p)
+
+    def _poly_hits(self, p: FloatArray, x: FloatArray, margin: float) -> np.ndarray:
+        """Whether footprints x (K, M, 2) at poses p (K, 3) come closer than ``margin`` to
+        a polygon by the SAT separation (boolean (K,)); only the (pose, polygon) pairs
+        whose bounding-box distance minus the circumradius is below the margin are
+        tested (the others cannot be that close)."""
+        b = self.pbox
+        dx = np.maximum(np.maximum(b[None, :, 0] - p[:, None, 0], p[:, None, 0] - b[None, :, 1]),
+                        0.0)
+        dy = np.maximum(np.maximum(b[None, :, 2] - p[:, None, 1], p[:, None, 1] - b[None, :, 3]),
+                        0.0)
+        k, o = np.nonzero(np.hypot(dx, dy) - self.radius < margin)
+        hit = np.zeros(len(p), dtype=bool)
+        if len(k) == 0:
+            return hit
+        xs, pn, pv = x[k], self.pn[o], self.pv[o]
+        sep_q = (np.einsum("nmi,nvi->nmv", xs, pn).min(axis=1) - self.pb[o]).max(axis=1)
+        n = _edge_normals(xs)
+        bp = np.einsum("nmi,nmi->nm", n, xs)
+        sep_p = (np.einsum("nmi,nvi->nmv", n, pv).min(axis=2) - bp).max(axis=1)
+        hit[k[np.maximum(sep_q, sep_p) < margin]] = True
+        return hit
 
     def _poly_dist(self, x: FloatArray) -> FloatArray:
         """Signed distance (K, P) of footprints x (K, M, 2) to every polygon."""
@@ -400,10 +424,11 @@ class CollisionChecker:
         (boolean (K,)).  With ``margin = 0`` this is the exact overlap test (touching is
         free); with a margin, polygons use the separating-axis gap (conservative),
         ellipses and grid cells the exact distance."""
-        x = footprint_at(self.footprint, poses)
+        p = np.atleast_2d(np.asarray(poses, dtype=float))
+        x = footprint_at(self.footprint, p)
         hit = wall_clearance(self.map, x) < margin
         if self.n_poly:
-            hit |= (self._poly_sep(x) < margin).any(axis=1)
+            hit |= self._poly_hits(p, x, margin)
         if self.grid is not None and not hit.all():
             free = ~hit
             # Only "closer than the margin?" is asked: the search stops at the margin.

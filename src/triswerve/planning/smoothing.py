@@ -114,9 +114,25 @@ def path_min_clearance(checker: CollisionChecker, poses: FloatArray, clear: Floa
     return min(lo, float(segment_clearance(checker, poses, clear, lo).min(initial=np.inf)))
 
 
+def _fan(a: FloatArray, ends: FloatArray) -> tuple[FloatArray, np.ndarray]:
+    """Samples of the straight SE(2) segments from pose ``a`` to each of ``ends`` (J, 3),
+    both ends included, <= :data:`DENSE_STEP_M` and <= :data:`DENSE_STEP_RAD` apart (as
+    :func:`~triswerve.planning.se2_astar.densify` of each pair); returns the samples and
+    the segment index of each."""
+    d = ends - a
+    n = np.maximum(1, np.ceil(np.maximum(np.hypot(d[:, 0], d[:, 1]) / DENSE_STEP_M,
+                                         np.abs(d[:, 2]) / DENSE_STEP_RAD))).astype(int)
+    which = np.repeat(np.arange(len(ends)), n + 1)
+    frac = np.concatenate([np.arange(m + 1) / m for m in n])
+    return a + frac[:, None] * d[which], which
+
+
 def shortcut(poses: FloatArray, checker: CollisionChecker, margin: float) -> FloatArray:
     """Greedy shortcutting: from each kept pose jump to the farthest later pose whose
-    straight SE(2) segment keeps ``margin`` (exponential then binary search)."""
+    straight SE(2) segment keeps ``margin`` (where the raw path is tighter, 0.8 of its
+    clearance there).  The jump is found by an exponential search (jumps of 2, 4, 8, ...
+    poses) and then a 16-ary one between the last good and the first failing jump; each
+    round checks all its candidate segments in one batched collision query."""
     p = np.asarray(poses, dtype=float)
     n = len(p)
     if n <= 2:
@@ -124,30 +140,42 @@ def shortcut(poses: FloatArray, checker: CollisionChecker, margin: float) -> Flo
     # Where the raw path itself is tighter than the margin, ask only for what it keeps.
     raw_clear = checker.clearance(p)
 
-    def ok(i: int, j: int) -> bool:
-        need = min(margin, 0.8 * float(raw_clear[i:j + 1].min()))
-        seg = densify(p[[i, j]], DENSE_STEP_M, DENSE_STEP_RAD)
-        return not bool(checker.collides(seg, max(need, 0.0)).any())
+    def ok(i: int, js: list[int]) -> np.ndarray:
+        need = np.array([max(min(margin, 0.8 * float(raw_clear[i:j + 1].min())), 0.0)
+                         for j in js])
+        samples, which = _fan(p[i], p[js])
+        good = np.ones(len(js), dtype=bool)
+        for m in np.unique(need):  # collides takes one margin: one query per margin
+            sel = np.flatnonzero(need[which] == m)
+            hit = checker.collides(samples[sel], float(m))
+            good[np.unique(which[sel][hit])] = False
+        return good
 
     keep = [0]
     i = 0
     while i < n - 1:
-        step = 1
-        good = i + 1
-        while i + step * 2 < n and ok(i, i + step * 2):
-            good = i + step * 2
+        cands = []
+        step = 2
+        while i + step < n - 1:
+            cands.append(i + step)
             step *= 2
-        hi = min(n - 1, i + step * 4)
-        lo = good
-        if hi > lo and ok(i, hi):
-            lo = hi
-        else:
-            while hi - lo > 1:
-                mid = (lo + hi) // 2
-                if ok(i, mid):
-                    lo = mid
-                else:
-                    hi = mid
+        cands.append(n - 1)
+        res = ok(i, cands)
+        fail = np.flatnonzero(~res)
+        if len(fail) == 0:
+            i = n - 1
+            keep.append(i)
+            continue
+        lo = i + 1 if fail[0] == 0 else cands[fail[0] - 1]
+        hi = cands[fail[0]]
+        while hi - lo > 1:
+            mids = sorted(set(np.linspace(lo, hi, 17).round().astype(int).tolist()) - {lo, hi})
+            res = ok(i, mids)
+            fail = np.flatnonzero(~res)
+            if len(fail):
+                hi, lo = mids[fail[0]], (lo if fail[0] == 0 else mids[fail[0] - 1])
+            else:
+                lo = mids[-1]
         i = lo
         keep.append(i)
     return p[keep]
