@@ -131,8 +131,9 @@ def shortcut(poses: FloatArray, checker: CollisionChecker, margin: float) -> Flo
     """Greedy shortcutting: from each kept pose jump to the farthest later pose whose
     straight SE(2) segment keeps ``margin`` (where the raw path is tighter, 0.8 of its
     clearance there).  The jump is found by an exponential search (jumps of 2, 4, 8, ...
-    poses) and then a 16-ary one between the last good and the first failing jump; each
-    round checks all its candidate segments in one batched collision query."""
+    poses; up to 32 first, longer ones only if those all pass) and then a 16-ary one
+    between the last good and the first failing jump; each round checks all its candidate
+    segments in one batched collision query."""
     p = np.asarray(poses, dtype=float)
     n = len(p)
     if n <= 2:
@@ -160,7 +161,12 @@ def shortcut(poses: FloatArray, checker: CollisionChecker, margin: float) -> Flo
             cands.append(i + step)
             step *= 2
         cands.append(n - 1)
-        res = ok(i, cands)
+        # Near jumps first: the far ones (long segments, many samples) only when all
+        # near ones keep the margin.
+        near = [j for j in cands if j - i <= 32] or cands[:1]
+        res = ok(i, near)
+        if res.all() and len(near) < len(cands):
+            res = np.concatenate([res, ok(i, cands[len(near):])])
         fail = np.flatnonzero(~res)
         if len(fail) == 0:
             i = n - 1
