@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial import ConvexHull
 from shapely import affinity
 from shapely.geometry import MultiPoint, Point, Polygon
 
@@ -170,3 +171,25 @@ def test_batched_checker_matches_single_obstacle_functions_on_many_shapes():
     np.testing.assert_allclose(cl[free], full[free], atol=1e-12)
     assert np.all((cl < 0) == (full < 0))
     assert np.all(ck.collides(poses) == (full < 0))
+
+
+def test_margin_test_with_many_polygons_never_misses_and_flags_only_near_poses():
+    # The pair-pruned SAT path (several polygons, bounding boxes overlapping).
+    rng = np.random.default_rng(5)
+    obs = []
+    for _ in range(10):
+        pts = rng.uniform(-2, 2, 2) + rng.uniform(-0.4, 0.4, (8, 2))
+        obs.append(PolygonObstacle(pts[ConvexHull(pts).vertices]))
+    m = Map("t", (-3.0, 3.0, -3.0, 3.0), tuple(obs))
+    poses = np.column_stack([rng.uniform(-2.5, 2.5, 3000), rng.uniform(-2.5, 2.5, 3000),
+                             rng.uniform(-4, 4, 3000)])
+    ck = CollisionChecker(m, FP)
+    d = ck.distances(poses).min(axis=1)
+    for margin in (0.0, 0.03, 0.12):
+        hit = ck.collides(poses, margin)
+        assert np.all(hit[d < margin])
+        # SAT is conservative, but never flags a pose farther than the margin plus the
+        # footprint's circumradius from everything.
+        assert not np.any(hit[d >= margin + ck.radius])
+        if margin == 0.0:
+            assert np.all(hit == (d < 0))

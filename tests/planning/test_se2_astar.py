@@ -94,3 +94,24 @@ def test_lattice_nodes_free_exactly_when_clearance_at_least_margin():
             1, nx - 1, 6000)
         exact = ck.clearance(np.column_stack([lat.xs[i], lat.ys[j], lat.headings[k]]))
         assert np.all(lat.free[k, j, i] == (exact >= cfg.margin))
+
+
+def test_minkowski_cobstacle_matches_the_hull_of_vertex_differences():
+    from scipy.spatial import ConvexHull
+
+    from triswerve.planning.se2_astar import _minkowski_cobstacle, _point_polygon_signed_distance
+
+    rng = np.random.default_rng(1)
+    for t in range(100):
+        polys = []
+        for _ in range(2):
+            pts = rng.normal(size=(int(rng.integers(6, 12)), 2)) * rng.uniform(0.5, 2)
+            if t % 3 == 0:
+                pts = np.round(pts, 1)  # parallel and axis-aligned edges
+            polys.append(pts[ConvexHull(pts).vertices])
+        a, b = polys
+        pts = (a[:, None] - b[None]).reshape(-1, 2)
+        ref = pts[ConvexHull(pts).vertices]
+        q = rng.normal(size=(300, 2)) * 3
+        np.testing.assert_allclose(_point_polygon_signed_distance(q, _minkowski_cobstacle(a, b)),
+                                   _point_polygon_signed_distance(q, ref), atol=1e-12)
