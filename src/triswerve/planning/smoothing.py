@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 from scipy.interpolate import splev, splprep
@@ -82,10 +83,25 @@ class SmoothingConfig:
     min_clearance: float = 0.005
     """Clearance the verified smoothed path must keep [m]; where the raw path itself keeps
     less (a tight door), half of the raw path's smallest clearance is required instead."""
+    tighten_sweeps: int = 0
+    """Sweeps of vertex tightening after shortcutting (:func:`tighten`; 0: none).  Off by
+    default: on ``paper`` 4 sweeps shorten the ``se2`` path by about 1.5 % (1.028 to
+    1.014 times OMPL BIT*'s length) for about 0.1 s more (the spline then has less room
+    and needs more relaxation rounds); see ``triswerve benchmark planning``."""
+    tighten_margin: float = 0.02
+    """Clearance the tightened segments keep [m] (less where the shortcut kept less)."""
     max_relax: int = 12
     """Rounds of local relaxation before the smoothing is tightened globally."""
     relax_factor: float = 3.0
     """Factor on the spline weights near failing poses per relaxation round."""
+
+    def __post_init__(self) -> None:
+        t = self.tighten_sweeps
+        if not (isinstance(t, int) and not isinstance(t, bool) and t >= 0):
+            raise ValueError(f"SmoothingConfig.tighten_sweeps: expected an integer >= 0, got {t!r}")
+        m = self.tighten_margin
+        if not (isinstance(m, (int, float)) and math.isfinite(m) and m >= 0):
+            raise ValueError(f"SmoothingConfig.tighten_margin: expected a number >= 0, got {m!r}")
 
 
 @dataclass(frozen=True)
@@ -114,37 +130,51 @@ def path_min_clearance(checker: CollisionChecker, poses: FloatArray, clear: Floa
     return min(lo, float(segment_clearance(checker, poses, clear, lo).min(initial=np.inf)))
 
 
-def _fan(a: FloatArray, ends: FloatArray) -> tuple[FloatArray, np.ndarray]:
-    """Samples of the straight SE(2) segments from pose ``a`` to each of ``ends`` (J, 3),
-    both ends included, <= :data:`DENSE_STEP_M` and <= :data:`DENSE_STEP_RAD` apart (as
-    :func:`~triswerve.planning.se2_astar.densify` of each pair); returns the samples and
-    the segment index of each."""
-    d = ends - a
+def _fan_pairs(starts: FloatArray, ends: FloatArray) -> tuple[FloatArray, np.ndarray]:
+    """Samples of the straight SE(2) segments from each of ``starts`` to each of ``ends``
+    (J, 3; or one start (3,)), both ends included, <= :data:`DENSE_STEP_M` and <=
+    :data:`DENSE_STEP_RAD` apart (as :func:`~triswerve.planning.se2_astar.densify` of each
+    pair); returns the samples and the segment index of each."""
+    d = ends - starts
     n = np.maximum(1, np.ceil(np.maximum(np.hypot(d[:, 0], d[:, 1]) / DENSE_STEP_M,
                                          np.abs(d[:, 2]) / DENSE_STEP_RAD))).astype(int)
     which = np.repeat(np.arange(len(ends)), n + 1)
     frac = np.concatenate([np.arange(m + 1) / m for m in n])
+    a = starts if np.ndim(starts) == 1 else starts[which]
     return a + frac[:, None] * d[which], which
 
 
 def shortcut(poses: FloatArray, checker: CollisionChecker, margin: float) -> FloatArray:
+    """Greedy shortcutting (:func:`shortcut_with_margins`); the kept poses only."""
+    return shortcut_with_margins(poses, checker, margin)[0]
+
+
+def shortcut_with_margins(poses: FloatArray, checker: CollisionChecker, margin: float
+                          ) -> tuple[FloatArray, FloatArray]:
     """Greedy shortcutting: from each kept pose jump to the farthest later pose whose
     straight SE(2) segment keeps ``margin`` (where the raw path is tighter, 0.8 of its
     clearance there).  The jump is found by an exponential search (jumps of 2, 4, 8, ...
     poses; up to 32 first, longer ones only if those all pass) and then a 16-ary one
     between the last good and the first failing jump; each round checks all its candidate
-    segments in one batched collision query."""
+    segments in one batched collision query.
+
+    Returns the kept poses (K, 3) and the margin each of their segments keeps (K - 1,)."""
     p = np.asarray(poses, dtype=float)
     n = len(p)
-    if n <= 2:
-        return p.copy()
+    if n < 2:
+        return p.copy(), np.zeros(0)
     # Where the raw path itself is tighter than the margin, ask only for what it keeps.
     raw_clear = checker.clearance(p)
 
+    def need_of(i: int, j: int) -> float:
+        return max(min(margin, 0.8 * float(raw_clear[i:j + 1].min())), 0.0)
+
+    if n == 2:
+        return p.copy(), np.array([need_of(0, 1)])
+
     def ok(i: int, js: list[int]) -> np.ndarray:
-        need = np.array([max(min(margin, 0.8 * float(raw_clear[i:j + 1].min())), 0.0)
-                         for j in js])
-        samples, which = _fan(p[i], p[js])
+        need = np.array([need_of(i, j) for j in js])
+        samples, which = _fan_pairs(p[i], p[js])
         good = np.ones(len(js), dtype=bool)
         for m in np.unique(need):  # collides takes one margin: one query per margin
             sel = np.flatnonzero(need[which] == m)
@@ -184,7 +214,77 @@ def shortcut(poses: FloatArray, checker: CollisionChecker, margin: float) -> Flo
                 lo = mids[-1]
         i = lo
         keep.append(i)
-    return p[keep]
+    return p[keep], np.array([need_of(a, b) for a, b in pairwise(keep)])
+
+
+def tighten(poses: FloatArray, checker: CollisionChecker, margins: FloatArray,
+            sweeps: int = 6, split: float = 0.6) -> FloatArray:
+    """Pull a shortcut path taut: each interior vertex moves (x, y only, its heading kept)
+    towards the midpoint of its neighbours -- the whole way, half or a quarter of it,
+    the largest that keeps both adjacent straight SE(2) segments their margin
+    (``margins``, one per segment of ``poses``) from everything -- alternately for the
+    odd and the even vertices (so no segment has both ends moved at once), for ``sweeps``
+    sweeps or until nothing moves.  Segments longer than ``split`` [m] get a midpoint
+    vertex first (with the segment's margin), so that corners can slide along the
+    obstacles.  The end vertices and the vertices next to rotations in place stay; the
+    segments of every move are checked at <= 1 cm / <= 1 degree (one batched query per
+    half sweep and margin), so every segment keeps its margin if it did before.
+    """
+    p = np.asarray(poses, dtype=float)
+    if len(p) < 3 or sweeps <= 0:
+        return p.copy()
+    d = np.diff(p, axis=0)
+    long_ = np.hypot(d[:, 0], d[:, 1]) > split
+    rows = [p[0]]
+    seg_m: list[float] = []
+    for a, b, lg, mg in zip(p[:-1], p[1:], long_, margins, strict=True):
+        rows += [0.5 * (a + b), b] if lg else [b]
+        seg_m += [float(mg)] * (2 if lg else 1)
+    p = np.array(rows)
+    m_seg = np.array(seg_m)
+    n = len(p)
+    d = np.diff(p, axis=0)
+    still = np.hypot(d[:, 0], d[:, 1]) < 1e-9  # rotations in place: their ends stay
+    fixed = np.zeros(n, dtype=bool)
+    fixed[[0, -1]] = True
+    fixed[:-1] |= still
+    fixed[1:] |= still
+    active = ~fixed
+    fractions = np.array([1.0, 0.5, 0.25])
+    for _ in range(sweeps):
+        moved = np.zeros(n, dtype=bool)
+        for parity in (1, 2):
+            ks = np.arange(parity, n - 1, 2)
+            ks = ks[active[ks]]
+            if len(ks) == 0:
+                continue
+            step = 0.5 * (p[ks - 1, :2] + p[ks + 1, :2]) - p[ks, :2]
+            big = np.hypot(step[:, 0], step[:, 1]) > 1e-4
+            ks, step = ks[big], step[big]
+            if len(ks) == 0:
+                continue
+            nf = len(fractions)
+            cand = np.repeat(p[ks], nf, axis=0)
+            cand[:, :2] += (fractions[None, :, None] * step[:, None, :]).reshape(-1, 2)
+            starts = np.vstack([np.repeat(p[ks - 1], nf, axis=0), cand])
+            ends = np.vstack([cand, np.repeat(p[ks + 1], nf, axis=0)])
+            samples, which = _fan_pairs(starts, ends)
+            need = np.concatenate([np.repeat(m_seg[ks - 1], nf), np.repeat(m_seg[ks], nf)])
+            bad = np.zeros(len(starts), dtype=bool)
+            for mg in np.unique(need):  # collides takes one margin: one query per margin
+                sel = np.flatnonzero(need[which] == mg)
+                bad[np.unique(which[sel][checker.collides(samples[sel], float(mg))])] = True
+            good = ~(bad[:len(cand)] | bad[len(cand):]).reshape(len(ks), nf)
+            has = good.any(axis=1)
+            first = np.argmax(good, axis=1)
+            for v in np.flatnonzero(has):
+                p[ks[v]] = cand[v * nf + first[v]]
+            moved[ks[has]] = True
+        if not moved.any():
+            break
+        # Try again where a vertex or a neighbour moved.
+        active = ~fixed & (moved | np.roll(moved, 1) | np.roll(moved, -1))
+    return p
 
 
 def _resample(poly: FloatArray, step: float, r: float,
@@ -341,7 +441,10 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
     raw[:, 2] = np.unwrap(raw[:, 2])
     c_raw = float(checker.clearance(densify(raw, DENSE_STEP_M, DENSE_STEP_RAD)).min())
     need = max(min(cfg.min_clearance, 0.5 * c_raw), 0.0)
-    short = shortcut(raw, checker, cfg.shortcut_margin)
+    short, margins = shortcut_with_margins(raw, checker, cfg.shortcut_margin)
+    if cfg.tighten_sweeps:
+        short = tighten(short, checker, np.minimum(margins, cfg.tighten_margin),
+                        cfg.tighten_sweeps)
     if checker.collides(densify(short, DENSE_STEP_M, DENSE_STEP_RAD), need).any():
         short = raw  # the margin-keeping shortcut failed: fall back on the raw path itself
     # Split at rotations in place.
