@@ -3,7 +3,9 @@
 Times (min, median and p99 over repeats) of: both planners end to end as one-shot
 :func:`~triswerve.planning.planner.plan` calls and as a reused
 :class:`~triswerve.planning.planner.FootprintPlanner` (lattice built once), timed
-interleaved so that load on the machine hits all alike; the SE(2) planner at several
+interleaved so that load on the machine hits all alike (and the reused ``se2`` planner
+with :attr:`~triswerve.planning.smoothing.SmoothingConfig.tighten_sweeps` = 4, shorter
+and slower); the SE(2) planner at several
 resolutions; the lattice build and search alone; the triangulation route alone.  With
 OMPL installed (the ``bench`` extra), OMPL's BIT* (10 s budget) plans the same query with
 the same footprint checker (:mod:`triswerve.benchmarks.ompl_peer`) and each planner's
@@ -29,6 +31,7 @@ from triswerve.planning.grid import OccupancyGrid
 from triswerve.planning.maps import Map, load_map, map_from_dict
 from triswerve.planning.planner import PLANNERS, FootprintPlanner, PlannedPath, plan
 from triswerve.planning.se2_astar import LatticeConfig, build_lattice, plan_lattice
+from triswerve.planning.smoothing import SmoothingConfig
 from triswerve.planning.triangulation import find_route, triangulate_free_space
 from triswerve.robot.params import RobotParams, load_robot
 
@@ -141,7 +144,8 @@ def _compare(m: Map, robot: RobotParams, start: np.ndarray, goal: np.ndarray, re
              ompl_s: float) -> list[dict[str, Any]]:
     """Both planners one-shot and reused, interleaved; then OMPL BIT* if installed."""
     reused = {k: FootprintPlanner(m, robot, method=k) for k in PLANNERS}
-    for p in reused.values():
+    taut = FootprintPlanner(m, robot, smoothing=SmoothingConfig(tighten_sweeps=4))
+    for p in (*reused.values(), taut):
         p.plan(start, goal)  # builds (and caches) the lattice and triangulation
     fns: list[Callable[[], PlannedPath]] = []
     names = []
@@ -149,6 +153,8 @@ def _compare(m: Map, robot: RobotParams, start: np.ndarray, goal: np.ndarray, re
         fns += [partial(plan, m, robot, start, goal, planner=k),
                 partial(reused[k].plan, start, goal)]
         names += [f"{k} plan (one-shot)", f"{k} plan (reused planner)"]
+    fns.append(partial(taut.plan, start, goal))
+    names.append("se2 plan (reused, tightened)")
     paths = [f() for f in fns]
     rows = [_path_row(m, n, t, p)
             for n, t, p in zip(names, _interleaved(fns, reps), paths, strict=True)]
