@@ -365,11 +365,13 @@ class CollisionChecker:
     def clearance(self, poses: ArrayLike) -> FloatArray:
         """Minimum signed distance from the footprint to any obstacle or wall (K,) [m].
 
-        Exact wherever it is >= 0.  An obstacle is only evaluated for the poses it could be
-        the nearest for (the distance from the pose to the obstacle's bounding box minus the
-        footprint's circumradius is a lower bound; skipped when above the best so far), so a
-        negative value says "in collision" but may understate the deepest overlap; use
-        :meth:`distances` for every obstacle's signed distance.
+        Exact wherever it is >= 0.  An obstacle's exact distance is only computed for the
+        poses it could be the nearest for: lower bounds first (the distance from the pose to
+        the obstacle's bounding box minus the footprint's circumradius; for polygons also
+        the separating-axis gap), then each pose's obstacle of the smallest bound, then the
+        others whose bound is below the best so far.  So a negative value says "in
+        collision" but may understate the deepest overlap; use :meth:`distances` for every
+        obstacle's signed distance.
         """
         p = np.atleast_2d(np.asarray(poses, dtype=float))
         x = footprint_at(self.footprint, p)
@@ -422,8 +424,9 @@ class CollisionChecker:
     def collides(self, poses: ArrayLike, margin: float = 0.0) -> np.ndarray:
         """Whether the footprint comes closer than ``margin`` [m] to an obstacle or wall
         (boolean (K,)).  With ``margin = 0`` this is the exact overlap test (touching is
-        free); with a margin, polygons use the separating-axis gap (conservative),
-        ellipses and grid cells the exact distance."""
+        free); with a margin, polygons use the separating-axis gap (conservative; only for
+        the polygons whose bounding box is within the margin plus the circumradius of the
+        pose), ellipses and grid cells the exact distance."""
         p = np.atleast_2d(np.asarray(poses, dtype=float))
         x = footprint_at(self.footprint, p)
         hit = wall_clearance(self.map, x) < margin
