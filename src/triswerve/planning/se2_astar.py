@@ -124,7 +124,8 @@ def _minkowski_cobstacle(obstacle: FloatArray, fp_rot: FloatArray) -> FloatArray
     CCW convex polygon started at its lowest vertex increase through [0, 2 pi))."""
     a, b = _from_lowest(np.asarray(obstacle, dtype=float)), _from_lowest(-fp_rot)
     edges = np.vstack([np.roll(a, -1, axis=0) - a, np.roll(b, -1, axis=0) - b])
-    # From the lowest vertex no edge points down (dy >= 0 exactly), so atan2 >= 0.
+    # The first edge from the lowest vertex does not point down (dy >= 0 exactly), so
+    # its angle is the smallest in [0, 2 pi); the angles of the edges after it increase.
     ang = np.mod(np.arctan2(edges[:, 1], edges[:, 0]), 2.0 * math.pi)
     edges = edges[np.argsort(ang, kind="stable")]
     return a[0] + b[0] + np.vstack([np.zeros(2), np.cumsum(edges[:-1], axis=0)])
