@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import dense_min_clearance
+from conftest import assert_dense_collision_free, dense_min_clearance
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -70,8 +70,6 @@ def test_shortcut_and_tighten_keep_each_segments_margin(paper_raw):
 
 
 def test_tightened_plan_is_verified_and_shorter():
-    from conftest import assert_dense_collision_free
-
     from triswerve.planning.planner import FootprintPlanner
     from triswerve.planning.smoothing import SmoothingConfig
 
