@@ -130,19 +130,29 @@ def _locate(ft: FreeSpaceTriangulation, p: FloatArray) -> int:
 def _funnel(start: FloatArray, goal: FloatArray, portals: list[tuple[FloatArray, FloatArray]]
             ) -> FloatArray:
     """Simple stupid funnel algorithm (Mononen) over (left, right) portals."""
+    # On plain float pairs: the loop is scalar, and numpy scalars would cost ~10x more.
+    Pt = tuple[float, float]
 
-    def area2(a: FloatArray, b: FloatArray, c: FloatArray) -> float:
-        return float((c[0] - a[0]) * (b[1] - a[1]) - (b[0] - a[0]) * (c[1] - a[1]))
+    def area2(a: Pt, b: Pt, c: Pt) -> float:
+        return (c[0] - a[0]) * (b[1] - a[1]) - (b[0] - a[0]) * (c[1] - a[1])
 
-    pts = [(start, start), *portals, (goal, goal)]
-    path = [start]
-    apex, left, right = start, start, start
+    def close(a: Pt, b: Pt) -> bool:  # np.allclose(a, b) with its default tolerances
+        return (abs(a[0] - b[0]) <= 1e-8 + 1e-5 * abs(b[0])
+                and abs(a[1] - b[1]) <= 1e-8 + 1e-5 * abs(b[1]))
+
+    def pt(p: FloatArray) -> Pt:
+        return (float(p[0]), float(p[1]))
+
+    s0, g0 = pt(start), pt(goal)
+    pts = [(s0, s0), *((pt(a), pt(b)) for a, b in portals), (g0, g0)]
+    path: list[Pt] = [s0]
+    apex, left, right = s0, s0, s0
     ai = li = ri = 0
     i = 1
     while i < len(pts):
         pl, pr = pts[i]
         if area2(apex, right, pr) <= 0.0:
-            if np.allclose(apex, right) or area2(apex, left, pr) > 0.0:
+            if close(apex, right) or area2(apex, left, pr) > 0.0:
                 right, ri = pr, i
             else:
                 path.append(left)
@@ -151,7 +161,7 @@ def _funnel(start: FloatArray, goal: FloatArray, portals: list[tuple[FloatArray,
                 i = ai + 1
                 continue
         if area2(apex, left, pl) >= 0.0:
-            if np.allclose(apex, left) or area2(apex, right, pl) < 0.0:
+            if close(apex, left) or area2(apex, right, pl) < 0.0:
                 left, li = pl, i
             else:
                 path.append(right)
@@ -160,8 +170,8 @@ def _funnel(start: FloatArray, goal: FloatArray, portals: list[tuple[FloatArray,
                 i = ai + 1
                 continue
         i += 1
-    path.append(goal)
-    out = np.array(path)
+    path.append(g0)
+    out = np.array(path, dtype=float)
     keep = np.ones(len(out), dtype=bool)
     keep[1:] = np.linalg.norm(np.diff(out, axis=0), axis=1) > 1e-9
     return out[keep]
