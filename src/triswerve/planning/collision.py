@@ -25,7 +25,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from triswerve.geometry import transform_points
 from triswerve.planning.maps import EllipseObstacle, Map, PolygonObstacle
 from triswerve.types import FloatArray
 
@@ -33,24 +32,74 @@ from triswerve.types import FloatArray
 def footprint_at(footprint: ArrayLike, poses: ArrayLike) -> FloatArray:
     """Footprint vertices in {W} for each pose, shape (K, M, 2) (poses (K, 3) or (3,))."""
     p = np.atleast_2d(np.asarray(poses, dtype=float))
-    return transform_points(footprint, p)
+    fp = np.asarray(footprint, dtype=float)
+    # Component-wise (as :func:`~triswerve.geometry.transform_points`, without einsum):
+    # this runs on every collision and clearance query.
+    c, s = np.cos(p[:, 2])[:, None], np.sin(p[:, 2])[:, None]
+    fx, fy = fp[:, 0], fp[:, 1]
+    return np.stack([c * fx - s * fy + p[:, :1], s * fx + c * fy + p[:, 1:2]], axis=-1)
 
 
 def _edge_normals(poly: FloatArray) -> FloatArray:
     """Outward unit normals of CCW polygons (..., M, 2)."""
     d = np.roll(poly, -1, axis=-2) - poly
     n = np.stack([d[..., 1], -d[..., 0]], axis=-1)
-    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+    return n / np.hypot(d[..., 0], d[..., 1])[..., None]
+
+
+def _point_segment_sqdist(px: FloatArray, py: FloatArray, ax: FloatArray, ay: FloatArray,
+                          bx: FloatArray, by: FloatArray) -> FloatArray:
+    """Squared distance from points ``(px, py)`` to segments ``(ax, ay)``-``(bx, by)``
+    (broadcast), component-wise (a few times faster than vector einsum/norm)."""
+    abx, aby = bx - ax, by - ay
+    apx, apy = px - ax, py - ay
+    t = np.clip((apx * abx + apy * aby) / np.maximum(abx * abx + aby * aby, 1e-300), 0.0, 1.0)
+    dx, dy = apx - t * abx, apy - t * aby
+    return np.asarray(dx * dx + dy * dy)
 
 
 def point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """Distance from points ``p`` (..., 2) to segments ``a``-``b`` (broadcast), [m]."""
-    ab = b - a
-    t = np.einsum("...i,...i->...", p - a, ab) / np.maximum(np.einsum("...i,...i->...", ab, ab),
-                                                             1e-300)
-    t = np.clip(t, 0.0, 1.0)
-    q = a + t[..., None] * ab
-    return np.linalg.norm(p - q, axis=-1)
+    p, a, b = (np.asarray(v, dtype=float) for v in (p, a, b))
+    return np.sqrt(_point_segment_sqdist(p[..., 0], p[..., 1], a[..., 0], a[..., 1],
+                                         b[..., 0], b[..., 1]))
+
+
+def _sat_separation(p: FloatArray, q: FloatArray) -> FloatArray:
+    """Largest separation (K,) [m] of CCW convex polygons ``p`` (K, M, 2) from ``q``
+    (V, 2) over both polygons' edge normals: minus the penetration depth when they
+    overlap, and a lower bound on the gap when they do not (a projection's gap is no
+    larger than the distance)."""
+    nq = _edge_normals(q)  # (V, 2)
+    bq = np.einsum("vi,vi->v", nq, q)  # support of q along its own normals
+    # Along q's normals: min over p of n.p minus q's extent.
+    sep_q = (np.einsum("kmi,vi->kmv", p, nq).min(axis=1) - bq).max(axis=1)
+    np_ = _edge_normals(p)  # (K, M, 2)
+    bp = np.einsum("kmi,kmi->km", np_, p)
+    sep_p = (np.einsum("kmi,vi->kmv", np_, q).min(axis=2) - bp).max(axis=1)
+    return np.asarray(np.maximum(sep_q, sep_p))
+
+
+def _separated_gap(p: FloatArray, q: FloatArray) -> FloatArray:
+    """Exact gap (K,) [m] of separated convex polygons ``p`` (K, M, 2) and ``q`` (V, 2):
+    the minimum vertex-to-edge distance both ways."""
+    qa, qb = q, np.roll(q, -1, axis=0)
+    d1 = _point_segment_sqdist(p[:, :, None, 0], p[:, :, None, 1], qa[:, 0], qa[:, 1],
+                               qb[:, 0], qb[:, 1]).min(axis=(1, 2))
+    pa, pb = p[:, :, None], np.roll(p, -1, axis=1)[:, :, None]
+    d2 = _point_segment_sqdist(q[:, 0], q[:, 1], pa[..., 0], pa[..., 1], pb[..., 0],
+                               pb[..., 1]).min(axis=(1, 2))
+    return np.sqrt(np.minimum(d1, d2))
+
+
+def _signed_from_sep(p: FloatArray, q: FloatArray, sep: FloatArray) -> FloatArray:
+    """Signed distance (K,) from the SAT separation ``sep``: ``sep`` itself where the
+    polygons overlap, the exact gap (computed only there) where they do not."""
+    out = np.array(sep, dtype=float)
+    apart = np.flatnonzero(sep > 0)
+    if len(apart):
+        out[apart] = _separated_gap(p[apart], q)
+    return out
 
 
 def convex_polygons_signed_distance(p: FloatArray, q: FloatArray) -> FloatArray:
@@ -61,32 +110,13 @@ def convex_polygons_signed_distance(p: FloatArray, q: FloatArray) -> FloatArray:
     """
     p = np.asarray(p, dtype=float)
     q = np.asarray(q, dtype=float)
-    nq = _edge_normals(q)  # (V, 2)
-    bq = np.einsum("vi,vi->v", nq, q)  # support of q along its own normals
-    # Along q's normals: min over p of n.p minus q's extent.
-    sep_q = (np.einsum("kmi,vi->kmv", p, nq).min(axis=1) - bq).max(axis=1)
-    np_ = _edge_normals(p)  # (K, M, 2)
-    bp = np.einsum("kmi,kmi->km", np_, p)
-    sep_p = (np.einsum("kmi,vi->kmv", np_, q).min(axis=2) - bp).max(axis=1)
-    sep = np.maximum(sep_q, sep_p)
-    # Gap when separated: vertex-edge distances both ways.
-    qa, qb = q, np.roll(q, -1, axis=0)
-    d1 = point_segment_distance(p[:, :, None, :], qa[None, None], qb[None, None]).min(axis=(1, 2))
-    pa, pb = p, np.roll(p, -1, axis=1)
-    d2 = point_segment_distance(q[None, :, None, :], pa[:, None], pb[:, None]).min(axis=(1, 2))
-    return np.where(sep > 0, np.minimum(d1, d2), sep)
+    return _signed_from_sep(p, q, _sat_separation(p, q))
 
 
 def convex_polygons_overlap(p: FloatArray, q: FloatArray, tol: float = 0.0) -> np.ndarray:
     """Whether CCW convex polygons ``p`` (K, M, 2) and ``q`` (V, 2) overlap by more than
     ``tol`` [m] along every separating axis (boolean (K,)); cheaper than the distance."""
-    nq = _edge_normals(q)
-    bq = np.einsum("vi,vi->v", nq, q)
-    sep_q = (np.einsum("kmi,vi->kmv", p, nq).min(axis=1) - bq).max(axis=1)
-    np_ = _edge_normals(p)
-    bp = np.einsum("kmi,kmi->km", np_, p)
-    sep_p = (np.einsum("kmi,vi->kmv", np_, q).min(axis=2) - bp).max(axis=1)
-    return np.maximum(sep_q, sep_p) < -tol
+    return _sat_separation(p, q) < -tol
 
 
 def point_ellipse_distance(points: FloatArray, e: EllipseObstacle, iters: int = 64) -> FloatArray:
@@ -191,6 +221,8 @@ class CollisionChecker:
             self.pv[i, :k], self.pv[i, k:] = v, v[0]
             self.pn[i, :k], self.pn[i, k:] = n, n[0]
         self.pb = np.einsum("pvi,pvi->pv", self.pn, self.pv)
+        self.pbox = np.column_stack([self.pv[..., 0].min(1), self.pv[..., 0].max(1),
+                                     self.pv[..., 1].min(1), self.pv[..., 1].max(1)])
         # Vertices of padded polygons must give edges from the true last vertex back to v0.
         self.pv_next = np.roll(self.pv, -1, axis=1)
         for i, p in enumerate(polys):
@@ -233,6 +265,28 @@ class CollisionChecker:
         proj = (n.reshape(-1, 2) @ pv).reshape(k, m, p, v)
         sep_p = (proj.min(axis=3) - bp[:, :, None]).max(axis=1)
         return np.maximum(sep_q, sep_p)
+
+    def _poly_hits(self, p: FloatArray, x: FloatArray, margin: float) -> np.ndarray:
+        """Whether footprints x (K, M, 2) at poses p (K, 3) come closer than ``margin`` to
+        a polygon by the SAT separation (boolean (K,)); only the (pose, polygon) pairs
+        whose bounding-box distance minus the circumradius is below the margin are
+        tested (the others cannot be that close)."""
+        b = self.pbox
+        dx = np.maximum(np.maximum(b[None, :, 0] - p[:, None, 0], p[:, None, 0] - b[None, :, 1]),
+                        0.0)
+        dy = np.maximum(np.maximum(b[None, :, 2] - p[:, None, 1], p[:, None, 1] - b[None, :, 3]),
+                        0.0)
+        k, o = np.nonzero(np.hypot(dx, dy) - self.radius < margin)
+        hit = np.zeros(len(p), dtype=bool)
+        if len(k) == 0:
+            return hit
+        xs, pn, pv = x[k], self.pn[o], self.pv[o]
+        sep_q = (np.einsum("nmi,nvi->nmv", xs, pn).min(axis=1) - self.pb[o]).max(axis=1)
+        n = _edge_normals(xs)
+        bp = np.einsum("nmi,nmi->nm", n, xs)
+        sep_p = (np.einsum("nmi,nvi->nmv", n, pv).min(axis=2) - bp).max(axis=1)
+        hit[k[np.maximum(sep_q, sep_p) < margin]] = True
+        return hit
 
     def _poly_dist(self, x: FloatArray) -> FloatArray:
         """Signed distance (K, P) of footprints x (K, M, 2) to every polygon."""
@@ -311,39 +365,73 @@ class CollisionChecker:
     def clearance(self, poses: ArrayLike) -> FloatArray:
         """Minimum signed distance from the footprint to any obstacle or wall (K,) [m].
 
-        Exact wherever it is >= 0.  An obstacle is only evaluated for the poses it could be
-        the nearest for (the distance from the pose to the obstacle's bounding box minus the
-        footprint's circumradius is a lower bound; skipped when above the best so far), so a
-        negative value says "in collision" but may understate the deepest overlap; use
-        :meth:`distances` for every obstacle's signed distance.
+        Exact wherever it is >= 0.  An obstacle's exact distance is only computed for the
+        poses it could be the nearest for: lower bounds first (the distance from the pose to
+        the obstacle's bounding box minus the footprint's circumradius; for polygons also
+        the separating-axis gap), then each pose's obstacle of the smallest bound, then the
+        others whose bound is below the best so far.  So a negative value says "in
+        collision" but may understate the deepest overlap; use :meth:`distances` for every
+        obstacle's signed distance.
         """
         p = np.atleast_2d(np.asarray(poses, dtype=float))
         x = footprint_at(self.footprint, p)
         best = wall_clearance(self.map, x)
         if self.grid is not None:
             best = np.minimum(best, self.grid.signed_distance(x))
-        for ob, box in zip(self.map.obstacles, self._boxes, strict=False):
+        # Lower bounds first (bounding box minus circumradius; for polygons also the SAT
+        # separation, exact where negative); then the exact distance of each pose's most
+        # promising obstacle; last, exact distances only where a bound is below the best.
+        n_ob = len(self.map.obstacles)
+        lb = np.full((len(p), n_ob), np.inf)
+        seps: dict[int, tuple[np.ndarray, FloatArray]] = {}
+        for o, (ob, box) in enumerate(zip(self.map.obstacles, self._boxes, strict=True)):
             dx = np.maximum(np.maximum(box[0] - p[:, 0], p[:, 0] - box[1]), 0.0)
             dy = np.maximum(np.maximum(box[2] - p[:, 1], p[:, 1] - box[3]), 0.0)
-            sel = np.flatnonzero(np.hypot(dx, dy) - self.radius < best)
+            bd = np.hypot(dx, dy) - self.radius
+            sel = np.flatnonzero(bd < best)
             if len(sel) == 0:
                 continue
             if isinstance(ob, PolygonObstacle):
-                d = convex_polygons_signed_distance(x[sel], ob.vertices)
+                sep = _sat_separation(x[sel], ob.vertices)
+                seps[o] = (sel, sep)
+                lb[sel, o] = np.maximum(bd[sel], sep)
             else:
-                d = polygon_ellipse_signed_distance(x[sel], ob)
-            best[sel] = np.minimum(best[sel], d)
+                lb[sel, o] = bd[sel]
+        done = np.zeros(lb.shape, dtype=bool)
+
+        def exact(o: int, rows: np.ndarray) -> None:
+            ob = self.map.obstacles[o]
+            if isinstance(ob, PolygonObstacle):
+                sel, sep = seps[o]
+                d = _signed_from_sep(x[rows], ob.vertices, sep[np.searchsorted(sel, rows)])
+            else:
+                d = polygon_ellipse_signed_distance(x[rows], ob)
+            best[rows] = np.minimum(best[rows], d)
+            done[rows, o] = True
+
+        if n_ob:
+            first = np.argmin(lb, axis=1)
+            for o in range(n_ob):
+                rows = np.flatnonzero((first == o) & (lb[:, o] < best))
+                if len(rows):
+                    exact(o, rows)
+            for o in range(n_ob):
+                rows = np.flatnonzero((lb[:, o] < best) & ~done[:, o])
+                if len(rows):
+                    exact(o, rows)
         return best
 
     def collides(self, poses: ArrayLike, margin: float = 0.0) -> np.ndarray:
         """Whether the footprint comes closer than ``margin`` [m] to an obstacle or wall
         (boolean (K,)).  With ``margin = 0`` this is the exact overlap test (touching is
-        free); with a margin, polygons use the separating-axis gap (conservative),
-        ellipses and grid cells the exact distance."""
-        x = footprint_at(self.footprint, poses)
+        free); with a margin, polygons use the separating-axis gap (conservative; only for
+        the polygons whose bounding box is within the margin plus the circumradius of the
+        pose), ellipses and grid cells the exact distance."""
+        p = np.atleast_2d(np.asarray(poses, dtype=float))
+        x = footprint_at(self.footprint, p)
         hit = wall_clearance(self.map, x) < margin
         if self.n_poly:
-            hit |= (self._poly_sep(x) < margin).any(axis=1)
+            hit |= self._poly_hits(p, x, margin)
         if self.grid is not None and not hit.all():
             free = ~hit
             # Only "closer than the margin?" is asked: the search stops at the margin.
