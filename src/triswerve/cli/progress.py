@@ -48,7 +48,9 @@ def _bar(label: str, out: IO[str]) -> ProgressFn:
 
 def _lines(label: str, out: IO[str]) -> ProgressFn:
     start = time.monotonic()
-    last = -LOG_INTERVAL_S
+    # The first line after LOG_INTERVAL_S, not at once: work that ends (or fails, with its
+    # one error line) sooner prints no progress at all.
+    last = 0.0
 
     def report(done: int, total: int, what: str) -> None:
         nonlocal last

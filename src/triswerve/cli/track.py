@@ -78,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
     params = robot_from_args(args)
     cfg = load_run_config(args.config)
     traj = load_trajectory(args.trajectory, params, speed=args.speed, dt=0.01,
-                           retime=args.retime)
+                           retime=args.retime,
+                           progress=progress_printer(f"load {args.trajectory}"))
     out: Path = args.out
     with out_folder(args) as tmp:
         result = track(params, traj, controller=args.controller, plant=args.plant,

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from triswerve.cli.common import add_out_argument, add_robot_argument, out_folder, robot_from_args
+from triswerve.cli.progress import progress_printer
 from triswerve.errors import TrajectoryError
 
 COMMAND = "trajectory"
@@ -57,7 +58,8 @@ def run(args: argparse.Namespace) -> int:
     out = args.out
     with out_folder(args) as tmp:
         traj = load_trajectory(args.spec, params, speed=args.speed, dt=args.dt,
-                               smoothing=args.smooth, retime=args.retime)
+                               smoothing=args.smooth, retime=args.retime,
+                               progress=progress_printer(f"trajectory {args.spec}"))
         write_trajectory_csv(tmp / "trajectory.csv", traj)
         save_figure(plot_trajectory(traj, params), tmp / "trajectory.png", dpi=120)
     print(

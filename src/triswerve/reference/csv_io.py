@@ -24,7 +24,7 @@ from scipy.interpolate import BSpline, CubicHermiteSpline, make_interp_spline
 from triswerve.bounds import MAX_SAMPLES, check_size
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import se2_log_step, world_to_body
-from triswerve.io import write_csv
+from triswerve.io import ProgressFn, no_progress, write_csv
 from triswerve.reference.checks import sample_usage
 from triswerve.reference.parametrise import check_dt, trajectory_from_path
 from triswerve.reference.path import arc_length, curvature, distinct_mask, fit_path
@@ -190,7 +190,7 @@ def default_smoothing(xy: FloatArray) -> float:
 
 def load_trajectory_csv(
     path: str | Path, params: RobotParams, *, speed: float | None = None, dt: float = 0.01,
-    smoothing: float | None = None, retime: bool = False,
+    smoothing: float | None = None, retime: bool = False, progress: ProgressFn | None = None,
 ) -> Trajectory:
     """Load a CSV trajectory or path (see the module docstring).
 
@@ -200,9 +200,13 @@ def load_trajectory_csv(
     are kept as given and whose curvature a window only smooths).  A time-stamped file must
     stay within the robot's limits (:func:`check_timed_limits`); with ``retime`` its
     times are dropped and its poses time-parametrised as a path with per-point headings.
+    ``progress`` is called ``(done, 4, stage)`` as a path is read, fitted, profiled and
+    sampled.
     """
     p = Path(path)
+    report = progress or no_progress
     columns, data, lines = read_table(p)
+    report(1, 4, f"{len(lines)} rows read")
     if len(set(columns)) != len(columns):
         dup = next(c for c in columns if columns.count(c) > 1)
         raise TrajectoryError(f"{p}: column '{dup}' appears twice in the header")
@@ -259,7 +263,8 @@ def load_trajectory_csv(
         _check_radians(p, heading, lines)
     try:
         return trajectory_from_path(params, xy, heading=heading, speed=speed, dt=dt,
-                                    name=str(p), smoothing=smoothing)
+                                    name=str(p), smoothing=smoothing,
+                                    progress=lambda d, t, w: report(1 + d, 1 + t, w))
     except TrajectoryError as e:
         if str(e).startswith(str(p)):
             raise

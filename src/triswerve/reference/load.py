@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from triswerve.errors import TrajectoryError
+from triswerve.io import ProgressFn
 from triswerve.reference.builtin import BUILTIN_TRAJECTORIES, builtin_trajectory
 from triswerve.reference.csv_io import load_trajectory_csv
 from triswerve.reference.trajectory import Trajectory
@@ -13,7 +14,7 @@ from triswerve.robot.params import RobotParams
 
 def load_trajectory(
     spec: str, params: RobotParams, *, speed: float | None = None, dt: float = 0.01,
-    smoothing: float | None = None, retime: bool = False,
+    smoothing: float | None = None, retime: bool = False, progress: ProgressFn | None = None,
 ) -> Trajectory:
     """A reference trajectory from a built-in name or a CSV file.
 
@@ -37,6 +38,8 @@ def load_trajectory(
     retime : bool
         For a time-stamped CSV: drop its times and time-parametrise its poses within
         the robot's limits (without it, a file beyond the limits is refused).
+    progress : ProgressFn, optional
+        For a CSV: called as it is read, fitted, profiled and sampled.
 
     Raises
     ------
@@ -55,7 +58,7 @@ def load_trajectory(
         return load_choreo(path, params, dt=dt)
     if path.suffix.lower() == ".csv" or path.is_file():
         return load_trajectory_csv(path, params, speed=speed, dt=dt, smoothing=smoothing,
-                                   retime=retime)
+                                   retime=retime, progress=progress)
     raise TrajectoryError(
         f"unknown trajectory '{spec}': expected a built-in ({', '.join(BUILTIN_TRAJECTORIES)}) "
         "or a CSV or Choreo .traj file"

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 from triswerve.bounds import MAX_GRID_NODES, MAX_SAMPLES, check_size
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import se2_log_step, world_to_body
+from triswerve.io import ProgressFn, no_progress
 from triswerve.reference.checks import headroom_excess
 from triswerve.reference.heading import HeadingProfile, resolve_heading
 from triswerve.reference.path import PathGeometry, fit_path
@@ -167,6 +168,7 @@ def trajectory_from_path(
     spacing: float = DEFAULT_SPACING,
     v_start: float = 0.0,
     v_end: float = 0.0,
+    progress: ProgressFn | None = None,
 ) -> Trajectory:
     """Time-parametrise a path into a reference trajectory within the robot's limits.
 
@@ -192,6 +194,9 @@ def trajectory_from_path(
         Arc-length grid of the speed profile [m].
     v_start, v_end : float
         Speed at the start and the end [m/s] (default: at rest).
+    progress : ProgressFn, optional
+        Called ``(done, 3, stage)`` after the path fit, the speed profile and the
+        sampling (a path of a million points takes tens of seconds).
 
     Raises
     ------
@@ -201,13 +206,16 @@ def trajectory_from_path(
     dt = check_dt(dt)
     n_points = int(np.shape(xy)[0]) if np.ndim(xy) >= 1 else 0
     profile_h, per_point = resolve_heading(heading, n_points)
+    report = progress or no_progress
     geometry = fit_path(xy, per_point, smoothing=smoothing)
+    report(1, 3, "path fitted")
     s = arc_grid(geometry, profile_h, spacing)
     if profile_h.mode == "tangent":
         _reject_cusps(geometry, s, name)
     args = (params, s, geometry.tangent_angle(s), profile_h.at(geometry, s),
             geometry.curvature(s))
     prof = speed_profile(*args, speed=speed, v_start=v_start, v_end=v_end)
+    report(2, 3, "speed profile")
     traj = trajectory_from_profile(geometry, profile_h, prof, dt, name)
     # The profile holds its limits on the grid; sampled every dt, accelerations can
     # overshoot them (by up to 43 % of the yaw-acceleration headroom on random paths with
@@ -217,6 +225,7 @@ def trajectory_from_path(
     for _ in range(_REPAIRS):
         excess = headroom_excess(traj, params)
         if float(np.max(excess)) <= 1.0 + HEADROOM_TOLERANCE:
+            report(3, 3, "sampled")
             return traj
         bad = np.flatnonzero(excess > 1.0)
         lo = np.searchsorted(s, traj.s[np.maximum(bad - 2, 0)], side="left")
@@ -235,6 +244,7 @@ def trajectory_from_path(
         raise TrajectoryError(
             f"{name}: the speed profile still exceeds the robot's limits with headroom by "
             f"{100 * (worst - 1):.1f} % after {_REPAIRS} repairs; smooth the path")
+    report(3, 3, "sampled")
     return traj
 
 
