@@ -57,6 +57,9 @@ def test_parse_cli_and_toml_forms() -> None:
     ("low_friction:x_min=2,x_max=1", r"low_friction\.x_max: expected > x_min"),
     ("pose_dropout:probability", "expected FIELD=VALUE"),
     ("noise_burst:std_xy=nan", r"noise_burst\.std_xy: expected a finite number"),
+    # Python's float() and int() read "3_0" as 30; no table or option of triswerve does.
+    ("noise_burst:std_xy=0_1", r"noise_burst\.std_xy: expected a number, got '0_1'"),
+    ("stuck_module:module=1_0", r"stuck_module\.module: expected an integer, got '1_0'"),
 ])
 def test_bad_faults_name_the_field(spec: str, message: str) -> None:
     with pytest.raises(ConfigError, match=message):

@@ -8,7 +8,6 @@ type is refused when its class is registered.
 
 from __future__ import annotations
 
-import math
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import fields, is_dataclass
@@ -16,6 +15,8 @@ from dataclasses import fields, is_dataclass
 from triswerve.errors import ConfigError
 from triswerve.sim.faults.types import BUILTIN_FAULTS, Fault
 from triswerve.sim.safety import SafetyStop
+from triswerve.tables import parse_number
+from triswerve.validation import number
 
 FieldValue = float | int | bool | str | None
 """A field value as TOML or the CLI gives it."""
@@ -23,23 +24,23 @@ FieldParser = Callable[[FieldValue, str], float | int | bool | None]
 
 
 def parse_float(value: FieldValue, where: str) -> float:
-    """A finite number (a TOML number or its text)."""
+    """A finite number (a TOML number or its text; no underscores, as in every table)."""
     if isinstance(value, str):
         text = value.strip()
         try:
-            value = float(text)
+            value = parse_number(text)
         except ValueError:
             raise ConfigError(f"{where}: expected a number, got {text!r}") from None
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
-    return float(value)
+    return number(value, where)
 
 
 def parse_int(value: FieldValue, where: str) -> int:
-    """An integer (a TOML integer or its text)."""
+    """An integer (a TOML integer or its text; no underscores)."""
     if isinstance(value, str):
         text = value.strip()
         try:
+            if "_" in text:
+                raise ValueError(text)
             value = int(text)
         except ValueError:
             raise ConfigError(f"{where}: expected an integer, got {text!r}") from None
