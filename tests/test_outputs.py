@@ -117,3 +117,14 @@ def test_out_below_a_file_fails_before_the_work_naming_the_folder(tmp_path, caps
     assert f"--out {blocker / 'res'}: cannot write there" in err[0]
     with pytest.raises(ConfigError, match=r"--video .*file.txt"):
         check_output_file(blocker / "v.mp4", "--video")
+
+
+def test_a_file_named_inside_the_target_is_staged_with_it(tmp_path) -> None:
+    from triswerve.outputs import published, staged
+
+    target, staging = tmp_path / "out", tmp_path / ".out.partial"
+    inside = staged(target / "bags" / "run.mcap", target, staging)
+    outside = staged(tmp_path / "run.mcap", target, staging)
+    assert inside == staging / "bags" / "run.mcap" and outside == tmp_path / "run.mcap"
+    assert published([inside, outside], staging, target) == [
+        target / "bags" / "run.mcap", tmp_path / "run.mcap"]

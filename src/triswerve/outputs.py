@@ -19,7 +19,7 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager, suppress
 from pathlib import Path
 
@@ -90,6 +90,26 @@ def output_folder(target: str | Path, *, force: bool = False,
     finally:
         with suppress(FileNotFoundError):
             shutil.rmtree(tmp)
+
+
+def staged(path: str | Path, target: Path, staging: Path) -> Path:
+    """Where a file the user named (``path``) is written while :func:`output_folder`
+    builds ``staging`` for ``target``: inside ``staging`` when ``path`` lies inside
+    ``target`` (a file written into the old ``target`` is lost when ``staging`` replaces
+    it), else ``path`` itself."""
+    p = Path(path)
+    try:
+        inside = p.resolve().relative_to(Path(target).resolve())
+    except ValueError:
+        return p
+    return staging / inside
+
+
+def published(paths: Iterable[Path], staging: Path, target: Path) -> list[Path]:
+    """The paths that files written into ``staging`` have once it has replaced
+    ``target`` (paths outside ``staging`` unchanged): what a command reports it wrote."""
+    return [target / p.relative_to(staging) if p.is_relative_to(staging) else p
+            for p in paths]
 
 
 def check_output_file(target: str | Path, what: str) -> None:

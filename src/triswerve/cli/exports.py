@@ -10,6 +10,8 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from triswerve.outputs import staged
+
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
@@ -70,15 +72,8 @@ def write_run_exports(args: argparse.Namespace, log: RunLog, reference: Trajecto
     if getattr(args, "mcap", None) is not None:
         from triswerve.ros import write_run_mcap
 
-        target = Path(args.mcap)
-        if out is not None:
-            # A bag inside --out goes into the folder being written, which replaces --out
-            # as a whole at the end (a bag written into the old --out would be lost).
-            try:
-                target = out / target.resolve().relative_to(Path(args.out).resolve())
-            except ValueError:
-                pass
-            target.parent.mkdir(parents=True, exist_ok=True)
+        target = Path(args.mcap) if out is None else staged(args.mcap, args.out, out)
+        target.parent.mkdir(parents=True, exist_ok=True)
         write_run_mcap(target, log, reference, params, world_map=world_map)
         files.append(target)
     return files

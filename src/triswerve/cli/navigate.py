@@ -21,6 +21,7 @@ from triswerve.cli.common import (
 from triswerve.cli.exports import add_export_arguments, check_export_arguments, write_run_exports
 from triswerve.cli.progress import progress_printer
 from triswerve.errors import ConfigError
+from triswerve.outputs import published
 
 COMMAND = "navigate"
 HELP = ("plan on a map for the robot's footprint, track the plan on a simulated robot, "
@@ -79,8 +80,7 @@ def run(args: argparse.Namespace) -> int:
         written = save_navigation(tmp, result, world_map, params)
         written += write_run_exports(args, result.tracking.log, result.trajectory, params,
                                      world_map=world_map, out=tmp)
-        files = [args.out / f.relative_to(tmp) if f.is_relative_to(tmp) else f
-                 for f in written]
+        files = published(written, tmp, args.out)
     print(_format(result.summary))
     print(f"wrote {', '.join(str(f) for f in files)}", file=sys.stderr)
     if not result.healthy:

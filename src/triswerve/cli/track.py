@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     from triswerve.analysis.plots import plot_tracking, run_events
     from triswerve.config import load_run_config
     from triswerve.io import write_json
-    from triswerve.outputs import check_output_file
+    from triswerve.outputs import check_output_file, published
     from triswerve.reference import load_trajectory
     from triswerve.sim.faults import FaultConfig
     from triswerve.tracking import track
@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
                       events=run_events(faults, summary.get("safety_stop_time_s")))
         written = [tmp / "summary.json", tmp / "log.csv", tmp / "tracking.png"]
         written += write_run_exports(args, log, traj, params, out=tmp)
-        files = [out / f.relative_to(tmp) if f.is_relative_to(tmp) else f for f in written]
+        files = published(written, tmp, out)
     print(_format(summary))
     print(f"wrote {', '.join(str(f) for f in files)}", file=sys.stderr)
     if args.video is not None:
