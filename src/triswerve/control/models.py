@@ -110,7 +110,7 @@ class BodyModel:
         self.rate = np.array([lim.max_body_accel, lim.max_body_accel, lim.max_yaw_accel])
         """Increment limit per second, times T gives the per-period bound."""
         self._fast: dict[tuple[int, float], BodyLimitRows] = {}
-        self._yaw_rows: dict[tuple[int, int], FloatArray] = {}
+        self._yaw_rows: dict[int, FloatArray] = {}  # per Nc
         self._commander: ModuleCommander | None = None
 
     heading_frame = True
@@ -166,11 +166,11 @@ class BodyModel:
         if p.yaw_band is None:
             return A, lo, hi
         nr = row_steps(p.nc)
-        rows = self._yaw_rows.get((nr, p.nc))
+        rows = self._yaw_rows.get(p.nc)
         if rows is None:
             e = np.zeros((1, self.m))
             e[0, 2] = 1.0
-            rows = self._yaw_rows[(nr, p.nc)] = np.kron(np.tri(nr, p.nc), e).astype(float)
+            rows = self._yaw_rows[p.nc] = np.kron(np.tri(nr, p.nc), e).astype(float)
         off = p.base[:nr, 2]
         return (np.vstack([A, rows]), np.concatenate([lo, p.yaw_band[0] - off]),
                 np.concatenate([hi, p.yaw_band[1] - off]))

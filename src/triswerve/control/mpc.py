@@ -94,7 +94,7 @@ the measurement's noise, fast enough for a lagging plant's real heading (its yaw
 the command by tens of milliseconds, tens of mrad in a curve)."""
 HEADING_RECOVERY_RAD = 0.15
 """Heading error [rad] beyond which the body model bounds the yaw-rate error by what it
-can still brake (see ``LtvMpc._heading_recovery_rows``)."""
+can still brake (see ``LtvMpc._yaw_band``)."""
 
 
 class LtvMpc:

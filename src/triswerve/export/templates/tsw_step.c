@@ -165,7 +165,7 @@ static void cost(tsw_workspace *ws, const tsw_window *win, int np, int nc,
             }
         }
     }
-    /* _QpShape.h_const and s_gmat */
+    /* QpShape.h_const and s_gmat */
     for (a = 0; a < nu; a++) {
         int ba = a / 3, ca = a % 3;
         ws->H[a * nu + a] += 2.0f * tsw_r[ca];
@@ -180,8 +180,9 @@ static void cost(tsw_workspace *ws, const tsw_window *win, int np, int nc,
     }
 }
 
-/* LtvMpc._bounds with BodyLimitRows.build and _heading_recovery_rows: the ΔU box (total
- * increments, world-frame translation) and the limit rows of the first min(Nc, 5) steps.
+/* LtvMpc._bounds with BodyModel.limit_rows (BodyLimitRows.build and the heading-recovery
+ * rows): the ΔU box (total increments, world-frame translation) and the limit rows of the
+ * first min(Nc, 5) steps.
  * Returns the number of rows. */
 static int bounds(tsw_workspace *ws, const tsw_window *win, int nc, const float ue_prev[3],
                   const float ubar_prev[TSW_NC_MAX][3], float eth) {
