@@ -73,3 +73,44 @@ def test_recovers_from_a_40cm_offset_at_full_speed(model: str) -> None:
     err = np.hypot(*(poses[:, :2] - traj.states[: len(poses), :2]).T)
     assert err.max() <= 0.4 + 0.02
     assert err[-1] <= 5e-3
+
+
+@pytest.mark.parametrize("model", ["body", "module"])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_recovers_from_a_quarter_turn_and_40cm_off(model: str, sign: float) -> None:
+    # Started 0.42 m and 90 degrees off the circle (inside the recovery envelope of the
+    # trackers issue: 0.5 m, 90 degrees).  Measured: both models end on the reference
+    # (< 1e-4 m, < 1e-3 deg) with the largest error the start's 0.42-0.50 m.  Before the
+    # module model wrote the reference's wheel commands in the robot's own heading its
+    # wheel-angle cost fought the motion that closes the position error: a stress case
+    # from 0.48 m / 90 degrees ended 60 mm off, the error growing while the heading
+    # recovered.
+    traj = builtin("circle")
+    tracker = make_tracker(PAPER, TrackerConfig(model=model), "dmpc")
+    off = np.array([0.3, 0.3 * sign, sign * np.pi / 2])
+    poses, _, _ = run_loop(tracker, traj, Pose.from_array(traj.states[0] + off))
+    err = np.hypot(*(poses[:, :2] - traj.states[: len(poses), :2]).T)
+    head = np.abs(np.angle(np.exp(1j * (poses[:, 2] - traj.states[: len(poses), 2]))))
+    assert err.max() <= np.hypot(0.3, 0.3) + 0.1  # no excursion beyond the start's
+    assert err[-1] <= 1e-3
+    assert np.degrees(head[-1]) <= 0.1
+
+
+def test_module_reference_window_follows_the_robots_heading() -> None:
+    # The wheel commands of the reference at heading error he realise the reference's
+    # twist turned by -he: the same world velocity from a body turned by he.
+    from triswerve.control.mpc import LtvMpc
+
+    mpc = LtvMpc(PAPER, TrackerConfig(model="module"))
+    traj = builtin("figure-eight")
+    mpc.reset(traj, Pose.from_array(traj.states[0]))
+    model = mpc.model
+    ref = mpc.reference
+    k, he = 200, 1.2
+    _, urw = model.reference_window(ref, k, 8, ref.controls[k - 1], ref.controls[k - 1],
+                                    heading_error=he)
+    tw = model.twists(urw)
+    c, s = np.cos(he), np.sin(he)
+    world = np.stack([c * tw[:, 0] - s * tw[:, 1], s * tw[:, 0] + c * tw[:, 1]], axis=1)
+    np.testing.assert_allclose(world, ref.twists[k : k + 8, :2], atol=1e-9)
+    np.testing.assert_allclose(tw[:, 2], ref.twists[k : k + 8, 2], atol=1e-9)

@@ -29,6 +29,7 @@ def test_operating_point_at_the_reference_gives_the_reference_linearisation() ->
     for k in [0, len(traj) - 1, *rng.integers(0, len(traj), 10).tolist()]:
         sh = mpc.shape(*mpc._horizons[k])
         xe0 = rng.normal(0.0, 0.05, 3)
+        xe0[2] = 0.0  # a heading error moves the linearisation's heading off theta_r
         ue = rng.normal(0.0, 0.3, mpc.model.m)
         ubar = mpc.reference.controls[k : k + sh.np]
         H1, g1 = mpc._cost(k, sh, xe0, ue, ubar)
@@ -42,7 +43,9 @@ def test_operating_point_at_the_reference_gives_the_reference_linearisation() ->
 def test_window_model_is_the_first_order_expansion_of_the_kinematics(robot: str) -> None:
     # Roll the exact Euler kinematics X+ = X + T R(theta) tw(u) out over the horizon with
     # u = u_bar + eps * w and compare with the linear window model: the error is second
-    # order in the distance from both linearisation points (halving eps quarters it).
+    # order in the distance from the linearisation point (halving eps quarters it).  That
+    # point is (theta_bar, u_bar): the heading the operating plan predicts from the
+    # measured heading error, theta_r + he0 + T sum(omega(u_bar) - omega_r).
     mpc, _ = _module_mpc(robot)
     model = mpc.model
     ref = mpc.reference
@@ -59,14 +62,18 @@ def test_window_model_is_the_first_order_expansion_of_the_kinematics(robot: str)
                                                    np.sin(th) * tw[0] + np.cos(th) * tw[1],
                                                    tw[2]])
     ubar = ur + rng.normal(0.0, 0.3, ur.shape)  # far from the reference, as after a kick
-    a, b, aff, _, _ = model.window(states, ur, ubar, dt)  # type: ignore[attr-defined]
+    he0 = 0.6  # a large measured heading error
+    a, b, aff, _, _ = model.window(states, ur, ubar, dt,  # type: ignore[attr-defined]
+                                   heading_error=he0)
     dirs = rng.normal(0.0, 1.0, ur.shape)
     x0e = rng.normal(0.0, 1.0, 3)
+    omega_gap = model.twists(ubar)[:, 2] - model.twists(ur)[:, 2]
+    he = he0 + dt * np.concatenate(([0.0], np.cumsum(omega_gap[:-1])))
 
     def errors(eps: float) -> float:
         worst = 0.0
         for j in range(npz - 1):
-            xe = eps * x0e
+            xe = eps * x0e + np.array([0.0, 0.0, he[j]])
             x = states[j] + xe
             u = ubar[j] + eps * dirs[j]
             tw = model.twists(u)
@@ -78,7 +85,8 @@ def test_window_model_is_the_first_order_expansion_of_the_kinematics(robot: str)
             worst = max(worst, float(np.max(np.abs(x_next - states[j + 1] - lin))))
         return worst
 
-    # Exact at the linearisation point (X_r, u_bar) although u_bar is far from u_r, and
+    # Exact at the linearisation point (theta_bar, u_bar) although both are far from the
+    # reference's, and
     # second order around it: halving the distance quarters the error.
     assert errors(0.0) <= 1e-15
     e1, e2 = errors(1e-2), errors(5e-3)

@@ -151,3 +151,27 @@ def test_cli_rejects_bad_options(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         main(["stress", "--runs", "2", "--plant", "gazebo", "--out", str(tmp_path)])
     assert e.value.code == 2
+
+
+@pytest.mark.parametrize("index", [262, 914])
+def test_module_model_converges_on_the_cases_a_1000_run_campaign_failed(index: int) -> None:
+    # Seed 1, cases 262 (actuated, tangent heading) and 914 (kinematic, spin while
+    # translating), started 0.40 / 0.48 m and 67 / 90 degrees off: the module model
+    # ended 22 and 60 mm off (the convergence check allows 20 mm): its wheel-angle cost
+    # held the wheels at the reference's angles in the reference's heading, and its
+    # error-control weights (10, 3), three times the body model's per twist, closed the
+    # position error with a ~1 s time constant.  Measured after both fixes: 6.1 / 0.2 mm
+    # (each fix alone also passes: 15.9 / 6.5 mm and about 6 / 0.2 mm).
+    from triswerve.robot.params import load_robot
+    from triswerve.stress.campaign import track_case
+    from triswerve.stress.cases import generate_case
+    from triswerve.stress.checks import check_run
+
+    params = load_robot("paper")
+    case = generate_case(1, index, params)
+    assert case.model == "module"
+    log = track_case(case, params).log
+    verdict = check_run(log, params, reference_steps=len(case.reference), faulted=False,
+                        replays=())
+    assert verdict.check("convergence").status == "pass", verdict.check("convergence").reason
+    assert verdict.check("divergence").status == "pass"

@@ -20,7 +20,7 @@ Layout of the TOML (every key optional; defaults below)::
     [tracker.module]               # weights of the module-level model
     q = [1000.0, 1000.0, 100.0]
     r = [1.0, 0.01]                # on increments of each wheel speed, each steering angle
-    s = [10.0, 3.0]                # on error controls of each wheel speed, steering angle
+    s = [5.0, 1.5]                 # on error controls of each wheel speed, steering angle
     compatibility = 1e4            # stiff penalty on the linearised rigid-body condition
 
     [tracker.dmpc]                 # dynamic horizon (SPEC §5)
@@ -151,15 +151,20 @@ class ModuleWeights:
     r: tuple[float, float] = (1.0, 0.01)
     """Weights on the increment of every wheel speed [s^2/m^2] and every steering
     angle [1/rad^2] per step."""
-    s: tuple[float, float] = (10.0, 3.0)
+    s: tuple[float, float] = (5.0, 1.5)
     """Weights on the error controls of every wheel speed [s^2/m^2] and steering angle
     [1/rad^2] at every predicted step (0 gives the paper's cost); see BodyWeights.s.
-    Chosen by a sweep with the limit rows in the QP (figure-eight and circle from 0.2 /
-    0.5 m and 90-degree start offsets on the ideal plant; complex and figure-eight on the
-    actuated plant): the former (3, 0.01) left the steering almost free, so from a start
-    offset the controller chased the reference at its acceleration limit and stayed
-    0.3-0.4 m away; (10, 3) converges from every offset tried with no growth, at 4.7 /
-    1.2 mm lateral max on the actuated complex / figure-eight (was 3.7 / 1.8)."""
+    Chosen by a sweep once the reference's wheel commands were written in the robot's
+    own heading (``ModuleModel.reference_window``): 24 stress cases of seed 1 (start
+    offsets up to 0.5 m and 90 degrees, kinematic and actuated) plus cases 262 and 914;
+    the actuated complex / figure-eight and the MuJoCo complex curves; and the
+    full-speed figure-eight from 0.4 m / 0.2 m offsets on the ideal plant.  (5, 1.5):
+    final position error worst 7.8 mm, lateral max 4.20 / 0.77 / 4.34 mm (body model
+    4.3 mm; 4.15 / 0.73 / 4.30 mm), every figure-eight offset closed.  The former
+    (10, 3) converged slowly (time constant near 1 s against 0.2 s for the body model,
+    worst final error 15.9 mm; 60 mm on case 914 before the heading fix); (3.33, 1.0)
+    was more accurate on complex (3.45 mm) but from 0.4 m off the full-speed
+    figure-eight stayed 0.12 m away (chasing at the limits, as (3, 0.01) once did)."""
     compatibility: float = 1e4
     """Weight of the stiff penalty on the linearised rigid-body compatibility residual
     C·dw/d(v, delta)·u_e [1/(m/s)^2]; a penalty (not an equality) because the 2N - 3

@@ -123,9 +123,10 @@ class ControlModel(Protocol):
         ...
 
     def window(self, states: FloatArray, ur: FloatArray, ubar: FloatArray, dt: float,
-               twists_r: FloatArray | None = None
+               twists_r: FloatArray | None = None, heading_error: float = 0.0
                ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-        """The error model of one window linearised at ``ubar`` (models with
+        """The error model of one window linearised at ``ubar`` and at the heading the
+        operating plan predicts from the measured ``heading_error`` [rad] (models with
         ``prebuilt = False``): a_theta (Np, 2), B (Np, 3, m), affine (Np, 3),
         compatibility M (Np, r, m) and residual r0 (Np, r)."""
         ...
@@ -141,9 +142,11 @@ class ControlModel(Protocol):
         ...
 
     def reference_window(self, ref: LinearisedReference, k: int, length: int,
-                         ur_prev: FloatArray, u_prev: FloatArray
+                         ur_prev: FloatArray, u_prev: FloatArray, heading_error: float = 0.0
                          ) -> tuple[FloatArray, FloatArray]:
-        """u_r(k-1) and u_r(k .. k+length-1) as this period's QP sees them."""
+        """u_r(k-1) and u_r(k .. k+length-1) as this period's QP sees them
+        (``heading_error``: the measured one [rad], for models whose controls live in the
+        body frame)."""
         ...
 
     def increment(self, u: FloatArray, u_prev: FloatArray, turn: float | None = None

@@ -140,9 +140,10 @@ class BodyModel:
                 self._fast[(nc, dt)] = self.fast_rows(nc, dt)
 
     def reference_window(self, ref: LinearisedReference, k: int, length: int,
-                         ur_prev: FloatArray, u_prev: FloatArray
+                         ur_prev: FloatArray, u_prev: FloatArray, heading_error: float = 0.0
                          ) -> tuple[FloatArray, FloatArray]:
-        """The reference twists as they are."""
+        """The reference twists as they are (written in the reference's frame, so the
+        heading error does not enter)."""
         return ur_prev, ref.controls[k : k + length]
 
     def command(self, u: FloatArray) -> tuple[ControlCommand, dict[str, float]]:
@@ -213,7 +214,7 @@ class BodyModel:
         return None
 
     def window(self, states: FloatArray, ur: FloatArray, ubar: FloatArray, dt: float,
-               twists_r: FloatArray | None = None
+               twists_r: FloatArray | None = None, heading_error: float = 0.0
                ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         """The error model of one window linearised at ``ubar`` (see
         :meth:`ModuleModel.window`): f is linear in the twist, so B = T R(theta_r) and
@@ -416,15 +417,27 @@ class ModuleModel:
         """Nothing to build: the rows are assembled from the operating point each period."""
 
     def reference_window(self, ref: LinearisedReference, k: int, length: int,
-                         ur_prev: FloatArray, u_prev: FloatArray
+                         ur_prev: FloatArray, u_prev: FloatArray, heading_error: float = 0.0
                          ) -> tuple[FloatArray, FloatArray]:
-        """The wheel commands of the reference twists, re-derived continuing from the
-        wheels' present angles: a wheel that turned the other way round (delta + pi,
-        driving backwards) or wound a full turn is not fought by the cost for describing
-        the same motion differently."""
+        """The wheel commands of the reference's motion as the robot can make it now,
+        re-derived continuing from the wheels' present angles.
+
+        The reference's translation is written in the robot's body frame, turned by
+        -``heading_error``: a robot 90 degrees off the reference heading moves along the
+        reference by driving its wheels 90 degrees from the reference's wheel angles, and
+        a cost on the wheels' deviation from the reference's own angles fought that
+        motion (the position error grew while the heading recovered).  Continuing from
+        the present angles, a wheel that turned the other way round (delta + pi, driving
+        backwards) or wound a full turn is not fought for describing the same motion
+        differently either.
+        """
         tw = ref.twists[max(k - 1, 0) : k + length]
         if k == 0:  # u_r(-1) := u_r(0), as at reset
             tw = np.vstack([tw[:1], tw])
+        if heading_error != 0.0:
+            c, s_ = math.cos(heading_error), math.sin(heading_error)
+            tw = tw.copy()
+            tw[:, 0], tw[:, 1] = c * tw[:, 0] + s_ * tw[:, 1], c * tw[:, 1] - s_ * tw[:, 0]
         u = self.controls_for_twists(tw, u_prev[self.n :])
         return u[0], u[1:]
 
@@ -554,19 +567,26 @@ class ModuleModel:
         return np.zeros_like(prev)
 
     def window(self, states: FloatArray, ur: FloatArray, ubar: FloatArray, dt: float,
-               twists_r: FloatArray | None = None
+               twists_r: FloatArray | None = None, heading_error: float = 0.0
                ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         """The error model of one horizon window linearised at the operating point.
 
-        With X_dot = R(theta) tw(u) expanded about (X_r, u_bar) instead of (X_r, u_r)::
+        With X_dot = R(theta) tw(u) expanded about the operating trajectory
+        (theta_bar, u_bar) instead of (theta_r, u_r)::
 
             X_e(j+1) = X_e(j) + a_j theta_e(j) + B_j u_e(j) + c_j
-            B_j = T R(theta_r) J(u_bar_j),
-            c_j = T R(theta_r) [tw(u_bar_j) - tw(u_r,j) - J(u_bar_j)(u_bar_j - u_r,j)]
+            a_j = T R'(theta_bar_j) tw(u_bar_j),   B_j = T R(theta_bar_j) J(u_bar_j),
+            c_j = T [R(theta_bar_j) (tw(u_bar_j) - J(u_bar_j)(u_bar_j - u_r,j))
+                     - R(theta_r,j) tw(u_r,j)] - a_j theta_bar_e(j)
 
-        (SPEC §10: linearised at u_r the model's twist differs from the real one by metres
-        per second once the wheels turn far from the reference's angles).  The
-        compatibility residual C w(u) is linearised at the same point: M_j u_e(j) + r0_j.
+        with theta_bar = theta_r + theta_bar_e, theta_bar_e(0) = ``heading_error`` (the
+        measured one) advanced by T (omega(u_bar) - omega_r).  SPEC §10: linearised at u_r
+        the model's twist differs from the real one by metres per second once the wheels
+        turn far from the reference's angles; and linearised at theta_r, a heading error
+        of 90 degrees turns the wheels' predicted world motion by about 57 degrees instead
+        of 90 and stretches it 1.9 times, so the position error grew while the heading
+        recovered (a stress case started 0.48 m and 90 degrees off ended 60 mm off).
+        The compatibility residual C w(u) is linearised at u_bar: M_j u_e(j) + r0_j.
         ``twists_r`` are tw(u_r) if known (the reference's own twists).
 
         Returns
@@ -580,16 +600,27 @@ class ModuleModel:
         jac = self._twist_jacobian(v, c, s_)  # (Np, 3, m)
         tw_bar = vc @ self._px.T + vs @ self._py.T
         tw_r = self.twists(ur) if twists_r is None else twists_r
-        a, rot = twist_jacobians(states[:, 2], tw_bar)
+        th_r = states[:, 2]
+        he = np.empty(th_r.shape[0])
+        he[0] = heading_error
+        np.cumsum(dt * (tw_bar[:-1, 2] - tw_r[:-1, 2]), out=he[1:])
+        he[1:] += heading_error
+        a, rot = twist_jacobians(th_r + he, tw_bar)
         b = dt * (rot @ jac)
-        lin = tw_bar - tw_r - (jac @ (ubar - ur)[:, :, None])[:, :, 0]
+        lin = tw_bar - (jac @ (ubar - ur)[:, :, None])[:, :, 0]
+        a_theta = a[:, :2, 2] * dt
+        c_r, s_r = np.cos(th_r), np.sin(th_r)
         affine = dt * (rot @ lin[:, :, None])[:, :, 0]
+        affine[:, 0] -= dt * (c_r * tw_r[:, 0] - s_r * tw_r[:, 1])
+        affine[:, 1] -= dt * (s_r * tw_r[:, 0] + c_r * tw_r[:, 1])
+        affine[:, 2] -= dt * tw_r[:, 2]
+        affine[:, :2] -= a_theta * he[:, None]
         mk = self._C[None] @ self._velocity_jacobian(v, c, s_)
         w = np.empty((ubar.shape[0], 2 * n))
         w[:, 0::2], w[:, 1::2] = vc, vs
         r0 = w @ self._C.T + (mk @ (ur - ubar)[:, :, None])[:, :, 0]
         self._last_window = (ubar, jac, tw_bar)
-        return a[:, :2, 2] * dt, b, affine, mk, r0
+        return a_theta, b, affine, mk, r0
 
     def limit_twist(self, u: FloatArray, u_prev: FloatArray) -> FloatArray:
         """The guard's last step: if the wheels' exact twist breaks the body-speed or

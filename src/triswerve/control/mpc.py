@@ -407,7 +407,7 @@ class LtvMpc:
         """u_r(k-1) and u_r(k .. k+length-1) as this period's QP sees them (the model's
         :meth:`~triswerve.control.model_base.ControlModel.reference_window`)."""
         return self.model.reference_window(self.reference, kk, length, self._ur_prev,
-                                           self._u_prev)
+                                           self._u_prev, heading_error=self._eth)
 
     def _cost(self, kk: int, sh: QpShape, xe0: FloatArray, ue_prev: FloatArray,
               ubar: FloatArray | None = None, urw: FloatArray | None = None
@@ -432,7 +432,8 @@ class LtvMpc:
             if urw is None:
                 urw = self._reference_window(kk, sh.np)[1]
             a, b, aff, compat_m, r0 = self.model.window(
-                ref.states[kk : kk + sh.np], urw, ubar, self.dt, ref.twists[kk : kk + sh.np])
+                ref.states[kk : kk + sh.np], urw, ubar, self.dt, ref.twists[kk : kk + sh.np],
+                heading_error=float(xe0[2]))
             aug = predict(a, b, xe0, ue_prev, sh.cond).augmented
             aug[:, nu] += predict(a, aff[:, :, None], np.zeros(3), np.ones(1),
                                   sh.affine).free
