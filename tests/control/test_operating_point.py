@@ -119,3 +119,29 @@ def test_fast_body_rows_equal_their_definition() -> None:
             np.testing.assert_allclose(a1, a0, atol=1e-12)
             np.testing.assert_allclose(lo1, lo0, atol=1e-12)
             np.testing.assert_allclose(hi1, hi0, atol=1e-12)
+
+
+@pytest.mark.parametrize("robot", ["paper", "swerve4"])
+def test_stacked_module_rows_equal_their_definition(robot: str) -> None:
+    # The module model assembles its row blocks stacked (assemble_stacked); the result is
+    # assemble's, row for row, with and without the heading-recovery rows.
+    from triswerve.control.constraints import assemble_stacked, row_steps
+
+    mpc, _ = _module_mpc(robot)
+    model = mpc.model
+    rng = np.random.default_rng(13)
+    m = model.m
+    for nc in (1, 3, 5, 8):
+        nr = row_steps(nc)
+        for band in (None, (rng.normal(-1.0, 0.1, nr), rng.normal(1.0, 0.1, nr))):
+            ubar = rng.normal(0.0, 0.6, (nc + 2, m))
+            u_prev = rng.normal(0.0, 0.6, m)
+            base = rng.normal(0.0, 0.6, (nc, m))
+            rows = model.rows(ubar, u_prev, np.zeros(model.n), nr, mpc.dt,  # type: ignore[attr-defined]
+                              band)
+            a0, lo0, hi0 = assemble(rows, base, u_prev, nc)
+            a1, lo1, hi1 = assemble_stacked(rows, base, u_prev, nc)
+            assert a1.shape == a0.shape
+            np.testing.assert_allclose(a1, a0, rtol=0, atol=1e-13)
+            np.testing.assert_allclose(lo1, lo0, rtol=0, atol=1e-13)
+            np.testing.assert_allclose(hi1, hi0, rtol=0, atol=1e-13)

@@ -139,6 +139,43 @@ def assemble(rows: list[StepRows], base: FloatArray, u_prev: FloatArray, nc: int
     return np.concatenate(blocks), np.concatenate(los), np.concatenate(his)
 
 
+@functools.lru_cache(maxsize=64)
+def _block_major(nr: int, sizes: tuple[int, ...]) -> FloatArray:
+    """Indices that reorder rows stacked step-major (step j's rows of every block, then
+    step j + 1's) into :func:`assemble`'s block-major order (each block's steps in turn)."""
+    total = sum(sizes)
+    starts = np.concatenate(([0], np.cumsum(sizes)[:-1]))
+    return np.concatenate([(np.arange(nr)[:, None] * total + k0 + np.arange(k)[None, :])
+                           .reshape(-1) for k0, k in zip(starts, sizes, strict=True)])
+
+
+def assemble_stacked(rows: list[StepRows], base: FloatArray, u_prev: FloatArray, nc: int
+                     ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`assemble` for rows that all cover the same steps and measure changes from
+    the QP's last applied control (``prev0`` None): the blocks stacked into one array
+    first, so that a period costs a few broadcast products instead of a few per block
+    (the module model's five to six blocks took a tenth of its step).  The result is
+    :func:`assemble`'s, rows in the same order (a test checks it)."""
+    if not rows or any(r.prev0 is not None or r.coef.shape[0] != rows[0].coef.shape[0]
+                       for r in rows):
+        return assemble(rows, base, u_prev, nc)
+    nr, m = rows[0].coef.shape[0], base.shape[1]
+    sizes = tuple(r.coef.shape[1] for r in rows)
+    coef = np.concatenate([r.coef for r in rows], axis=1)  # (nr, K, m)
+    prev_coef = np.concatenate([r.coef if r.increment else
+                                (np.zeros_like(r.coef) if r.prev_coef is None else r.prev_coef)
+                                for r in rows], axis=1)
+    tril, stril = _masks(nr, nc)
+    a = coef[:, :, None, :] * tril - prev_coef[:, :, None, :] * stril
+    p_ = np.concatenate((u_prev[None], base[: nr - 1]))[:, :, None]
+    off = (coef @ base[:nr, :, None])[:, :, 0] - (prev_coef @ p_)[:, :, 0]
+    lo = np.concatenate([r.lo for r in rows], axis=1) - off
+    hi = np.concatenate([r.hi for r in rows], axis=1) - off
+    perm = _block_major(nr, sizes)
+    return (a.reshape(nr * sum(sizes), nc * m)[perm], lo.reshape(-1)[perm],
+            hi.reshape(-1)[perm])
+
+
 def module_rows_matrix(positions: FloatArray) -> FloatArray:
     """W (N, 2, 3): module velocity w_i = W_i @ (vx, vy, omega), w_i = (vx - ω y_i, vy + ω x_i)."""
     n = positions.shape[0]

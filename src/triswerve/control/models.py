@@ -30,7 +30,7 @@ from triswerve.control.condensing import global_sums
 from triswerve.control.constraints import (
     BodyLimitRows,
     StepRows,
-    assemble,
+    assemble_stacked,
     module_rows_matrix,
     polygon_normals,
     row_steps,
@@ -452,7 +452,7 @@ class ModuleModel:
         """:meth:`rows` in the QP's layout."""
         p = period
         rows = self.rows(p.ubar, p.u_prev, p.angles, row_steps(p.nc), p.dt, p.yaw_band)
-        return assemble(rows, p.base, p.u_prev, p.nc)
+        return assemble_stacked(rows, p.base, p.u_prev, p.nc)
 
     def clip_increment(self, inc: FloatArray, bound: FloatArray) -> FloatArray:
         """Each wheel speed's and steering angle's change into its bound."""
