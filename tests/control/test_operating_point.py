@@ -145,3 +145,45 @@ def test_stacked_module_rows_equal_their_definition(robot: str) -> None:
             np.testing.assert_allclose(a1, a0, rtol=0, atol=1e-13)
             np.testing.assert_allclose(lo1, lo0, rtol=0, atol=1e-13)
             np.testing.assert_allclose(hi1, hi0, rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("robot", ["paper", "swerve4"])
+def test_compiled_body_rows_equal_the_numpy_rows(robot: str) -> None:
+    # The row loops (rows_kernel.body_rows) against BodyLimitRows.build_numpy: run as
+    # plain Python (always) and compiled (where numba is installed, as in [dev]).
+    from triswerve.control import rows_kernel
+    from triswerve.control.constraints import BodyLimitRows
+    from triswerve.control.rows_jit import body_rows_kernel
+
+    params = load_robot(robot)
+    kernels = [rows_kernel.body_rows]
+    compiled = body_rows_kernel()
+    if compiled is not None:
+        kernels.append(compiled)
+    rng = np.random.default_rng(17)
+    for nc in (1, 3, 5, 8):
+        ref = BodyLimitRows(params.module_positions, params.limits, nc, 0.01)
+        for kernel in kernels:
+            rows = BodyLimitRows(params.module_positions, params.limits, nc, 0.01)
+            rows._kernel = kernel  # type: ignore[assignment]
+            for _ in range(5):
+                args = (rng.normal(0.0, 0.5, (nc, 3)), rng.normal(0.0, 0.5, (nc, 3)),
+                        rng.uniform(-4.0, 4.0, params.n_modules), rng.normal(0.0, 0.05, nc),
+                        float(rng.uniform(-2.0, 2.0)), rng.normal(0.0, 0.5, 3))
+                a1, lo1, hi1 = rows.build(*args)
+                a0, lo0, hi0 = ref.build_numpy(*args)
+                np.testing.assert_allclose(a1, a0, rtol=0, atol=1e-14)
+                np.testing.assert_allclose(lo1, lo0, rtol=0, atol=1e-14)
+                np.testing.assert_allclose(hi1, hi0, rtol=0, atol=1e-14)
+
+
+def test_the_numpy_rows_are_used_when_the_jit_is_switched_off(monkeypatch) -> None:
+    from triswerve.control.rows_jit import JIT_ENV, body_rows_kernel
+
+    monkeypatch.setenv(JIT_ENV, "0")
+    body_rows_kernel.cache_clear()
+    try:
+        assert body_rows_kernel() is None
+    finally:
+        monkeypatch.delenv(JIT_ENV)
+        body_rows_kernel.cache_clear()

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from triswerve.control.rows_jit import body_rows_kernel
 from triswerve.robot.params import Limits
 from triswerve.types import FloatArray
 
@@ -277,6 +278,12 @@ class BodyLimitRows:
         self._p2t = np.ascontiguousarray(p2.T)  # (2, npoly)
         self._bprev = np.zeros((nr, 3))
         self._rot = np.zeros((nr, 2))
+        # The compiled loops of the same rows (numba, where installed; rows_jit).
+        self._kernel = body_rows_kernel()
+        self._caps = np.array([vcap, self.yaw, vw, vw * math.cos(srt), awt,
+                               lim.max_body_accel * dt * face])
+        self._sin1, self._reach1 = self._sin[:, 0].copy(), self._reach[:, 0].copy()
+        self._p2c = np.ascontiguousarray(p2)
         blocks = [(0, npoly), (npoly, 1), (npoly + 1, n), (npoly + 1 + n, n),
                   (npoly + 1 + 2 * n, n), (npoly + 1 + 3 * n, npoly)]
         self._perm = np.concatenate([(np.arange(nr)[:, None] * ncol + c0
@@ -305,9 +312,21 @@ class BodyLimitRows:
 
         Notes
         -----
-        Written for a 100 Hz loop: a dozen numpy calls, the offsets of every row from one
-        product with ``base``.
+        Written for a 100 Hz loop: the compiled loops of :mod:`.rows_kernel` where numba
+        is installed (a few microseconds), else :meth:`build_numpy`, a dozen numpy calls
+        (45 µs on a loaded 2-core machine, most of it numpy's per-call cost).
         """
+        if self._kernel is not None:
+            lo, hi = self._kernel(self._a, base, prev, angles, turns, float(heading_error),
+                                  wheel_prev, self._px, self._py, self._p2c, self._caps,
+                                  self._sin1, self._reach1)
+            return self._a, lo, hi
+        return self.build_numpy(base, prev, angles, turns, heading_error, wheel_prev)
+
+    def build_numpy(self, base: FloatArray, prev: FloatArray, angles: FloatArray,
+                    turns: FloatArray, heading_error: float, wheel_prev: FloatArray
+                    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`build` in numpy (the path without numba, and the kernel's reference)."""
         nc, nr, n = self.nc, self.nr, self.n
         base, prev, turns = base[:nr], prev[:nr], turns[:nr]
         c, s = np.cos(angles), np.sin(angles)
