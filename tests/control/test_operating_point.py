@@ -149,23 +149,22 @@ def test_stacked_module_rows_equal_their_definition(robot: str) -> None:
 
 @pytest.mark.parametrize("robot", ["paper", "swerve4"])
 def test_compiled_body_rows_equal_the_numpy_rows(robot: str) -> None:
-    # The row loops (rows_kernel.body_rows) against BodyLimitRows.build_numpy: run as
-    # plain Python (always) and compiled (where numba is installed, as in [dev]).
-    from triswerve.control import rows_kernel
+    # The row loops (kernels.body_rows) against BodyLimitRows.build_numpy: run as plain
+    # Python (always) and compiled (where numba is installed, as in [dev]).
+    from triswerve.control import jit, kernels
     from triswerve.control.constraints import BodyLimitRows
-    from triswerve.control.rows_jit import body_rows_kernel
 
     params = load_robot(robot)
-    kernels = [rows_kernel.body_rows]
-    compiled = body_rows_kernel()
+    candidates = [kernels.body_rows]
+    compiled = jit.kernel("body_rows")
     if compiled is not None:
-        kernels.append(compiled)
+        candidates.append(compiled)
     rng = np.random.default_rng(17)
     for nc in (1, 3, 5, 8):
         ref = BodyLimitRows(params.module_positions, params.limits, nc, 0.01)
-        for kernel in kernels:
+        for fn in candidates:
             rows = BodyLimitRows(params.module_positions, params.limits, nc, 0.01)
-            rows._kernel = kernel  # type: ignore[assignment]
+            rows._kernel = fn  # type: ignore[assignment]
             for _ in range(5):
                 args = (rng.normal(0.0, 0.5, (nc, 3)), rng.normal(0.0, 0.5, (nc, 3)),
                         rng.uniform(-4.0, 4.0, params.n_modules), rng.normal(0.0, 0.05, nc),
@@ -177,13 +176,43 @@ def test_compiled_body_rows_equal_the_numpy_rows(robot: str) -> None:
                 np.testing.assert_allclose(hi1, hi0, rtol=0, atol=1e-14)
 
 
-def test_the_numpy_rows_are_used_when_the_jit_is_switched_off(monkeypatch) -> None:
-    from triswerve.control.rows_jit import JIT_ENV, body_rows_kernel
+@pytest.mark.parametrize("robot", ["paper", "swerve4"])
+def test_compiled_module_controls_equal_the_numpy_ones(robot: str) -> None:
+    # kernels.module_controls against ModuleModel.controls_for_twists_numpy on twists
+    # that stop (wheels at rest hold), reverse (delta + pi) and spin (angles wind past
+    # pi), from wound-up start angles.
+    from triswerve.control import jit, kernels
+    from triswerve.control.models import ModuleModel
 
-    monkeypatch.setenv(JIT_ENV, "0")
-    body_rows_kernel.cache_clear()
+    model = ModuleModel(load_robot(robot))
+    candidates = [kernels.module_controls]
+    compiled = jit.kernel("module_controls")
+    if compiled is not None:
+        candidates.append(compiled)
+    rng = np.random.default_rng(19)
+    for _ in range(20):
+        tw = rng.normal(0.0, 1.0, (12, 3))
+        tw[rng.random(12) < 0.3] = 0.0  # at rest
+        tw[6:] *= -1.0
+        angles0 = rng.uniform(-9.0, 9.0, model.n)
+        ref = model.controls_for_twists_numpy(tw, angles0)
+        for fn in candidates:
+            got = fn(tw, angles0, model._x_flat, model._y_flat, 1e-6)
+            np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+
+
+def test_the_numpy_paths_are_used_when_the_jit_is_switched_off(monkeypatch) -> None:
+    from triswerve.control import jit
+    from triswerve.control.models import ModuleModel
+
+    monkeypatch.setenv(jit.JIT_ENV, "0")
+    jit.clear()
     try:
-        assert body_rows_kernel() is None
+        assert not jit.enabled()
+        assert jit.kernel("body_rows") is None
+        assert ModuleModel(load_robot("paper"))._controls_kernel is None
     finally:
-        monkeypatch.delenv(JIT_ENV)
-        body_rows_kernel.cache_clear()
+        monkeypatch.delenv(jit.JIT_ENV)
+        jit.clear()
+    with pytest.raises(ValueError, match="kernel"):
+        jit.kernel("nope")

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from triswerve.control.rows_jit import body_rows_kernel
+from triswerve.control import jit
 from triswerve.robot.params import Limits
 from triswerve.types import FloatArray
 
@@ -278,8 +278,8 @@ class BodyLimitRows:
         self._p2t = np.ascontiguousarray(p2.T)  # (2, npoly)
         self._bprev = np.zeros((nr, 3))
         self._rot = np.zeros((nr, 2))
-        # The compiled loops of the same rows (numba, where installed; rows_jit).
-        self._kernel = body_rows_kernel()
+        # The compiled loops of the same rows (numba, where installed; control.jit).
+        self._kernel = jit.body_rows()
         self._caps = np.array([vcap, self.yaw, vw, vw * math.cos(srt), awt,
                                lim.max_body_accel * dt * face])
         self._sin1, self._reach1 = self._sin[:, 0].copy(), self._reach[:, 0].copy()
@@ -312,7 +312,7 @@ class BodyLimitRows:
 
         Notes
         -----
-        Written for a 100 Hz loop: the compiled loops of :mod:`.rows_kernel` where numba
+        Written for a 100 Hz loop: the compiled loops of :mod:`.kernels` where numba
         is installed (a few microseconds), else :meth:`build_numpy`, a dozen numpy calls
         (45 µs on a loaded 2-core machine, most of it numpy's per-call cost).
         """

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from triswerve.control import jit
 from triswerve.control.condensing import global_sums
 from triswerve.control.constraints import (
     BodyLimitRows,
@@ -389,6 +390,8 @@ class ModuleModel:
         self._px, self._py = p[:, 0::2], p[:, 1::2]
         pos = np.asarray(params.module_positions, dtype=float)
         self._px_pos, self._py_pos = pos[None, :, 0], pos[None, :, 1]
+        self._x_flat, self._y_flat = pos[:, 0].copy(), pos[:, 1].copy()
+        self._controls_kernel = jit.module_controls()
 
     heading_frame = False
     """Linearised about the reference heading (see ``LtvMpc._virtual``)."""
@@ -495,7 +498,20 @@ class ModuleModel:
                             rest_speed: float = 1e-6) -> FloatArray:
         """Module controls (L, 2N) realising body twists (L, 3), continuing from the
         steering angles ``angles0`` (N,): each step takes delta or delta + pi (speed
-        negated), whichever is nearer the angle before it, and a wheel at rest holds it."""
+        negated), whichever is nearer the angle before it, and a wheel at rest holds it.
+
+        Compiled (:func:`triswerve.control.kernels.module_controls`) where numba is
+        installed: these numpy calls were a tenth of the module model's step."""
+        if self._controls_kernel is not None:
+            return self._controls_kernel(
+                np.ascontiguousarray(twists, dtype=float),
+                np.ascontiguousarray(angles0, dtype=float), self._x_flat, self._y_flat,
+                float(rest_speed))
+        return self.controls_for_twists_numpy(twists, angles0, rest_speed)
+
+    def controls_for_twists_numpy(self, twists: FloatArray, angles0: FloatArray,
+                                  rest_speed: float = 1e-6) -> FloatArray:
+        """:meth:`controls_for_twists` in numpy (without numba; the kernel's reference)."""
         n = self.n
         vx, vy, om = twists[:, 0:1], twists[:, 1:2], twists[:, 2:3]
         wx = vx - om * self._py_pos

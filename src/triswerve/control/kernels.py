@@ -1,10 +1,8 @@
-"""The body model's limit rows as plain loops, for numba (see :mod:`.rows_jit`).
+"""Loop forms of numpy code of the control step, for numba (see :mod:`.jit`).
 
-The rows and their order are those of
-:meth:`~triswerve.control.constraints.BodyLimitRows.build` (its docstring says what
-each block limits); this file only writes them element by element.  It runs as plain
-Python too (slowly), which is how the test compares it with the numpy path without
-numba.
+Each function computes exactly what the numpy code it names computes, element by
+element; they run as plain Python too (slowly), which is how the tests compare them with
+the numpy code where numba is missing.
 """
 
 from __future__ import annotations
@@ -20,7 +18,9 @@ def body_rows(a: FloatArray, base: FloatArray, prev: FloatArray, angles: FloatAr
               turns: FloatArray, he: float, wheel_prev: FloatArray, px: FloatArray,
               py: FloatArray, normals: FloatArray, caps: FloatArray, sin_j: FloatArray,
               reach_j: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Fill the variable blocks of ``a`` in place and return (lo, hi).
+    """:meth:`~triswerve.control.constraints.BodyLimitRows.build`'s rows (its docstring
+    says what each block limits, in the same order): fill the variable blocks of ``a`` in
+    place and return (lo, hi).
 
     Parameters
     ----------
@@ -119,3 +119,34 @@ def body_rows(a: FloatArray, base: FloatArray, prev: FloatArray, angles: FloatAr
                 a[rt, 3 * l_], a[rt, 3 * l_ + 1], a[rt, 3 * l_ + 2] = c0, c1, c2
             a[ra, 3 * j], a[ra, 3 * j + 1], a[ra, 3 * j + 2] = a0, a1, a2
     return lo, hi
+
+
+def module_controls(twists: FloatArray, angles0: FloatArray, px: FloatArray,
+                    py: FloatArray, rest_speed: float) -> FloatArray:
+    """:meth:`~triswerve.control.models.ModuleModel.controls_for_twists`: module
+    controls (L, 2N) realising body twists (L, 3), continuing from the steering angles
+    ``angles0`` (N,) (nearer of delta and delta + pi, a wheel at rest holding its angle,
+    the angle sequence unwrapped modulo pi as ``unwrap_pi`` does)."""
+    steps, n = twists.shape[0], angles0.shape[0]
+    half = 0.5 * math.pi
+    out = np.empty((steps, 2 * n))
+    for i in range(n):
+        held = angles0[i]  # the angle sequence's last value (a wheel at rest keeps it)
+        corr = 0.0  # the unwrap's running correction
+        for k in range(steps):
+            vx, vy, om = twists[k, 0], twists[k, 1], twists[k, 2]
+            wx, wy = vx - om * py[i], vy + om * px[i]
+            speed = math.hypot(wx, wy)
+            raw = math.atan2(wy, wx)
+            val = raw if speed > rest_speed else held
+            dd = val - held
+            if abs(dd) >= half:
+                ddmod = (dd + half) % math.pi - half
+                if ddmod == -half and dd > 0:
+                    ddmod = half
+                corr += ddmod - dd
+            cont = val + corr
+            out[k, i] = speed if math.cos(cont - raw) >= 0.0 else -speed
+            out[k, n + i] = cont
+            held = val
+    return out
