@@ -50,7 +50,8 @@ MATCH_FRACTION = 0.5
 
 @dataclass(frozen=True)
 class EvaluatedLog:
-    """A pose log on the reference's clock, in the shape the tracking figure reads."""
+    """A pose log on the reference's clock: a
+    :class:`~triswerve.analysis.history.CurvatureHistory`, what the tracking figure reads."""
 
     t: FloatArray
     """Sample times on the reference's clock [s], shape (K,)."""

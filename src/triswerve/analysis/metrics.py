@@ -83,6 +83,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from triswerve.analysis.history import PoseHistory, SolverHistory
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import wrap_angle
 from triswerve.reference.trajectory import Trajectory
@@ -519,11 +520,21 @@ def compute_metrics(t: ArrayLike, poses: ArrayLike, reference: Trajectory, *,
     )
 
 
-def metrics_from_log(log: Any, reference: Trajectory, *,
+def metrics_from_log(log: PoseHistory, reference: Trajectory, *,
                      window: float | None = DEFAULT_WINDOW_M) -> TrackingMetrics:
-    """:func:`compute_metrics` of a :class:`~triswerve.sim.runlog.RunLog` (ground truth)."""
-    return compute_metrics(log.t, log.true_pose, reference, compute_us=log.compute_us,
-                           horizons=log.horizon, statuses=log.status, window=window)
+    """:func:`compute_metrics` of a run's record on its true poses.
+
+    ``log`` is any :class:`~triswerve.analysis.history.PoseHistory`: a
+    :class:`~triswerve.sim.runlog.RunLog`, an evaluated pose log, a reproduction trace.
+    The horizons are summarised where it has them, the compute times and solver
+    failures where it is a :class:`~triswerve.analysis.history.SolverHistory` (a
+    simulated run); otherwise those metrics are None and 0.
+    """
+    compute_us, statuses = None, None
+    if isinstance(log, SolverHistory):
+        compute_us, statuses = log.compute_us, log.status
+    return compute_metrics(log.t, log.true_pose, reference, compute_us=compute_us,
+                           horizons=log.horizon, statuses=statuses, window=window)
 
 
 def summary_dict(metrics: TrackingMetrics, **meta: Any) -> dict[str, Any]:

@@ -4,26 +4,33 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from triswerve.analysis.history import CurvatureHistory
 from triswerve.analysis.metrics import DEFAULT_WINDOW_M, path_errors
 from triswerve.io import save_figure
 from triswerve.reference.trajectory import Trajectory
 
+if TYPE_CHECKING:
+    from triswerve.sim.faults.types import Fault
 
-def run_events(faults: Iterable[Any], stop_time_s: float | None) -> list[tuple[float, str]]:
+
+def run_events(faults: Iterable[Fault], stop_time_s: float | None) -> list[tuple[float, str]]:
     """(time [s], label) of each fault's onset (faults with a ``start`` time) and of the
     safety stop, for :func:`plot_tracking`'s ``events``."""
-    out = [(float(f.start), f"{f.kind} onset") for f in faults
-           if isinstance(getattr(f, "start", None), (int, float))]
+    out = []
+    for f in faults:
+        start = getattr(f, "start", None)  # only the timed kinds have an onset
+        if isinstance(start, (int, float)):
+            out.append((float(start), f"{f.kind} onset"))
     if stop_time_s is not None:
         out.append((float(stop_time_s), "safety stop"))
     return out
 
 
-def plot_tracking(log: Any, trajectory: Trajectory, path: str | Path, *,
+def plot_tracking(log: CurvatureHistory, trajectory: Trajectory, path: str | Path, *,
                   title: str | None = None, window: float | None = DEFAULT_WINDOW_M,
                   events: Sequence[tuple[float, str]] = ()) -> Path:
     """Write ``tracking.png``-style figure of a run.
@@ -35,8 +42,9 @@ def plot_tracking(log: Any, trajectory: Trajectory, path: str | Path, *,
 
     Parameters
     ----------
-    log : RunLog
-        The run (uses ``t``, ``true_pose``, ``meas_pose``, ``horizon``, ``kappa_ref``).
+    log : CurvatureHistory
+        The run: a :class:`~triswerve.sim.runlog.RunLog`, an evaluated pose log, or
+        anything with ``t``, ``true_pose``, ``horizon`` (None: none drawn) and ``kappa_ref``.
     trajectory : Trajectory
         The reference the run tracked.
     path : str or Path
@@ -100,11 +108,12 @@ def plot_tracking(log: Any, trajectory: Trajectory, path: str | Path, *,
     ax_k.set_xlabel("t [s]")
     ax_k.grid(True, alpha=0.3)
     # A recorded pose log (``triswerve evaluate``) has no horizon to show.
-    if getattr(log, "horizon", None) is not None and len(log.horizon):
+    horizon = log.horizon
+    if horizon is not None and len(horizon):
         ax_np = ax_k.twinx()
-        ax_np.step(t, log.horizon, where="post", color="C2", lw=1.0, label="horizon Np")
+        ax_np.step(t, horizon, where="post", color="C2", lw=1.0, label="horizon Np")
         ax_np.set_ylabel("Np [steps]", color="C2")
-        lo, hi = int(np.min(log.horizon)), int(np.max(log.horizon))
+        lo, hi = int(np.min(horizon)), int(np.max(horizon))
         ax_np.set_ylim(lo - 1, hi + 1)
     for j, (te, what) in enumerate(events):
         for ax in (ax_lat, ax_head, ax_k):

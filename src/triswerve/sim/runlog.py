@@ -44,7 +44,7 @@ import numpy as np
 
 from triswerve.errors import LogError
 from triswerve.io import atomic_open
-from triswerve.types import FloatArray
+from triswerve.types import FloatArray, IntArray
 
 
 @dataclass(frozen=True)
@@ -79,9 +79,9 @@ class RunLog:
     """Actual steering angles [rad], shape (K, N)."""
     fk_residual: FloatArray
     """Forward-kinematics residual of the last period [m/s], shape (K,)."""
-    horizon: np.ndarray
+    horizon: IntArray
     """Prediction horizon Np [steps], int, shape (K,)."""
-    control_horizon: np.ndarray
+    control_horizon: IntArray
     """Control horizon Nc [steps], int, shape (K,)."""
     compute_us: FloatArray
     """Tracker-reported compute time [µs], shape (K,)."""
