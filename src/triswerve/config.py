@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from triswerve.control.config import TrackerConfig
 from triswerve.errors import ConfigError
@@ -34,7 +33,7 @@ class RunConfig:
     :mod:`triswerve.sim.faults`); none by default."""
 
     @classmethod
-    def from_dict(cls, d: Any, source: str = "<dict>") -> RunConfig:
+    def from_dict(cls, d: object, source: str = "<dict>") -> RunConfig:
         """Validate the parsed TOML; errors read ``<source>: <table>.<field>: ...``."""
         try:
             if not isinstance(d, dict):

@@ -12,12 +12,16 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
-from typing import IO, Any
+from typing import TYPE_CHECKING, TextIO
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from triswerve.errors import TriswerveError
 from triswerve.outputs import umask
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 @contextmanager
@@ -46,16 +50,18 @@ def atomic_path(target: str | Path, suffix: str = "") -> Iterator[Path]:
 
 
 @contextmanager
-def atomic_open(target: str | Path, mode: str = "w", **kw: Any) -> Iterator[IO[Any]]:
-    """Open a temporary file for writing that replaces ``target`` when closed cleanly."""
-    with atomic_path(target) as tmp, open(tmp, mode, **kw) as f:
+def atomic_open(target: str | Path, *, newline: str | None = None) -> Iterator[TextIO]:
+    """Open a temporary text file for writing that replaces ``target`` when closed
+    cleanly (``newline`` as in :func:`open`; ``""`` for the csv module)."""
+    with atomic_path(target) as tmp, open(tmp, "w", newline=newline) as f:
         yield f
 
 
-def write_json(target: str | Path, data: Any) -> None:
-    """Write ``data`` as indented JSON (numpy scalars and arrays converted)."""
+def write_json(target: str | Path, data: object) -> None:
+    """Write ``data`` as indented JSON (numpy scalars and arrays converted; anything
+    else :mod:`json` cannot write raises TypeError)."""
 
-    def default(o: Any) -> Any:
+    def default(o: object) -> object:
         if isinstance(o, np.ndarray):
             return o.tolist()
         if isinstance(o, np.generic):
@@ -67,7 +73,8 @@ def write_json(target: str | Path, data: Any) -> None:
         f.write("\n")
 
 
-def write_csv(target: str | Path, header: Sequence[str], rows: Any, fmt: str = "%.9g") -> None:
+def write_csv(target: str | Path, header: Sequence[str], rows: ArrayLike,
+              fmt: str = "%.9g") -> None:
     """Write a numeric table (2-D array-like) with a header row."""
     arr = np.asarray(rows, dtype=float)
     with atomic_open(target, newline="") as f:
@@ -77,16 +84,18 @@ def write_csv(target: str | Path, header: Sequence[str], rows: Any, fmt: str = "
             w.writerow([fmt % v for v in r])
 
 
-def save_figure(fig: Any, target: str | Path, **kw: Any) -> None:
-    """``fig.savefig`` through a temporary file, then close the figure."""
+def save_figure(fig: Figure, target: str | Path, *, dpi: float | None = None,
+                bbox_inches: str | None = None) -> None:
+    """``fig.savefig`` through a temporary file, then close the figure (``dpi`` and
+    ``bbox_inches`` as in savefig; None: matplotlib's defaults)."""
     import matplotlib.pyplot as plt
 
     with atomic_path(target) as tmp:
-        fig.savefig(tmp, **kw)
+        fig.savefig(tmp, dpi=dpi, bbox_inches=bbox_inches)
     plt.close(fig)
 
 
-def read_document(path: Path, error: type[TriswerveError]) -> dict[str, Any]:
+def read_document(path: Path, error: type[TriswerveError]) -> dict[str, object]:
     """Parse a TOML file (JSON when its name ends in ``.json``) into a dict.
 
     Unreadable files and syntax errors raise ``error`` with a message naming the file
@@ -112,7 +121,7 @@ def read_document(path: Path, error: type[TriswerveError]) -> dict[str, Any]:
 
 def read_named_document(
     key: str, builtins: Sequence[str], folder: str, kind: str, error: type[TriswerveError]
-) -> tuple[dict[str, Any], str]:
+) -> tuple[dict[str, object], str]:
     """A built-in document by name (package data ``data/<folder>/<key>.toml``) or a file.
 
     Returns the parsed document and its source for error messages (``"robot 'paper'"``

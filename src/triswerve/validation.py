@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from typing import Any
+from typing import TypeGuard
 
 import numpy as np
 
@@ -18,12 +18,12 @@ from triswerve.errors import ConfigError, TriswerveError
 from triswerve.types import FloatArray
 
 
-def is_real(value: Any) -> bool:
+def is_real(value: object) -> TypeGuard[int | float]:
     """Whether ``value`` is an int or float (not a bool, a string or anything else)."""
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-def number(value: Any, where: str, *, error: type[TriswerveError] = ConfigError,
+def number(value: object, where: str, *, error: type[TriswerveError] = ConfigError,
            minimum: float = -math.inf, strict: bool = False, maximum: float | None = None,
            allow_inf: bool = False) -> float:
     """A validated float: a real number, finite (or +inf when ``allow_inf``), ``>=
@@ -41,7 +41,7 @@ def number(value: Any, where: str, *, error: type[TriswerveError] = ConfigError,
     return v
 
 
-def integer(value: Any, where: str, *, error: type[TriswerveError] = ConfigError,
+def integer(value: object, where: str, *, error: type[TriswerveError] = ConfigError,
             minimum: int = 1) -> int:
     """A validated int (not a bool or a float) ``>= minimum``."""
     if not isinstance(value, int) or isinstance(value, bool):
@@ -51,8 +51,8 @@ def integer(value: Any, where: str, *, error: type[TriswerveError] = ConfigError
     return int(value)
 
 
-def known_keys(table: Any, known: Iterable[str], where: str, *,
-               error: type[TriswerveError] = ConfigError) -> dict[str, Any]:
+def known_keys(table: object, known: Iterable[str], where: str, *,
+               error: type[TriswerveError] = ConfigError) -> dict[str, object]:
     """``table`` if it is a dict whose keys are all in ``known``; else ``error`` naming
     the first unknown key (``where.key``) and the known ones."""
     if not isinstance(table, dict):
@@ -65,18 +65,18 @@ def known_keys(table: Any, known: Iterable[str], where: str, *,
     return table
 
 
-def text(value: Any, where: str, *, error: type[TriswerveError] = ConfigError) -> str:
+def text(value: object, where: str, *, error: type[TriswerveError] = ConfigError) -> str:
     """A non-empty string (a TOML ``name = nan`` is a float, not a name)."""
     if not isinstance(value, str) or not value.strip() or not value.isprintable():
         raise error(f"{where}: expected a non-empty string, got {value!r}")
     return value
 
 
-def number_array(value: Any, where: str, shape: tuple[int | None, ...], *,
+def number_array(value: object, where: str, shape: tuple[int | None, ...], *,
                  error: type[TriswerveError] = ConfigError) -> FloatArray:
     """Nested lists of real, finite numbers (no strings, no bools) of ``shape`` (None:
     any length) as a float array."""
-    def walk(v: Any, depth: int) -> Any:
+    def walk(v: object, depth: int) -> object:
         if depth == len(shape):
             if not is_real(v):
                 raise error(f"{where}: expected numbers, got {v!r} in {value!r}")

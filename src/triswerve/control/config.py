@@ -137,7 +137,7 @@ class BodyWeights:
         _check_weights(self, "tracker.body")
 
     @classmethod
-    def from_dict(cls, d: Any, where: str = "tracker.body") -> BodyWeights:
+    def from_dict(cls, d: object, where: str = "tracker.body") -> BodyWeights:
         """Validate a ``[tracker.body]`` table."""
         return cls(**_qrs_weights(_table(d, cls, where), 3, where))
 
@@ -171,7 +171,7 @@ class ModuleWeights:
                            _number(self.compatibility, "tracker.module.compatibility"))
 
     @classmethod
-    def from_dict(cls, d: Any, where: str = "tracker.module") -> ModuleWeights:
+    def from_dict(cls, d: object, where: str = "tracker.module") -> ModuleWeights:
         """Validate a ``[tracker.module]`` table."""
         d = _table(d, cls, where)
         kw = _qrs_weights(d, 2, where)
@@ -220,7 +220,7 @@ class DmpcConfig:
         return self.np_max if self.lookahead is None else self.lookahead
 
     @classmethod
-    def from_dict(cls, d: Any, where: str = "tracker.dmpc") -> DmpcConfig:
+    def from_dict(cls, d: object, where: str = "tracker.dmpc") -> DmpcConfig:
         """Validate a ``[tracker.dmpc]`` table."""
         d = _table(d, cls, where)
         kw: dict[str, Any] = {}
@@ -315,7 +315,7 @@ class TrackerConfig:
         return np_ if self.control_horizon is None else min(self.control_horizon, np_)
 
     @classmethod
-    def from_dict(cls, d: Any, where: str = "tracker") -> TrackerConfig:
+    def from_dict(cls, d: object, where: str = "tracker") -> TrackerConfig:
         """Validate a ``[tracker]`` table (unknown fields rejected, errors name
         ``tracker.<field>``, the value and what was expected)."""
         d = _table(d, cls, where)

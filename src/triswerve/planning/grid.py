@@ -20,6 +20,7 @@ the grid part reports the cap (a lower bound): nothing in planning needs more.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -319,7 +320,8 @@ def load_occupancy_grid(path: str | Path, *, unknown_occupied: bool = True) -> O
     return OccupancyGrid(np.ascontiguousarray(occupied[::-1]), res, (ox, oy), source=where)
 
 
-def split_grid_field(data: dict[str, Any], source: str) -> tuple[dict[str, Any], OccupancyGrid]:
+def split_grid_field(data: Mapping[str, object], source: str
+                     ) -> tuple[dict[str, object], OccupancyGrid]:
     """A map document's ``grid`` field (``"map.yaml"``, relative to the document, or a
     table ``{file = "map.yaml", unknown = "occupied" | "free"}``) read; returns the rest of
     the document (bounds from the grid's extent when it gives none) and the grid."""

@@ -245,7 +245,7 @@ def _pose(v: Any, where: str) -> tuple[float, float, float]:
     return float(a[0]), float(a[1]), float(a[2])
 
 
-def map_from_dict(data: Any, source: str = "<dict>") -> Map:
+def map_from_dict(data: object, source: str = "<dict>") -> Map:
     """Build and validate a map from the TOML/JSON structure of ``docs/maps.md``."""
     try:
         if not isinstance(data, dict):

@@ -9,10 +9,11 @@ README) and are validated on construction.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -227,7 +228,7 @@ def _limits_from(section: Any, cls: type, where: str) -> Any:
     return cls(**section)
 
 
-def robot_from_dict(data: dict[str, Any], source: str = "<dict>") -> RobotParams:
+def robot_from_dict(data: Mapping[str, object], source: str = "<dict>") -> RobotParams:
     """Build and validate a robot from the TOML structure documented in README."""
     try:
         allowed = {"name", "wheel_radius", "modules", "footprint", "limits", "physical"}
@@ -255,8 +256,9 @@ def robot_from_dict(data: dict[str, Any], source: str = "<dict>") -> RobotParams
         return RobotParams(
             name=text(data.get("name", Path(source).stem), "name"),
             module_positions=np.array(pos, dtype=float).reshape(-1, 2),
-            wheel_radius=data["wheel_radius"],
-            footprint=data["footprint"],
+            # Raw values: RobotParams.__post_init__ checks them and names the field.
+            wheel_radius=cast(float, data["wheel_radius"]),
+            footprint=cast(FloatArray, data["footprint"]),
             limits=_limits_from(data.get("limits"), Limits, "limits"),
             physical=_limits_from(data.get("physical"), PhysicalParams, "physical"),
         )

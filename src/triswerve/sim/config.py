@@ -94,7 +94,7 @@ class SensorConfig:
                    encoder_speed_noise_std=0.0, encoder_angle_noise_std=0.0)
 
     @classmethod
-    def from_dict(cls, d: Any, where: str = "plant.sensors") -> SensorConfig:
+    def from_dict(cls, d: object, where: str = "plant.sensors") -> SensorConfig:
         """Validate a ``[plant.sensors]`` table; errors name ``<where>.<field>``."""
         d = _check_table(d, cls, where)
         try:
@@ -202,7 +202,7 @@ class PlantConfig:
         return SensorConfig.ideal() if plant == "kinematic" else SensorConfig()
 
     @classmethod
-    def from_dict(cls, d: Any, where: str = "plant") -> PlantConfig:
+    def from_dict(cls, d: object, where: str = "plant") -> PlantConfig:
         """Validate a ``[plant]`` table (with an optional ``sensors`` sub-table).
 
         Raises
