@@ -25,7 +25,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -41,7 +41,10 @@ from triswerve.robot.params import RobotParams
 from triswerve.sim.base import Plant
 from triswerve.sim.health import DEFAULT_MAX_DEVIATION_M, RunHealth
 from triswerve.tracking import TrackResult, track
-from triswerve.types import FloatArray, Pose
+from triswerve.types import FloatArray, JsonObject, Pose
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 PLANNER_MARGIN_M = LatticeConfig().margin
 """Clearance the lattice keeps from everything [m]; executed poses closer than this are
@@ -126,7 +129,7 @@ class ExecutionCheck:
         i = self.min_clearance_index
         return None if i is None else float(self.t[i])
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self) -> JsonObject:
         """JSON-ready scalars (no per-pose arrays)."""
         pose = self.min_clearance_pose
         return {
@@ -222,7 +225,7 @@ class NavigationResult:
     """True when the run is healthy and no executed pose collides."""
     reasons: tuple[str, ...]
     """One line per thing that went wrong (empty when healthy)."""
-    summary: dict[str, Any]
+    summary: JsonObject
     """The JSON summary ``navigate`` writes (plan, trajectory, tracking, execution)."""
 
 
@@ -282,8 +285,7 @@ def navigate(world_map: Map, params: RobotParams, start: Pose | ArrayLike,
                             reference_poses=run.log.ref_pose)
     check_s = time.perf_counter() - t0
     reasons = list(navigation_reasons(run.health, check))
-    summary = _summary(world_map, params, start, goal, path, traj, cap, run, check)
-    summary["execution"]["check_time_s"] = check_s
+    summary = _summary(world_map, params, start, goal, path, traj, cap, run, check, check_s)
     summary["healthy"] = not reasons
     summary["reasons"] = reasons
     return NavigationResult(plan=path, trajectory=traj, tracking=run, execution=check,
@@ -306,7 +308,7 @@ def navigation_reasons(health: RunHealth, check: ExecutionCheck) -> tuple[str, .
 
 def _summary(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayLike,
              path: PlannedPath, traj: Trajectory, cap: float, run: TrackResult,
-             check: ExecutionCheck) -> dict[str, Any]:
+             check: ExecutionCheck, check_s: float) -> JsonObject:
     return {
         "map": world_map.name,
         "robot": params.name,
@@ -322,7 +324,7 @@ def _summary(world_map: Map, params: RobotParams, start: ArrayLike, goal: ArrayL
             "max_yaw_rate_radps": float(np.max(np.abs(traj.controls[:, 2]))),
         },
         "tracking": run.summary,
-        "execution": check.as_dict(),
+        "execution": {**check.as_dict(), "check_time_s": check_s},
     }
 
 
@@ -362,7 +364,7 @@ def _draw_map(ax: Any, world_map: Map) -> None:
 
 
 def plot_navigation(result: NavigationResult, world_map: Map, footprint: ArrayLike,
-                    every_m: float = 0.5) -> Any:
+                    every_m: float = 0.5) -> Figure:
     """A matplotlib figure of a navigation (Agg backend; the caller saves it).
 
     Top: the map, the planned path, the executed path with the footprint every

@@ -24,6 +24,7 @@ from triswerve.sim.faults import FaultConfig, make_faulty_plant
 from triswerve.sim.health import DEFAULT_MAX_DEVIATION_M, RunHealth, assess_run
 from triswerve.sim.runlog import RunLog
 from triswerve.sim.runner import OffsetFrame, run_closed_loop
+from triswerve.types import JsonObject
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,7 @@ class TrackResult:
     """Lateral / heading / along-track errors and compute statistics."""
     health: RunHealth
     """Whether the run completed without divergence (and why not)."""
-    summary: dict[str, Any]
+    summary: JsonObject
     """The JSON summary ``track`` writes (metadata, metrics, health, step times)."""
 
     @property
@@ -52,7 +53,7 @@ def track(params: RobotParams, trajectory: Trajectory, *, controller: str = "dmp
           seed: int | None = 0, initial_offset: Sequence[float] = (0.0, 0.0, 0.0),
           offset_frame: OffsetFrame = "reference",
           max_deviation_m: float = DEFAULT_MAX_DEVIATION_M,
-          progress: ProgressFn | None = None, meta: dict[str, Any] | None = None
+          progress: ProgressFn | None = None, meta: JsonObject | None = None
           ) -> TrackResult:
     """Track ``trajectory`` on a simulated robot and judge the run.
 

@@ -6,13 +6,26 @@ yaw counter-clockwise.  All quantities are SI.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, ForwardRef, TypeAlias
 
 import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int_]
+
+if TYPE_CHECKING:
+    JsonValue: TypeAlias = (bool | int | float | str | Sequence["JsonValue"]
+                            | Mapping[str, "JsonValue"] | None)
+else:  # the same, with its self-reference bound to this module for typing.get_type_hints
+    _JSON = ForwardRef("JsonValue", module=__name__)
+    JsonValue = bool | int | float | str | Sequence[_JSON] | Mapping[str, _JSON] | None
+"""A value :func:`json.dumps` writes as it is (summaries, reports, benchmark results);
+read-only containers, so that a ``dict[str, float]`` or a tuple is one too."""
+JsonObject: TypeAlias = dict[str, JsonValue]
+"""A JSON object: what ``summary.json`` and the other reports hold."""
 
 
 @dataclass(frozen=True)

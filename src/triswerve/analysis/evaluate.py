@@ -24,7 +24,6 @@ wrong reference, frame or unit).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -39,7 +38,7 @@ from triswerve.analysis.metrics import (
 from triswerve.analysis.pose_log import PoseLog
 from triswerve.errors import LogError
 from triswerve.reference.trajectory import Trajectory
-from triswerve.types import FloatArray
+from triswerve.types import FloatArray, JsonObject
 
 MATCH_DISTANCE_M = 1.0
 """A pose farther than this from every point of the reference path [m] is unmatched."""
@@ -79,7 +78,7 @@ class Evaluation:
     """Log samples before the reference's start or after its end (kept: the path's end
     segments extend as rays, and the along-track error is against the clamped end)."""
 
-    def report(self, pose_log: PoseLog) -> dict[str, Any]:
+    def report(self, pose_log: PoseLog) -> JsonObject:
         """JSON-ready facts about the log for ``summary.json``."""
         return {
             "log": pose_log.source,

@@ -78,7 +78,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -87,7 +86,7 @@ from triswerve.analysis.history import PoseHistory, SolverHistory
 from triswerve.errors import TrajectoryError
 from triswerve.geometry import wrap_angle
 from triswerve.reference.trajectory import Trajectory
-from triswerve.types import FloatArray
+from triswerve.types import FloatArray, JsonObject, JsonValue
 
 IntArray = NDArray[np.intp]
 
@@ -537,8 +536,8 @@ def metrics_from_log(log: PoseHistory, reference: Trajectory, *,
                            horizons=log.horizon, statuses=statuses, window=window)
 
 
-def summary_dict(metrics: TrackingMetrics, **meta: Any) -> dict[str, Any]:
+def summary_dict(metrics: TrackingMetrics, **meta: JsonValue) -> JsonObject:
     """A JSON-ready dict: ``meta`` (controller, plant, robot, ...) then every metric."""
-    out: dict[str, Any] = dict(meta)
+    out: JsonObject = dict(meta)
     out.update(asdict(metrics))
     return out

@@ -24,7 +24,7 @@ import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -33,6 +33,9 @@ from triswerve.errors import TriswerveError
 from triswerve.io import ProgressFn, atomic_path, no_progress
 from triswerve.robot.params import RobotParams
 from triswerve.types import FloatArray
+
+if TYPE_CHECKING:
+    from mujoco import MjModel, Renderer
 
 VIDEO_SUFFIXES = (".gif", ".mp4")
 
@@ -116,7 +119,7 @@ def gl_backend() -> str:
     return os.environ.get("MUJOCO_GL", "glfw") or "glfw"
 
 
-def make_renderer(model: Any, width: int, height: int) -> Any:
+def make_renderer(model: MjModel, width: int, height: int) -> Renderer:
     """A ``mujoco.Renderer``, or :class:`VideoUnavailable` naming the backend and the fix."""
     from triswerve.sim import mujoco_model
 

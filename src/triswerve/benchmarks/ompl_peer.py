@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -28,7 +29,7 @@ MISSING = "OMPL peer skipped: install the 'bench' extra (pip install 'triswerve[
 """What the benchmark says when OMPL is not installed."""
 
 
-def ompl_modules() -> tuple[Any, Any] | None:
+def ompl_modules() -> tuple[ModuleType, ModuleType] | None:
     """``(ompl.base, ompl.geometric)``, or None when OMPL is not installed."""
     try:
         from ompl import base, geometric, util

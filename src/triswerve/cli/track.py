@@ -68,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
     from triswerve.reference import load_trajectory
     from triswerve.sim.faults import FaultConfig
     from triswerve.tracking import track
+    from triswerve.validation import is_real
 
     offset = _check_args(args)
     if args.video is not None:
@@ -93,10 +94,11 @@ def run(args: argparse.Namespace) -> int:
         write_json(tmp / "summary.json", summary)
         log.to_csv(tmp / "log.csv")
         faults = cfg.faults.merged(FaultConfig.from_cli(args.fault)).faults
+        stop = summary.get("safety_stop_time_s")
         plot_tracking(log, traj, tmp / "tracking.png",
                       title=f"{args.controller} ({summary['model']} model) on {args.plant}: "
                             f"{traj.name}",
-                      events=run_events(faults, summary.get("safety_stop_time_s")))
+                      events=run_events(faults, float(stop) if is_real(stop) else None))
         written = [tmp / "summary.json", tmp / "log.csv", tmp / "tracking.png"]
         written += write_run_exports(args, log, traj, params, out=tmp)
         files = published(written, tmp, out)

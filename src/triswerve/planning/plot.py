@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -10,9 +10,12 @@ from triswerve.planning.collision import CollisionChecker, footprint_at
 from triswerve.planning.maps import Map, PolygonObstacle
 from triswerve.planning.planner import PlannedPath
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 
 def plot_plan(world_map: Map, path: PlannedPath, footprint: np.ndarray,
-              every_m: float = 0.4) -> Any:
+              every_m: float = 0.4) -> Figure:
     """A matplotlib figure: obstacles (and occupied grid cells), walls, the path,
     footprints every ``every_m`` [m] along it (the pose of least clearance in red), and
     the curvature profile.  Uses the Agg backend; the caller saves it."""

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-def plot_trajectory(traj: Trajectory, params: RobotParams | None = None) -> Any:
+
+def plot_trajectory(traj: Trajectory, params: RobotParams | None = None) -> Figure:
     """A matplotlib Figure (Agg backend, never shown) summarising ``traj``.
 
     Left: the path in {W} coloured by speed, with a colourbar and body-x arrows showing

@@ -15,12 +15,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
 
 import numpy as np
 
 from triswerve.reference.trajectory import Trajectory
 from triswerve.sim.runlog import RunLog
+from triswerve.types import JsonObject
 
 DEFAULT_MAX_DEVIATION_M = 0.5
 """Default divergence threshold [m] beyond the start error (``--max-deviation``)."""
@@ -51,7 +51,7 @@ class RunHealth:
     non_finite_steps: int
     """Steps with a non-finite pose or command."""
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self) -> JsonObject:
         """JSON-ready fields (reasons as a list)."""
         d = asdict(self)
         d["reasons"] = list(self.reasons)

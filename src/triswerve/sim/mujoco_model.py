@@ -31,7 +31,8 @@ import math
 import os
 import sys
 from dataclasses import dataclass, field
-from typing import Any
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
@@ -39,6 +40,9 @@ from scipy.spatial import ConvexHull, QhullError
 from triswerve.errors import ConfigError
 from triswerve.robot.params import RobotParams
 from triswerve.types import FloatArray
+
+if TYPE_CHECKING:
+    from mujoco import MjModel
 
 CHASSIS_THICKNESS = 0.03
 """Height of the chassis prism [m]."""
@@ -87,7 +91,7 @@ GL_PROBLEM: str | None = None
 _GL_LIBRARIES = {"egl": "EGL", "osmesa": "OSMesa"}
 
 
-def import_mujoco() -> Any:
+def import_mujoco() -> ModuleType:
     """Import ``mujoco`` so that physics always works, whatever the OpenGL situation.
 
     MuJoCo fixes its OpenGL backend when it is first imported (from ``MUJOCO_GL``;
@@ -375,8 +379,8 @@ def build_mjcf(params: RobotParams, options: ModelOptions | None = None) -> str:
 class RobotModel:
     """A compiled robot model and the addresses the plant reads and writes."""
 
-    model: Any
-    """The ``mujoco.MjModel``."""
+    model: MjModel
+    """The compiled model."""
     params: RobotParams
     """The robot it was generated from."""
     steer_qpos: np.ndarray

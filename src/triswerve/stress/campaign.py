@@ -16,7 +16,6 @@ import time
 from collections import Counter
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
-from typing import Any
 
 from triswerve.config import RunConfig
 from triswerve.control.config import MODELS
@@ -30,6 +29,7 @@ from triswerve.stress.cases import StressCase, generate_case
 from triswerve.stress.checks import CHECKS, CheckSettings, RunVerdict, check_run, slow_steps
 from triswerve.stress.references import CaseSpace
 from triswerve.tracking import TrackResult, track
+from triswerve.types import JsonObject
 
 CONTROLLERS = ("dmpc", "mpc")
 """Controllers a campaign can stress."""
@@ -78,7 +78,7 @@ class CampaignSettings:
             object.__setattr__(self, name, tuple(getattr(self, name)))
             _choices(getattr(self, name), options, f"--{name[:-1]}")
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self) -> JsonObject:
         """JSON-ready settings."""
         return asdict(self)
 
@@ -105,7 +105,7 @@ class CaseOutcome:
     """The case (None if its generation failed)."""
     verdict: RunVerdict | None
     """The checks (None if the case raised)."""
-    summary: dict[str, Any] | None
+    summary: JsonObject | None
     """``track``'s summary of the run (None if the case raised)."""
     error: str | None
     """The exception a case raised, in one line, or None."""
@@ -168,7 +168,7 @@ def run_case(task: CaseTask) -> CaseOutcome:
                        time.perf_counter() - t0)
 
 
-def _group(outcomes: list[CaseOutcome]) -> dict[str, Any]:
+def _group(outcomes: list[CaseOutcome]) -> JsonObject:
     kinds: Counter[str] = Counter(k for o in outcomes for k in o.kinds)
     return {"cases": len(outcomes), "failed": sum(not o.passed for o in outcomes),
             "kinds": dict(sorted(kinds.items()))}
@@ -192,9 +192,9 @@ class CampaignResult:
         """The cases that failed."""
         return tuple(o for o in self.outcomes if not o.passed)
 
-    def check_totals(self) -> dict[str, dict[str, Any]]:
+    def check_totals(self) -> dict[str, JsonObject]:
         """Per check: how many cases passed, failed or were excused, and the worst ratio."""
-        out: dict[str, dict[str, Any]] = {}
+        out: dict[str, JsonObject] = {}
         verdicts = [o.verdict for o in self.outcomes if o.verdict is not None]
         for name in CHECKS:
             results = [v.check(name) for v in verdicts]
@@ -207,7 +207,7 @@ class CampaignResult:
                         "excused": 0, "worst": None}
         return out
 
-    def by(self, key: Callable[[StressCase], str]) -> dict[str, dict[str, Any]]:
+    def by(self, key: Callable[[StressCase], str]) -> dict[str, JsonObject]:
         """Cases, failures and failure kinds grouped by ``key(case)``."""
         groups: dict[str, list[CaseOutcome]] = {}
         for o in self.outcomes:
@@ -215,7 +215,7 @@ class CampaignResult:
             groups.setdefault(name, []).append(o)
         return {k: _group(v) for k, v in groups.items()}
 
-    def totals(self) -> dict[str, Any]:
+    def totals(self) -> JsonObject:
         """The campaign's numbers (``stress.json`` without the settings)."""
         return {
             "cases": len(self.outcomes),

@@ -45,7 +45,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 
@@ -54,7 +54,7 @@ from triswerve.geometry import wrap_angle
 from triswerve.robot.params import RobotParams
 from triswerve.sim.runlog import RunLog
 from triswerve.stress.measures import increments, path_errors, world_velocity_increments
-from triswerve.types import FloatArray
+from triswerve.types import FloatArray, JsonObject
 
 LIMIT_CHECKS = ("body_speed", "yaw_rate", "wheel_speed", "wheel_accel", "steer_rate",
                 "body_accel", "yaw_accel")
@@ -167,7 +167,7 @@ class RunVerdict:
                 return c
         raise KeyError(name)
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self) -> JsonObject:
         """JSON-ready fields (NaN ratios as None)."""
         d = asdict(self)
         for c in d["checks"]:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import csv
 import math
 import shutil
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +30,8 @@ from triswerve.robot.params import RobotParams
 from triswerve.stress.campaign import CampaignResult, CaseOutcome
 from triswerve.stress.cases import CASE_FILE
 from triswerve.stress.checks import CHECKS, LIMIT_CHECKS
+from triswerve.types import JsonObject
+from triswerve.validation import is_real
 
 INCREMENT_CHECKS = ("body_accel", "yaw_accel")
 """Limit checks that are the tracker's increment bounds, reported apart in the totals."""
@@ -84,7 +87,8 @@ def case_row(o: CaseOutcome) -> dict[str, str]:
             if r.name in _RATIO_CHECKS:
                 row[f"{r.name}_worst"] = _num(r.worst)
     if o.summary is not None:
-        row["tracker_lateral_max_m"] = _num(o.summary.get("lateral_error_max_m"))
+        lateral = o.summary.get("lateral_error_max_m")
+        row["tracker_lateral_max_m"] = _num(float(lateral) if is_real(lateral) else None)
         row["tracker_healthy"] = "1" if o.summary.get("healthy") else "0"
     return row
 
@@ -98,10 +102,11 @@ def write_csv_table(result: CampaignResult, path: Path) -> None:
             w.writerow(case_row(o))
 
 
-def campaign_json(result: CampaignResult) -> dict[str, Any]:
+def campaign_json(result: CampaignResult) -> JsonObject:
     """The content of ``stress.json``."""
     totals = result.totals()
-    checks = totals.pop("checks")
+    del totals["checks"]
+    checks = result.check_totals()  # the same numbers, typed per check
     return {
         "settings": result.settings.as_dict(),
         "executor": result.executor,
@@ -242,7 +247,9 @@ def format_table(result: CampaignResult) -> str:
     lines.append("")
     lines.append(f"{'plant/model/controller':<30}{'cases':>6}{'failed':>8}  kinds")
     for key, g in result.by(lambda c: f"{c.plant}/{c.model}/{c.controller}").items():
-        kinds = ", ".join(f"{k} {n}" for k, n in g["kinds"].items())
+        counts = g["kinds"]
+        assert isinstance(counts, Mapping)  # _group's count per failure kind
+        kinds = ", ".join(f"{k} {n}" for k, n in counts.items())
         lines.append(f"{key:<30}{g['cases']:>6}{g['failed']:>8}  {kinds}")
     return "\n".join(lines)
 
