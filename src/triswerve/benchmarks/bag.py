@@ -25,6 +25,7 @@ import numpy as np
 from triswerve.io import ProgressFn, no_progress, write_csv
 from triswerve.reference import trajectory_from_path, write_trajectory_csv
 from triswerve.robot.params import load_robot
+from triswerve.types import JsonObject
 
 DURATION_S = 600.0
 RATE_HZ = 100
@@ -86,7 +87,7 @@ def _run_child(args: list[str]) -> tuple[float, float, float]:
     return wall, cpu, rss_kb / 1024.0
 
 
-def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) -> dict[str, Any]:
+def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) -> JsonObject:
     """Time evaluate on the bag and on the CSV (interleaved); see the module docstring."""
     duration = 60.0 if quick else DURATION_S
     repeats = 1 if quick else 3
@@ -121,16 +122,17 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
             "targets": {"bag evaluate": "< 10 s and < 500 MB (60,000 messages)"}}
 
 
-def format_table(result: dict[str, Any]) -> str:
+def format_table(result: JsonObject) -> str:
     """The benchmark result as a fixed-width text table."""
+    doc: Any = result  # the JSON run_benchmark built, read by the keys it wrote
     head = (f"{'log':<5} {'messages':>9} {'wall min [s]':>13} {'wall max [s]':>13} "
             f"{'CPU min [s]':>12} {'CPU max [s]':>12} {'peak RSS [MB]':>14}")
     lines = [head, "-" * len(head)]
-    for r in result["rows"]:
+    for r in doc["rows"]:
         lines.append(f"{r['log']:<5} {r['messages']:>9} {r['wall_min_s']:>13.2f} "
                      f"{r['wall_max_s']:>13.2f} {r['cpu_min_s']:>12.2f} {r['cpu_max_s']:>12.2f} "
                      f"{r['peak_rss_mb']:>14.0f}")
-    lines.append(f"bag vs CSV: largest metric difference {result['max_metric_difference']:.3g}"
-                 f" ({result['samples']} samples, {result['duration_s']:.0f} s)")
-    lines.append("targets: " + "; ".join(f"{k} {v}" for k, v in result["targets"].items()))
+    lines.append(f"bag vs CSV: largest metric difference {doc['max_metric_difference']:.3g}"
+                 f" ({doc['samples']} samples, {doc['duration_s']:.0f} s)")
+    lines.append("targets: " + "; ".join(f"{k} {v}" for k, v in doc["targets"].items()))
     return "\n".join(lines)

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from triswerve.io import ProgressFn
-from triswerve.types import SolveInfo
+from triswerve.types import JsonObject, SolveInfo
 
 TRAJECTORY = "figure-eight"
 
@@ -219,7 +219,7 @@ def _native_peer(params: Any, traj: Any, repeats: int) -> dict[str, Any]:
             "call_median_us": float(np.median(calls) * us), "statuses": statuses}
 
 
-def run_benchmark(*, quick: bool, progress: ProgressFn) -> dict[str, Any]:
+def run_benchmark(*, quick: bool, progress: ProgressFn) -> JsonObject:
     """Time every configuration; returns a JSON-ready dict (see the module docstring)."""
     import daqp  # noqa: F401 - its presence is part of the environment record
     import piqp
@@ -273,17 +273,18 @@ def _num(v: Any, fmt: str) -> str:
     return "n/a" if v is None else format(v, fmt)
 
 
-def format_table(result: dict[str, Any]) -> str:
+def format_table(result: JsonObject) -> str:
     """A fixed-width table of the rows (microseconds)."""
+    doc: Any = result  # the JSON run_benchmark built, read by the keys it wrote
     head = (f"{'model':<7}{'ctrl':<6}{'Np':>5}{'Nc':>5} | {'step med':>9}{'p99':>8}"
             f"{'max':>8} | {'build':>7}{'solve':>7}{'s.p99':>7} | {'call':>7}{'cpu.p99':>8}"
             f"{'max':>8} | {'bare':>6}{'ratio':>6}{'iters':>6}{'Np avg':>7}")
-    load = ", ".join(f"{v:.2f}" for v in result.get("load_average", []))
-    lines = [f"control step time [us] on '{result['trajectory']}' "
-             f"({result['trajectory_steps']} steps x {result['repeats']}; {result['loop']})",
-             f"machine: {result['machine']['cpus']} CPUs, load average {load} at the end",
+    load = ", ".join(f"{v:.2f}" for v in doc.get("load_average", []))
+    lines = [f"control step time [us] on '{doc['trajectory']}' "
+             f"({doc['trajectory_steps']} steps x {doc['repeats']}; {doc['loop']})",
+             f"machine: {doc['machine']['cpus']} CPUs, load average {load} at the end",
              head, "-" * len(head)]
-    for r in result["rows"]:
+    for r in doc["rows"]:
         lines.append(
             f"{r['model']:<7}{r['controller']:<6}{r['np']!s:>5}{r['nc']!s:>5} | "
             f"{r['step_median_us']:>9.1f}{r['step_p99_us']:>8.1f}{r['step_max_us']:>8.0f} | "
@@ -293,12 +294,12 @@ def format_table(result: dict[str, Any]) -> str:
             f"{_num(r['ratio_to_bare'], '.1f'):>6}"
             f"{r['iterations_mean']:>6.2f}{r['horizon_mean']:>7.2f}"
         )
-    t = result["targets_body_us"]
+    t = doc["targets_body_us"]
     lines.append(f"targets (body): median <= {t['median_nc_le_5']} us at Nc <= 5, "
                  f"<= {t['median_np_nc_15']} us at Np = Nc = 15, p99 <= {t['p99']} us; "
                  "step = build + solve (body cost prebuilt ahead, module cost condensed "
                  "each step); bare = DAQP alone on the same QPs, ratio = step / bare")
-    nat = result.get("native_c")
+    nat = doc.get("native_c")
     if nat and nat.get("available"):
         lines.append(f"exported C step (body dmpc, float32, host build, through ctypes): "
                      f"tsw_step median {nat['c_step_median_us']:.1f} us, p99 "

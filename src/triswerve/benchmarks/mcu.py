@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from triswerve.io import ProgressFn
+from triswerve.types import JsonObject
 
 TRAJECTORY = "figure-eight"
 CLOCK_HZ = 180e6
@@ -58,7 +59,7 @@ def _stats(v: list[int]) -> dict[str, float]:
 
 
 def run_benchmark(*, quick: bool = False, progress: ProgressFn | None = None
-                  ) -> dict[str, Any]:
+                  ) -> JsonObject:
     """Measure every setting (``quick``: the default setting on 150 steps)."""
     from triswerve.export.generator import ExportSpec
     from triswerve.export.mcu import emulate
@@ -69,7 +70,7 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn | None = None
     traj = builtin_trajectory(TRAJECTORY, params)
     settings = (("dmpc", 15, 5, True),) if quick else SETTINGS
     steps = 150 if quick else None
-    rows = []
+    rows: list[JsonObject] = []
     with tempfile.TemporaryDirectory(prefix="tsw-bench-mcu-") as tmp:
         for i, (ctrl, np_max, nc, warm) in enumerate(settings):
             if progress is not None:
@@ -110,17 +111,18 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn | None = None
             "rows": rows}
 
 
-def format_table(result: dict[str, Any]) -> str:
+def format_table(result: JsonObject) -> str:
     """A fixed-width table: thousands of instructions per step, period shares, bytes."""
+    doc: Any = result  # the JSON run_benchmark built, read by the keys it wrote
     head = (f"{'ctrl':<5}{'Np':>4}{'Nc':>4}{'warm':>5}{'steps':>6} | {'med':>6}{'p99':>6}{'max':>6}"
             f"{'max>0':>6} | {'cond':>5}{'rows':>5}{'qp':>6}{'qpmax':>6}{'mod':>4} |"
             f" {'cpi1':>6}{'cpi2':>6}{'cpi2mx':>7} | {'flash':>6}{'RAM':>6} | {'dv':>7}")
-    lines = [f"tracker step on an emulated Cortex-M4F ('{result['trajectory']}', "
-             f"{result['plant']} plant; {result['emulator']}); instructions in thousands, "
-             f"shares of a {result['period_s'] * 1e3:.0f} ms period at "
-             f"{result['clock_hz'] / 1e6:.0f} MHz (median at CPI 1 and 2, worst at CPI 2), "
+    lines = [f"tracker step on an emulated Cortex-M4F ('{doc['trajectory']}', "
+             f"{doc['plant']} plant; {doc['emulator']}); instructions in thousands, "
+             f"shares of a {doc['period_s'] * 1e3:.0f} ms period at "
+             f"{doc['clock_hz'] / 1e6:.0f} MHz (median at CPI 1 and 2, worst at CPI 2), "
              "KB", head, "-" * len(head)]
-    for r in result["rows"]:
+    for r in doc["rows"]:
         ins, ph = r["instructions"], r["phases"]
         np_txt = f"{r['np_max']}" if r["controller"] == "mpc" else f"<={r['np_max']}"
         lines.append(
@@ -136,7 +138,7 @@ def format_table(result: dict[str, Any]) -> str:
             f"{100 * r['period_share_cpi2']['max']:>6.1f}% | "
             f"{r['flash_bytes'] / 1024:>6.1f}{r['ram_bytes'] / 1024:>6.1f} | "
             f"{r['max_speed_diff_mps']:>7.1e}")
-    t = result["targets"]
+    t = doc["targets"]
     lines.append(f"targets: worst step at Np_max = 15, Nc = 5 <= "
                  f"{t['worst_instructions_np15_nc5'] / 1e3:.0f}k instructions, RAM <= "
                  f"{t['ram_bytes'] // 1024} KB, flash <= {t['flash_bytes'] // 1024} KB; "

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from triswerve.io import ProgressFn, no_progress
+from triswerve.types import JsonObject
 
 TARGET_REALTIME = 50.0
 """Real-time factor the closed loop should reach (from the task)."""
@@ -111,7 +112,7 @@ def _run_one(params: Any, name: str, seed: int) -> dict[str, Any]:
     }
 
 
-def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) -> dict[str, Any]:
+def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) -> JsonObject:
     """Time the DMPC + MuJoCo closed loop; see the module docstring.
 
     Parameters
@@ -154,23 +155,24 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
     }
 
 
-def format_table(result: dict[str, Any]) -> str:
+def format_table(result: JsonObject) -> str:
     """A fixed-width table of :func:`run_benchmark`'s result."""
+    doc: Any = result  # the JSON run_benchmark built, read by the keys it wrote
     parts = ("step_total", "physics", "mj_step", "plant_python", "controller", "logging")
     heads = ("total", "physics", "(mj_step)", "(plant py)", "controller", "logging")
     lines = [
-        f"DMPC on the MuJoCo plant ({result['robot']} robot), mujoco "
-        f"{result['mujoco_version']}; per control step [us] median / p99",
+        f"DMPC on the MuJoCo plant ({doc['robot']} robot), mujoco "
+        f"{doc['mujoco_version']}; per control step [us] median / p99",
         f"{'trajectory':14s}{'seed':>5s}{'steps':>7s}{'RTF':>8s}"
         + "".join(f"{h:>15s}" for h in heads),
     ]
-    for r in result["runs"]:
+    for r in doc["runs"]:
         cells = "".join(f"{r[k]['median_us']:7.0f} /{r[k]['p99_us']:6.0f}" for k in parts)
         lines.append(f"{r['trajectory']:14s}{r['seed']:5d}{r['steps']:7d}"
                      f"{r['realtime_factor']:7.1f}x{cells}")
-    rtf = result["realtime_factor"]
-    verdict = "meets" if rtf >= result["target_realtime_factor"] else "misses"
+    rtf = doc["realtime_factor"]
+    verdict = "meets" if rtf >= doc["target_realtime_factor"] else "misses"
     lines.append(f"overall real-time factor {rtf:.1f}x ({verdict} the "
-                 f"{result['target_realtime_factor']:.0f}x target); physics = mj_step "
+                 f"{doc['target_realtime_factor']:.0f}x target); physics = mj_step "
                  "(5 x 2 ms) + plant Python (set points, truth, sensors)")
     return "\n".join(lines)

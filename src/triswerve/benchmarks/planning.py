@@ -34,6 +34,7 @@ from triswerve.planning.se2_astar import LatticeConfig, build_lattice, plan_latt
 from triswerve.planning.smoothing import SmoothingConfig
 from triswerve.planning.triangulation import find_route, triangulate_free_space
 from triswerve.robot.params import RobotParams, load_robot
+from triswerve.types import JsonObject
 
 
 def cluttered_map(seed: int = 0, n: int = 25) -> Map:
@@ -176,7 +177,7 @@ def _route(m: Map, start: np.ndarray, goal: np.ndarray, fp: np.ndarray) -> Any:
     return find_route(triangulate_free_space(m), start[:2], goal[:2], fp)
 
 
-def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) -> dict[str, Any]:
+def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) -> JsonObject:
     """Time the planners; returns a JSON-ready dict (see :func:`format_table`)."""
     robot: RobotParams = load_robot("paper")
     fp = robot.footprint
@@ -230,13 +231,14 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
                         "triangulation route": "<= 50 ms"}}
 
 
-def format_table(result: dict[str, Any]) -> str:
+def format_table(result: JsonObject) -> str:
     """The benchmark result as a fixed-width text table."""
+    doc: Any = result  # the JSON run_benchmark built, read by the keys it wrote
     head = (f"{'map':<12} {'what':<34} {'res [m]':>8} {'min [ms]':>9} {'median [ms]':>12} "
             f"{'p99 [ms]':>10} {'length [m]':>10} {'vs BIT*':>8} {'max k [1/m]':>11} "
             f"{'min clr [mm]':>12}")
     lines = [head, "-" * len(head)]
-    for r in result["rows"]:
+    for r in doc["rows"]:
         res = "" if r.get("resolution_m") is None else f"{r['resolution_m']:.3f}"
         ln = "" if r.get("length_m") is None else f"{r['length_m']:.3f}"
         ratio = "" if "length_vs_bitstar" not in r else f"{r['length_vs_bitstar']:.4f}"
@@ -245,6 +247,6 @@ def format_table(result: dict[str, Any]) -> str:
         lines.append(f"{r['map']:<12.12} {r['what']:<34} {res:>8} {r['min_s'] * 1e3:>9.1f} "
                      f"{r['median_s'] * 1e3:>12.1f} {r['p99_s'] * 1e3:>10.1f} {ln:>10} "
                      f"{ratio:>8} {k:>11} {c:>12}")
-    lines += result.get("notes", [])
-    lines.append("targets: " + "; ".join(f"{k} {v}" for k, v in result["targets"].items()))
+    lines += doc.get("notes", [])
+    lines.append("targets: " + "; ".join(f"{k} {v}" for k, v in doc["targets"].items()))
     return "\n".join(lines)

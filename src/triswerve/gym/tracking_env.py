@@ -52,7 +52,7 @@ same actions give the same episode.
 from __future__ import annotations
 
 import math
-from typing import Any, Literal, SupportsFloat
+from typing import Literal, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -148,8 +148,8 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
         self._step: PlantStep | None = None
 
     # -- Gymnasium API ------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
-              ) -> tuple[FloatArray, dict[str, Any]]:
+    def reset(self, *, seed: int | None = None, options: dict[str, object] | None = None
+              ) -> tuple[FloatArray, dict[str, object]]:
         super().reset(seed=seed)
         offset = self.np_random.uniform(-self.initial_offset, self.initial_offset)
         start = initial_pose(self.reference, offset.tolist())
@@ -162,7 +162,7 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
         return self._observation(), self._info()
 
     def step(self, action: FloatArray
-             ) -> tuple[FloatArray, SupportsFloat, bool, bool, dict[str, Any]]:
+             ) -> tuple[FloatArray, SupportsFloat, bool, bool, dict[str, object]]:
         if self._step is None:
             raise RuntimeError("TrackingEnv.step before reset")
         a_ref = self.reference.controls[self.k] / self.scale
@@ -207,7 +207,7 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
         prev = _relative(ref.states[k], ref.states[ahead]).reshape(-1)
         return np.concatenate([err, ref.controls[k], prev]).astype(np.float64)
 
-    def _info(self) -> dict[str, Any]:
+    def _info(self) -> dict[str, object]:
         assert self._step is not None
         err = self._true_error()
         return {"k": self.k, "t": float(self.reference.t[self.k]),
