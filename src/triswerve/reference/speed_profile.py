@@ -145,44 +145,89 @@ def speed_profile(
     -------
     SpeedProfile
     """
+    s = np.asarray(s, dtype=float)
+    if s.shape[0] < 2 or np.any(np.diff(s) <= 0):
+        raise ValueError("speed_profile: s must be increasing with at least 2 nodes")
+    if speed is not None and not (np.isfinite(speed) and speed > 0):
+        raise TrajectoryError(f"speed: expected a positive number [m/s], got {speed}")
+    d = _PathRates.along(params, s, tangent_angle, heading)
+    caps = _speed_caps(params, d, kappa, speed)
+    if extra_cap is not None:
+        caps.append(np.asarray(extra_cap, dtype=float))
+    slope, half, x_free_cap = _acceleration_bounds(params, d, kappa)
+    v_cap = np.minimum.reduce(caps)
+    x_cap = _neighbour_min(np.minimum(v_cap**2, np.minimum(x_free_cap,
+                                                           _interval_cap(slope, half))))
+    x = _fastest_within(s, x_cap, slope, half, v_start, v_end)
+    return SpeedProfile(s=s, v=np.sqrt(x), cap=np.sqrt(x_cap))
+
+
+@dataclass(frozen=True)
+class _PathRates:
+    """How the heading and the module velocities change along the path (per metre)."""
+
+    dth: FloatArray
+    """theta'(s) [rad/m], (K,)."""
+    ddth_back: FloatArray
+    ddth_fwd: FloatArray
+    """theta''(s) from either side [rad/m^2], (K,) each."""
+    cn: FloatArray
+    """|c_i(s)|: module speed per unit path speed [1], (K, N)."""
+    dcn_back: FloatArray
+    dcn_fwd: FloatArray
+    """|c_i|'(s) from either side [1/m], (K, N) each."""
+    dpsi: FloatArray
+    """psi_i'(s): turn rate of each module's direction, modulo pi [rad/m], (K, N)."""
+
+    @classmethod
+    def along(cls, params: RobotParams, s: FloatArray, tangent_angle: ArrayLike,
+              heading: ArrayLike) -> _PathRates:
+        phi = np.asarray(tangent_angle, dtype=float)
+        th = np.asarray(heading, dtype=float)
+        dth = np.gradient(th, s)
+        ddth_back, ddth_fwd = _one_sided(dth, s)
+        c = module_directions(params, phi, th, dth)
+        cn = np.hypot(c[..., 0], c[..., 1])  # (K, N)
+        dcn_back, dcn_fwd = _one_sided(cn, s)
+        # Each module's direction modulo pi along the path, and how fast it turns per metre.
+        psi = np.unwrap(np.arctan2(c[..., 1], c[..., 0]), period=np.pi, axis=0)
+        dpsi = np.gradient(psi, s, axis=0)  # one-sided at the ends (K >= 2 checked)
+        return cls(dth, ddth_back, ddth_fwd, cn, dcn_back, dcn_fwd, dpsi)
+
+
+def _speed_caps(params: RobotParams, d: _PathRates, kappa: ArrayLike,
+                speed: float | None) -> list[FloatArray]:
+    """The velocity-type caps per node [m/s]: body speed, lateral acceleration, yaw
+    rate, wheel speed, steering rate."""
     lim = params.limits
     # Rate, speed and acceleration limits leave the tracker room for corrections; an
     # explicit speed (the paper's 1.5 m/s straight) and lateral acceleration (traction)
     # apply in full.
     frac = lim.reference_fraction
-    s = np.asarray(s, dtype=float)
-    phi = np.asarray(tangent_angle, dtype=float)
-    th = np.asarray(heading, dtype=float)
     # A cusp has infinite (or 0/0) curvature: the robot must stop there.
     kap = np.nan_to_num(np.asarray(kappa, dtype=float), nan=np.inf)
-    k = s.shape[0]
-    if k < 2 or np.any(np.diff(s) <= 0):
-        raise ValueError("speed_profile: s must be increasing with at least 2 nodes")
-    if speed is not None and not (np.isfinite(speed) and speed > 0):
-        raise TrajectoryError(f"speed: expected a positive number [m/s], got {speed}")
-
-    dth = np.gradient(th, s)
-    ddth_back, ddth_fwd = _one_sided(dth, s)
-    c = module_directions(params, phi, th, dth)
-    cn = np.hypot(c[..., 0], c[..., 1])  # (K, N)
-    dcn_back, dcn_fwd = _one_sided(cn, s)
-
-    # Each module's direction modulo pi along the path, and how fast it turns per metre.
-    psi = np.unwrap(np.arctan2(c[..., 1], c[..., 0]), period=np.pi, axis=0)
-    dpsi = np.gradient(psi, s, axis=0)  # one-sided at the ends (k >= 2 checked above)
     body = frac * lim.max_body_speed if speed is None else min(speed, lim.max_body_speed)
     with np.errstate(divide="ignore", over="ignore"):
-        caps = [
-            np.full(k, body),
+        return [
+            np.full(d.dth.shape[0], body),
             np.sqrt(lim.max_lateral_accel / np.abs(kap)),
-            frac * lim.max_yaw_rate / np.abs(dth),
-            frac * lim.max_wheel_speed / np.max(cn, axis=1),
-            frac * lim.max_steer_rate / np.max(np.abs(dpsi), axis=1),
+            frac * lim.max_yaw_rate / np.abs(d.dth),
+            frac * lim.max_wheel_speed / np.max(d.cn, axis=1),
+            frac * lim.max_steer_rate / np.max(np.abs(d.dpsi), axis=1),
         ]
 
-    # Acceleration-type constraints |g a + h x| <= A, one column each.  The second
-    # derivatives jump where the heading or the path is only C1 (PCHIP headings, spline
-    # knots): each constraint is imposed with the derivative from either side.
+
+def _acceleration_bounds(params: RobotParams, d: _PathRates, kappa: ArrayLike
+                         ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The acceleration-type constraints ``|g a + h x| <= A`` (one column each) as
+    a-intervals ``[-half + slope x, half + slope x]`` per node, and the cap on x of
+    the columns that do not involve a (``|h x| <= A``)."""
+    lim = params.limits
+    frac = lim.reference_fraction
+    k = d.dth.shape[0]
+    # The second derivatives jump where the heading or the path is only C1 (PCHIP
+    # headings, spline knots): each constraint is imposed with the derivative from
+    # either side.
     n_mod = params.n_modules
     # The body's inertial acceleration (a, kappa x) in the path frame, tangential and
     # centripetal, within a 16-gon inscribed in the circle of f max_body_accel: one pair
@@ -191,8 +236,8 @@ def speed_profile(
     kap_f = np.clip(np.nan_to_num(np.asarray(kappa, dtype=float), nan=0.0), -1e6, 1e6)
     g_acc = np.broadcast_to(np.cos(ang), (k, 8))
     h_acc = np.sin(ang)[None, :] * kap_f[:, None]
-    g = np.column_stack([g_acc, dth, dth, cn, cn])
-    h = np.column_stack([h_acc, ddth_back, ddth_fwd, dcn_back, dcn_fwd])
+    g = np.column_stack([g_acc, d.dth, d.dth, d.cn, d.cn])
+    h = np.column_stack([h_acc, d.ddth_back, d.ddth_fwd, d.dcn_back, d.dcn_fwd])
     big_a = frac * np.concatenate([np.full(8, lim.max_body_accel * np.cos(np.pi / 16)),
                                    np.full(2, lim.max_yaw_accel),
                                    np.full(2 * n_mod, lim.max_wheel_accel)])[None, :]
@@ -202,15 +247,15 @@ def speed_profile(
     slope = np.where(free, 0.0, -h / gs)  # d(bound on a)/dx, same for lower and upper
     half = np.where(free, np.inf, big_a / np.abs(gs))  # a in [-half + slope x, half + slope x]
     with np.errstate(divide="ignore", over="ignore"):
-        x_caps = [np.min(np.where(free, big_a / np.abs(h), np.inf), axis=1)]
-    x_caps.append(_interval_cap(slope, half))
+        x_free_cap = np.min(np.where(free, big_a / np.abs(h), np.inf), axis=1)
+    return slope, half, x_free_cap
 
-    if extra_cap is not None:
-        caps.append(np.asarray(extra_cap, dtype=float))
-    v_cap = np.minimum.reduce(caps)
-    x_cap = _neighbour_min(np.minimum(v_cap**2, np.minimum.reduce(x_caps)))
-    cap = np.sqrt(x_cap)
 
+def _fastest_within(s: FloatArray, x_cap: FloatArray, slope: FloatArray, half: FloatArray,
+                    v_start: float, v_end: float) -> FloatArray:
+    """x = v^2 at each node: a forward pass (accelerate as hard as allowed) then a
+    backward pass (brake as late as allowed), within ``x_cap`` and the a-intervals."""
+    k = s.shape[0]
     ds = np.diff(s)
     lo0, hi0 = -half, half
     x = np.empty(k)
@@ -230,4 +275,4 @@ def speed_profile(
             far = np.where(fac > 0, (lo0[i] + slope[i] * x[i + 1]) / fac, -np.inf)
             a_lo = max(float(np.max(lo0[i + 1] + slope[i + 1] * x[i + 1])), float(np.max(far)))
             x[i] = min(x[i], max(x[i + 1] - 2.0 * ds[i] * a_lo, 0.0))
-    return SpeedProfile(s=s, v=np.sqrt(x), cap=cap)
+    return x
