@@ -22,11 +22,12 @@ from __future__ import annotations
 import itertools
 import math
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from triswerve.analysis.robot_track import RobotTrack, frame_times
 from triswerve.errors import TriswerveError
@@ -184,7 +185,7 @@ def render_video_frames(track: RobotTrack, params: RobotParams, *,
                         reference: FloatArray | None = None, width: int = 640,
                         height: int = 480, fps: float = 25.0, speed: float = 1.0,
                         camera: str = "follow", max_frames: int = 600,
-                        progress: ProgressFn = no_progress):
+                        progress: ProgressFn = no_progress) -> Iterator[NDArray[np.uint8]]:
     """Yield RGB frames (uint8, (height, width, 3)) of the replayed run.
 
     Parameters
@@ -209,17 +210,9 @@ def render_video_frames(track: RobotTrack, params: RobotParams, *,
     VideoUnavailable
         When no OpenGL backend works here.
     """
-    from triswerve.errors import LogError
     from triswerve.sim.mujoco_model import compile_model, import_mujoco
 
-    if camera not in ("follow", "overview"):
-        raise VideoUnavailable(f"camera: expected 'follow' or 'overview', got {camera!r}")
-    if not (16 <= width <= 1920 and 16 <= height <= 1080):
-        raise VideoUnavailable(f"video size {width}x{height}: expected 16..1920 x 16..1080")
-    n = params.n_modules
-    if track.n_modules is not None and track.n_modules != n:
-        raise LogError(f"the log has {track.n_modules} modules; robot '{params.name}' has {n} "
-                       "(pass the run's robot with --robot)")
+    _check_video_request(track, params, camera, width, height)
     mujoco = import_mujoco()
     rm = compile_model(params)
     model = rm.model
@@ -228,30 +221,12 @@ def render_video_frames(track: RobotTrack, params: RobotParams, *,
     try:
         times, _ = frame_times(track.t, fps, speed, max_frames)
         idx = np.clip(np.searchsorted(track.t, times + 1e-9, side="right") - 1, 0, len(track) - 1)
-        # Wheel rotation: integrate the logged wheel speeds (rectangle rule on the log).
-        if track.module_speeds is not None:
-            dt = np.diff(track.t, append=track.t[-1])
-            spin = np.cumsum(track.module_speeds * dt[:, None], axis=0) / params.wheel_radius
-            spin = np.vstack([np.zeros(n), spin[:-1]])
-        else:
-            spin = np.zeros((len(track), n))
+        spin = _wheel_spin(track, params)
         ref = track.reference if reference is None else np.asarray(reference, dtype=float)
         ref_pts = None if ref is None else _polyline(ref, 400)
         trail_all = track.poses[:, :2]
-        cam = mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-        r = params.circumradius
-        if camera == "overview":
-            pts = trail_all if ref is None else np.vstack([trail_all, ref])
-            lo, hi = pts.min(axis=0) - 2 * r, pts.max(axis=0) + 2 * r
-            fovy = math.radians(float(model.vis.global_.fovy))
-            extent = max(float(hi[0] - lo[0]) * height / width, float(hi[1] - lo[1]))
-            cam.lookat[:] = [*(0.5 * (lo + hi)), 0.0]
-            cam.distance = 0.55 * extent / math.tan(fovy / 2)
-            cam.elevation, cam.azimuth = -89.9, 90.0
-        else:
-            cam.distance = max(1.0, 8.0 * r)
-            cam.elevation, cam.azimuth = -50.0, -90.0
+        cam = _camera(mujoco, model, camera, trail_all, ref, params.circumradius,
+                      width, height)
         opt = mujoco.MjvOption()
         width_line = max(2.0, height / 160.0)  # [pixels]
         total = len(times)
@@ -266,21 +241,73 @@ def render_video_frames(track: RobotTrack, params: RobotParams, *,
             if camera == "follow":
                 cam.lookat[:] = x, y, 0.0
             renderer.update_scene(data, camera=cam, scene_option=opt)
-            scene = renderer.scene
-            # Shadows and reflections double the frame time of a software renderer.
-            scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-            scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-            # The trail wide and first, the reference thin on top: where the robot is on
-            # the path the trail shows as an orange rim around the blue line.
-            _add_polyline(mujoco, scene, _polyline(trail_all[: k + 1], 300), 2.5 * width_line,
-                          np.array([1.0, 0.5, 0.05, 1.0]), 0.002)
-            if ref_pts is not None:
-                _add_polyline(mujoco, scene, ref_pts, width_line,
-                              np.array([0.1, 0.4, 1.0, 1.0]), 0.003)
+            _decorate(mujoco, renderer.scene, _polyline(trail_all[: k + 1], 300), ref_pts,
+                      width_line)
             yield renderer.render().copy()
             progress(i + 1, total, "frames")
     finally:
         renderer.close()
+
+
+def _check_video_request(track: RobotTrack, params: RobotParams, camera: str, width: int,
+                         height: int) -> None:
+    from triswerve.errors import LogError
+
+    if camera not in ("follow", "overview"):
+        raise VideoUnavailable(f"camera: expected 'follow' or 'overview', got {camera!r}")
+    if not (16 <= width <= 1920 and 16 <= height <= 1080):
+        raise VideoUnavailable(f"video size {width}x{height}: expected 16..1920 x 16..1080")
+    n = params.n_modules
+    if track.n_modules is not None and track.n_modules != n:
+        raise LogError(f"the log has {track.n_modules} modules; robot '{params.name}' has {n} "
+                       "(pass the run's robot with --robot)")
+
+
+def _wheel_spin(track: RobotTrack, params: RobotParams) -> FloatArray:
+    """Wheel rotation angle of each module at each log sample [rad], (K, N): the logged
+    wheel speeds integrated (rectangle rule on the log); 0 without them."""
+    n = params.n_modules
+    if track.module_speeds is None:
+        return np.zeros((len(track), n))
+    dt = np.diff(track.t, append=track.t[-1])
+    spin = np.cumsum(track.module_speeds * dt[:, None], axis=0) / params.wheel_radius
+    return np.vstack([np.zeros(n), spin[:-1]])
+
+
+def _camera(mujoco: Any, model: Any, camera: str, trail: FloatArray,
+            ref: FloatArray | None, r: float, width: int, height: int) -> Any:
+    """A free ``MjvCamera``: top-down over the whole run and reference (``overview``), or
+    oblique at a distance that frames a robot of circumradius ``r`` (``follow``: the
+    caller moves its look-at point with the robot)."""
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    if camera == "overview":
+        pts = trail if ref is None else np.vstack([trail, ref])
+        lo, hi = pts.min(axis=0) - 2 * r, pts.max(axis=0) + 2 * r
+        fovy = math.radians(float(model.vis.global_.fovy))
+        extent = max(float(hi[0] - lo[0]) * height / width, float(hi[1] - lo[1]))
+        cam.lookat[:] = [*(0.5 * (lo + hi)), 0.0]
+        cam.distance = 0.55 * extent / math.tan(fovy / 2)
+        cam.elevation, cam.azimuth = -89.9, 90.0
+    else:
+        cam.distance = max(1.0, 8.0 * r)
+        cam.elevation, cam.azimuth = -50.0, -90.0
+    return cam
+
+
+def _decorate(mujoco: Any, scene: Any, trail: FloatArray, ref_pts: FloatArray | None,
+              width_line: float) -> None:
+    """Switch off what slows a software renderer and draw the trail and the reference."""
+    # Shadows and reflections double the frame time of a software renderer.
+    scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+    scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+    # The trail wide and first, the reference thin on top: where the robot is on
+    # the path the trail shows as an orange rim around the blue line.
+    _add_polyline(mujoco, scene, trail, 2.5 * width_line, np.array([1.0, 0.5, 0.05, 1.0]),
+                  0.002)
+    if ref_pts is not None:
+        _add_polyline(mujoco, scene, ref_pts, width_line, np.array([0.1, 0.4, 1.0, 1.0]),
+                      0.003)
 
 
 def render_video(track: RobotTrack, params: RobotParams, out: str | Path, *,
