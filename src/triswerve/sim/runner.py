@@ -16,9 +16,9 @@ from triswerve.io import ProgressFn
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.kinematics import forward_kinematics_many
 from triswerve.robot.params import RobotParams
-from triswerve.sim.base import Observation, Plant
+from triswerve.sim.base import Observation, Plant, PlantStep
 from triswerve.sim.runlog import RunLog
-from triswerve.types import Pose
+from triswerve.types import ControlCommand, Pose, SolveInfo
 
 OffsetFrame = Literal["reference", "world"]
 
@@ -68,7 +68,11 @@ _STEP_FIELDS = (("true_pose", 3), ("meas_pose", 3), ("pose_valid", 1), ("cmd_twi
                 ("compute_us", 1), ("call_us", 1), ("guard", 1), ("active", 1),
                 ("call_cpu_us", 1))
 """The RunLog fields the loop records per step as one flat tuple of numbers, in order
-(a tuple per step is cheaper in the loop than a list per column)."""
+(a tuple per step is cheaper in the loop than a list per column); :func:`_step_numbers`
+builds it."""
+
+_MODULE_FIELDS = ("set_speed", "set_angle", "act_speed", "act_angle")
+"""The RunLog fields recorded per step as one tuple of module arrays, in order."""
 
 
 def _field_slices() -> tuple[dict[str, slice | int], int]:
@@ -81,6 +85,54 @@ def _field_slices() -> tuple[dict[str, slice | int], int]:
 
 
 _SLICES, _WIDTH = _field_slices()
+
+
+def _step_numbers(ps: PlantStep, est: Pose, valid: bool, cmd: ControlCommand,
+                  info: SolveInfo, call_s: float, cpu_s: float) -> tuple[float, ...]:
+    """One step's numbers, in the order and widths of :data:`_STEP_FIELDS`."""
+    tp, tw, ct = ps.true_pose, ps.true_twist, cmd.twist
+    return (tp.x, tp.y, tp.theta,                                  # true_pose
+            est.x, est.y, est.theta,                               # meas_pose
+            1.0 if valid else 0.0,                                 # pose_valid
+            ct.vx, ct.vy, ct.omega,                                # cmd_twist
+            tw.vx, tw.vy, tw.omega,                                # true_twist
+            float(ps.info.get("fk_residual", math.nan)),           # fk_residual
+            info.horizon or 0, info.control_horizon or 0,          # horizon, control_horizon
+            info.compute_time_s * 1e6, call_s * 1e6,               # compute_us, call_us
+            info.extra.get("guard", 0.0), info.extra.get("active", 0.0),  # guard, active
+            cpu_s * 1e6)                                           # call_cpu_us
+
+
+class _Recorder:
+    """The per-step rows of a run, kept as tuples and stacked into a RunLog at the end."""
+
+    def __init__(self, n_modules: int) -> None:
+        self.n = n_modules
+        self.numbers: list[tuple[float, ...]] = []
+        self.modules: list[tuple[np.ndarray, ...]] = []
+        self.statuses: list[str] = []
+
+    def add(self, ps: PlantStep, est: Pose, valid: bool, cmd: ControlCommand,
+            info: SolveInfo, call_s: float, cpu_s: float) -> None:
+        mc, ma = cmd.modules, ps.true_modules
+        self.numbers.append(_step_numbers(ps, est, valid, cmd, info, call_s, cpu_s))
+        self.modules.append((mc.speeds, mc.angles, ma.speeds, ma.angles))  # _MODULE_FIELDS
+        self.statuses.append(info.status)
+
+    def log(self, trajectory: Trajectory) -> RunLog:
+        steps = len(self.statuses)
+        num = np.array(self.numbers, dtype=float).reshape(-1, _WIDTH)
+        mod = np.array(self.modules, dtype=float).reshape(-1, len(_MODULE_FIELDS), self.n)
+        col = {name: num[:, s] for name, s in _SLICES.items()}
+        per_module = {name: mod[:, i] for i, name in enumerate(_MODULE_FIELDS)}
+        return RunLog(
+            t=trajectory.t[:steps], ref_pose=trajectory.states[:steps],
+            ref_twist=trajectory.controls[:steps], kappa_ref=trajectory.kappa[:steps],
+            **per_module,
+            horizon=col.pop("horizon").astype(int),
+            control_horizon=col.pop("control_horizon").astype(int),
+            status=tuple(self.statuses), **col,
+        )
 
 
 def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
@@ -134,29 +186,15 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
 
     total = len(trajectory)
     n = ps.true_modules.n
-    # One tuple of numbers (the fields of _STEP_FIELDS, in order), one of module arrays
-    # and one status per step, stacked by np.array at the end.
-    numbers: list[tuple[float, ...]] = []
-    modules: list[tuple[np.ndarray, ...]] = []
-    statuses: list[str] = []
+    record = _Recorder(n)
     every = max(1, math.ceil(total / 100))
-    steps = 0
     for k in range(total):
         t0, c0 = time.perf_counter(), time.thread_time()
         cmd, info = tracker.compute(k, est)
         call, cpu = time.perf_counter() - t0, time.thread_time() - c0
         if cmd.modules.n != n:
             raise ValueError(f"tracker returned {cmd.modules.n} module setpoints; plant has {n}")
-        tp, tw, ct, mc, ma = ps.true_pose, ps.true_twist, cmd.twist, cmd.modules, ps.true_modules
-        numbers.append((tp.x, tp.y, tp.theta, est.x, est.y, est.theta,  # _STEP_FIELDS order
-                        1.0 if valid else 0.0,
-                        ct.vx, ct.vy, ct.omega, tw.vx, tw.vy, tw.omega,
-                        float(ps.info.get("fk_residual", math.nan)), info.horizon or 0,
-                        info.control_horizon or 0, info.compute_time_s * 1e6, call * 1e6,
-                        info.extra.get("guard", 0.0), info.extra.get("active", 0.0),
-                        cpu * 1e6))
-        modules.append((mc.speeds, mc.angles, ma.speeds, ma.angles))
-        statuses.append(info.status)
+        record.add(ps, est, valid, cmd, info, call, cpu)
         steps = k + 1
         if progress is not None and (steps % every == 0 or steps == total):
             progress(steps, total, "steps")
@@ -166,15 +204,4 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
         if ps.terminated:
             break
         est, valid = estimate_pose(ps.observation, est, params, plant.dt)
-
-    num = np.array(numbers, dtype=float).reshape(-1, _WIDTH)
-    mod = np.array(modules, dtype=float).reshape(-1, 4, n)
-    col = {name: num[:, s] for name, s in _SLICES.items()}
-    return RunLog(
-        t=trajectory.t[:steps], ref_pose=trajectory.states[:steps],
-        ref_twist=trajectory.controls[:steps], kappa_ref=trajectory.kappa[:steps],
-        set_speed=mod[:, 0], set_angle=mod[:, 1], act_speed=mod[:, 2], act_angle=mod[:, 3],
-        horizon=col.pop("horizon").astype(int),
-        control_horizon=col.pop("control_horizon").astype(int),
-        status=tuple(statuses), **col,
-    )
+    return record.log(trajectory)
