@@ -65,6 +65,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -95,6 +96,24 @@ the command by tens of milliseconds, tens of mrad in a curve)."""
 HEADING_RECOVERY_RAD = 0.15
 """Heading error [rad] beyond which the body model bounds the yaw-rate error by what it
 can still brake (see ``LtvMpc._yaw_band``)."""
+
+
+@dataclass
+class _Solution:
+    """What one period's QP gave (``du0`` None: no usable solution)."""
+
+    t_build: float
+    """perf_counter() when the QP was built [s]."""
+    solver_time: float = 0.0
+    """Wall time of the solver calls [s]."""
+    iterations: int = 0
+    qp_status: str = "optimal"
+    du0: FloatArray | None = None
+    """The plan's first control increment."""
+    slack: float = 0.0
+    """The soft constraints' slack at the solution."""
+    active: int = 0
+    """Inequality rows active at the solution."""
 
 
 class LtvMpc:
@@ -279,79 +298,21 @@ class LtvMpc:
         kk = min(max(int(k), 0), ref.length - 1)
         np_, nc = self._horizons[kk]
         sh = self._shapes.get((np_, nc)) or self.shape(np_, nc)
-        m = self.model.m
         xr, yr, thr = self._states[kk]
         ex, ey = pose.x - xr, pose.y - yr
         eth = math.remainder(pose.theta - thr, _TWO_PI) if math.isfinite(pose.theta) else math.nan
         self._eth = eth if math.isfinite(eth) else 0.0
         if self._virtual:
-            # The body model's controls are twists written in the reference's frame: the
-            # body twist is them turned by the heading error (held over the horizon),
-            # and their frame turns with the reference heading, so a large heading
-            # error does not rotate the prediction.  The heading error is the last one
-            # advanced by the commanded yaw rate against the reference's turn,
-            # corrected toward the measurement by HEADING_GAIN of the difference: the
-            # measured error's noise (1 mrad) turned the body command by as much every
-            # period.
-            self._turns = self._ref_turns[kk : kk + sh.nc].copy()
-            self._turns[0] = float(ref.states[kk, 2]) - self._thr_prev
-            if self._started:
-                pred = self._he + float(self._u_body[2]) * self.dt - float(self._turns[0])
-                corr = HEADING_GAIN * (eth - pred) if math.isfinite(eth) else 0.0
-                self._he = pred + corr
-                # The correction turns the command too: it is part of this period's turn
-                # of the controls' frame against the commanded heading.
-                self._turns[0] -= corr
-            elif math.isfinite(eth):
-                self._he = eth
-            self._started = True
+            self._advance_heading_error(kk, sh, eth)
         ur_prev, urw = self._reference_window(kk, np_)
         ue_prev = self._u_prev - ur_prev
-        status, iters, slack, solver_time, qp_status = "optimal", 0, 0.0, 0.0, "optimal"
-        active = 0
-        du0: FloatArray | None = None
         if math.isfinite(ex) and math.isfinite(ey) and math.isfinite(eth):
-            e_xy = math.hypot(ex, ey)
-            if e_xy > self.error_cap:
-                # A large position error is shown to the QP shortened to the cap (see
-                # TrackerConfig.error_cap).
-                f = self.error_cap / e_xy
-                ex, ey = ex * f, ey * f
-            xe0 = np.array((ex, ey, eth))
-            ubar = self._operating_point(kk, np_, urw, ue_prev)
-            if self._prebuilt is not None:
-                H, gx, gu = self._prebuilt.at(kk)
-                g = gx @ xe0 + gu @ ue_prev
-            else:
-                H, g = self._cost(kk, sh, xe0, ue_prev, ubar, urw)
-            lower, upper, A = self._bounds(kk, sh, ue_prev, ubar, urw, ur_prev)
-            t_build = time.perf_counter()
-            nu = sh.nu
-            res = self.solver.solve(H, g, A, lower, upper)
-            # Interior-point backends may report an infeasible QP as out of iterations.
-            if res.status in ("infeasible", "max_iterations"):
-                res = self.solver.solve(*self._soft_qp(sh, H, g, A, lower, upper))
-            solver_time = time.perf_counter() - t_build
-            iters, qp_status = res.iterations, res.status
-            if res.success and res.x is not None:
-                dU = res.x[:nu]
-                slack = float(res.x[nu]) * sh.slack_scale if res.x.shape[0] > nu else 0.0
-                plan = dU.reshape(nc, m)
-                self._store_plan(plan, ue_prev, urw, kk)
-                du0 = plan[0]
-                ax = A @ dU
-                tol = 1e-7 * (1.0 + np.abs(ax))
-                active = int(np.count_nonzero((ax <= lower[nu:] + tol)
-                                              | (ax >= upper[nu:] - tol)))
+            sol = self._solve(kk, sh, (ex, ey, eth), ue_prev, urw, ur_prev)
         else:
-            t_build = time.perf_counter()
-            qp_status = "bad_pose"
+            sol = _Solution(t_build=time.perf_counter(), qp_status="bad_pose")
+        du0, status = sol.du0, "optimal"
         if du0 is None:
-            s = kk - self._plan_k
-            if self._plan_du is not None and 1 <= s < self._plan_du.shape[0]:
-                du0, status = self._plan_du[s], "fallback_shifted"
-            else:
-                status = "fallback_stop"
+            du0, status = self._fallback(kk)
         t_end = time.perf_counter()
         if du0 is None:
             u, guard = self._stop(), 0.0
@@ -365,14 +326,87 @@ class LtvMpc:
         if extra.pop("limited", 0.0):
             guard = 1.0
         self.guard_count += int(guard)
-        extra.update(slack=slack, build_time_s=t_build - t0, solve_time_s=solver_time,
-                     guard=guard, active=float(active))
-        if qp_status != "optimal":
+        extra.update(slack=sol.slack, build_time_s=sol.t_build - t0,
+                     solve_time_s=sol.solver_time, guard=guard, active=float(sol.active))
+        if sol.qp_status != "optimal":
             extra["qp_failed"] = 1.0
         info = SolveInfo(status=status, horizon=np_, control_horizon=nc,
                          compute_time_s=t_end - t0, solver=self.solver.name,
-                         iterations=iters, extra=extra)
+                         iterations=sol.iterations, extra=extra)
         return cmd, info
+
+    def _advance_heading_error(self, kk: int, sh: QpShape, eth: float) -> None:
+        """The heading error and the frame turns of the body model's controls this period.
+
+        The body model's controls are twists written in the reference's frame: the body
+        twist is them turned by the heading error (held over the horizon), and their
+        frame turns with the reference heading, so a large heading error does not rotate
+        the prediction.  The heading error is the last one advanced by the commanded yaw
+        rate against the reference's turn, corrected toward the measurement by
+        HEADING_GAIN of the difference: the measured error's noise (1 mrad) turned the
+        body command by as much every period.
+        """
+        ref = self.reference
+        self._turns = self._ref_turns[kk : kk + sh.nc].copy()
+        self._turns[0] = float(ref.states[kk, 2]) - self._thr_prev
+        if self._started:
+            pred = self._he + float(self._u_body[2]) * self.dt - float(self._turns[0])
+            corr = HEADING_GAIN * (eth - pred) if math.isfinite(eth) else 0.0
+            self._he = pred + corr
+            # The correction turns the command too: it is part of this period's turn
+            # of the controls' frame against the commanded heading.
+            self._turns[0] -= corr
+        elif math.isfinite(eth):
+            self._he = eth
+        self._started = True
+
+    def _solve(self, kk: int, sh: QpShape, error: tuple[float, float, float],
+               ue_prev: FloatArray, urw: FloatArray, ur_prev: FloatArray) -> _Solution:
+        """Build and solve this period's QP from the (finite) pose error; on success,
+        keep its plan and return its first increment."""
+        ex, ey, eth = error
+        e_xy = math.hypot(ex, ey)
+        if e_xy > self.error_cap:
+            # A large position error is shown to the QP shortened to the cap (see
+            # TrackerConfig.error_cap).
+            f = self.error_cap / e_xy
+            ex, ey = ex * f, ey * f
+        xe0 = np.array((ex, ey, eth))
+        np_ = sh.np
+        ubar = self._operating_point(kk, np_, urw, ue_prev)
+        if self._prebuilt is not None:
+            H, gx, gu = self._prebuilt.at(kk)
+            g = gx @ xe0 + gu @ ue_prev
+        else:
+            H, g = self._cost(kk, sh, xe0, ue_prev, ubar, urw)
+        lower, upper, A = self._bounds(kk, sh, ue_prev, ubar, urw, ur_prev)
+        t_build = time.perf_counter()
+        nu = sh.nu
+        res = self.solver.solve(H, g, A, lower, upper)
+        # Interior-point backends may report an infeasible QP as out of iterations.
+        if res.status in ("infeasible", "max_iterations"):
+            res = self.solver.solve(*self._soft_qp(sh, H, g, A, lower, upper))
+        sol = _Solution(t_build=t_build, solver_time=time.perf_counter() - t_build,
+                        iterations=res.iterations, qp_status=res.status)
+        if res.success and res.x is not None:
+            dU = res.x[:nu]
+            sol.slack = float(res.x[nu]) * sh.slack_scale if res.x.shape[0] > nu else 0.0
+            plan = dU.reshape(sh.nc, self.model.m)
+            self._store_plan(plan, ue_prev, urw, kk)
+            sol.du0 = plan[0]
+            ax = A @ dU
+            tol = 1e-7 * (1.0 + np.abs(ax))
+            sol.active = int(np.count_nonzero((ax <= lower[nu:] + tol)
+                                              | (ax >= upper[nu:] - tol)))
+        return sol
+
+    def _fallback(self, kk: int) -> tuple[FloatArray | None, str]:
+        """Without a solution: the last plan's next increment while it lasts, else
+        None (stop)."""
+        s = kk - self._plan_k
+        if self._plan_du is not None and 1 <= s < self._plan_du.shape[0]:
+            return self._plan_du[s], "fallback_shifted"
+        return None, "fallback_stop"
 
     def _operating_point(self, kk: int, np_: int, urw: FloatArray, ue_prev: FloatArray
                          ) -> FloatArray:
