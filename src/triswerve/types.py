@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int_]
+BoolArray = NDArray[np.bool_]
 
 if TYPE_CHECKING:
     JsonValue: TypeAlias = (bool | int | float | str | Sequence["JsonValue"]

@@ -30,9 +30,9 @@ from triswerve.bounds import MAX_LATTICE_CELLS, check_size
 from triswerve.errors import MapError, NoValidPathCouldBeFound, PlannerTimedOut
 from triswerve.geometry import rotation
 from triswerve.planning.collision import CollisionChecker, footprint_at, point_segment_distance
-from triswerve.planning.grid import footprint_blocked
+from triswerve.planning.grid import OccupancyGrid, footprint_blocked
 from triswerve.planning.maps import EllipseObstacle, Map
-from triswerve.types import FloatArray
+from triswerve.types import BoolArray, FloatArray
 
 
 @dataclass(frozen=True)
@@ -159,72 +159,93 @@ def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
         sl &= (gx + fp[:, 0].min() >= xmin + m) & (gx + fp[:, 0].max() <= xmax - m)
         sl &= (gy + fp[:, 1].min() >= ymin + m) & (gy + fp[:, 1].max() <= ymax - m)
         for ob in world_map.polygons:
-            cob = _minkowski_cobstacle(ob.vertices, fp)
-            bx0, bx1 = cob[:, 0].min() - m, cob[:, 0].max() + m
-            by0, by1 = cob[:, 1].min() - m, cob[:, 1].max() + m
-            i0, i1 = np.searchsorted(xs, [bx0, bx1])
-            j0, j1 = np.searchsorted(ys, [by0, by1])
-            if i0 >= i1 or j0 >= j1:
-                continue
-            px, py = np.meshgrid(xs[i0:i1], ys[j0:j1])
-            p = np.stack([px, py], -1)
-            d = np.roll(cob, -1, axis=0) - cob
-            nrm = np.stack([d[:, 1], -d[:, 0]], 1) / np.linalg.norm(d, axis=1)[:, None]
-            h = (p @ nrm.T - np.einsum("ij,ij->i", nrm, cob)).max(axis=-1)
-            blocked = h < m  # h is a lower bound on the distance outside, <= 0 inside
-            near = blocked & (h > 0)
-            if near.any():
-                q = p[near]
-                dd = point_segment_distance(q[:, None, :], cob[None], np.roll(cob, -1, 0)[None])
-                blocked[near] = dd.min(axis=1) < m
-            sl[j0:j1, i0:i1] &= ~blocked
+            _block_polygon(sl, xs, ys, _minkowski_cobstacle(ob.vertices, fp), m)
         for e in world_map.ellipses:
-            bx = e.bbox()
-            reach = checker.radius + m
-            i0, i1 = np.searchsorted(xs, [bx[0] - reach, bx[1] + reach])
-            j0, j1 = np.searchsorted(ys, [bx[2] - reach, bx[3] + reach])
-            if i0 >= i1 or j0 >= j1:
-                continue
-            px, py = np.meshgrid(xs[i0:i1], ys[j0:j1])
-            cand = sl[j0:j1, i0:i1].copy()
-            if not cand.any():
-                continue
-            # In the frame where the ellipse is the unit disc (affine map A), the footprint
-            # at p overlaps it iff the mapped centre A(c - p) is within 1 of the mapped
-            # footprint A F: one point-to-polygon distance per node, exact.
-            amap = np.diag(1.0 / e.radii) @ e.rotation.T
-            q = (e.center - np.stack([px[cand], py[cand]], -1)) @ amap.T
-            da = _point_polygon_signed_distance(q, fp @ amap.T)
-            b = float(e.radii.min())
-            if e.radii[0] == e.radii[1]:
-                # A circle: A is a uniform scaling, so b * (da - 1) is the Euclidean gap.
-                sub = da < 1.0 + m / b
-            else:
-                sub = da < 1.0
-                # E + disc(m) lies inside E scaled by (1 + m / b) (E holds the disc of its
-                # smaller semi-axis b): only that ring needs exact (bisection) distances.
-                ring = ~sub & (da < 1.0 + m / b)
-                if ring.any():
-                    poses = np.column_stack([px[cand][ring], py[cand][ring],
-                                             np.full(int(ring.sum()), th)])
-                    sub[ring] = ellipse_only[id(e)].collides(poses, m)
-            blk = np.zeros_like(cand)
-            blk[cand] = sub
-            sl[j0:j1, i0:i1] &= ~blk
+            _block_ellipse(sl, xs, ys, e, fp, float(th), m, checker.radius + m,
+                           ellipse_only.get(id(e)))
         if world_map.grid is not None and sl.any():
-            blk = footprint_blocked(world_map.grid, fp, xs, ys, m)
-            if blk is None:  # nodes not at one offset in the cells: exact node by node
-                jj, ii = np.nonzero(sl)
-                at = np.column_stack([xs[ii], ys[jj], np.full(len(ii), th)])
-                blk = np.zeros_like(sl)
-                blk[jj, ii] = world_map.grid.signed_distance(footprint_at(footprint, at),
-                                                             cap=m + 1e-9) < m
-            sl &= ~blk
+            _block_grid(sl, world_map.grid, footprint, fp, xs, ys, float(th), m)
         # The outermost ring is never free, so moves never leave the grid.
         sl[0, :] = sl[-1, :] = False
         sl[:, 0] = sl[:, -1] = False
     dist = np.stack([ndimage.distance_transform_edt(f) * res for f in free])
     return Lattice(xs, ys, headings, free, dist)
+
+
+def _block_polygon(sl: BoolArray, xs: FloatArray, ys: FloatArray, cob: FloatArray,
+                   m: float) -> None:
+    """Clear the nodes of one heading's slice ``sl`` (ny, nx) whose position lies within
+    ``m`` of the C-obstacle ``cob`` (a polygon's Minkowski sum with the footprint)."""
+    bx0, bx1 = cob[:, 0].min() - m, cob[:, 0].max() + m
+    by0, by1 = cob[:, 1].min() - m, cob[:, 1].max() + m
+    i0, i1 = np.searchsorted(xs, [bx0, bx1])
+    j0, j1 = np.searchsorted(ys, [by0, by1])
+    if i0 >= i1 or j0 >= j1:
+        return
+    px, py = np.meshgrid(xs[i0:i1], ys[j0:j1])
+    p = np.stack([px, py], -1)
+    d = np.roll(cob, -1, axis=0) - cob
+    nrm = np.stack([d[:, 1], -d[:, 0]], 1) / np.linalg.norm(d, axis=1)[:, None]
+    h = (p @ nrm.T - np.einsum("ij,ij->i", nrm, cob)).max(axis=-1)
+    blocked = h < m  # h is a lower bound on the distance outside, <= 0 inside
+    near = blocked & (h > 0)
+    if near.any():
+        q = p[near]
+        dd = point_segment_distance(q[:, None, :], cob[None], np.roll(cob, -1, 0)[None])
+        blocked[near] = dd.min(axis=1) < m
+    sl[j0:j1, i0:i1] &= ~blocked
+
+
+def _block_ellipse(sl: BoolArray, xs: FloatArray, ys: FloatArray, e: EllipseObstacle,
+                   fp: FloatArray, th: float, m: float, reach: float,
+                   exact: EllipseOnly | None) -> None:
+    """Clear the free nodes of one heading's slice ``sl`` where the footprint ``fp``
+    (rotated to ``th``) comes within ``m`` of the ellipse ``e``; ``exact`` settles the
+    ring of a non-circular ellipse, ``reach`` bounds the nodes that can touch it."""
+    bx = e.bbox()
+    i0, i1 = np.searchsorted(xs, [bx[0] - reach, bx[1] + reach])
+    j0, j1 = np.searchsorted(ys, [bx[2] - reach, bx[3] + reach])
+    if i0 >= i1 or j0 >= j1:
+        return
+    px, py = np.meshgrid(xs[i0:i1], ys[j0:j1])
+    cand = sl[j0:j1, i0:i1].copy()
+    if not cand.any():
+        return
+    # In the frame where the ellipse is the unit disc (affine map A), the footprint
+    # at p overlaps it iff the mapped centre A(c - p) is within 1 of the mapped
+    # footprint A F: one point-to-polygon distance per node, exact.
+    amap = np.diag(1.0 / e.radii) @ e.rotation.T
+    q = (e.center - np.stack([px[cand], py[cand]], -1)) @ amap.T
+    da = _point_polygon_signed_distance(q, fp @ amap.T)
+    b = float(e.radii.min())
+    if exact is None:
+        # A circle: A is a uniform scaling, so b * (da - 1) is the Euclidean gap.
+        sub = da < 1.0 + m / b
+    else:
+        sub = da < 1.0
+        # E + disc(m) lies inside E scaled by (1 + m / b) (E holds the disc of its
+        # smaller semi-axis b): only that ring needs exact (bisection) distances.
+        ring = ~sub & (da < 1.0 + m / b)
+        if ring.any():
+            poses = np.column_stack([px[cand][ring], py[cand][ring],
+                                     np.full(int(ring.sum()), th)])
+            sub[ring] = exact.collides(poses, m)
+    blk = np.zeros_like(cand)
+    blk[cand] = sub
+    sl[j0:j1, i0:i1] &= ~blk
+
+
+def _block_grid(sl: BoolArray, grid: OccupancyGrid, footprint: FloatArray, fp: FloatArray,
+                xs: FloatArray, ys: FloatArray, th: float, m: float) -> None:
+    """Clear the nodes of one heading's slice ``sl`` whose footprint comes within ``m``
+    of an occupied cell of ``grid``."""
+    blk = footprint_blocked(grid, fp, xs, ys, m)
+    if blk is None:  # nodes not at one offset in the cells: exact node by node
+        jj, ii = np.nonzero(sl)
+        at = np.column_stack([xs[ii], ys[jj], np.full(len(ii), th)])
+        blk = np.zeros_like(sl)
+        blk[jj, ii] = grid.signed_distance(footprint_at(footprint, at), cap=m + 1e-9) < m
+    sl &= ~blk
 
 
 def _point_polygon_signed_distance(q: FloatArray, poly: FloatArray) -> FloatArray:
