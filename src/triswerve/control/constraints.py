@@ -179,7 +179,26 @@ class BodyLimitRows:
         self._tril = tril[:, None, :, None]
         self._eye = np.eye(nr, nc)[:, None, :, None]
         self.n_rows = nr * (2 * npoly + 1 + 3 * n)
-        a = np.zeros((self.n_rows, 3 * nc))
+        self._constant_rows(tril)
+        self._dt = dt
+        self._npoly = npoly
+        srt = lim.max_steer_rate * dt
+        self.awt = awt = lim.max_wheel_accel * dt
+        self.vcap, self.yaw = lim.max_body_speed * face, lim.max_yaw_rate
+        steps = np.arange(1, nr + 1, dtype=float)
+        self._sin = np.sin(steps * srt)[:, None]
+        self._reach = (steps * awt)[:, None]
+        pos = np.asarray(positions, dtype=float)
+        self._px, self._py = pos[:, 0].copy(), pos[:, 1].copy()
+        self._work_arrays(lim, face, srt)
+        self._body_accel_slabs()
+
+    def _constant_rows(self, tril: FloatArray) -> None:
+        """The matrix with its constant blocks (velocity polygon, yaw rate) filled, and
+        the row slices of the blocks filled per period."""
+        nr, n, p = self.nr, self.n, self.p
+        npoly = p.shape[0]
+        a = np.zeros((self.n_rows, 3 * self.nc))
         a[: nr * npoly] = np.kron(tril, p)
         yaw = np.zeros((1, 3))
         yaw[0, 2] = 1.0
@@ -190,43 +209,47 @@ class BodyLimitRows:
         self._steer = slice(o + nr * n, o + 2 * nr * n)
         self._accel = slice(o + 2 * nr * n, o + 3 * nr * n)
         self._baccel = slice(o + 3 * nr * n, o + 3 * nr * n + nr * npoly)
-        self._dt = dt
-        self._npoly = npoly
-        vcap = lim.max_body_speed * face
-        srt = lim.max_steer_rate * dt
-        self.awt = awt = lim.max_wheel_accel * dt
+
+    def _work_arrays(self, lim: Limits, face: float, srt: float) -> None:
+        """The step-major work arrays, their caps and the permutation into the matrix's
+        row layout."""
+        nr, n, npoly, dt = self.nr, self.n, self._npoly, self._dt
         vw = lim.max_wheel_speed
-        self.vcap, self.yaw = vcap, lim.max_yaw_rate
-        steps = np.arange(1, nr + 1, dtype=float)
-        self._sin = np.sin(steps * srt)[:, None]
-        self._reach = (steps * awt)[:, None]
-        pos = np.asarray(positions, dtype=float)
-        self._px, self._py = pos[:, 0].copy(), pos[:, 1].copy()
         # Step-major work arrays: column blocks polygon (npoly), yaw (1), wheel speed (N),
         # steering (N), wheel acceleration (N), body acceleration (npoly); _perm reorders
         # them into the row layout of the matrix (block-major, step-major inside a
         # block, as assemble() does).
         ncol = 2 * npoly + 1 + 3 * n
         self._cmat = np.zeros((3, npoly + 1 + 2 * n))
-        self._cmat[:, :npoly] = p.T
+        self._cmat[:, :npoly] = self.p.T
         self._cmat[2, npoly] = 1.0
         self._ca = slice(npoly + 1, npoly + 1 + n)
         self._cb = slice(npoly + 1 + n, npoly + 1 + 2 * n)
         self._off = np.zeros((nr, ncol))
         cap = np.zeros((nr, ncol))
-        cap[:, :npoly] = vcap
+        cap[:, :npoly] = self.vcap
         cap[:, npoly] = self.yaw
         cap[:, self._ca] = vw
         cap[0, self._ca] = vw * math.cos(srt)
-        cap[:, npoly + 1 + 2 * n : npoly + 1 + 3 * n] = awt
+        cap[:, npoly + 1 + 2 * n : npoly + 1 + 3 * n] = self.awt
         cap[:, npoly + 1 + 3 * n :] = lim.max_body_accel * dt * face
         self._cap = cap
         self._cacc = slice(npoly + 1 + 2 * n, npoly + 1 + 3 * n)
         self._cbody = slice(npoly + 1 + 3 * n, ncol)
-        # The body-acceleration block is stril ⊗ (P - P Rot_j) + eye ⊗ P, and
-        # P - P Rot_j = (1 - cos t_j) P + sin t_j P⊥ on the (vx, vy) columns: per step j
-        # the block is [1, 1 - cos t_j, sin t_j] times three constant slabs (one
-        # batched product).
+        blocks = [(0, npoly), (npoly, 1), (npoly + 1, n), (npoly + 1 + n, n),
+                  (npoly + 1 + 2 * n, n), (npoly + 1 + 3 * n, npoly)]
+        self._perm = np.concatenate([(np.arange(nr)[:, None] * ncol + c0
+                                      + np.arange(w)[None, :]).reshape(-1)
+                                     for c0, w in blocks])
+
+    def _body_accel_slabs(self) -> None:
+        """The constant slabs of the body-acceleration block.
+
+        The block is stril ⊗ (P - P Rot_j) + eye ⊗ P, and P - P Rot_j = (1 - cos t_j) P +
+        sin t_j P⊥ on the (vx, vy) columns: per step j the block is [1, 1 - cos t_j,
+        sin t_j] times three constant slabs (one batched product).
+        """
+        nr, nc, p, npoly = self.nr, self.nc, self.p, self._npoly
         p2 = p[:, :2]
         perp = np.zeros((npoly, 3))
         perp[:, 0], perp[:, 1] = p2[:, 1], -p2[:, 0]
@@ -240,11 +263,6 @@ class BodyLimitRows:
         self._p2t = np.ascontiguousarray(p2.T)  # (2, npoly)
         self._bprev = np.zeros((nr, 3))
         self._rot = np.zeros((nr, 2))
-        blocks = [(0, npoly), (npoly, 1), (npoly + 1, n), (npoly + 1 + n, n),
-                  (npoly + 1 + 2 * n, n), (npoly + 1 + 3 * n, npoly)]
-        self._perm = np.concatenate([(np.arange(nr)[:, None] * ncol + c0
-                                      + np.arange(w)[None, :]).reshape(-1)
-                                     for c0, w in blocks])
 
     def build(self, base: FloatArray, prev: FloatArray, angles: FloatArray,
               turns: FloatArray, heading_error: float, wheel_prev: FloatArray
