@@ -9,11 +9,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from triswerve.analysis.history import CurvatureHistory
-from triswerve.analysis.metrics import DEFAULT_WINDOW_M, path_errors
+from triswerve.analysis.metrics import DEFAULT_WINDOW_M, PathErrors, path_errors
 from triswerve.io import save_figure
 from triswerve.reference.trajectory import Trajectory
+from triswerve.types import FloatArray
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
     from triswerve.sim.faults.types import Fault
 
 
@@ -73,48 +76,9 @@ def plot_tracking(log: CurvatureHistory, trajectory: Trajectory, path: str | Pat
     ax_lat = fig.add_subplot(gs[0, 1])
     ax_head = fig.add_subplot(gs[1, 1], sharex=ax_lat)
     ax_k = fig.add_subplot(gs[2, 1], sharex=ax_lat)
-
-    ref = trajectory.states
-    ax_path.plot(ref[:, 0], ref[:, 1], "--", color="0.35", lw=1.5, label="reference")
-    ax_path.plot(log.true_pose[:, 0], log.true_pose[:, 1], color="C0", lw=1.2,
-                 label="robot (true)")
-    # Hollow start ring, small end square: closed paths (figure-eight) show both.
-    ax_path.plot(*ref[0, :2], "o", mfc="none", mec="C2", mew=2, ms=11, label="start")
-    ax_path.plot(*log.true_pose[-1, :2], "s", color="C3", ms=6, label="robot's end")
-    ax_path.plot(*ref[-1, :2], "x", color="0.35", ms=7, mew=1.5, label="reference end")
-    t = log.t
-    for j, (te, what) in enumerate(events):
-        i = min(int(np.searchsorted(t, te)), len(t) - 1)
-        ax_path.plot(*log.true_pose[i, :2], "v^D*"[j % 4], color=f"C{(j + 4) % 10}", ms=8,
-                     label=f"{what} (t = {te:.2f} s)")
-    ax_path.set_aspect("equal", adjustable="datalim")
-    ax_path.set_xlabel("x [m]")
-    ax_path.set_ylabel("y [m]")
-    ax_path.grid(True, alpha=0.3)
-    ax_path.legend(loc="best", fontsize=8)
-    ax_path.set_title("path in {W}")
-
-    ax_lat.plot(t, 1e3 * e.lateral, color="C0", lw=1.0)
-    ax_lat.axhline(0.0, color="0.5", lw=0.6)
-    ax_lat.set_ylabel("lateral error [mm]\n(left +)")
-    ax_lat.grid(True, alpha=0.3)
-    ax_head.plot(t, np.degrees(e.heading), color="C1", lw=1.0)
-    ax_head.axhline(0.0, color="0.5", lw=0.6)
-    ax_head.set_ylabel("heading error [deg]")
-    ax_head.grid(True, alpha=0.3)
-
-    ax_k.plot(t, log.kappa_ref, color="C4", lw=1.0, label="curvature κ")
-    ax_k.set_ylabel("κ [1/m]", color="C4")
-    ax_k.set_xlabel("t [s]")
-    ax_k.grid(True, alpha=0.3)
-    # A recorded pose log (``triswerve evaluate``) has no horizon to show.
-    horizon = log.horizon
-    if horizon is not None and len(horizon):
-        ax_np = ax_k.twinx()
-        ax_np.step(t, horizon, where="post", color="C2", lw=1.0, label="horizon Np")
-        ax_np.set_ylabel("Np [steps]", color="C2")
-        lo, hi = int(np.min(horizon)), int(np.max(horizon))
-        ax_np.set_ylim(lo - 1, hi + 1)
+    _path_panel(ax_path, log, trajectory, events)
+    _error_panels(ax_lat, ax_head, log.t, e)
+    _curvature_panel(ax_k, log)
     for j, (te, what) in enumerate(events):
         for ax in (ax_lat, ax_head, ax_k):
             ax.axvline(te, color=f"C{(j + 4) % 10}", lw=1.0, ls="--",
@@ -128,3 +92,56 @@ def plot_tracking(log: CurvatureHistory, trajectory: Trajectory, path: str | Pat
     path = Path(path)
     save_figure(fig, path, dpi=120)
     return path
+
+
+def _path_panel(ax: Axes, log: CurvatureHistory, trajectory: Trajectory,
+                events: Sequence[tuple[float, str]]) -> None:
+    """Reference and true path in {W}, start and ends marked, the robot at each event."""
+    ref = trajectory.states
+    ax.plot(ref[:, 0], ref[:, 1], "--", color="0.35", lw=1.5, label="reference")
+    ax.plot(log.true_pose[:, 0], log.true_pose[:, 1], color="C0", lw=1.2,
+            label="robot (true)")
+    # Hollow start ring, small end square: closed paths (figure-eight) show both.
+    ax.plot(*ref[0, :2], "o", mfc="none", mec="C2", mew=2, ms=11, label="start")
+    ax.plot(*log.true_pose[-1, :2], "s", color="C3", ms=6, label="robot's end")
+    ax.plot(*ref[-1, :2], "x", color="0.35", ms=7, mew=1.5, label="reference end")
+    t = log.t
+    for j, (te, what) in enumerate(events):
+        i = min(int(np.searchsorted(t, te)), len(t) - 1)
+        ax.plot(*log.true_pose[i, :2], "v^D*"[j % 4], color=f"C{(j + 4) % 10}", ms=8,
+                label=f"{what} (t = {te:.2f} s)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("path in {W}")
+
+
+def _error_panels(ax_lat: Axes, ax_head: Axes, t: FloatArray, e: PathErrors) -> None:
+    """Lateral error [mm] and heading error [deg] over time."""
+    ax_lat.plot(t, 1e3 * e.lateral, color="C0", lw=1.0)
+    ax_lat.axhline(0.0, color="0.5", lw=0.6)
+    ax_lat.set_ylabel("lateral error [mm]\n(left +)")
+    ax_lat.grid(True, alpha=0.3)
+    ax_head.plot(t, np.degrees(e.heading), color="C1", lw=1.0)
+    ax_head.axhline(0.0, color="0.5", lw=0.6)
+    ax_head.set_ylabel("heading error [deg]")
+    ax_head.grid(True, alpha=0.3)
+
+
+def _curvature_panel(ax: Axes, log: CurvatureHistory) -> None:
+    """Reference curvature over time, with the horizon used on a second axis."""
+    t = log.t
+    ax.plot(t, log.kappa_ref, color="C4", lw=1.0, label="curvature κ")
+    ax.set_ylabel("κ [1/m]", color="C4")
+    ax.set_xlabel("t [s]")
+    ax.grid(True, alpha=0.3)
+    # A recorded pose log (``triswerve evaluate``) has no horizon to show.
+    horizon = log.horizon
+    if horizon is not None and len(horizon):
+        ax_np = ax.twinx()
+        ax_np.step(t, horizon, where="post", color="C2", lw=1.0, label="horizon Np")
+        ax_np.set_ylabel("Np [steps]", color="C2")
+        lo, hi = int(np.min(horizon)), int(np.max(horizon))
+        ax_np.set_ylim(lo - 1, hi + 1)
