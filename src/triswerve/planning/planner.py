@@ -144,69 +144,87 @@ def _triangulation_raw(world_map: Map, footprint: FloatArray, checker: Collision
     th = float(start[2])
     cur = np.asarray(start[:2], dtype=float)
     for i, b in enumerate(xy[1:]):
-        last = i == len(xy) - 2
         d = b - cur
         if np.hypot(d[0], d[1]) < 1e-12:
             continue
-        direction = math.atan2(d[1], d[0])
-        normal = np.array([-math.sin(direction), math.cos(direction)])
-        # Tangent-aligned first; then the headings putting the narrowest width across
-        # the segment; then a scan.
-        heads = [direction, direction + math.pi / 2 - phi_min, direction - math.pi / 2 - phi_min]
-        heads += list(direction + np.linspace(-math.pi, math.pi, 36, endpoint=False))
-        chosen = None
-        for c in heads:
-            c = th + math.remainder(c - th, 2 * math.pi)
-            proj = (footprint @ rotation(c).T) @ normal
-            length = float(np.hypot(d[0], d[1]))
-            for off in (0.0, -0.5 * float(proj.max() + proj.min())):
-                # Side-step diagonally (not straight sideways): a gentler curve to smooth.
-                a2 = cur + off * normal + min(3.0 * abs(off), 0.3 * length) * d / length
-                b2 = b + off * normal
-                if off and last:  # the goal is fixed: rejoin it diagonally too
-                    b2 = b2 - min(3.0 * abs(off), 0.3 * length) * d / length
-                # Prefer turning while moving (a stop to rotate in place leaves the
-                # smoothed path a point of near-zero speed and huge curvature): over the
-                # whole segment, over its first part, and only then in place.
-                early = cur + min(0.5 * length, 0.3) * d / length
-                if off:
-                    options = [[[*cur, th], [*a2, c], [*b2, c]],
-                               [[*cur, th], [*a2, th], [*a2, c], [*b2, c]]]
-                else:
-                    options = [[[*cur, th], [*b2, c]], [[*cur, th], [*early, c], [*b2, c]],
-                               [[*cur, th], [*cur, c], [*b2, c]]]
-                    if last:  # arrive with the goal heading: no turn in place at the goal
-                        g_th = c + math.remainder(float(goal[2]) - c, 2 * math.pi)
-                        options = [[[*cur, th], [*b2, g_th]], [[*cur, th], [*early, g_th],
-                                                               [*b2, g_th]], *options]
-                for opt in options:
-                    seg = np.array(opt, dtype=float)
-                    if not checker.collides(densify(seg)).any():
-                        chosen = (c, seg)
-                        break
-                if chosen is not None:
-                    break
-            if chosen is not None:
-                break
-        if chosen is None:
-            raise NoValidPathCouldBeFound("the triangulation route has a segment the footprint "
-                                          "cannot follow at any heading")
-        c, seg = chosen
+        seg = _route_segment(footprint, checker, cur, th, b, goal, phi_min,
+                             last=i == len(xy) - 2)
         poses += list(seg[1:])
         th, cur = float(seg[-1, 2]), seg[-1, :2]
-    end = goal.copy()
-    end[2] = th + math.remainder(goal[2] - th, 2 * math.pi)
-    back = np.array([poses[-1], end])  # turning to the goal heading while arriving
-    if checker.collides(densify(back)).any():
-        back = np.array([poses[-1], [end[0], end[1], th], end])
-        if checker.collides(densify(back)).any():
-            raise NoValidPathCouldBeFound("cannot reach the goal pose from the triangulation "
-                                          "route")
-    poses += list(back[1:])
+    poses += list(_arrival(checker, poses[-1], goal, th)[1:])
     out = np.array(poses)
     keep = np.ones(len(out), dtype=bool)
     keep[1:] = np.any(np.abs(np.diff(out, axis=0)) > 1e-12, axis=1)
     return out[keep]
+
+
+def _route_segment(footprint: FloatArray, checker: CollisionChecker, cur: FloatArray,
+                   th: float, b: FloatArray, goal: FloatArray, phi_min: float, *,
+                   last: bool) -> FloatArray:
+    """Poses (P, 3) from ``cur`` at heading ``th`` along the route segment to ``b``:
+    the first heading and way of turning (see :func:`_segment_options`) whose motion is
+    collision-free."""
+    d = b - cur
+    direction = math.atan2(d[1], d[0])
+    normal = np.array([-math.sin(direction), math.cos(direction)])
+    # Tangent-aligned first; then the headings putting the narrowest width across
+    # the segment; then a scan.
+    heads = [direction, direction + math.pi / 2 - phi_min, direction - math.pi / 2 - phi_min]
+    heads += list(direction + np.linspace(-math.pi, math.pi, 36, endpoint=False))
+    for c in heads:
+        c = th + math.remainder(c - th, 2 * math.pi)
+        proj = (footprint @ rotation(c).T) @ normal
+        for off in (0.0, -0.5 * float(proj.max() + proj.min())):
+            for opt in _segment_options(cur, th, b, c, off, normal, goal, last=last):
+                seg = np.array(opt, dtype=float)
+                if not checker.collides(densify(seg)).any():
+                    return seg
+    raise NoValidPathCouldBeFound("the triangulation route has a segment the footprint "
+                                  "cannot follow at any heading")
+
+
+def _segment_options(cur: FloatArray, th: float, b: FloatArray, c: float, off: float,
+                     normal: FloatArray, goal: FloatArray, *, last: bool
+                     ) -> list[list[list[float]]]:
+    """The ways to follow the segment ``cur`` -> ``b`` at heading ``c`` (from ``th``),
+    shifted ``off`` [m] along the segment's left ``normal`` (0: on the route), in order
+    of preference."""
+    d = b - cur
+    length = float(np.hypot(d[0], d[1]))
+    # Side-step diagonally (not straight sideways): a gentler curve to smooth.
+    a2 = cur + off * normal + min(3.0 * abs(off), 0.3 * length) * d / length
+    b2 = b + off * normal
+    if off and last:  # the goal is fixed: rejoin it diagonally too
+        b2 = b2 - min(3.0 * abs(off), 0.3 * length) * d / length
+    # Prefer turning while moving (a stop to rotate in place leaves the smoothed path a
+    # point of near-zero speed and huge curvature): over the whole segment, over its
+    # first part, and only then in place.
+    early = cur + min(0.5 * length, 0.3) * d / length
+    if off:
+        return [[[*cur, th], [*a2, c], [*b2, c]],
+                [[*cur, th], [*a2, th], [*a2, c], [*b2, c]]]
+    options = [[[*cur, th], [*b2, c]], [[*cur, th], [*early, c], [*b2, c]],
+               [[*cur, th], [*cur, c], [*b2, c]]]
+    if last:  # arrive with the goal heading: no turn in place at the goal
+        g_th = c + math.remainder(float(goal[2]) - c, 2 * math.pi)
+        options = [[[*cur, th], [*b2, g_th]], [[*cur, th], [*early, g_th], [*b2, g_th]],
+                   *options]
+    return options
+
+
+def _arrival(checker: CollisionChecker, last: FloatArray, goal: FloatArray,
+             th: float) -> FloatArray:
+    """Poses from the route's last pose to the goal pose: turning to the goal heading
+    while arriving, else turning in place at the goal."""
+    end = goal.copy()
+    end[2] = th + math.remainder(goal[2] - th, 2 * math.pi)
+    back = np.array([last, end])  # turning to the goal heading while arriving
+    if checker.collides(densify(back)).any():
+        back = np.array([last, [end[0], end[1], th], end])
+        if checker.collides(densify(back)).any():
+            raise NoValidPathCouldBeFound("cannot reach the goal pose from the triangulation "
+                                          "route")
+    return back
 
 
 @runtime_checkable

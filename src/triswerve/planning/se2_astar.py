@@ -356,20 +356,10 @@ def search(lat: Lattice, start: tuple[int, int, int], goal: tuple[int, int, int]
     nxy = nx * ny
     tables = _tables(lat, cfg)
     free, pen = tables.free, tables.pen
-    h2 = dijkstra(tables.graph, directed=True, indices=goal[1] * nx + goal[0]).reshape(ny, nx)
-    if not np.isfinite(h2[start[1], start[0]]):
-        raise NoValidPathCouldBeFound(
-            "no collision-free path: start and goal are in disconnected regions of the map "
-            "for this footprint")
-    hw = cfg.heuristic_weight
-    hflat = np.where(np.isfinite(h2), h2 * hw, np.inf).reshape(-1).tolist()
+    hflat = _position_heuristic(lat, tables, start, goal, cfg.heuristic_weight)
     dtheta = 2.0 * math.pi / nk
     rot_cost = cfg.w_rot * dtheta
-    moves = []
-    for dj in (-1, 0, 1):
-        for di in (-1, 0, 1):
-            if di or dj:
-                moves.append((dj * nx + di, res * math.hypot(di, dj), di, dj))
+    moves = _planar_moves(nx, res)
     s0 = (start[2] * ny + start[1]) * nx + start[0]
     sg = (goal[2] * ny + goal[1]) * nx + goal[0]
     banned = banned or set()
@@ -385,10 +375,7 @@ def search(lat: Lattice, start: tuple[int, int, int], goal: tuple[int, int, int]
         if s in closed:
             continue
         if s == sg:
-            path = [s]
-            while parent[path[-1]] >= 0:
-                path.append(parent[path[-1]])
-            return path[::-1]
+            return _backtrack(parent, s)
         closed.add(s)
         expansions += 1
         if expansions > cfg.max_expansions or (
@@ -423,6 +410,39 @@ def search(lat: Lattice, start: tuple[int, int, int], goal: tuple[int, int, int]
     raise NoValidPathCouldBeFound(
         "no collision-free path for this footprint on the SE(2) lattice "
         f"(resolution {res:g} m, {nk} heading bins, margin {cfg.margin:g} m)")
+
+
+def _position_heuristic(lat: Lattice, tables: _SearchTables, start: tuple[int, int, int],
+                        goal: tuple[int, int, int], weight: float) -> list[float]:
+    """The weighted cost-to-go of every position (any heading) to the goal's, flat (a
+    Dijkstra on the heuristic graph); NoValidPathCouldBeFound when the start cannot
+    reach it."""
+    _nk, ny, nx = lat.free.shape
+    h2 = dijkstra(tables.graph, directed=True, indices=goal[1] * nx + goal[0]).reshape(ny, nx)
+    if not np.isfinite(h2[start[1], start[0]]):
+        raise NoValidPathCouldBeFound(
+            "no collision-free path: start and goal are in disconnected regions of the map "
+            "for this footprint")
+    hflat: list[float] = np.where(np.isfinite(h2), h2 * weight, np.inf).reshape(-1).tolist()
+    return hflat
+
+
+def _planar_moves(nx: int, res: float) -> list[tuple[int, float, int, int]]:
+    """The 8 neighbour moves at one heading: (flat offset, length [m], di, dj)."""
+    moves = []
+    for dj in (-1, 0, 1):
+        for di in (-1, 0, 1):
+            if di or dj:
+                moves.append((dj * nx + di, res * math.hypot(di, dj), di, dj))
+    return moves
+
+
+def _backtrack(parent: dict[int, int], s: int) -> list[int]:
+    """The node ids from the start to ``s`` along ``parent``."""
+    path = [s]
+    while parent[path[-1]] >= 0:
+        path.append(parent[path[-1]])
+    return path[::-1]
 
 
 def node_poses(lat: Lattice, nodes: list[int], unwrap: bool = True) -> FloatArray:
