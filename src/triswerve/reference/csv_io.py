@@ -207,21 +207,7 @@ def load_trajectory_csv(
     report = progress or no_progress
     columns, data, lines = read_table(p)
     report(1, 4, f"{len(lines)} rows read")
-    if len(set(columns)) != len(columns):
-        dup = next(c for c in columns if columns.count(c) > 1)
-        raise TrajectoryError(f"{p}: column '{dup}' appears twice in the header")
-    timed = all(c in columns for c in ("t", "x", "y", "theta"))
-    if "t" in columns and not timed and "x" in columns and "y" in columns:
-        raise TrajectoryError(
-            f"{p}: column 't' without 'theta': a time-stamped trajectory needs "
-            "t,x,y,theta; for a path give x,y[,theta] (without t)"
-        )
-    if not timed and not ("x" in columns and "y" in columns):
-        missing = [c for c in ("x", "y") if c not in columns]
-        raise TrajectoryError(
-            f"{p}: missing column{'s' if len(missing) > 1 else ''} {','.join(missing)}: "
-            f"expected {_EXPECTED}, got '{','.join(columns)}'"
-        )
+    timed = _is_timed(p, columns)
     xy = data[:, [_column(columns, "x"), _column(columns, "y")]]
     if timed:
         if speed is not None:
@@ -229,29 +215,8 @@ def load_trajectory_csv(
                 f"{p}: a time-stamped trajectory's times fix its speed; --speed applies only "
                 "to paths (x,y[,theta])"
             )
-        t = data[:, _column(columns, "t")]
-        steps = np.diff(t)
-        if np.any(steps <= 0):
-            i = int(np.argmax(steps <= 0)) + 1
-            raise TrajectoryError(
-                f"{p}:{lines[i]}: column 't': expected increasing time, got {t[i]:g} after "
-                f"{t[i - 1]:g} (line {lines[i - 1]})"
-            )
-        theta = data[:, _column(columns, "theta")]
-        _check_radians(p, theta, lines)
-        poses = np.column_stack([xy, theta])
-        if retime:
-            return _retimed(p, params, xy, theta, dt,
-                            default_smoothing(xy) if smoothing is None else smoothing)
-        distinct = np.unique(poses, axis=0).shape[0]
-        if distinct < 2:
-            raise TrajectoryError(
-                f"{p}: expected at least 2 distinct poses (x, y, theta), got {distinct}"
-            )
-        traj = trajectory_from_samples(t, poses, dt=dt, name=str(p),
-                                       curvature_window=smoothing or 0.0)
-        check_timed_limits(p, traj, params, t, lines)
-        return traj
+        return _timed_trajectory(p, params, columns, data, lines, dt=dt, smoothing=smoothing,
+                                 retime=retime)
     distinct = np.unique(xy, axis=0).shape[0]
     if distinct < 2:
         raise TrajectoryError(f"{p}: expected at least 2 distinct points (x, y), got {distinct}")
@@ -269,6 +234,58 @@ def load_trajectory_csv(
         if str(e).startswith(str(p)):
             raise
         raise TrajectoryError(f"{p}: {e}") from None
+
+
+def _is_timed(p: Path, columns: list[str]) -> bool:
+    """Whether the header is a time-stamped trajectory's (t,x,y,theta) rather than a
+    path's (x,y[,theta]); anything else is a TrajectoryError naming the file."""
+    if len(set(columns)) != len(columns):
+        dup = next(c for c in columns if columns.count(c) > 1)
+        raise TrajectoryError(f"{p}: column '{dup}' appears twice in the header")
+    timed = all(c in columns for c in ("t", "x", "y", "theta"))
+    if "t" in columns and not timed and "x" in columns and "y" in columns:
+        raise TrajectoryError(
+            f"{p}: column 't' without 'theta': a time-stamped trajectory needs "
+            "t,x,y,theta; for a path give x,y[,theta] (without t)"
+        )
+    if not timed and not ("x" in columns and "y" in columns):
+        missing = [c for c in ("x", "y") if c not in columns]
+        raise TrajectoryError(
+            f"{p}: missing column{'s' if len(missing) > 1 else ''} {','.join(missing)}: "
+            f"expected {_EXPECTED}, got '{','.join(columns)}'"
+        )
+    return timed
+
+
+def _timed_trajectory(p: Path, params: RobotParams, columns: list[str], data: FloatArray,
+                      lines: list[int], *, dt: float, smoothing: float | None,
+                      retime: bool) -> Trajectory:
+    """A time-stamped file's trajectory: resampled at ``dt`` and checked against the
+    limits, or (``retime``) its poses time-parametrised as a path."""
+    xy = data[:, [_column(columns, "x"), _column(columns, "y")]]
+    t = data[:, _column(columns, "t")]
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0)) + 1
+        raise TrajectoryError(
+            f"{p}:{lines[i]}: column 't': expected increasing time, got {t[i]:g} after "
+            f"{t[i - 1]:g} (line {lines[i - 1]})"
+        )
+    theta = data[:, _column(columns, "theta")]
+    _check_radians(p, theta, lines)
+    poses = np.column_stack([xy, theta])
+    if retime:
+        return _retimed(p, params, xy, theta, dt,
+                        default_smoothing(xy) if smoothing is None else smoothing)
+    distinct = np.unique(poses, axis=0).shape[0]
+    if distinct < 2:
+        raise TrajectoryError(
+            f"{p}: expected at least 2 distinct poses (x, y, theta), got {distinct}"
+        )
+    traj = trajectory_from_samples(t, poses, dt=dt, name=str(p),
+                                   curvature_window=smoothing or 0.0)
+    check_timed_limits(p, traj, params, t, lines)
+    return traj
 
 
 def _check_radians(p: Path, theta: FloatArray, lines: list[int]) -> None:
