@@ -304,24 +304,41 @@ class _Global:
 def _continuous(path: _Path, q: FloatArray, theta: FloatArray, tt: FloatArray,
                 s_time: FloatArray) -> tuple[IntArray, FloatArray]:
     """The continuous nearest-point search of the module docstring (all inputs finite)."""
-    n = len(q)
-    dt = np.abs(np.diff(tt))
-    moved = np.hypot(*np.diff(q, axis=0).T)
-    speed = moved[dt > 0] / dt[dt > 0]
-    # A stray pose makes two fast steps: a high quantile, not the maximum, of the
-    # observed speed, so that it widens no window.
-    v_obs = float(np.quantile(speed, SPEED_QUANTILE)) if speed.size else 0.0
-    budget = np.zeros(n)  # budget[i]: how far sample i's nearest point may be from i - 1's
-    budget[1:] = SPEED_FACTOR * max(path.v_max, v_obs) * dt + STEP_MARGIN_M
-    out_j, out_tau = np.empty(n, dtype=np.intp), np.empty(n)
-    glob = _Global(path, q)
+    f = _Follower(path, q, theta, tt)
+    f.out_j[0], f.out_tau[0], anchor = f.lock(0, float(s_time[0]))
+    i = 1
+    while i < f.n:
+        i, anchor = f.chunk(i, anchor)
+    return f.out_j, f.out_tau
 
-    def lock(i: int, hint: float) -> tuple[int, float, float]:
+
+class _Follower:
+    """The state of the continuous search: each sample's step budget, the results so
+    far, and the whole-path distances computed on demand."""
+
+    def __init__(self, path: _Path, q: FloatArray, theta: FloatArray, tt: FloatArray
+                 ) -> None:
+        self.path, self.q, self.theta = path, q, theta
+        self.n = n = len(q)
+        dt = np.abs(np.diff(tt))
+        moved = np.hypot(*np.diff(q, axis=0).T)
+        speed = moved[dt > 0] / dt[dt > 0]
+        # A stray pose makes two fast steps: a high quantile, not the maximum, of the
+        # observed speed, so that it widens no window.
+        v_obs = float(np.quantile(speed, SPEED_QUANTILE)) if speed.size else 0.0
+        self.budget = np.zeros(n)
+        """budget[i]: how far sample i's nearest point may be from i - 1's [m]."""
+        self.budget[1:] = SPEED_FACTOR * max(path.v_max, v_obs) * dt + STEP_MARGIN_M
+        self.out_j, self.out_tau = np.empty(n, dtype=np.intp), np.empty(n)
+        self.glob = _Global(path, q)
+
+    def lock(self, i: int, hint: float) -> tuple[int, float, float]:
         """Every pass of the path near pose i is a candidate (a run of consecutive
         segments within RELOCATE_M of the nearest distance, with its own nearest
         point); the one nearest in arc length to ``hint`` wins, unless the pose's
         heading agrees with another's reference heading better by HEADING_TIE_RAD."""
-        tau, d2 = path.to_segments(q[i])
+        path = self.path
+        tau, d2 = path.to_segments(self.q[i])
         near = np.flatnonzero(np.sqrt(d2) <= math.sqrt(float(np.min(d2))) + RELOCATE_M)
         run = np.concatenate([[0], np.cumsum(np.diff(near) > 1)])   # pass id per segment
         order = np.lexsort((d2[near], run))
@@ -329,44 +346,49 @@ def _continuous(path: _Path, q: FloatArray, theta: FloatArray, tt: FloatArray,
         cj = near[order[starts]]                                     # best segment per pass
         ct = tau[cj]
         cs = path.s_of(cj, ct)
-        herr = np.abs(wrap_angle(theta[i] - path.heading_at(cj, ct)))
+        herr = np.abs(wrap_angle(self.theta[i] - path.heading_at(cj, ct)))
         pick = int(np.argmin(np.abs(cs - hint)))
         best_h = int(np.argmin(herr))
         if herr[pick] - herr[best_h] > HEADING_TIE_RAD:
             pick = best_h
         return int(cj[pick]), float(ct[pick]), float(cs[pick])
 
-    def one(i: int, anchor: float) -> float:
+    def one(self, i: int, anchor: float) -> float:
+        """Sample i alone, from the previous sample's arc length ``anchor``: the window
+        grows while its best point is on its edge; a far best point may relocate."""
+        path, budget = self.path, self.budget
         b = float(budget[i])
         while True:
             lo, hi = anchor - b, anchor + b
-            j_, tau_, d2_ = path.nearest(q[i:i + 1], np.array([lo]), np.array([hi]))
+            j_, tau_, d2_ = path.nearest(self.q[i:i + 1], np.array([lo]), np.array([hi]))
             j, tau, d2 = int(j_[0]), float(tau_[0]), float(d2_[0])
             s = float(path.s_of(j_, tau_)[0])
             if lo <= s <= hi or path.covers_all(lo, hi):
                 break
             b *= 2.0  # the best point lies on the window's edge: follow the robot
         if math.sqrt(d2) > RELOCATE_M:
-            glob.ensure(np.array([i]))
-            if math.sqrt(d2) - math.sqrt(glob.d2[i]) > RELOCATE_M:
+            self.glob.ensure(np.array([i]))
+            if math.sqrt(d2) - math.sqrt(self.glob.d2[i]) > RELOCATE_M:
                 # Jump, if the next sample confirms it: its own pass nearest to the new
                 # point lies within its step budget.
-                jl, tl, sl = lock(i, anchor)
-                if i + 1 >= n or abs(lock(i + 1, sl)[2] - sl) <= budget[i + 1]:
+                jl, tl, sl = self.lock(i, anchor)
+                if i + 1 >= self.n or abs(self.lock(i + 1, sl)[2] - sl) <= budget[i + 1]:
                     j, tau, s = jl, tl, sl
-        out_j[i], out_tau[i] = j, tau
+        self.out_j[i], self.out_tau[i] = j, tau
         return s
 
-    out_j[0], out_tau[0], anchor = lock(0, float(s_time[0]))
-    i = 1
-    while i < n:
+    def chunk(self, i: int, anchor: float) -> tuple[int, float]:
+        """Samples i, i + 1, ... searched together as far as that gives what the
+        sample-by-sample rule gives, then the first one where it would not alone;
+        returns the next sample and its anchor."""
+        path, budget, glob = self.path, self.budget, self.glob
         cb = np.cumsum(budget[i:i + _CHUNK_ROWS])
         e = max(1, int(np.searchsorted(cb, _CHUNK_BUDGET_M, side="right")))
         cum = cb[:e]
         # Search each row of the chunk over everything it could reach from the anchor;
         # where the result lies within the row's own budget of the previous row's (and
         # needs no relocation), it is exactly what the sample-by-sample rule gives.
-        j, tau, d2 = path.nearest(q[i:i + e], anchor - cum, anchor + cum)
+        j, tau, d2 = path.nearest(self.q[i:i + e], anchor - cum, anchor + cum)
         s = path.s_of(j, tau)
         prev = np.concatenate([[anchor], s[:-1]])
         ok = np.abs(s - prev) <= budget[i:i + e]
@@ -378,14 +400,14 @@ def _continuous(path: _Path, q: FloatArray, theta: FloatArray, tt: FloatArray,
             jump = d[far] - np.sqrt(glob.d2[i + far]) > RELOCATE_M
             if jump.any():
                 n_ok = int(far[np.argmax(jump)])
-        out_j[i:i + n_ok], out_tau[i:i + n_ok] = j[:n_ok], tau[:n_ok]
+        self.out_j[i:i + n_ok], self.out_tau[i:i + n_ok] = j[:n_ok], tau[:n_ok]
         if n_ok:
             anchor = float(s[n_ok - 1])
         i += n_ok
         if n_ok < e:
-            anchor = one(i, anchor)
+            anchor = self.one(i, anchor)
             i += 1
-    return out_j, out_tau
+        return i, anchor
 
 
 def path_errors(t: ArrayLike, poses: ArrayLike, reference: Trajectory, *,
