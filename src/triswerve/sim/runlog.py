@@ -143,6 +143,7 @@ class RunLog:
                   self.true_twist, self.set_speed, self.set_angle, self.act_speed,
                   self.act_angle, self.fk_residual[:, None]]
         floats = np.hstack(blocks)
+        valid_col = self.columns().index("pose_valid")  # the float blocks lead the columns
         guard, active = np.asarray(self.guard), np.asarray(self.active)
         cpu = np.asarray(self.call_cpu_us)
         with atomic_open(path, newline="") as f:
@@ -150,7 +151,7 @@ class RunLog:
             w.writerow(self.columns())
             for i in range(len(self)):
                 row = [repr(float(v)) for v in floats[i]]
-                row[7] = str(int(floats[i, 7]))  # pose_valid
+                row[valid_col] = str(int(floats[i, valid_col]))
                 row += [str(int(self.horizon[i])), str(int(self.control_horizon[i])),
                         repr(float(self.compute_us[i])), repr(float(self.call_us[i])),
                         str(int(guard[i])), str(int(active[i])), repr(float(cpu[i])),
