@@ -47,3 +47,46 @@ def test_slower_pose_rate_and_dropout():
     obs = sample(SensorConfig(pose_dropout_prob=0.3), n=4000)
     lost = np.mean([o.pose is None for o in obs])
     assert lost == pytest.approx(0.3, abs=4 * np.sqrt(0.3 * 0.7 / 4000))
+
+
+@pytest.mark.parametrize("cfg", [SensorConfig(), SensorConfig(pose_rate_hz=30.0,
+                                                               pose_dropout_prob=0.2)])
+def test_batched_draws_give_the_same_observations(cfg):
+    # The plants draw 64 periods of noise at a time: the same calls in the same order,
+    # so the same numbers; a reset that keeps the generator rewinds it to where drawing
+    # period by period would have left it, so the next run continues the same way too.
+    def runs(batch: int) -> tuple[list, dict]:
+        s = SensorSuite(cfg, 3, batch=batch)
+        rng = np.random.default_rng(7)
+        out = []
+        for length in (100, 37, 130):  # ends inside a batch, twice
+            s.reset(rng)
+            for k in range(length):
+                o = s.measure(k * 0.01, POSE, TWIST, MODS)
+                out.append((o.pose, o.yaw_rate, *o.modules.speeds, *o.modules.angles))
+        s.reset(rng)
+        return out, rng.bit_generator.state
+
+    one, state_one = runs(1)
+    many, state_many = runs(64)
+    assert many == one and state_many == state_one
+
+
+def test_biased_ideal_sensors_draw_nothing_and_add_the_bias():
+    cfg = SensorConfig(pose_noise_std=(0.0, 0.0, 0.0), pose_bias=(0.1, -0.2, 0.05),
+                       yaw_rate_noise_std=0.0, yaw_rate_bias=0.01,
+                       encoder_speed_noise_std=0.0, encoder_angle_noise_std=0.0)
+    s = SensorSuite(cfg, 3, batch=64)
+    rng = np.random.default_rng(3)
+    before = rng.bit_generator.state
+    s.reset(rng)
+    o = s.measure(0.0, POSE, TWIST, MODS)
+    assert o.pose == Pose(POSE.x + 0.1, POSE.y - 0.2, POSE.theta + 0.05)
+    assert o.yaw_rate == TWIST.omega + 0.01
+    np.testing.assert_array_equal(o.modules.angles, MODS.angles)
+    assert rng.bit_generator.state == before
+
+
+def test_batch_must_be_a_positive_int():
+    with pytest.raises(ValueError, match="batch"):
+        SensorSuite(SensorConfig(), 3, batch=0)

@@ -8,7 +8,10 @@ kinematics is the least-squares inverse of that 2N x 3 map (SPEC §2); for the s
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from operator import mul
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -85,6 +88,37 @@ def forward_kinematics_many(
     u = w @ params.module_pinv.T
     misfit = w - u @ params.module_matrix.T
     return u, np.sqrt(np.mean(misfit**2, axis=-1))
+
+
+def fk_residual_scalar(pinv_rows: Sequence[Sequence[float]],
+                       positions: Sequence[tuple[float, float]], w: Sequence[float]) -> float:
+    """The residual of :func:`forward_kinematics_many` for one sample, on plain floats.
+
+    For a plant's per-period read-out, where numpy's per-call cost exceeds the
+    arithmetic (a property test keeps the two equal to round-off).
+
+    Parameters
+    ----------
+    pinv_rows : 3 sequences of 2N floats
+        The rows of ``params.module_pinv``.
+    positions : N pairs of floats
+        ``params.module_positions`` [m].
+    w : 2N floats
+        Stacked module velocities [v1x, v1y, v2x, ...] [m/s].
+
+    Returns
+    -------
+    float
+        RMS misfit of ``w`` against the least-squares rigid twist [m/s].
+    """
+    px, py, pw = pinv_rows
+    vx, vy, om = sum(map(mul, px, w)), sum(map(mul, py, w)), sum(map(mul, pw, w))
+    acc = 0.0
+    it = iter(w)
+    for (x, y), wx, wy in zip(positions, it, it, strict=True):
+        ex, ey = wx - (vx - om * y), wy - (vy + om * x)
+        acc += ex * ex + ey * ey
+    return math.sqrt(acc / len(w))
 
 
 def forward_kinematics(params: RobotParams, modules: ModuleStates) -> BodyTwist:

@@ -8,7 +8,7 @@ from triswerve.geometry import se2_exp_step_scalar
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep
 from triswerve.sim.config import PlantConfig
-from triswerve.sim.sensors import SensorSuite
+from triswerve.sim.sensors import PLANT_BATCH, SensorSuite
 from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
 
 
@@ -36,10 +36,13 @@ class KinematicPlant:
         self.params = params
         self.config = config or PlantConfig()
         self.dt = float(dt)
-        self.sensors = SensorSuite(self.config.sensors_for(self.name), params.n_modules)
+        self.sensors = SensorSuite(self.config.sensors_for(self.name), params.n_modules,
+                                   batch=PLANT_BATCH)
         self._rng: np.random.Generator | None = None
-        self._pose = np.zeros(3)
-        self._twist = np.zeros(3)
+        # Plain floats and immutable values: the per-period path makes no numpy calls
+        # on 3-vectors (they cost more than the arithmetic).
+        self._pose = Pose(0.0, 0.0, 0.0)
+        self._twist = BodyTwist(0.0, 0.0, 0.0)
         self._modules = ModuleStates(np.zeros(params.n_modules), np.zeros(params.n_modules))
         self._time = 0.0
         self._steps = 0
@@ -50,8 +53,8 @@ class KinematicPlant:
         if seed is not None or self._rng is None:
             self._rng = np.random.default_rng(seed)
         self.sensors.reset(self._rng)
-        self._pose = (initial_state or Pose(0.0, 0.0, 0.0)).as_array()
-        self._twist = np.zeros(3)
+        self._pose = Pose.from_array((initial_state or Pose(0.0, 0.0, 0.0)).as_array())
+        self._twist = BodyTwist(0.0, 0.0, 0.0)
         n = self.params.n_modules
         self._modules = ModuleStates(np.zeros(n), np.zeros(n))
         self._steps = 0
@@ -61,19 +64,23 @@ class KinematicPlant:
     def step(self, command: ControlCommand) -> PlantStep:
         """Move for one period with ``command.twist``."""
         tw = command.twist
-        u = np.array((tw.vx, tw.vy, tw.omega))
-        x, y, th = self._pose.tolist()
-        self._pose = np.array(se2_exp_step_scalar(x, y, th, tw.vx, tw.vy, tw.omega, self.dt))
-        self._twist = u
-        self._modules = ModuleStates(command.modules.speeds.copy(), command.modules.angles.copy())
+        vx, vy, om = float(tw.vx), float(tw.vy), float(tw.omega)
+        p = self._pose
+        self._pose = Pose(*se2_exp_step_scalar(p.x, p.y, p.theta, vx, vy, om, self.dt))
+        self._twist = BodyTwist(vx, vy, om)
+        mods = command.modules
+        # The plant's own copy: the caller may reuse the command's arrays.
+        self._modules = ModuleStates.wrap(mods.speeds.copy(), mods.angles.copy())
         self._steps += 1
         self._time = self._steps * self.dt
         return self._result()
 
     def _result(self) -> PlantStep:
-        pose = Pose.from_array(self._pose)
-        twist = BodyTwist.from_array(self._twist)
-        obs = self.sensors.measure(self._time, pose, twist, self._modules)
-        true_mod = ModuleStates(self._modules.speeds.copy(), self._modules.angles.copy())
-        return PlantStep(observation=obs, true_pose=pose, true_twist=twist,
+        # Pose and BodyTwist are frozen: sharing them is safe.  The truth's module arrays
+        # are copies of the plant's (the sensors return new ones), so no caller can reach
+        # the plant's state or the observation through them.
+        mods = self._modules
+        obs = self.sensors.measure(self._time, self._pose, self._twist, mods)
+        true_mod = ModuleStates.wrap(mods.speeds.copy(), mods.angles.copy())
+        return PlantStep(observation=obs, true_pose=self._pose, true_twist=self._twist,
                          true_modules=true_mod, info={"fk_residual": 0.0})

@@ -19,11 +19,12 @@ from numpy.typing import ArrayLike
 
 from triswerve.errors import ConfigError
 from triswerve.geometry import yaw_from_unit_quaternion_scalar
+from triswerve.robot.kinematics import fk_residual_scalar
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep, substep_count
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.mujoco_model import ModelOptions, RobotModel, compile_model, import_mujoco
-from triswerve.sim.sensors import SensorSuite
+from triswerve.sim.sensors import PLANT_BATCH, SensorSuite
 from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose
 
 SETTLE_TIME = 0.1
@@ -94,7 +95,7 @@ class MujocoPlant:
         self.model = self.robot.model
         self.data = self._mj.MjData(self.model)
         n = params.n_modules
-        self.sensors = SensorSuite(cfg.sensors_for(self.name), n)
+        self.sensors = SensorSuite(cfg.sensors_for(self.name), n, batch=PLANT_BATCH)
         self._rng: np.random.Generator | None = None
         self._base_friction = self.model.geom_friction[self.robot.wheel_geoms, 0].copy()
         self._pending: deque[tuple[list[float], list[float]]] = deque()
@@ -105,9 +106,6 @@ class MujocoPlant:
         self._last: PlantStep | None = None
         self._diverged = False
         self._settled: tuple[float, FloatArray] | None = None
-        self._module_matrix = np.array(params.module_matrix)
-        # Misfit of stacked module velocities w against the best rigid twist: C @ w.
-        self._misfit = np.eye(2 * n) - self._module_matrix @ np.array(params.module_pinv)
         self._max_dsteer = self.max_steer_rate * self.dt
         self._max_dspeed = self.max_wheel_accel * self.dt
         self._inv_radius = 1.0 / params.wheel_radius
@@ -120,6 +118,22 @@ class MujocoPlant:
         self._chassis = int(self.robot.chassis_body)
         self._steer_act = self.robot.steer_act.tolist()
         self._drive_act = self.robot.drive_act.tolist()
+        # Each actuator's place in [steer set points..., drive set points...]: one write
+        # of the whole ctrl vector per period instead of two fancy-indexed ones.
+        slot = dict(zip(self._steer_act + self._drive_act, range(2 * n), strict=True))
+        if sorted(slot) != list(range(self.model.nu)):
+            raise ConfigError(f"mujoco model: expected {2 * n} actuators (a steering and a "
+                              f"drive servo per module), got {self.model.nu}")
+        self._ctrl_slot = [slot[i] for i in range(self.model.nu)]
+        self._pinv_rows = [tuple(r) for r in params.module_pinv.tolist()]
+        self._bind_views()
+
+    def _bind_views(self) -> None:
+        """Keep views into ``self.data``'s arrays: MjData allocates them once, and the
+        per-period reads then skip the binding's attribute lookups."""
+        d = self.data
+        self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
+        self._xmat = d.xmat[self._chassis]  # row-major 3x3 rotation of the chassis
 
     # -- hooks used by faults ------------------------------------------------------
     @property
@@ -193,31 +207,16 @@ class MujocoPlant:
             raise ValueError(f"command has {mods.n} modules; the robot has {n}")
         if self._last is not None and self._last.terminated:
             return self._last
-        d = self.data
         # Set points as plain floats (``tolist`` copies): a few modules' worth of
         # arithmetic is cheaper in Python than in numpy calls, every period.
         self._pending.append((mods.speeds.tolist(), mods.angles.tolist()))
         set_speed, set_angle = self._pending.popleft()
-        ds, dv = self._max_dsteer, self._max_dspeed
-        steer: list[float] = []
-        speed: list[float] = []
-        for v, a, a_prev, v_prev in zip(set_speed, set_angle, self._steer_set,
-                                        self._speed_set, strict=True):
-            # A non-finite set point is not a command: stop that wheel, hold that angle.
-            if not math.isfinite(a):
-                a = a_prev
-            if not math.isfinite(v):
-                v = 0.0
-            # Unwrap next to the previous set point (the servo turns the short way), then
-            # rate limit: the servo's filter input moves at most max_steer_rate * dt.
-            diff = (a - a_prev + math.pi) % _TWO_PI - math.pi
-            steer.append(a_prev + min(max(diff, -ds), ds))
-            speed.append(v_prev + min(max(v - v_prev, -dv), dv))
-        self._steer_set, self._speed_set = steer, speed
-        d.ctrl[self._steer_act] = steer
-        inv_r = self._inv_radius
-        d.ctrl[self._drive_act] = [v * inv_r for v in speed]
-        self._mj.mj_step(self.model, d, nstep=self.n_substeps)
+        self._steer_set, self._speed_set, ctrl = _limit_set_points(
+            set_speed, set_angle, self._steer_set, self._speed_set, self._max_dsteer,
+            self._max_dspeed, self._inv_radius)
+        self._ctrl[:] = [ctrl[i] for i in self._ctrl_slot]
+        # Physics substeps share one control vector: one call, MuJoCo loops in C.
+        self._mj.mj_step(self.model, self.data, nstep=self.n_substeps)
         self._steps += 1
         return self._result()
 
@@ -231,9 +230,8 @@ class MujocoPlant:
     def _result(self) -> PlantStep:
         # Runs every period: plain Python floats from one ``tolist`` per array are
         # cheaper here than numpy operations on arrays of 3 to 16 numbers.
-        d = self.data
-        qpos = d.qpos.tolist()
-        qvel = d.qvel.tolist()
+        qpos = self._qpos.tolist()
+        qvel = self._qvel.tolist()
         if not math.isfinite(sum(qpos) + sum(qvel)):  # NaN / inf propagate into the sum
             if self._last is not None:
                 # Keep the last good truth and stop: the controller must not see NaN.
@@ -252,7 +250,7 @@ class MujocoPlant:
         # of the substep's start, whose orientation d.xmat still holds: expressing the
         # velocity in that frame is what the wheels produced (the end-of-step heading is
         # omega * timestep further on and would tilt the twist by that angle).
-        rot = d.xmat[self._chassis].tolist()  # row-major 3x3
+        rot = self._xmat.tolist()  # row-major 3x3
         c, s = rot[0], rot[3]
         norm = math.hypot(c, s)
         c, s = c / norm, s / norm
@@ -271,11 +269,11 @@ class MujocoPlant:
         for v, a, (mx, my) in zip(speeds, angles, self._positions, strict=True):
             rx, ry = v * math.cos(a), v * math.sin(a)
             slip = math.hypot(rx - (vx - omega * my), ry - (vy + omega * mx))
-            slip_max = max(slip_max, slip)
+            if slip > slip_max:
+                slip_max = slip
             slip_sum += slip
             rim += (rx, ry)
-        misfit = self._misfit @ np.array(rim)
-        resid = math.sqrt(float(misfit @ misfit) / misfit.shape[0])
+        resid = fk_residual_scalar(self._pinv_rows, self._positions, rim)
         # The chassis z axis's world z component is cos(tilt).
         tilt = math.acos(max(-1.0, min(1.0, rot[8])))
         modules = ModuleStates.wrap(np.array(speeds), np.array(angles))
@@ -286,9 +284,38 @@ class MujocoPlant:
             true_modules=modules, terminated=tilt > TIP_LIMIT,
             info={"fk_residual": resid, "slip_max": slip_max,
                   "slip_mean": slip_sum / len(speeds), "tilt": tilt,
-                  "contacts": float(d.ncon)},
+                  "contacts": float(self.data.ncon)},
         )
         return self._last
+
+
+def _limit_set_points(speeds: list[float], angles: list[float], steer_prev: list[float],
+                      speed_prev: list[float], max_dsteer: float, max_dspeed: float,
+                      inv_radius: float) -> tuple[list[float], list[float], list[float]]:
+    """The servo inputs of one period from the set points due now, on plain floats.
+
+    Returns the new steering and wheel-speed set points and the control vector
+    ``steering angles + wheel rates`` (rim speed / radius).  A non-finite set point is
+    not a command: that wheel stops, that module holds its angle.  The steering set point
+    is unwrapped next to the previous one (the servo turns the short way), then both are
+    rate limited: they move at most ``max_dsteer`` / ``max_dspeed`` per period.
+    """
+    steer: list[float] = []
+    speed: list[float] = []
+    for v, a, a_prev, v_prev in zip(speeds, angles, steer_prev, speed_prev, strict=True):
+        if not math.isfinite(a):
+            a = a_prev
+        if not math.isfinite(v):
+            v = 0.0
+        # Clamps written as comparisons: cheaper than min(max(...)) calls, the same
+        # numbers for finite values.
+        da = (a - a_prev + math.pi) % _TWO_PI - math.pi
+        dv = v - v_prev
+        steer.append(a_prev + (da if -max_dsteer <= da <= max_dsteer
+                               else (max_dsteer if da > 0.0 else -max_dsteer)))
+        speed.append(v_prev + (dv if -max_dspeed <= dv <= max_dspeed
+                               else (max_dspeed if dv > 0.0 else -max_dspeed)))
+    return steer, speed, steer + [v * inv_radius for v in speed]
 
 
 def _yaw_of(q: ArrayLike) -> float:
