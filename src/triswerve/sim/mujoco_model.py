@@ -235,6 +235,10 @@ def check_stands(params: RobotParams) -> None:
         )
 
 
+_CONTACT = 'condim="3" solref="0.005 1" solimp="0.95 0.99 0.001"'
+"""Contact settings of the wheels and the floor (SPEC §6: stiff, condim 3)."""
+
+
 def build_mjcf(params: RobotParams, options: ModelOptions | None = None) -> str:
     """The MJCF text of the robot on a flat floor.
 
@@ -245,93 +249,9 @@ def build_mjcf(params: RobotParams, options: ModelOptions | None = None) -> str:
     check_stands(params)
     opt = options or ModelOptions()
     ph = params.physical
-    r = params.wheel_radius
-    n = params.n_modules
-    gains = servo_gains(params, opt.timestep)
-    m_w = WHEEL_MASS_FRACTION * ph.module_mass
-    m_h = ph.module_mass - m_w
-    w = ph.wheel_width
-    # Chassis frame origin: the robot centre at the chassis underside, above the wheels.
-    z0 = 2 * r + CLEARANCE
-    fp = params.footprint
-    verts = np.concatenate(
-        [np.column_stack([fp, np.zeros(len(fp))]),
-         np.column_stack([fp, np.full(len(fp), CHASSIS_THICKNESS)])]
-    )
-    area, cen, mom = polygon_inertia(fp)
-    mass = ph.body_mass
-    t = CHASSIS_THICKNESS
-    ixx = mass * mom[0] / area + mass * t**2 / 12.0
-    iyy = mass * mom[1] / area + mass * t**2 / 12.0
-    izz = mass * (mom[0] + mom[1]) / area
-    ixy = -mass * mom[2] / area
-    contact = 'condim="3" solref="0.005 1" solimp="0.95 0.99 0.001"'
     hs = opt.floor_half_size
-
-    mods = []
-    for i, (rx, ry) in enumerate(params.module_positions):
-        housing_r = 1.2 * r
-        hub_len = CLEARANCE + r * 0.5
-        i_hz = 0.5 * m_h * housing_r**2
-        i_hx = m_h * (3 * housing_r**2 + hub_len**2) / 12.0
-        i_wa = 0.5 * m_w * r**2
-        i_wd = m_w * (3 * r**2 + w**2) / 12.0
-        mods.append(f"""
-      <body name="steer{i}" pos="{_fmt([rx, ry, -(r + CLEARANCE)])}">
-        <joint name="steer{i}" type="hinge" axis="0 0 1" limited="false" damping="0"/>
-        <inertial pos="0 0 {r + CLEARANCE - hub_len / 2:.9g}" mass="{m_h:.9g}"
-                  diaginertia="{_fmt([i_hx, i_hx, i_hz])}"/>
-        <geom type="box" size="{_fmt([0.6 * r, 0.15 * r, hub_len / 2])}"
-              pos="0 {w / 2 + 0.2 * r:.9g} {r + CLEARANCE - hub_len / 2:.9g}"
-              contype="0" conaffinity="0" group="1" rgba="0.3 0.3 0.35 1"/>
-        <body name="wheel{i}">
-          <joint name="drive{i}" type="hinge" axis="0 1 0" limited="false" damping="0"/>
-          <inertial pos="0 0 0" mass="{m_w:.9g}" diaginertia="{_fmt([i_wd, i_wa, i_wd])}"/>
-          <geom name="wheel{i}" type="sphere" size="{r:.9g}" {contact}
-                friction="{ph.friction:.9g} 0 0" priority="1"
-                contype="1" conaffinity="0" group="3" rgba="0.1 0.1 0.1 0.3"/>
-          <geom type="cylinder" size="{_fmt([r, w / 2])}" zaxis="0 1 0"
-                contype="0" conaffinity="0" group="1" rgba="0.08 0.08 0.08 1"/>
-          <geom type="box" size="{_fmt([0.7 * r, w / 2 + 0.001, 0.12 * r])}"
-                contype="0" conaffinity="0" group="1" rgba="0.9 0.6 0.1 1"/>
-        </body>
-      </body>""")
-
-    payload = ""
-    if opt.payload_mass > 0:
-        px, py, pz = opt.payload_offset
-        pzz = t + max(pz, 0.0) + 0.02
-        payload = f"""
-      <body name="payload" pos="{_fmt([px, py, pzz])}">
-        <inertial pos="0 0 0" mass="{opt.payload_mass:.9g}"
-                  diaginertia="{_fmt([opt.payload_mass * 1e-3] * 3)}"/>
-        <geom type="box" size="0.04 0.04 0.02" contype="0" conaffinity="0" group="1"
-              rgba="0.6 0.2 0.8 1"/>
-      </body>"""
-
-    path_sites = ""
-    if opt.reference_path is not None:
-        pts = np.asarray(opt.reference_path, dtype=float).reshape(-1, 2)
-        path_sites = "\n".join(
-            f'    <site pos="{_fmt([px, py, 0.001])}" size="0.01" rgba="0.1 0.5 1 0.8" group="0"/>'
-            for px, py in pts
-        )
-
-    acts = []
-    for i in range(n):
-        acts.append(
-            f'    <general name="steer{i}" joint="steer{i}" dyntype="filterexact" '
-            f'dynprm="{gains.steer_filter:.9g}" '
-            f'gaintype="fixed" gainprm="{gains.steer_kp:.9g}" biastype="affine" '
-            f'biasprm="0 {-gains.steer_kp:.9g} {-gains.steer_kv:.9g}" ctrllimited="false"/>'
-        )
-        acts.append(
-            f'    <general name="drive{i}" joint="drive{i}" dyntype="filterexact" '
-            f'dynprm="{gains.drive_filter:.9g}" gaintype="fixed" '
-            f'gainprm="{gains.drive_kv:.9g}" biastype="affine" '
-            f'biasprm="0 0 {-gains.drive_kv:.9g}" ctrllimited="false"/>'
-        )
-
+    modules = "".join(_module_xml(params, i, rx, ry)
+                      for i, (rx, ry) in enumerate(params.module_positions))
     return f"""<mujoco model="triswerve-{params.name}">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{opt.timestep:.9g}" integrator="implicitfast" cone="elliptic"
@@ -344,15 +264,49 @@ def build_mjcf(params: RobotParams, options: ModelOptions | None = None) -> str:
     <texture name="grid" type="2d" builtin="checker" width="512" height="512"
              rgb1="0.92 0.92 0.9" rgb2="0.82 0.82 0.8"/>
     <material name="grid" texture="grid" texrepeat="2 2" texuniform="true" reflectance="0"/>
-    <mesh name="footprint" vertex="{_fmt(verts)}"/>
+    <mesh name="footprint" vertex="{_fmt(_footprint_prism(params))}"/>
   </asset>
   <worldbody>
     <light pos="0 0 8" dir="0 0 -1" directional="true" diffuse="0.7 0.7 0.7"/>
     <geom name="floor" type="plane" size="{hs:.9g} {hs:.9g} 0.1" material="grid"
-          friction="{ph.friction:.9g} 0 0" priority="0" {contact}
+          friction="{ph.friction:.9g} 0 0" priority="0" {_CONTACT}
           contype="0" conaffinity="1"/>
-{path_sites}
-    <body name="chassis" pos="0 0 {z0:.9g}">
+{_path_sites_xml(opt)}
+{_chassis_xml(params)}{_payload_xml(opt)}
+{modules}
+    </body>
+  </worldbody>
+  <actuator>
+{_actuators_xml(params, opt)}
+  </actuator>
+</mujoco>
+"""
+
+
+def _footprint_prism(params: RobotParams) -> FloatArray:
+    """Vertices of the chassis mesh: the footprint at z = 0 and at the chassis top."""
+    fp = params.footprint
+    return np.concatenate(
+        [np.column_stack([fp, np.zeros(len(fp))]),
+         np.column_stack([fp, np.full(len(fp), CHASSIS_THICKNESS)])]
+    )
+
+
+def _chassis_xml(params: RobotParams) -> str:
+    """The chassis body's opening: free joint, prism inertia, mesh and heading mark.
+
+    Its frame origin is the robot centre at the chassis underside, above the wheels; the
+    body is closed by :func:`build_mjcf` after the payload and the modules.
+    """
+    z0 = 2 * params.wheel_radius + CLEARANCE
+    area, cen, mom = polygon_inertia(params.footprint)
+    mass = params.physical.body_mass
+    t = CHASSIS_THICKNESS
+    ixx = mass * mom[0] / area + mass * t**2 / 12.0
+    iyy = mass * mom[1] / area + mass * t**2 / 12.0
+    izz = mass * (mom[0] + mom[1]) / area
+    ixy = -mass * mom[2] / area
+    return f"""    <body name="chassis" pos="0 0 {z0:.9g}">
       <freejoint name="root"/>
       <inertial pos="{_fmt([cen[0], cen[1], t / 2])}" mass="{mass:.9g}"
                 fullinertia="{_fmt([ixx, iyy, izz, ixy, 0.0, 0.0])}"/>
@@ -360,15 +314,88 @@ def build_mjcf(params: RobotParams, options: ModelOptions | None = None) -> str:
             rgba="0.2 0.45 0.8 0.85"/>
       <geom type="box" size="{_fmt([0.35 * params.circumradius, 0.01, 0.002])}"
             pos="{_fmt([0.35 * params.circumradius, 0, t + 0.002])}"
-            contype="0" conaffinity="0" group="1" rgba="0.95 0.95 0.95 1"/>{payload}
-{"".join(mods)}
-    </body>
-  </worldbody>
-  <actuator>
-{chr(10).join(acts)}
-  </actuator>
-</mujoco>
-"""
+            contype="0" conaffinity="0" group="1" rgba="0.95 0.95 0.95 1"/>"""
+
+
+def _module_xml(params: RobotParams, i: int, rx: float, ry: float) -> str:
+    """Module i at (rx, ry) in {B}: steering body (housing) and wheel body (collider)."""
+    ph = params.physical
+    r = params.wheel_radius
+    w = ph.wheel_width
+    m_w = WHEEL_MASS_FRACTION * ph.module_mass
+    m_h = ph.module_mass - m_w
+    housing_r = 1.2 * r
+    hub_len = CLEARANCE + r * 0.5
+    i_hz = 0.5 * m_h * housing_r**2
+    i_hx = m_h * (3 * housing_r**2 + hub_len**2) / 12.0
+    i_wa = 0.5 * m_w * r**2
+    i_wd = m_w * (3 * r**2 + w**2) / 12.0
+    return f"""
+      <body name="steer{i}" pos="{_fmt([rx, ry, -(r + CLEARANCE)])}">
+        <joint name="steer{i}" type="hinge" axis="0 0 1" limited="false" damping="0"/>
+        <inertial pos="0 0 {r + CLEARANCE - hub_len / 2:.9g}" mass="{m_h:.9g}"
+                  diaginertia="{_fmt([i_hx, i_hx, i_hz])}"/>
+        <geom type="box" size="{_fmt([0.6 * r, 0.15 * r, hub_len / 2])}"
+              pos="0 {w / 2 + 0.2 * r:.9g} {r + CLEARANCE - hub_len / 2:.9g}"
+              contype="0" conaffinity="0" group="1" rgba="0.3 0.3 0.35 1"/>
+        <body name="wheel{i}">
+          <joint name="drive{i}" type="hinge" axis="0 1 0" limited="false" damping="0"/>
+          <inertial pos="0 0 0" mass="{m_w:.9g}" diaginertia="{_fmt([i_wd, i_wa, i_wd])}"/>
+          <geom name="wheel{i}" type="sphere" size="{r:.9g}" {_CONTACT}
+                friction="{ph.friction:.9g} 0 0" priority="1"
+                contype="1" conaffinity="0" group="3" rgba="0.1 0.1 0.1 0.3"/>
+          <geom type="cylinder" size="{_fmt([r, w / 2])}" zaxis="0 1 0"
+                contype="0" conaffinity="0" group="1" rgba="0.08 0.08 0.08 1"/>
+          <geom type="box" size="{_fmt([0.7 * r, w / 2 + 0.001, 0.12 * r])}"
+                contype="0" conaffinity="0" group="1" rgba="0.9 0.6 0.1 1"/>
+        </body>
+      </body>"""
+
+
+def _payload_xml(opt: ModelOptions) -> str:
+    """The payload body fixed to the chassis top, or nothing without a payload mass."""
+    if not opt.payload_mass > 0:
+        return ""
+    px, py, pz = opt.payload_offset
+    pzz = CHASSIS_THICKNESS + max(pz, 0.0) + 0.02
+    return f"""
+      <body name="payload" pos="{_fmt([px, py, pzz])}">
+        <inertial pos="0 0 0" mass="{opt.payload_mass:.9g}"
+                  diaginertia="{_fmt([opt.payload_mass * 1e-3] * 3)}"/>
+        <geom type="box" size="0.04 0.04 0.02" contype="0" conaffinity="0" group="1"
+              rgba="0.6 0.2 0.8 1"/>
+      </body>"""
+
+
+def _path_sites_xml(opt: ModelOptions) -> str:
+    """Visual-only floor sites along ``opt.reference_path``, one line each."""
+    if opt.reference_path is None:
+        return ""
+    pts = np.asarray(opt.reference_path, dtype=float).reshape(-1, 2)
+    return "\n".join(
+        f'    <site pos="{_fmt([px, py, 0.001])}" size="0.01" rgba="0.1 0.5 1 0.8" group="0"/>'
+        for px, py in pts
+    )
+
+
+def _actuators_xml(params: RobotParams, opt: ModelOptions) -> str:
+    """Per module, the steering then the drive servo (filtered set point, affine bias)."""
+    gains = servo_gains(params, opt.timestep)
+    acts = []
+    for i in range(params.n_modules):
+        acts.append(
+            f'    <general name="steer{i}" joint="steer{i}" dyntype="filterexact" '
+            f'dynprm="{gains.steer_filter:.9g}" '
+            f'gaintype="fixed" gainprm="{gains.steer_kp:.9g}" biastype="affine" '
+            f'biasprm="0 {-gains.steer_kp:.9g} {-gains.steer_kv:.9g}" ctrllimited="false"/>'
+        )
+        acts.append(
+            f'    <general name="drive{i}" joint="drive{i}" dyntype="filterexact" '
+            f'dynprm="{gains.drive_filter:.9g}" gaintype="fixed" '
+            f'gainprm="{gains.drive_kv:.9g}" biastype="affine" '
+            f'biasprm="0 0 {-gains.drive_kv:.9g}" ctrllimited="false"/>'
+        )
+    return "\n".join(acts)
 
 
 @dataclass(frozen=True)
