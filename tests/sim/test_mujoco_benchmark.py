@@ -28,8 +28,15 @@ def test_quick_benchmark_reports_every_part(result) -> None:
             assert ratio["cpu"] == pytest.approx(pp["cpu_us"] / run["per_period"]["bare"]["cpu_us"])
     for part, st in run["per_step"].items():
         assert st["median_us"] > 0 and st["p99_us"] >= st["median_us"], part
+    kin = result["kinematic"]
+    assert kin["plant_step"]["cpu_us"] > 0 and kin["tracker"]["cpu_us"] > 0
+    assert kin["plant_per_tracker_cpu"] == pytest.approx(
+        kin["plant_step"]["cpu_us"] / kin["tracker"]["cpu_us"])
+    for t in result["targets"].values():
+        assert t["met"] == (t["worst_cpu"] <= t["target"])
     table = format_table(result)
     assert "figure-eight" in table and "real-time factor" in table and "loop-trk/bare" in table
+    assert "kinematic plant step" in table
 
 
 def test_replays_end_in_the_closed_loops_state(result) -> None:

@@ -56,6 +56,8 @@ TARGET_RATIO = 1.5
 PARTS = ("bare", "plant_replay", "loop_physics", "loop_wrapper", "loop_plant", "loop_runner",
          "loop_no_tracker", "tracker", "loop_total")
 """The per-period figures of a run, in the order of the table."""
+TRAJECTORY_KINEMATIC = "figure-eight"
+"""Reference of the kinematic plant's loop."""
 
 
 class _TimedMujoco:
@@ -110,6 +112,36 @@ def _stats(x_s: np.ndarray) -> dict[str, float]:
     us = np.asarray(x_s, dtype=float) * 1e6
     return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)),
             "mean_us": float(np.mean(us))}
+
+
+def _min_spread(rows: list[tuple[float, float]]) -> dict[str, float]:
+    """Minimum over repeats [us] and spread (max - min) / min of (wall, CPU) samples [s]."""
+    w, c = np.array(rows).T
+    return {"wall_us": float(w.min() * 1e6), "cpu_us": float(c.min() * 1e6),
+            "wall_spread": float(np.ptp(w) / w.min()), "cpu_spread": float(np.ptp(c) / c.min())}
+
+
+def _kinematic(params: Any, repeats: int) -> dict[str, Any]:
+    """``KinematicPlant.step`` against ``tracker.compute`` in one closed loop (DMPC,
+    ``figure-eight``, the plant's default ideal sensors), per period, repeated."""
+    from triswerve.control.factory import make_tracker
+    from triswerve.reference import load_trajectory
+    from triswerve.sim.factory import make_plant
+    from triswerve.sim.runner import run_closed_loop
+
+    traj = load_trajectory(TRAJECTORY_KINEMATIC, params)
+    plant: list[tuple[float, float]] = []
+    tracker: list[tuple[float, float]] = []
+    for _ in range(repeats):
+        probe = _LoopProbe(make_plant("kinematic", params))
+        log = run_closed_loop(probe, make_tracker(params, None, "dmpc"), traj, seed=0)
+        st = np.array(probe.stamps)
+        assert log.call_cpu_us is not None  # the runner records it
+        plant.append((float(np.mean(st[:, 2] - st[:, 0])), float(np.mean(st[:, 3] - st[:, 1]))))
+        tracker.append((float(np.mean(log.call_us)) * 1e-6, float(np.mean(log.call_cpu_us)) * 1e-6))
+    p, t = _min_spread(plant), _min_spread(tracker)
+    return {"trajectory": TRAJECTORY_KINEMATIC, "repeats": repeats, "plant_step": p,
+            "tracker": t, "plant_per_tracker_cpu": p["cpu_us"] / t["cpu_us"]}
 
 
 def _timed(fn: Callable[[], None], periods: int) -> tuple[float, float]:
@@ -229,12 +261,7 @@ class _Run:
         self._compare(_state(mj, m, d))
 
     def result(self) -> dict[str, Any]:
-        per_period: dict[str, dict[str, float]] = {}
-        for part, rows in self.samples.items():
-            w, c = np.array(rows).T
-            per_period[part] = {"wall_us": float(w.min() * 1e6), "cpu_us": float(c.min() * 1e6),
-                                "wall_spread": float(np.ptp(w) / w.min()),
-                                "cpu_spread": float(np.ptp(c) / c.min())}
+        per_period = {part: _min_spread(rows) for part, rows in self.samples.items()}
         bare = per_period["bare"]
         ratios = {f"{p}_per_bare": {"wall": per_period[p]["wall_us"] / bare["wall_us"],
                                     "cpu": per_period[p]["cpu_us"] / bare["cpu_us"]}
@@ -278,27 +305,44 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
                 done += 1
                 progress(done, total, f"{name} seed {seed}")
             runs.append(run.result())
+    kinematic = _kinematic(params, repeats)
     sim = sum(r["sim_time_s"] for r in runs)
     wall = sum(r["wall_s"] for r in runs)
-    worst = max(r["ratios"]["loop_no_tracker_per_bare"]["cpu"] for r in runs)
+
+    def worst(ratio: str) -> float:
+        return max(r["ratios"][ratio]["cpu"] for r in runs)
+
+    targets = {
+        "loop_no_tracker_per_bare": {"target": TARGET_RATIO,
+                                     "worst_cpu": worst("loop_no_tracker_per_bare")},
+        "plant_replay_per_bare": {"target": TARGET_RATIO,
+                                  "worst_cpu": worst("plant_replay_per_bare")},
+        "kinematic_plant_per_tracker": {"target": 1.0,
+                                        "worst_cpu": kinematic["plant_per_tracker_cpu"]},
+    }
+    for t in targets.values():
+        t["met"] = t["worst_cpu"] <= t["target"]
     return {
         "benchmark": "mujoco",
         "quick": quick,
         "robot": params.name,
         "controller": "dmpc (default config, body model)",
         "plant": "mujoco (2 ms physics step, 100 Hz control, default noisy sensors)",
-        "compared": ("per control period, mean over the run, min over interleaved repeats: "
-                     "the closed loop without the tracker (plant.step + runner) against "
-                     "bare mj_step(nstep=5) replaying the same ctrl from the same state"),
+        "compared": ("per control period (5 physics steps), mean over the run, min over "
+                     "interleaved repeats, thread CPU time: the closed loop without the "
+                     "tracker (plant.step + runner; loop_no_tracker) and the plant alone "
+                     "replaying the run's commands (plant_replay) against bare "
+                     "mj_step(nstep=5) replaying the run's ctrl from its start state (bare); "
+                     "the tracker is reported beside them, not as the plant's cost"),
         "mujoco_version": mujoco.__version__,
         "machine": {"python": platform.python_version(), "cpu_count": os.cpu_count(),
                     "processor": platform.processor() or platform.machine()},
         "target_realtime_factor": TARGET_REALTIME,
         "realtime_factor": sim / wall,
-        "target_ratio": TARGET_RATIO,
-        "worst_ratio_cpu": worst,
+        "targets": targets,
         "valid": all(r["replay_identical"] for r in runs),
         "runs": runs,
+        "kinematic": kinematic,
     }
 
 
@@ -322,13 +366,22 @@ def format_table(result: dict[str, Any]) -> str:
         lines.append(f"{r['trajectory']:14s}{r['seed']:5d}{r['steps']:7d}"
                      f"{r['realtime_factor']:7.1f}x{cells}{ratio['cpu']:9.2f} "
                      f"(wall {ratio['wall']:.2f}){ident}")
+    lines.append("bare = mj_step(nstep=5) on the run's ctrl from its start state; plant rep = "
+                 "plant.step replaying the run's commands; loop phys / wrapper = mj_step / the "
+                 "rest of plant.step in the closed loop; loop-trk = loop plant + runner")
+    t = result["targets"]
+    for key, what in (("loop_no_tracker_per_bare", "closed loop without the tracker / bare"),
+                      ("plant_replay_per_bare", "plant wrapper + physics (replay) / bare")):
+        lines.append(f"worst {what}: {t[key]['worst_cpu']:.2f} "
+                     f"({'meets' if t[key]['met'] else 'misses'} the {t[key]['target']:.1f}x "
+                     "target)")
+    k = result["kinematic"]
+    lines.append(f"kinematic plant step {k['plant_step']['cpu_us']:.1f} us vs tracker "
+                 f"{k['tracker']['cpu_us']:.1f} us per period (CPU, DMPC, {k['trajectory']}): "
+                 f"{k['plant_per_tracker_cpu']:.2f} of the tracker "
+                 f"({'meets' if t['kinematic_plant_per_tracker']['met'] else 'misses'} < 1)")
     rtf = result["realtime_factor"]
     verdict = "meets" if rtf >= result["target_realtime_factor"] else "misses"
-    worst = result["worst_ratio_cpu"]
-    rverdict = "meets" if worst <= result["target_ratio"] else "misses"
-    lines.append(f"loop-trk = plant.step + runner in the closed loop; bare = mj_step(nstep=5) "
-                 f"on the same ctrl and state; worst loop-trk/bare {worst:.2f} ({rverdict} "
-                 f"the {result['target_ratio']:.1f}x target)")
     lines.append(f"overall real-time factor {rtf:.1f}x ({verdict} the "
                  f"{result['target_realtime_factor']:.0f}x target; tracker included)")
     if not result["valid"]:
