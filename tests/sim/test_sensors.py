@@ -52,11 +52,12 @@ def test_slower_pose_rate_and_dropout():
 @pytest.mark.parametrize("cfg", [SensorConfig(), SensorConfig(pose_rate_hz=30.0,
                                                                pose_dropout_prob=0.2)])
 def test_batched_draws_give_the_same_observations(cfg):
-    # The plants draw 64 periods of noise at a time: the same calls in the same order,
+    # The plants own their generators: 64 periods of noise at a time, the same calls in
+    # the same order,
     # so the same numbers; a reset that keeps the generator rewinds it to where drawing
     # period by period would have left it, so the next run continues the same way too.
-    def runs(batch: int) -> tuple[list, dict]:
-        s = SensorSuite(cfg, 3, batch=batch)
+    def runs(own_rng: bool) -> tuple[list, dict]:
+        s = SensorSuite(cfg, 3, own_rng=own_rng)
         rng = np.random.default_rng(7)
         out = []
         for length in (100, 37, 130):  # ends inside a batch, twice
@@ -67,8 +68,8 @@ def test_batched_draws_give_the_same_observations(cfg):
         s.reset(rng)
         return out, rng.bit_generator.state
 
-    one, state_one = runs(1)
-    many, state_many = runs(64)
+    one, state_one = runs(False)
+    many, state_many = runs(True)
     assert many == one and state_many == state_one
 
 
@@ -76,7 +77,7 @@ def test_biased_ideal_sensors_draw_nothing_and_add_the_bias():
     cfg = SensorConfig(pose_noise_std=(0.0, 0.0, 0.0), pose_bias=(0.1, -0.2, 0.05),
                        yaw_rate_noise_std=0.0, yaw_rate_bias=0.01,
                        encoder_speed_noise_std=0.0, encoder_angle_noise_std=0.0)
-    s = SensorSuite(cfg, 3, batch=64)
+    s = SensorSuite(cfg, 3, own_rng=True)
     rng = np.random.default_rng(3)
     before = rng.bit_generator.state
     s.reset(rng)
@@ -86,7 +87,8 @@ def test_biased_ideal_sensors_draw_nothing_and_add_the_bias():
     np.testing.assert_array_equal(o.modules.angles, MODS.angles)
     assert rng.bit_generator.state == before
 
-
-def test_batch_must_be_a_positive_int():
-    with pytest.raises(ValueError, match="batch"):
-        SensorSuite(SensorConfig(), 3, batch=0)
+    # A shared generator is drawn from as ever: others may count on its sequence.
+    shared = SensorSuite(cfg, 3)
+    shared.reset(rng)
+    shared.measure(0.0, POSE, TWIST, MODS)
+    assert rng.bit_generator.state != before

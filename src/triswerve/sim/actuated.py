@@ -22,7 +22,7 @@ from triswerve.geometry import se2_exp_step_scalar, wrap_angle
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep, substep_count
 from triswerve.sim.config import PlantConfig
-from triswerve.sim.sensors import PLANT_BATCH, SensorSuite
+from triswerve.sim.sensors import SensorSuite
 from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
 
 
@@ -81,7 +81,7 @@ class ActuatedPlant:
         self._max_dspeed = self.max_wheel_accel * h
         self.slip_scale = _broadcast(cfg.slip_scale, n, "plant.slip_scale")
         self.slip_bias = _broadcast(cfg.slip_bias, n, "plant.slip_bias")
-        self.sensors = SensorSuite(cfg.sensors_for(self.name), n, batch=PLANT_BATCH)
+        self.sensors = SensorSuite(cfg.sensors_for(self.name), n, own_rng=True)
         self._rng: np.random.Generator | None = None
         self._pose = np.zeros(3)
         self._twist = np.zeros(3)

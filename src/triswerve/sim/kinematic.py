@@ -8,7 +8,7 @@ from triswerve.geometry import se2_exp_step_scalar
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep
 from triswerve.sim.config import PlantConfig
-from triswerve.sim.sensors import PLANT_BATCH, SensorSuite
+from triswerve.sim.sensors import SensorSuite
 from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
 
 
@@ -37,7 +37,7 @@ class KinematicPlant:
         self.config = config or PlantConfig()
         self.dt = float(dt)
         self.sensors = SensorSuite(self.config.sensors_for(self.name), params.n_modules,
-                                   batch=PLANT_BATCH)
+                                   own_rng=True)
         self._rng: np.random.Generator | None = None
         # Plain floats and immutable values: the per-period path makes no numpy calls
         # on 3-vectors (they cost more than the arithmetic).

@@ -24,7 +24,7 @@ from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep, substep_count
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.mujoco_model import ModelOptions, RobotModel, compile_model, import_mujoco
-from triswerve.sim.sensors import PLANT_BATCH, SensorSuite
+from triswerve.sim.sensors import SensorSuite
 from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose
 
 SETTLE_TIME = 0.1
@@ -95,7 +95,7 @@ class MujocoPlant:
         self.model = self.robot.model
         self.data = self._mj.MjData(self.model)
         n = params.n_modules
-        self.sensors = SensorSuite(cfg.sensors_for(self.name), n, batch=PLANT_BATCH)
+        self.sensors = SensorSuite(cfg.sensors_for(self.name), n, own_rng=True)
         self._rng: np.random.Generator | None = None
         self._base_friction = self.model.geom_friction[self.robot.wheel_geoms, 0].copy()
         self._pending: deque[tuple[list[float], list[float]]] = deque()

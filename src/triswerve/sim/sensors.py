@@ -18,8 +18,8 @@ from triswerve.sim.base import Observation
 from triswerve.sim.config import SensorConfig
 from triswerve.types import BodyTwist, ModuleStates, Pose
 
-PLANT_BATCH = 64
-"""``SensorSuite.batch`` of the built-in plants, whose generator feeds only the sensors."""
+NOISE_BATCH = 64
+"""Periods of noise a suite that owns its generator draws at a time."""
 
 
 class SensorSuite:
@@ -31,21 +31,22 @@ class SensorSuite:
         Noise, bias, rate and dropout settings.
     n_modules : int
         Number of wheel modules N (encoder readings have shape (N,)).
-    batch : int
-        Periods of noise drawn at a time: the same calls on the generator in the same
-        order, so the same numbers, with the generator's per-call cost paid in a tight
-        loop instead of once per period between a tracker's steps.  Only for a generator
-        that feeds nothing but this suite (the built-in plants'): others would see it
-        run ahead.  A ``reset`` with the same generator rewinds it to just after the
-        periods measured, so a run that keeps the generator continues as with 1.
+    own_rng : bool
+        The generators given to :meth:`reset` feed nothing but this suite (true of the
+        built-in plants').  The suite then draws ``NOISE_BATCH`` periods of noise at a
+        time — the same calls on the generator in the same order, so the same numbers,
+        with the generator's per-call cost paid in a tight loop instead of once per
+        period between a tracker's steps — and nothing at all for noise-free sensors
+        (truth + bias + 0 * noise is truth + bias).  A ``reset`` with the same generator
+        rewinds it to just after the periods measured, so a run that keeps the generator
+        continues as if drawn period by period.  Leave it false when the generator is
+        shared: others would see it run ahead.
     """
 
-    def __init__(self, config: SensorConfig, n_modules: int, *, batch: int = 1) -> None:
-        if not (isinstance(batch, int) and batch >= 1):
-            raise ValueError(f"SensorSuite batch: expected an int >= 1, got {batch!r}")
+    def __init__(self, config: SensorConfig, n_modules: int, *, own_rng: bool = False) -> None:
         self.config = config
         self.n_modules = n_modules
-        self.batch = batch
+        self._batch = NOISE_BATCH if own_rng else 1
         self._rng = np.random.default_rng(0)
         self._next_sample = 0
         self._noise: list[tuple[list[float], float, list[float]]] = []
@@ -57,11 +58,10 @@ class SensorSuite:
         self._gyro = (float(config.yaw_rate_bias), float(config.yaw_rate_noise_std))
         self._enc_std = (float(config.encoder_speed_noise_std),
                          float(config.encoder_angle_noise_std))
-        # Nothing random to draw (ideal sensors, perhaps biased): skip the generator.
-        # The plant's generator feeds nothing else, and truth + bias + 0 * noise equals
-        # truth + bias, so the observations are the same numbers.
-        self._noiseless = (max(self._pose_std) == 0.0 and max(self._enc_std) == 0.0
-                           and self._gyro[1] == 0.0 and config.pose_dropout_prob == 0.0)
+        # Nothing random to draw (ideal sensors, perhaps biased): skip an own generator.
+        self._noiseless = own_rng and (max(self._pose_std) == 0.0 and max(self._enc_std) == 0.0
+                                       and self._gyro[1] == 0.0
+                                       and config.pose_dropout_prob == 0.0)
 
     def reset(self, rng: np.random.Generator) -> None:
         """Start over (next measurement is a pose update) drawing from ``rng``."""
@@ -80,9 +80,9 @@ class SensorSuite:
 
     def _next_noise(self) -> tuple[list[float], float, list[float]]:
         if self._used == len(self._noise):
-            if self.batch > 1:
+            if self._batch > 1:
                 self._saved = self._rng.bit_generator.state
-            self._noise, self._used = self._draw(self.batch), 0
+            self._noise, self._used = self._draw(self._batch), 0
         self._used += 1
         return self._noise[self._used - 1]
 
