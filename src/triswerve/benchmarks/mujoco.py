@@ -27,9 +27,18 @@ machine spreads over all three; per control period, from the mean over the run:
 
 Each figure is given as the minimum over the repeats and the spread (max - min) / min,
 in wall time and in the thread's CPU time (which leaves out the time the OS gave to
-other processes).  The target, ``loop_no_tracker / bare <= 1.5`` (on CPU time), says the
-simulation's wrapper, in the loop, costs at most half the physics it wraps; the tracker
-is timed by ``triswerve benchmark control``.
+other processes).  Targets, on CPU time, worst run (``targets`` in the JSON):
+
+* ``loop_no_tracker / bare <= 1.5``: in the closed loop, the plant's wrapper, its physics
+  and the runner together cost at most 1.5x the bare physics of the same steps — the
+  figure that counts for a simulation campaign;
+* ``plant_replay / bare <= 1.5``: the same for the plant alone, its wrapper measured
+  without a tracker evicting the caches in between — the figure the plant's own code
+  sets;
+* the kinematic plant's step costs less than the tracker's in one closed loop (DMPC,
+  ``figure-eight``): ``kinematic`` in the JSON.
+
+The tracker itself is timed, against bare DAQP, by ``triswerve benchmark control``.
 
 Also reported: per-period medians and p99 of the closed loop's parts, and the real-time
 factor (simulated time / wall time of the whole first closed-loop run, the plant's and
