@@ -81,7 +81,7 @@ class ActuatedPlant:
         self._max_dspeed = self.max_wheel_accel * h
         self.slip_scale = _broadcast(cfg.slip_scale, n, "plant.slip_scale")
         self.slip_bias = _broadcast(cfg.slip_bias, n, "plant.slip_bias")
-        self.sensors = SensorSuite(cfg.sensors_for(self.name), n)
+        self.sensors = SensorSuite(cfg.sensors_for(self.name), n, own_rng=True)
         self._rng: np.random.Generator | None = None
         self._pose = np.zeros(3)
         self._twist = np.zeros(3)
