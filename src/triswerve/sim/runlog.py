@@ -44,7 +44,7 @@ import numpy as np
 
 from triswerve.errors import LogError
 from triswerve.io import atomic_open
-from triswerve.types import FloatArray
+from triswerve.types import FloatArray, IntArray
 
 
 @dataclass(frozen=True)
@@ -79,9 +79,9 @@ class RunLog:
     """Actual steering angles [rad], shape (K, N)."""
     fk_residual: FloatArray
     """Forward-kinematics residual of the last period [m/s], shape (K,)."""
-    horizon: np.ndarray
+    horizon: IntArray
     """Prediction horizon Np [steps], int, shape (K,)."""
-    control_horizon: np.ndarray
+    control_horizon: IntArray
     """Control horizon Nc [steps], int, shape (K,)."""
     compute_us: FloatArray
     """Tracker-reported compute time [µs], shape (K,)."""
@@ -143,6 +143,7 @@ class RunLog:
                   self.true_twist, self.set_speed, self.set_angle, self.act_speed,
                   self.act_angle, self.fk_residual[:, None]]
         floats = np.hstack(blocks)
+        valid_col = self.columns().index("pose_valid")  # the float blocks lead the columns
         guard, active = np.asarray(self.guard), np.asarray(self.active)
         cpu = np.asarray(self.call_cpu_us)
         with atomic_open(path, newline="") as f:
@@ -150,7 +151,7 @@ class RunLog:
             w.writerow(self.columns())
             for i in range(len(self)):
                 row = [repr(float(v)) for v in floats[i]]
-                row[7] = str(int(floats[i, 7]))  # pose_valid
+                row[valid_col] = str(int(floats[i, valid_col]))
                 row += [str(int(self.horizon[i])), str(int(self.control_horizon[i])),
                         repr(float(self.compute_us[i])), repr(float(self.call_us[i])),
                         str(int(guard[i])), str(int(active[i])), repr(float(cpu[i])),
