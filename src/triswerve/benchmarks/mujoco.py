@@ -57,6 +57,7 @@ from typing import Any
 import numpy as np
 
 from triswerve.io import ProgressFn, no_progress
+from triswerve.types import JsonObject
 
 TARGET_REALTIME = 50.0
 """Real-time factor the closed loop should reach (from the task)."""
@@ -189,7 +190,7 @@ class _Run:
         probe = _LoopProbe(self.plant)
         tracker = make_tracker(self.params, None, "dmpc")
         mj = _TimedMujoco(self.mujoco)
-        self.plant._mj = mj
+        self.plant._mj = mj  # type: ignore[assignment]
         try:
             t0 = time.perf_counter()
             log = run_closed_loop(probe, tracker, self.traj, seed=self.seed)
@@ -282,7 +283,7 @@ class _Run:
                 "replay_identical": self.diff == 0.0}
 
 
-def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) -> dict[str, Any]:
+def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) -> JsonObject:
     """Time the DMPC + MuJoCo closed loop against bare MuJoCo; see the module docstring.
 
     Parameters
@@ -355,18 +356,19 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
     }
 
 
-def format_table(result: dict[str, Any]) -> str:
+def format_table(result: JsonObject) -> str:
     """A fixed-width table of :func:`run_benchmark`'s result."""
+    doc: Any = result  # the JSON run_benchmark built, read by the keys it wrote
     heads = ("bare", "plant rep", "loop phys", "wrapper", "loop plant", "runner", "loop-trk",
              "tracker", "loop")
     lines = [
-        f"DMPC on the MuJoCo plant ({result['robot']} robot), mujoco "
-        f"{result['mujoco_version']}; per control period (5 physics steps), CPU [us], "
+        f"DMPC on the MuJoCo plant ({doc['robot']} robot), mujoco "
+        f"{doc['mujoco_version']}; per control period (5 physics steps), CPU [us], "
         "min over repeats (spread %)",
         f"{'trajectory':14s}{'seed':>5s}{'steps':>7s}{'RTF':>8s}"
         + "".join(f"{h:>13s}" for h in heads) + f"{'loop-trk/bare':>15s}",
     ]
-    for r in result["runs"]:
+    for r in doc["runs"]:
         pp = r["per_period"]
         cells = "".join(f"{pp[k]['cpu_us']:7.1f} ({100 * pp[k]['cpu_spread']:2.0f}%)"
                         for k in PARTS)
@@ -378,22 +380,22 @@ def format_table(result: dict[str, Any]) -> str:
     lines.append("bare = mj_step(nstep=5) on the run's ctrl from its start state; plant rep = "
                  "plant.step replaying the run's commands; loop phys / wrapper = mj_step / the "
                  "rest of plant.step in the closed loop; loop-trk = loop plant + runner")
-    t = result["targets"]
+    t = doc["targets"]
     for key, what in (("loop_no_tracker_per_bare", "closed loop without the tracker / bare"),
                       ("plant_replay_per_bare", "plant wrapper + physics (replay) / bare")):
         lines.append(f"worst {what}: {t[key]['worst_cpu']:.2f} "
                      f"({'meets' if t[key]['met'] else 'misses'} the {t[key]['target']:.1f}x "
                      "target)")
-    k = result["kinematic"]
+    k = doc["kinematic"]
     lines.append(f"kinematic plant step {k['plant_step']['cpu_us']:.1f} us vs tracker "
                  f"{k['tracker']['cpu_us']:.1f} us per period (CPU, DMPC, {k['trajectory']}): "
                  f"{k['plant_per_tracker_cpu']:.2f} of the tracker "
                  f"({'meets' if t['kinematic_plant_per_tracker']['met'] else 'misses'} < 1)")
-    rtf = result["realtime_factor"]
-    verdict = "meets" if rtf >= result["target_realtime_factor"] else "misses"
+    rtf = doc["realtime_factor"]
+    verdict = "meets" if rtf >= doc["target_realtime_factor"] else "misses"
     lines.append(f"overall real-time factor {rtf:.1f}x ({verdict} the "
-                 f"{result['target_realtime_factor']:.0f}x target; tracker included)")
-    if not result["valid"]:
+                 f"{doc['target_realtime_factor']:.0f}x target; tracker included)")
+    if not doc["valid"]:
         lines.append("the replays did not end in the closed loop's state: the comparison "
                      "is not valid")
     return "\n".join(lines)
