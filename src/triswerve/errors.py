@@ -1,27 +1,40 @@
 """Exception hierarchy: every user-facing failure is a named subclass of a built-in.
 
-The CLI maps :class:`TriswerveError` subclasses to exit codes and one-line messages;
-library callers can keep catching ``ValueError`` / ``LookupError`` as usual.
+Library callers can keep catching ``ValueError`` / ``RuntimeError`` as usual, or catch
+:class:`TriswerveError` for anything triswerve refuses on purpose.  These classes carry
+no exit statuses: the command line maps them (:mod:`triswerve.cli.exits`).
+
+Which class a mistake raises:
+
+* :class:`ConfigError`: a setting, option or argument (a robot, tracker, plant, planner,
+  fault or export setting; a value type built with mismatched parts);
+* :class:`TrajectoryError`: a reference trajectory or path (built-in name, CSV, Choreo
+  file, or a :class:`~triswerve.reference.trajectory.Trajectory` built in Python);
+* :class:`MapError`: a map;
+* :class:`LogError`: a recorded pose log or run log that cannot be evaluated;
+* :class:`PlanningError` (and its subclasses): the planner could not produce a path;
+* :class:`VideoUnavailable`, :class:`BuildError`: this machine cannot render a video or
+  build the C library.
+
+Programming errors (calling ``step`` before ``reset``, a fault class without a parser)
+stay built-in exceptions.
 """
 
 from __future__ import annotations
 
 
 class TriswerveError(Exception):
-    """Base class of every error triswerve raises on purpose.
-
-    ``exit_code`` is the CLI's exit status for this kind of failure.
-    """
-
-    exit_code: int = 2
+    """Base class of every error triswerve raises on purpose."""
 
 
 class ConfigError(TriswerveError, ValueError):
-    """A configuration or robot file has a missing, malformed or out-of-range field."""
+    """A setting (config or robot file field, option, argument) is missing, malformed, out
+    of range or inconsistent with another."""
 
 
 class TrajectoryError(TriswerveError, ValueError):
-    """A trajectory or path (built-in name or CSV) is unknown or malformed."""
+    """A trajectory or path (built-in name, CSV, or built in Python) is unknown or
+    malformed."""
 
 
 class MapError(TriswerveError, ValueError):
@@ -34,8 +47,6 @@ class LogError(TriswerveError, ValueError):
 
 class PlanningError(TriswerveError, RuntimeError):
     """The planner could not produce a path; subclasses say why."""
-
-    exit_code = 3
 
 
 class StartOccupied(PlanningError):
@@ -56,3 +67,11 @@ class NoValidPathCouldBeFound(PlanningError):
 
 class PlannerTimedOut(PlanningError):
     """The planner hit its expansion or time budget before reaching the goal."""
+
+
+class VideoUnavailable(TriswerveError, RuntimeError):
+    """A video cannot be made here: no OpenGL backend, no MP4 encoder, or a bad suffix."""
+
+
+class BuildError(TriswerveError, RuntimeError):
+    """A C build failed (compiler missing or an error: the message says which)."""

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from triswerve.config import RunConfig
+from triswerve.errors import LogError
 from triswerve.io import ProgressFn, save_figure, write_csv, write_json
 from triswerve.planning.collision import CollisionChecker, footprint_at
 from triswerve.planning.maps import Map, PolygonObstacle
@@ -176,7 +177,7 @@ def check_execution(world_map: Map, footprint: ArrayLike, t: ArrayLike, poses: A
     tt = np.asarray(t, dtype=float).reshape(-1)
     p = np.asarray(poses, dtype=float).reshape(-1, 3)
     if len(tt) != len(p):
-        raise ValueError(f"check_execution: {len(tt)} times but {len(p)} poses")
+        raise LogError(f"check_execution: {len(tt)} times but {len(p)} poses")
     ok = np.all(np.isfinite(p), axis=1)
     clear = np.full(len(p), np.nan)
     hit = np.zeros(len(p), dtype=bool)

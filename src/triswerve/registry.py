@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import TypeVar
 
+from triswerve.errors import ConfigError
+
 T = TypeVar("T")
 
 
@@ -13,11 +15,11 @@ def register(table: dict[str, T], what: str, name: str, entry: T, *, replace: bo
 
     Raises
     ------
-    ValueError
+    ConfigError
         ``name`` is empty, or already in ``table`` and ``replace`` is False.
     """
     if not name or not name.strip():
-        raise ValueError(f"{what} name: expected a non-empty name")
+        raise ConfigError(f"{what} name: expected a non-empty name")
     if name in table and not replace:
-        raise ValueError(f"{what} '{name}' is already registered; pass replace=True")
+        raise ConfigError(f"{what} '{name}' is already registered; pass replace=True")
     table[name] = entry

@@ -29,18 +29,12 @@ from typing import Any
 import numpy as np
 
 from triswerve.analysis.robot_track import RobotTrack, frame_times
-from triswerve.errors import TriswerveError
+from triswerve.errors import VideoUnavailable
 from triswerve.io import ProgressFn, atomic_path, no_progress
 from triswerve.robot.params import RobotParams
 from triswerve.types import FloatArray
 
 VIDEO_SUFFIXES = (".gif", ".mp4")
-
-
-class VideoUnavailable(TriswerveError, RuntimeError):
-    """A video cannot be made here: no OpenGL backend, no MP4 encoder, or a bad suffix."""
-
-    exit_code = 2
 
 
 def check_video_suffix(out: str | Path) -> None:

@@ -15,13 +15,13 @@ import sys
 from collections.abc import Sequence
 
 from triswerve import __version__
-from triswerve.errors import TriswerveError
+from triswerve.cli.exits import EXIT_BAD_INPUT, EXIT_INTERRUPTED, HANDLED, exit_status
 
 
 def _command_modules() -> list:
     mods = []
     for info in pkgutil.iter_modules(__path__):
-        if info.name.startswith("_") or info.name == "common":
+        if info.name.startswith("_") or info.name in ("common", "exits"):
             continue
         mod = importlib.import_module(f"{__name__}.{info.name}")
         if hasattr(mod, "COMMAND"):
@@ -58,18 +58,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
-        return 2
+        return EXIT_BAD_INPUT
     try:
         rc = args.func(args)
-    except TriswerveError as e:
+    except HANDLED as e:
         print(f"triswerve {args.command}: error: {e}", file=sys.stderr)
-        return e.exit_code
+        return exit_status(e) or EXIT_BAD_INPUT  # HANDLED holds the table's classes
     except KeyboardInterrupt:
         print(f"triswerve {args.command}: interrupted", file=sys.stderr)
-        return 130
-    except OSError as e:
-        print(f"triswerve {args.command}: error: {e}", file=sys.stderr)
-        return 2
+        return EXIT_INTERRUPTED
     return int(rc or 0)
 
 

@@ -45,10 +45,7 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
 
     from triswerve.planning.grid import parse_footprint
 
-    try:
-        fp = parse_footprint(text, "--footprint")
-    except ValueError as e:
-        raise ConfigError(str(e)) from None
+    fp = parse_footprint(text, "--footprint")
     try:
         return replace(robot, footprint=fp)
     except ConfigError as e:
@@ -79,9 +76,6 @@ CONTROLLERS = ("dmpc", "mpc")
 """Tracker names the commands accept."""
 PLANT_NAMES = plant_names()
 """Simulated plants the commands accept: the plant registry's names at import."""
-EXIT_UNHEALTHY = 4
-"""Exit status of a run that did not complete: safety stop, tip-over, divergence (and,
-for ``navigate``, an executed footprint that collided)."""
 
 
 def add_tracking_arguments(parser: argparse.ArgumentParser) -> None:

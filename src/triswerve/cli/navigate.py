@@ -7,7 +7,6 @@ import sys
 from typing import Any
 
 from triswerve.cli.common import (
-    EXIT_UNHEALTHY,
     add_footprint_argument,
     add_out_argument,
     add_robot_argument,
@@ -18,6 +17,7 @@ from triswerve.cli.common import (
     parse_floats,
     robot_from_args,
 )
+from triswerve.cli.exits import EXIT_UNHEALTHY
 from triswerve.cli.exports import add_export_arguments, check_export_arguments, write_run_exports
 from triswerve.cli.progress import progress_printer
 from triswerve.errors import ConfigError

@@ -7,12 +7,12 @@ import sys
 
 from triswerve.cli.common import (
     CONTROLLERS,
-    EXIT_UNHEALTHY,
     PLANT_NAMES,
     add_out_argument,
     add_robot_argument,
     out_folder,
 )
+from triswerve.cli.exits import EXIT_UNHEALTHY
 from triswerve.cli.progress import progress_printer
 
 COMMAND = "stress"

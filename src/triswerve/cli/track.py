@@ -8,7 +8,6 @@ from pathlib import Path
 from typing import Any
 
 from triswerve.cli.common import (
-    EXIT_UNHEALTHY,
     add_out_argument,
     add_robot_argument,
     add_tracking_arguments,
@@ -17,6 +16,7 @@ from triswerve.cli.common import (
     parse_floats,
     robot_from_args,
 )
+from triswerve.cli.exits import EXIT_UNHEALTHY
 from triswerve.cli.exports import add_export_arguments, check_export_arguments, write_run_exports
 from triswerve.cli.progress import progress_printer
 

@@ -245,7 +245,7 @@ def register_solver(name: str, factory: SolverFactory, *, replace: bool = False)
 
     Raises
     ------
-    ValueError
+    ConfigError
         ``name`` is empty, or already registered and ``replace`` is False.
     """
     register(SOLVERS, "solver", name, factory, replace=replace)

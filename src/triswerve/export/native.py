@@ -15,17 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from triswerve.errors import TriswerveError
+from triswerve.errors import BuildError, ConfigError
 from triswerve.export.generator import ExportSpec, export_c
 from triswerve.reference.trajectory import Trajectory
 from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose, SolveInfo
 
 STATUS_NAMES = ("optimal", "soft", "fallback_shifted", "fallback_stop", "bad_pose")
 """``tsw_output.status`` codes in order."""
-
-
-class BuildError(TriswerveError):
-    """A C build failed (compiler missing or an error: the message says which)."""
 
 
 def run_tool(cmd: list[str], cwd: Path) -> None:
@@ -130,8 +126,8 @@ class CTracker:
     def reset(self, trajectory: Trajectory, initial_pose: Pose) -> None:
         """Start a run (robot at rest, modules at angle 0, as the plants start)."""
         if abs(float(trajectory.dt) - self.spec.dt) > 1e-12:
-            raise TriswerveError(f"trajectory dt {trajectory.dt} s differs from the "
-                                 f"exported period {self.spec.dt} s")
+            raise ConfigError(f"trajectory dt {trajectory.dt:g} s differs from the "
+                              f"exported control period {self.spec.dt:g} s")
         self._ref = padded_reference(trajectory, self.np_max)
         self._length = len(trajectory)
         st, ct, _ = self._ref

@@ -59,6 +59,7 @@ import numpy as np
 from gymnasium import spaces
 
 from triswerve.control.base import Tracker
+from triswerve.errors import ConfigError
 from triswerve.geometry import wrap_angle
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.kinematics import forward_kinematics_many
@@ -116,13 +117,13 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
                  max_deviation_m: float = 0.5, position_scale: float = 0.05,
                  heading_scale: float = 0.1, action_cost: float = 0.01) -> None:
         if action not in ("twist", "modules"):
-            raise ValueError(f"action: expected 'twist' or 'modules', got {action!r}")
+            raise ConfigError(f"action: expected 'twist' or 'modules', got {action!r}")
         if preview < 0 or stride < 1:
-            raise ValueError(f"preview >= 0 and stride >= 1 expected, got {preview}, {stride}")
+            raise ConfigError(f"preview >= 0 and stride >= 1 expected, got {preview}, {stride}")
         if not (max_deviation_m > 0 and position_scale > 0 and heading_scale > 0
                 and action_cost >= 0):
-            raise ValueError("max_deviation_m, position_scale, heading_scale > 0 and "
-                             "action_cost >= 0 expected")
+            raise ConfigError("max_deviation_m, position_scale, heading_scale > 0 and "
+                              "action_cost >= 0 expected")
         self.params = params
         self.reference = reference
         self.plant: Plant = make_plant(plant, params, plant_config, dt=reference.dt)

@@ -28,7 +28,7 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-from triswerve.errors import MapError
+from triswerve.errors import ConfigError, MapError
 from triswerve.planning.collision import point_segment_distance
 from triswerve.types import FloatArray
 
@@ -357,6 +357,6 @@ def parse_footprint(text: str, where: str = "footprint") -> FloatArray:
     except (yaml.YAMLError, TypeError, ValueError):
         a = np.zeros((0,))
     if a.ndim != 2 or a.shape[1] != 2 or len(a) < 3 or not np.all(np.isfinite(a)):
-        raise ValueError(f"{where}: expected a Nav2 footprint '[[x, y], [x, y], ...]' with at "
-                         f"least 3 points [m], got {text!r}")
+        raise ConfigError(f"{where}: expected a Nav2 footprint '[[x, y], [x, y], ...]' with at "
+                          f"least 3 points [m], got {text!r}")
     return a

@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from triswerve.errors import (
+    ConfigError,
     GoalOccupied,
     NoValidPathCouldBeFound,
     OutsideMap,
@@ -220,16 +221,16 @@ class Planner(Protocol):
 
 
 def pose_array(p: Pose | ArrayLike, name: str) -> FloatArray:
-    """``[x, y, theta]`` of a :class:`~triswerve.types.Pose` or 3 numbers (ValueError
+    """``[x, y, theta]`` of a :class:`~triswerve.types.Pose` or 3 numbers (ConfigError
     naming ``name`` otherwise)."""
     if isinstance(p, Pose):
         return p.as_array()
     try:
         a = np.asarray(p, dtype=float).reshape(3)
     except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected a Pose or [x, y, theta], got {p!r}") from None
+        raise ConfigError(f"{name}: expected a Pose or [x, y, theta], got {p!r}") from None
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name}: expected finite numbers, got {a.tolist()}")
+        raise ConfigError(f"{name}: expected finite numbers, got {a.tolist()}")
     return a
 
 
@@ -266,9 +267,9 @@ class FootprintPlanner:
                  smoothing: SmoothingConfig | None = None, heading: str | None = None,
                  fallback: bool = True) -> None:
         if method not in PLANNERS:
-            raise ValueError(f"method: expected one of {PLANNERS}, got {method!r}")
+            raise ConfigError(f"method: expected one of {PLANNERS}, got {method!r}")
         if heading not in (None, "planner", "tangent"):
-            raise ValueError(f"heading: expected 'planner' or 'tangent', got {heading!r}")
+            raise ConfigError(f"heading: expected 'planner' or 'tangent', got {heading!r}")
         fp = robot.footprint if isinstance(robot, RobotParams) else robot
         self.map = world_map
         self.footprint: FloatArray = np.asarray(fp, dtype=float)
@@ -379,22 +380,22 @@ def plan(world_map: Map, params: RobotParams, start: Pose | ArrayLike, goal: Pos
     resolution, heading_bins : optional
         Lattice spacing [m] and heading bins per turn (default: ``lattice``'s, else
         :class:`LatticeConfig`'s 0.05 m and 36); a value that contradicts ``lattice``'s
-        raises ValueError.
+        raises ConfigError.
     lattice, smoothing, heading, fallback
         As in :class:`FootprintPlanner`.
 
     Raises
     ------
-    ValueError, OutsideMap, StartOccupied, GoalOccupied, NoValidPathCouldBeFound,
+    ConfigError, OutsideMap, StartOccupied, GoalOccupied, NoValidPathCouldBeFound,
     PlannerTimedOut
     """
     if planner not in PLANNERS:
-        raise ValueError(f"planner: expected one of {PLANNERS}, got {planner!r}")
+        raise ConfigError(f"planner: expected one of {PLANNERS}, got {planner!r}")
     cfg = lattice or LatticeConfig()
     for field, value in (("resolution", resolution), ("heading_bins", heading_bins)):
         if value is not None and lattice is not None and getattr(lattice, field) != value:
-            raise ValueError(f"{field}={value!r} contradicts lattice.{field}="
-                             f"{getattr(lattice, field)!r}; give one of them")
+            raise ConfigError(f"{field}={value!r} contradicts lattice.{field}="
+                              f"{getattr(lattice, field)!r}; give one of them")
     cfg = replace(cfg, resolution=cfg.resolution if resolution is None else resolution,
                   heading_bins=cfg.heading_bins if heading_bins is None else heading_bins)
     return FootprintPlanner(world_map, params, method=planner, lattice=cfg, smoothing=smoothing,

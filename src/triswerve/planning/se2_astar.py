@@ -27,7 +27,7 @@ from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from triswerve.bounds import MAX_LATTICE_CELLS, check_size
-from triswerve.errors import MapError, NoValidPathCouldBeFound, PlannerTimedOut
+from triswerve.errors import ConfigError, MapError, NoValidPathCouldBeFound, PlannerTimedOut
 from triswerve.geometry import rotation
 from triswerve.planning.collision import CollisionChecker, footprint_at, point_segment_distance
 from triswerve.planning.grid import footprint_blocked
@@ -65,18 +65,18 @@ class LatticeConfig:
         for f in ("resolution", "w_rot", "clear_ref", "max_time_s"):
             v = getattr(self, f)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"LatticeConfig.{f}: expected a positive number, got {v!r}")
+                raise ConfigError(f"LatticeConfig.{f}: expected a positive number, got {v!r}")
         for f in ("margin", "w_clear"):
             v = getattr(self, f)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"LatticeConfig.{f}: expected a number >= 0, got {v!r}")
+                raise ConfigError(f"LatticeConfig.{f}: expected a number >= 0, got {v!r}")
         for f in ("heading_bins", "max_expansions"):
             v = getattr(self, f)
             if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
-                raise ValueError(f"LatticeConfig.{f}: expected a positive integer, got {v!r}")
+                raise ConfigError(f"LatticeConfig.{f}: expected a positive integer, got {v!r}")
         if not (math.isfinite(self.heuristic_weight) and self.heuristic_weight >= 1.0):
-            raise ValueError("LatticeConfig.heuristic_weight: expected a number >= 1, got "
-                             f"{self.heuristic_weight!r}")
+            raise ConfigError("LatticeConfig.heuristic_weight: expected a number >= 1, got "
+                              f"{self.heuristic_weight!r}")
 
 
 @dataclass(frozen=True)

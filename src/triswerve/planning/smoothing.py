@@ -21,7 +21,7 @@ from itertools import pairwise
 import numpy as np
 from scipy.interpolate import splev, splprep
 
-from triswerve.errors import NoValidPathCouldBeFound
+from triswerve.errors import ConfigError, NoValidPathCouldBeFound
 from triswerve.planning.collision import CollisionChecker
 from triswerve.planning.se2_astar import densify
 from triswerve.types import FloatArray
@@ -98,10 +98,11 @@ class SmoothingConfig:
     def __post_init__(self) -> None:
         t = self.tighten_sweeps
         if not (isinstance(t, int) and not isinstance(t, bool) and t >= 0):
-            raise ValueError(f"SmoothingConfig.tighten_sweeps: expected an integer >= 0, got {t!r}")
+            raise ConfigError(
+                f"SmoothingConfig.tighten_sweeps: expected an integer >= 0, got {t!r}")
         m = self.tighten_margin
         if not (isinstance(m, (int, float)) and math.isfinite(m) and m >= 0):
-            raise ValueError(f"SmoothingConfig.tighten_margin: expected a number >= 0, got {m!r}")
+            raise ConfigError(f"SmoothingConfig.tighten_margin: expected a number >= 0, got {m!r}")
 
 
 @dataclass(frozen=True)
@@ -435,7 +436,7 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
         No smoothed path passed verification (not even an interpolating one).
     """
     if heading not in ("planner", "tangent"):
-        raise ValueError(f"heading: expected 'planner' or 'tangent', got {heading!r}")
+        raise ConfigError(f"heading: expected 'planner' or 'tangent', got {heading!r}")
     cfg = cfg or SmoothingConfig()
     raw = np.asarray(raw, dtype=float).copy()
     raw[:, 2] = np.unwrap(raw[:, 2])

@@ -417,7 +417,7 @@ def resample_uniform(geometry: PathGeometry, spacing: float) -> tuple[FloatArray
         Points in {W} [m].
     """
     if not spacing > 0:
-        raise ValueError(f"spacing must be positive, got {spacing}")
+        raise TrajectoryError(f"spacing must be positive, got {spacing}")
     n = max(int(np.ceil(geometry.length / spacing - 1e-9)), 1)
     s = np.linspace(0.0, geometry.length, n + 1)
     return s, geometry.position(s)

@@ -157,7 +157,7 @@ def speed_profile(
     kap = np.nan_to_num(np.asarray(kappa, dtype=float), nan=np.inf)
     k = s.shape[0]
     if k < 2 or np.any(np.diff(s) <= 0):
-        raise ValueError("speed_profile: s must be increasing with at least 2 nodes")
+        raise TrajectoryError("speed_profile: s must be increasing with at least 2 nodes")
     if speed is not None and not (np.isfinite(speed) and speed > 0):
         raise TrajectoryError(f"speed: expected a positive number [m/s], got {speed}")
 

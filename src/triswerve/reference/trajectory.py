@@ -6,7 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from triswerve.errors import TrajectoryError
 from triswerve.types import FloatArray
+from triswerve.validation import number
 
 
 @dataclass(frozen=True)
@@ -36,11 +38,14 @@ class Trajectory:
     """Where it came from (built-in name or file)."""
 
     def __post_init__(self) -> None:
+        period = number(self.dt, "Trajectory.dt", error=TrajectoryError, minimum=0.0,
+                        strict=True)
+        object.__setattr__(self, "dt", period)
         k = self.t.shape[0]
         for name, shape in (("states", (k, 3)), ("controls", (k, 3)), ("kappa", (k,)), ("s", (k,))):
             a = getattr(self, name)
             if a.shape != shape:
-                raise ValueError(f"Trajectory.{name}: expected shape {shape}, got {a.shape}")
+                raise TrajectoryError(f"Trajectory.{name}: expected shape {shape}, got {a.shape}")
         for name in ("t", "states", "controls", "kappa", "s"):
             a = np.asarray(getattr(self, name), dtype=float)
             a.setflags(write=False)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from triswerve.errors import ConfigError
 from triswerve.robot.params import RobotParams
 from triswerve.types import BodyTwist, FloatArray, ModuleStates
 
@@ -160,6 +161,6 @@ def twist_jacobians(theta_ref: ArrayLike, twist_ref: ArrayLike) -> tuple[FloatAr
 
 def _check_n(params: RobotParams, modules: ModuleStates) -> None:
     if modules.n != params.n_modules:
-        raise ValueError(
+        raise ConfigError(
             f"ModuleStates has {modules.n} modules; robot '{params.name}' has {params.n_modules}"
         )

@@ -129,10 +129,10 @@ class ModuleCommander:
         n = self.params.n_modules
         self._angles = np.zeros(n) if angles is None else np.asarray(angles, dtype=float).copy()
         if self._angles.shape != (n,):
-            raise ValueError(f"angles: expected shape ({n},), got {self._angles.shape}")
+            raise ConfigError(f"angles: expected shape ({n},), got {self._angles.shape}")
         sp = np.zeros(n) if speeds is None else np.asarray(speeds, dtype=float).reshape(-1)
         if sp.shape != (n,):
-            raise ValueError(f"speeds: expected shape ({n},), got {sp.shape}")
+            raise ConfigError(f"speeds: expected shape ({n},), got {sp.shape}")
         self._speeds = sp.tolist()
         self.last_scale = 1.0
         self.limited = False

@@ -114,8 +114,8 @@ class ActuatedPlant:
     def step(self, command: ControlCommand) -> PlantStep:
         """Send ``command``; advance one period with the setpoint due now."""
         if command.modules.n != self.params.n_modules:
-            raise ValueError(f"command has {command.modules.n} modules; the robot has "
-                             f"{self.params.n_modules}")
+            raise ConfigError(f"command has {command.modules.n} modules; the robot has "
+                              f"{self.params.n_modules}")
         self._pending.append((command.modules.speeds.copy(), command.modules.angles.copy()))
         set_speed, set_angle = self._pending.popleft()
         set_speed = np.clip(set_speed, -self.max_wheel_speed, self.max_wheel_speed)

@@ -45,7 +45,7 @@ def register_plant(name: str, factory: PlantFactory, *, replace: bool = False) -
 
     Raises
     ------
-    ValueError
+    ConfigError
         ``name`` is empty, or already registered and ``replace`` is False.
     """
     register(PLANTS, "plant", name, factory, replace=replace)

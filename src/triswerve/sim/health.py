@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from triswerve.errors import ConfigError
 from triswerve.reference.trajectory import Trajectory
 from triswerve.sim.runlog import RunLog
 
@@ -78,7 +79,7 @@ def assess_run(log: RunLog, trajectory: Trajectory, *,
         Injected fault kinds, named in the reasons so a reader knows why a run failed.
     """
     if not (max_deviation_m > 0 and math.isfinite(max_deviation_m)):
-        raise ValueError(f"max_deviation_m: expected a positive number, got {max_deviation_m!r}")
+        raise ConfigError(f"max_deviation_m: expected a positive number, got {max_deviation_m!r}")
     k = len(log)
     reasons: list[str] = []
     completed = k == len(trajectory)

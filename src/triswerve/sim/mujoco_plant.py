@@ -190,7 +190,7 @@ class MujocoPlant:
         mods = command.modules
         n = self._n
         if mods.speeds.shape[0] != n:
-            raise ValueError(f"command has {mods.n} modules; the robot has {n}")
+            raise ConfigError(f"command has {mods.n} modules; the robot has {n}")
         if self._last is not None and self._last.terminated:
             return self._last
         d = self.data

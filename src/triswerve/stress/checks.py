@@ -49,7 +49,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from triswerve.errors import ConfigError
+from triswerve.errors import ConfigError, LogError
 from triswerve.geometry import wrap_angle
 from triswerve.robot.params import RobotParams
 from triswerve.sim.runlog import RunLog
@@ -257,7 +257,7 @@ def check_run(log: RunLog, params: RobotParams, *, reference_steps: int,
     cfg = settings or CheckSettings()
     k = len(log)
     if k == 0:
-        raise ValueError("check_run: the log has no steps")
+        raise LogError("check_run: the log has no steps")
     t = np.asarray(log.t, dtype=float)
     pose = np.asarray(log.true_pose, dtype=float)
     ref = np.asarray(log.ref_pose, dtype=float)

@@ -115,14 +115,14 @@ def register_fault(cls: type[Fault]) -> type[Fault]:
 
     Raises
     ------
-    ValueError
+    ConfigError
         ``cls.kind`` is already registered to another class.
     TypeError
         ``cls`` is not a dataclass or has a field of a type without a parser.
     """
     known = FAULT_TYPES.get(cls.kind)
     if known is not None and known is not cls:
-        raise ValueError(f"fault kind '{cls.kind}' is already registered to {known.__name__}")
+        raise ConfigError(f"fault kind '{cls.kind}' is already registered to {known.__name__}")
     _FIELD_PARSERS[cls.kind] = field_parsers(cls)
     FAULT_TYPES[cls.kind] = cls
     return cls
