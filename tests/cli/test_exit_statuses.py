@@ -163,3 +163,19 @@ def test_malformed_trajectory_is_a_trajectory_error():
         with pytest.raises(TrajectoryError, match=r"Trajectory\.dt"):
             triswerve.Trajectory(**{**good, "dt": dt})
     assert issubclass(TrajectoryError, ValueError)  # callers catching ValueError still do
+
+
+def test_domain_classes_name_their_own_fields_and_loaders_pass_the_path():
+    """A horizon law built in Python (a fit, a user's script) names its own field; the
+    TOML path comes from the loader's ``where``."""
+    from triswerve.control.config import DmpcConfig
+    from triswerve.control.horizon import CurvatureHorizon, FixedHorizon, HorizonLaw
+
+    with pytest.raises(ConfigError, match=r"^HorizonLaw\.b0: expected a number > 0"):
+        HorizonLaw(b0=0.0, b1=1.0)
+    with pytest.raises(ConfigError, match=r"^FixedHorizon: expected 1 <= nc <= np_ \(3\), got 5"):
+        FixedHorizon(3, 5)
+    with pytest.raises(ConfigError, match=r"^CurvatureHorizon\.lookahead"):
+        CurvatureHorizon(HorizonLaw(b0=0.5, b1=1.0), 0, None)
+    with pytest.raises(ConfigError, match=r"^run\.toml: tracker\.dmpc\.b0: expected"):
+        DmpcConfig.from_dict({"b0": 0}, "run.toml: tracker.dmpc")

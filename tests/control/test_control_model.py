@@ -56,9 +56,9 @@ def test_builtin_models_satisfy_the_protocol() -> None:
 
 
 def test_make_model_rejects_what_is_not_a_model() -> None:
-    with pytest.raises(ConfigError, match=r"tracker\.model"):
+    with pytest.raises(ConfigError, match=r"^model: expected a name"):
         make_model(object(), PAPER)  # type: ignore[arg-type]
-    with pytest.raises(ConfigError, match=r"tracker\.model"):
+    with pytest.raises(ConfigError, match=r"^model: expected one of"):
         make_model("wheels", PAPER)
 
 

@@ -57,7 +57,7 @@ def test_names_give_fresh_backends_and_instances_pass_through() -> None:
     assert isinstance(make_solver("piqp"), PiqpSolver)
     mine = CountingDaqp()
     assert make_solver(mine) is mine
-    with pytest.raises(ConfigError, match=r"tracker\.solver: expected one of \['daqp', 'piqp'"):
+    with pytest.raises(ConfigError, match=r"^solver: expected one of \['daqp', 'piqp'"):
         make_solver("osqp")
 
 

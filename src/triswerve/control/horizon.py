@@ -73,15 +73,15 @@ class HorizonLaw:
 
     def __post_init__(self) -> None:
         if not (self.b0 > 0 and np.isfinite(self.b0)):
-            raise ConfigError(f"tracker.dmpc.b0: expected a number > 0, got {self.b0!r}")
+            raise ConfigError(f"HorizonLaw.b0: expected a number > 0, got {self.b0!r}")
         if not np.isfinite(self.b1):
-            raise ConfigError(f"tracker.dmpc.b1: expected a finite number, got {self.b1!r}")
+            raise ConfigError(f"HorizonLaw.b1: expected a finite number, got {self.b1!r}")
         if not 1 <= self.np_min <= self.np_max:
             raise ConfigError(
-                f"tracker.dmpc: expected 1 <= np_min <= np_max, got {self.np_min}, {self.np_max}"
+                f"HorizonLaw: expected 1 <= np_min <= np_max, got {self.np_min}, {self.np_max}"
             )
         if not self.kappa_max > 0:
-            raise ConfigError(f"tracker.dmpc.kappa_max: expected > 0, got {self.kappa_max!r}")
+            raise ConfigError(f"HorizonLaw.kappa_max: expected > 0, got {self.kappa_max!r}")
 
     def continuous(self, kappa: ArrayLike) -> FloatArray:
         """Np_min + f(kappa) (Np_max - Np_min), unrounded and unclamped (what is fitted)."""
@@ -127,7 +127,7 @@ class FixedHorizon:
 
     def __init__(self, np_: int, nc: int) -> None:
         if not 1 <= nc <= np_:
-            raise ConfigError(f"tracker.control_horizon: expected 1 <= Nc <= Np ({np_}), got {nc}")
+            raise ConfigError(f"FixedHorizon: expected 1 <= nc <= np_ ({np_}), got {nc}")
         self.np, self.nc, self.np_max = int(np_), int(nc), int(np_)
 
     def tables(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
@@ -150,7 +150,7 @@ class CurvatureHorizon:
 
     def __init__(self, law: HorizonLaw, lookahead: int, control_horizon: int | None) -> None:
         if lookahead < 1:
-            raise ConfigError(f"tracker.dmpc.lookahead: expected >= 1, got {lookahead}")
+            raise ConfigError(f"CurvatureHorizon.lookahead: expected >= 1, got {lookahead}")
         self.law = law
         self.lookahead = int(lookahead)
         self.control_horizon = control_horizon

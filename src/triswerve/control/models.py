@@ -731,12 +731,12 @@ def make_model(name: str | ControlModel, params: RobotParams) -> ControlModel:
     if not isinstance(name, str):
         if isinstance(name, ControlModel):
             return name
-        raise ConfigError(f"tracker.model: expected a name or a ControlModel, got {name!r}")
+        raise ConfigError(f"model: expected a name or a ControlModel, got {name!r}")
     if name == "body":
         return BodyModel(params)
     if name == "module":
         return ModuleModel(params)
-    raise ConfigError(f"tracker.model: expected one of {list(MODELS)}, got {name!r}")
+    raise ConfigError(f"model: expected one of {list(MODELS)}, got {name!r}")
 
 
 def linearise(model: ControlModel, traj: Trajectory, pad: int,

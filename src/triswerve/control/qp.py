@@ -269,5 +269,5 @@ def make_solver(solver: str | QpSolver) -> QpSolver:
         return solver
     factory = SOLVERS.get(solver)
     if factory is None:
-        raise ConfigError(f"tracker.solver: expected one of {list(SOLVERS)}, got {solver!r}")
+        raise ConfigError(f"solver: expected one of {list(SOLVERS)}, got {solver!r}")
     return factory()

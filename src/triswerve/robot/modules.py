@@ -91,7 +91,8 @@ class ModuleCommandConfig:
     def __post_init__(self) -> None:
         if not (self.rest_speed >= 0.0 and np.isfinite(self.rest_speed)):
             raise ConfigError(
-                f"modules.rest_speed: expected a finite number >= 0, got {self.rest_speed!r}"
+                f"ModuleCommandConfig.rest_speed: expected a finite number >= 0, got "
+                f"{self.rest_speed!r}"
             )
 
 
