@@ -42,7 +42,7 @@ from triswerve.robot.params import RobotParams
 from triswerve.sim.base import Plant
 from triswerve.sim.health import DEFAULT_MAX_DEVIATION_M, RunHealth
 from triswerve.tracking import TrackResult, track
-from triswerve.types import FloatArray, Pose
+from triswerve.types import DEFAULT_DT, FloatArray, Pose
 
 PLANNER_MARGIN_M = LatticeConfig().margin
 """Clearance the lattice keeps from everything [m]; executed poses closer than this are
@@ -61,7 +61,7 @@ def reference_speed(params: RobotParams) -> float:
 
 
 def trajectory_from_plan(params: RobotParams, path: PlannedPath, *, speed: float | None = None,
-                         dt: float = 0.01, name: str = "plan") -> Trajectory:
+                         dt: float = DEFAULT_DT, name: str = "plan") -> Trajectory:
     """The reference for a planned path: its points and headings, time-parametrised.
 
     The same as loading the plan's ``path.csv`` (``x, y, theta``) with
@@ -233,7 +233,7 @@ def navigate(world_map: Map, params: RobotParams, start: Pose | ArrayLike,
              plant: str | Plant = "actuated", config: RunConfig | None = None,
              seed: int | None = 0, max_deviation_m: float = DEFAULT_MAX_DEVIATION_M,
              speed: float | None = None, horizon: int | None = None,
-             resolution: float = 0.05, heading_bins: int = 36, dt: float = 0.01,
+             resolution: float = 0.05, heading_bins: int = 36, dt: float = DEFAULT_DT,
              progress: ProgressFn | None = None) -> NavigationResult:
     """Plan from ``start`` to ``goal`` for the robot's footprint, track the plan, check it.
 

@@ -113,7 +113,7 @@ def track(params: RobotParams, trajectory: Trajectory, *, controller: str = "dmp
         fk_residual_max_mps=_finite_max(log.fk_residual),
         pose_updates_missing=int(len(log) - log.pose_valid.sum()),
         step_time_max_us=_finite_max(log.call_us),
-        step_cpu_max_us=_finite_max(log.call_cpu_us),
+        step_cpu_max_us=_finite_max(log.call_cpu_us), dt_s=trajectory.dt,
         **(meta or {}),
     )
     summary.update(health.as_dict())

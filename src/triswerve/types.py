@@ -13,6 +13,12 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
+DEFAULT_DT = 0.01
+"""The control period [s] when none is given: the default of every function that samples a
+reference or builds a plant.  A run's period is its trajectory's ``dt``; plants and
+trackers are built for it or checked against it
+(:func:`triswerve.sim.runner.run_closed_loop`)."""
+
 
 @dataclass(frozen=True)
 class Pose:

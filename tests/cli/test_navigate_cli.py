@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 
 import pytest
@@ -61,3 +62,15 @@ def test_failed_run_exits_4_and_still_writes_the_summary(tmp_path, capsys):
     assert err[-1].startswith("triswerve navigate: run failed:")
     s = json.loads((out / "summary.json").read_text())
     assert s["healthy"] is False and s["tracking"]["completed"] is False
+
+
+def test_navigate_dt_runs_at_that_period(tmp_path, capsys):
+    out = tmp_path / "nav"
+    rc = main([*BASE, "--start", "0,0,0", "--goal", "0,3,0", "--dt", "0.02",
+               "--out", str(out)])
+    assert rc == 0, capsys.readouterr().err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["tracking"]["dt_s"] == 0.02
+    with open(out / "log.csv", newline="") as f:
+        t = [float(r["t"]) for r in csv.DictReader(f)]
+    assert all(abs((b - a) - 0.02) < 1e-9 for a, b in itertools.pairwise(t))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from triswerve.cli import main
@@ -57,6 +58,8 @@ def test_track_mpc_options(tmp_path, capsys):
     (["--trajectory", "straight", "--controller", "dmpc", "--horizon", "8"], "mpc"),
     (["--trajectory", "straight", "--config", "CONFIG"], "plant.latency_steps"),
     (["--trajectory", "straight", "--config", "/nonexistent.toml"], "no such config file"),
+    (["--trajectory", "straight", "--dt", "0"], "--dt: expected a positive number [s]"),
+    (["--trajectory", "straight", "--dt", "nan"], "--dt: expected a positive number [s]"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, match):
     cfg = tmp_path / "bad.toml"
@@ -67,3 +70,41 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, match):
     assert rc == 2
     assert len(err.strip().splitlines()) == 1 and match in err
     assert not (tmp_path / "o" / "summary.json").exists()
+
+
+def _log_times(folder):
+    rows = (folder / "log.csv").read_text().splitlines()
+    col = rows[0].split(",").index("t")
+    return np.array([float(r.split(",")[col]) for r in rows[1:]])
+
+
+def test_track_dt_runs_at_that_period_end_to_end(tmp_path, capsys):
+    """--dt samples the reference, steps the plant and the tracker: the log's time stamps
+    are 0.02 s apart (half as many steps as at the default 0.01 s)."""
+    runs = {}
+    for dt in ("0.01", "0.02"):
+        out = tmp_path / dt
+        rc = main(["track", "--trajectory", "straight", "--controller", "mpc",
+                   "--plant", "kinematic", "--dt", dt, "--out", str(out)])
+        assert rc == 0, capsys.readouterr().err
+        runs[dt] = (json.loads((out / "summary.json").read_text()), _log_times(out))
+    s, t = runs["0.02"]
+    assert s["dt_s"] == 0.02 and runs["0.01"][0]["dt_s"] == 0.01
+    assert np.allclose(np.diff(t), 0.02, rtol=0, atol=1e-9)
+    # The same reference duration, sampled half as often.
+    assert t[-1] == pytest.approx(runs["0.01"][1][-1], abs=0.02)
+    assert len(t) == pytest.approx(len(runs["0.01"][1]) / 2, abs=1)
+    assert s["lateral_error_max_m"] < 1e-6  # ideal plant: the tracker's model matched it
+
+
+def test_track_dt_resamples_a_time_stamped_csv(tmp_path, capsys):
+    csv = tmp_path / "timed.csv"
+    csv.write_text("t,x,y,theta\n" + "".join(f"{0.1 * i:.1f},{0.02 * i:.3f},0,0\n"
+                                             for i in range(21)))
+    out = tmp_path / "o"
+    rc = main(["track", "--trajectory", str(csv), "--plant", "kinematic", "--controller",
+               "mpc", "--dt", "0.025", "--out", str(out)])
+    assert rc == 0, capsys.readouterr().err
+    t = _log_times(out)
+    assert np.allclose(np.diff(t), 0.025, rtol=0, atol=1e-9)
+    assert t[-1] == pytest.approx(2.0, abs=0.025)

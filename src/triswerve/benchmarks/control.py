@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from triswerve.io import ProgressFn
-from triswerve.types import SolveInfo
+from triswerve.types import DEFAULT_DT, SolveInfo
 
 TRAJECTORY = "figure-eight"
 
@@ -228,7 +228,7 @@ def run_benchmark(*, quick: bool, progress: ProgressFn) -> dict[str, Any]:
     from triswerve.robot.params import RobotParams
 
     params = RobotParams.paper()
-    traj = load_trajectory(TRAJECTORY, params, dt=0.01)
+    traj = load_trajectory(TRAJECTORY, params, dt=DEFAULT_DT)
     configs = _configs(quick)
     repeats = 1 if quick else 3
     cases = [_Case(params, *c) for c in configs]

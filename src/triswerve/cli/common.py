@@ -12,6 +12,7 @@ from triswerve.outputs import output_folder
 from triswerve.robot.params import BUILTIN_ROBOTS, RobotParams, load_robot
 from triswerve.sim.factory import plant_names
 from triswerve.sim.health import DEFAULT_MAX_DEVIATION_M
+from triswerve.types import DEFAULT_DT
 
 
 def add_robot_argument(parser: argparse.ArgumentParser) -> None:
@@ -81,7 +82,7 @@ PLANT_NAMES = plant_names()
 def add_tracking_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of one tracking run that ``track`` and ``navigate`` share:
     ``--controller``, ``--horizon``, ``--model``, ``--plant``, ``--seed``, ``--config``,
-    ``--max-deviation`` (checked by :func:`check_tracking_arguments`)."""
+    ``--dt``, ``--max-deviation`` (checked by :func:`check_tracking_arguments`)."""
     parser.add_argument("--controller", choices=CONTROLLERS, default="dmpc",
                         help="dmpc (curvature-adaptive horizon) or mpc (fixed horizon); "
                              "default dmpc")
@@ -96,6 +97,10 @@ def add_tracking_arguments(parser: argparse.ArgumentParser) -> None:
                         help="seed of the plant's noise generator (default 0)")
     parser.add_argument("--config", type=Path, default=None, metavar="FILE.toml",
                         help="run config with [tracker], [plant], [faults] tables (docs/config.md)")
+    parser.add_argument("--dt", type=float, default=DEFAULT_DT, metavar="S",
+                        help="control period [s]: the reference is sampled at it (a "
+                             "time-stamped CSV is resampled) and the plant and tracker step "
+                             f"at it (default {DEFAULT_DT:g})")
     parser.add_argument("--max-deviation", type=float, default=DEFAULT_MAX_DEVIATION_M,
                         metavar="M",
                         help="divergence threshold [m]: the run fails (exit 4) when the robot "
@@ -115,6 +120,7 @@ def check_tracking_arguments(args: argparse.Namespace) -> None:
     if args.horizon is not None and args.horizon < 1:
         raise ConfigError(f"--horizon: expected an integer >= 1, got {args.horizon}")
     check_positive(args.speed, "--speed", "m/s")
+    check_positive(args.dt, "--dt", "s")
     check_positive(args.max_deviation, "--max-deviation", "m")
     check_seed(args.seed)
 

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from triswerve.cli.common import CONTROLLERS, add_out_argument, add_robot_argument
+from triswerve.types import DEFAULT_DT
 
 COMMAND = "export-c"
 HELP = "write the tracker step (body model, DMPC or MPC) as a C99 float32 library"
@@ -20,8 +21,8 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controller", choices=CONTROLLERS, default="dmpc",
                         help="dmpc (curvature-adaptive horizon, default) or mpc (fixed "
                              "tracker.prediction_horizon)")
-    parser.add_argument("--dt", type=float, default=0.01, metavar="SECONDS",
-                        help="control period [s] (default 0.01)")
+    parser.add_argument("--dt", type=float, default=DEFAULT_DT, metavar="SECONDS",
+                        help=f"control period [s] (default {DEFAULT_DT:g})")
     add_out_argument(parser)
     parser.set_defaults(func=run)
 

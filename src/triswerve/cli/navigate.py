@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
                           controller=args.controller, model=args.model, plant=args.plant,
                           config=cfg, seed=args.seed, max_deviation_m=args.max_deviation,
                           speed=args.speed, horizon=args.horizon, resolution=args.resolution,
-                          heading_bins=args.heading_bins,
+                          heading_bins=args.heading_bins, dt=args.dt,
                           progress=progress_printer(f"navigate {world_map.name}"))
         written = save_navigation(tmp, result, world_map, params)
         written += write_run_exports(args, result.tracking.log, result.trajectory, params,

@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.video, "--video")
     params = robot_from_args(args)
     cfg = load_run_config(args.config)
-    traj = load_trajectory(args.trajectory, params, speed=args.speed, dt=0.01,
+    traj = load_trajectory(args.trajectory, params, speed=args.speed, dt=args.dt,
                            retime=args.retime,
                            progress=progress_printer(f"load {args.trajectory}"))
     out: Path = args.out

@@ -8,6 +8,7 @@ import sys
 from triswerve.cli.common import add_out_argument, add_robot_argument, out_folder, robot_from_args
 from triswerve.cli.progress import progress_printer
 from triswerve.errors import TrajectoryError
+from triswerve.types import DEFAULT_DT
 
 COMMAND = "trajectory"
 HELP = "build a reference trajectory (built-in or CSV) within the robot's limits; write CSV + PNG"
@@ -22,8 +23,8 @@ def register(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--speed", type=float, default=None, metavar="V",
                         help="cap on the body speed [m/s] (not for time-stamped CSV)")
-    parser.add_argument("--dt", type=float, default=0.01, metavar="S",
-                        help="sample period [s] (default 0.01)")
+    parser.add_argument("--dt", type=float, default=DEFAULT_DT, metavar="S",
+                        help=f"sample period [s] (default {DEFAULT_DT:g})")
     parser.add_argument("--smooth", type=float, default=None, metavar="M",
                         help="local-fit window [m] for noisy CSV points (0: as given; "
                              "default: 0.01 for points closer than 5 mm, else 0)")

@@ -45,7 +45,7 @@ from triswerve.robot.kinematics import (
 )
 from triswerve.robot.modules import ModuleCommander
 from triswerve.robot.params import RobotParams
-from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates
+from triswerve.types import DEFAULT_DT, BodyTwist, ControlCommand, FloatArray, ModuleStates
 
 if TYPE_CHECKING:
     from triswerve.control.config import TrackerConfig
@@ -249,7 +249,7 @@ class BodyModel:
         """The control period T [s] the rotation of :meth:`increment` uses."""
         self._dt = float(dt)
 
-    _dt = 0.01
+    _dt = DEFAULT_DT
 
     @staticmethod
     def rotations(turns: FloatArray) -> FloatArray:
@@ -656,7 +656,7 @@ class ModuleModel:
         bound = self.rate * self._dt
         return np.clip(out, u_prev - bound, u_prev + bound)
 
-    _dt = 0.01
+    _dt = DEFAULT_DT
 
     def rows(self, ubar: FloatArray, u_prev: FloatArray, angles: FloatArray, nc: int,
              dt: float, yaw_band: tuple[FloatArray, FloatArray] | None = None

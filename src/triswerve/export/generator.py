@@ -26,6 +26,7 @@ from triswerve.errors import ConfigError
 from triswerve.io import atomic_open
 from triswerve.robot.modules import ModuleCommandConfig
 from triswerve.robot.params import RobotParams
+from triswerve.types import DEFAULT_DT
 
 TEMPLATE_FILES = ("tsw_step.c", "tsw_step.h", "tsw_arena.c", "tsw_arena.h",
                   "tsw_daqp_float.h", "Makefile")
@@ -44,7 +45,7 @@ class ExportSpec:
     config: TrackerConfig
     controller: str = "dmpc"
     """``"dmpc"`` (curvature law) or ``"mpc"`` (fixed ``config.prediction_horizon``)."""
-    dt: float = 0.01
+    dt: float = DEFAULT_DT
     """Control period [s]."""
 
     def __post_init__(self) -> None:

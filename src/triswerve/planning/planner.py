@@ -48,7 +48,7 @@ from triswerve.planning.triangulation import (
 from triswerve.reference.parametrise import trajectory_from_path
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
-from triswerve.types import FloatArray, Pose
+from triswerve.types import DEFAULT_DT, FloatArray, Pose
 
 PLANNERS = ("se2", "triangulation")
 
@@ -81,7 +81,7 @@ class PlannedPath:
     over); a user's :class:`Planner` names itself."""
 
     def to_trajectory(self, params: RobotParams, *, speed: float | None = None,
-                      dt: float = 0.01, name: str = "plan") -> Trajectory:
+                      dt: float = DEFAULT_DT, name: str = "plan") -> Trajectory:
         """The time-parametrised reference of this path: its points and headings, with a
         speed profile within the robot's limits (and ``speed`` [m/s], if given), sampled
         every ``dt`` [s] (:func:`~triswerve.reference.parametrise.trajectory_from_path`)."""

@@ -27,7 +27,7 @@ from triswerve.errors import TrajectoryError
 from triswerve.reference.parametrise import trajectory_from_path
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
-from triswerve.types import FloatArray
+from triswerve.types import DEFAULT_DT, FloatArray
 
 BUILTIN_TRAJECTORIES: tuple[str, ...] = ("straight", "circle", "figure-eight", "complex")
 """Names accepted by :func:`builtin_trajectory`."""
@@ -80,7 +80,7 @@ def _complex_poses(params: RobotParams) -> FloatArray:
 
 
 def builtin_trajectory(
-    name: str, params: RobotParams, *, speed: float | None = None, dt: float = 0.01
+    name: str, params: RobotParams, *, speed: float | None = None, dt: float = DEFAULT_DT
 ) -> Trajectory:
     """A built-in trajectory (see the module docstring) for ``params``' limits.
 

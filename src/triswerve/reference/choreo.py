@@ -29,6 +29,7 @@ from triswerve.reference.checks import limit_usage
 from triswerve.reference.csv_io import trajectory_from_samples
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
+from triswerve.types import DEFAULT_DT
 
 LIMIT_TOLERANCE = 1e-6
 """Usage above 1 + this (of any limit) refuses the trajectory (rounding is not excess)."""
@@ -98,7 +99,7 @@ def read_choreo(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return t, rows[:, 1:4], rows[:, 4:7]
 
 
-def load_choreo(path: str | Path, params: RobotParams, *, dt: float = 0.01) -> Trajectory:
+def load_choreo(path: str | Path, params: RobotParams, *, dt: float = DEFAULT_DT) -> Trajectory:
     """A Choreo ``.traj`` as a reference for ``params``'s robot (see the module docstring).
 
     Raises

@@ -31,7 +31,7 @@ from triswerve.reference.path import arc_length, curvature, distinct_mask, fit_p
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 from triswerve.tables import parse_number, read_rows, read_text
-from triswerve.types import FloatArray
+from triswerve.types import DEFAULT_DT, FloatArray
 
 TRAJECTORY_COLUMNS = ("t", "x", "y", "theta", "vx", "vy", "omega", "kappa")
 """Columns of a written trajectory: time [s], pose in {W} [m, m, rad], body twist in {B}
@@ -101,7 +101,7 @@ def _column(columns: list[str], name: str) -> int:
 
 
 def trajectory_from_samples(
-    t: FloatArray, poses: FloatArray, *, dt: float = 0.01, name: str = "samples",
+    t: FloatArray, poses: FloatArray, *, dt: float = DEFAULT_DT, name: str = "samples",
     curvature_window: float = 0.0, rates: FloatArray | None = None,
 ) -> Trajectory:
     """Resample time-stamped poses every ``dt`` into a :class:`Trajectory`.
@@ -189,7 +189,7 @@ def default_smoothing(xy: FloatArray) -> float:
 
 
 def load_trajectory_csv(
-    path: str | Path, params: RobotParams, *, speed: float | None = None, dt: float = 0.01,
+    path: str | Path, params: RobotParams, *, speed: float | None = None, dt: float = DEFAULT_DT,
     smoothing: float | None = None, retime: bool = False, progress: ProgressFn | None = None,
 ) -> Trajectory:
     """Load a CSV trajectory or path (see the module docstring).

@@ -10,10 +10,11 @@ from triswerve.reference.builtin import BUILTIN_TRAJECTORIES, builtin_trajectory
 from triswerve.reference.csv_io import load_trajectory_csv
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
+from triswerve.types import DEFAULT_DT
 
 
 def load_trajectory(
-    spec: str, params: RobotParams, *, speed: float | None = None, dt: float = 0.01,
+    spec: str, params: RobotParams, *, speed: float | None = None, dt: float = DEFAULT_DT,
     smoothing: float | None = None, retime: bool = False, progress: ProgressFn | None = None,
 ) -> Trajectory:
     """A reference trajectory from a built-in name or a CSV file.

@@ -23,7 +23,7 @@ from triswerve.reference.path import PathGeometry, fit_path
 from triswerve.reference.speed_profile import SpeedProfile, speed_profile
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
-from triswerve.types import FloatArray
+from triswerve.types import DEFAULT_DT, FloatArray
 
 DEFAULT_SPACING = 0.005
 """Arc-length grid of the speed profile [m]: three nodes per 10 ms step at 1.5 m/s."""
@@ -162,7 +162,7 @@ def trajectory_from_path(
     *,
     heading: HeadingProfile | str | float | ArrayLike = "tangent",
     speed: float | None = None,
-    dt: float = 0.01,
+    dt: float = DEFAULT_DT,
     name: str = "path",
     smoothing: float = 0.0,
     spacing: float = DEFAULT_SPACING,

@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike
 from triswerve.errors import ConfigError
 from triswerve.robot.kinematics import inverse_kinematics_many
 from triswerve.robot.params import RobotParams
-from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates
+from triswerve.types import DEFAULT_DT, BodyTwist, ControlCommand, FloatArray, ModuleStates
 
 _TWO_PI = 2.0 * math.pi
 _HALF_PI = 0.5 * math.pi
@@ -100,7 +100,7 @@ class ModuleCommander:
     """Stateful module logic: remembers the last steering setpoints between periods."""
 
     def __init__(
-        self, params: RobotParams, config: ModuleCommandConfig | None = None, dt: float = 0.01
+        self, params: RobotParams, config: ModuleCommandConfig | None = None, dt: float = DEFAULT_DT
     ) -> None:
         self.params = params
         self.config = config or ModuleCommandConfig()

@@ -31,7 +31,7 @@ from triswerve.analysis.pose_log import PoseLog, pose_log_from_samples
 from triswerve.errors import LogError
 from triswerve.geometry import yaw_from_quaternion
 from triswerve.ros.deps import require_rosbags, typestore
-from triswerve.types import FloatArray
+from triswerve.types import DEFAULT_DT, FloatArray
 
 if TYPE_CHECKING:
     from triswerve.reference.trajectory import Trajectory
@@ -302,7 +302,7 @@ def load_bag_path(path: str | Path, topic: str) -> tuple[FloatArray, FloatArray 
 
 
 def load_bag_reference(path: str | Path, topic: str, params: RobotParams, *,
-                       speed: float | None = None, dt: float = 0.01) -> Trajectory:
+                       speed: float | None = None, dt: float = DEFAULT_DT) -> Trajectory:
     """The last ``nav_msgs/msg/Path`` on ``topic`` as a reference trajectory: the path
     time-parametrised within the robot's limits (``speed`` caps it), with its poses'
     headings (tangent headings when it carries none)."""

@@ -23,7 +23,7 @@ from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep, substep_count
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.sensors import SensorSuite
-from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
+from triswerve.types import DEFAULT_DT, BodyTwist, ControlCommand, ModuleStates, Pose
 
 
 def lag_step(value: np.ndarray, target: np.ndarray, alpha: float, max_step: float) -> np.ndarray:
@@ -59,7 +59,7 @@ class ActuatedPlant:
     name = "actuated"
 
     def __init__(self, params: RobotParams, config: PlantConfig | None = None, *,
-                 dt: float = 0.01) -> None:
+                 dt: float = DEFAULT_DT) -> None:
         cfg = config or PlantConfig()
         self.params = params
         self.config = cfg

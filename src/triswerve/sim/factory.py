@@ -17,9 +17,7 @@ from triswerve.robot.params import RobotParams
 from triswerve.sim.base import Plant
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.mujoco_model import ModelOptions
-
-DEFAULT_DT = 0.01
-"""Control period of a plant built by name when none is given [s]."""
+from triswerve.types import DEFAULT_DT
 
 
 class PlantFactory(Protocol):
@@ -86,8 +84,8 @@ def make_plant(plant: str | ModelOptions | Plant, params: RobotParams,
         Settings of a built plant (default :class:`PlantConfig`); must be None with a
         plant instance (it is already configured).
     dt : float, optional
-        Control period [s]: default :data:`DEFAULT_DT` for a built plant; for a plant
-        instance, checked against its ``dt`` when given.
+        Control period [s]: default :data:`~triswerve.types.DEFAULT_DT` for a built
+        plant; for a plant instance, checked against its ``dt`` when given.
 
     Raises
     ------

@@ -9,7 +9,7 @@ from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.sensors import SensorSuite
-from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
+from triswerve.types import DEFAULT_DT, BodyTwist, ControlCommand, ModuleStates, Pose
 
 
 class KinematicPlant:
@@ -32,7 +32,7 @@ class KinematicPlant:
     name = "kinematic"
 
     def __init__(self, params: RobotParams, config: PlantConfig | None = None, *,
-                 dt: float = 0.01) -> None:
+                 dt: float = DEFAULT_DT) -> None:
         self.params = params
         self.config = config or PlantConfig()
         self.dt = float(dt)

@@ -24,7 +24,7 @@ from triswerve.sim.base import PlantStep, substep_count
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.mujoco_model import ModelOptions, RobotModel, compile_model, import_mujoco
 from triswerve.sim.sensors import SensorSuite
-from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose
+from triswerve.types import DEFAULT_DT, BodyTwist, ControlCommand, FloatArray, ModuleStates, Pose
 
 SETTLE_TIME = 0.1
 """Time the robot is left to settle on its wheels at reset [s] (then re-placed)."""
@@ -72,7 +72,7 @@ class MujocoPlant:
     name = "mujoco"
 
     def __init__(self, params: RobotParams, config: PlantConfig | None = None, *,
-                 dt: float = 0.01, options: ModelOptions | None = None) -> None:
+                 dt: float = DEFAULT_DT, options: ModelOptions | None = None) -> None:
         cfg = config or PlantConfig()
         opt = options or ModelOptions()
         self.config = cfg

@@ -37,7 +37,7 @@ from triswerve.robot.params import RobotParams
 from triswerve.sim.faults import FAULTY_PLANTS
 from triswerve.stress.feasibility import DEFAULT_TOLERANCE, ratio_violations, reference_ratios
 from triswerve.stress.references import CaseSpace, random_reference
-from triswerve.types import FloatArray
+from triswerve.types import DEFAULT_DT, FloatArray
 
 CASE_FILE = "case.csv"
 """Name of a case's reference file, as its command refers to it."""
@@ -118,7 +118,7 @@ def write_reference_csv(path: str | Path, t: FloatArray, poses: FloatArray) -> N
     write_csv(path, ("t", "x", "y", "theta"), np.column_stack([t, poses]), fmt="%.17g")
 
 
-def read_back(t: FloatArray, poses: FloatArray, params: RobotParams, dt: float = 0.01
+def read_back(t: FloatArray, poses: FloatArray, params: RobotParams, dt: float = DEFAULT_DT
               ) -> Trajectory:
     """The trajectory ``track`` builds from these poses' CSV (named ``case.csv``)."""
     with tempfile.TemporaryDirectory(prefix="triswerve-stress-") as tmp:
@@ -139,7 +139,7 @@ def generate_case(seed: int, index: int, params: RobotParams, *, robot: str = "p
                   models: Sequence[str] = ("body", "module"),
                   controllers: Sequence[str] = ("dmpc", "mpc"), faults: bool = False,
                   space: CaseSpace | None = None, tolerance: float = DEFAULT_TOLERANCE,
-                  dt: float = 0.01) -> StressCase:
+                  dt: float = DEFAULT_DT) -> StressCase:
     """The stress case ``index`` of the campaign seeded ``seed`` (see the module doc).
 
     Raises

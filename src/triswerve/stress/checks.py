@@ -54,7 +54,7 @@ from triswerve.geometry import wrap_angle
 from triswerve.robot.params import RobotParams
 from triswerve.sim.runlog import RunLog
 from triswerve.stress.measures import increments, path_errors, world_velocity_increments
-from triswerve.types import FloatArray
+from triswerve.types import DEFAULT_DT, FloatArray
 
 LIMIT_CHECKS = ("body_speed", "yaw_rate", "wheel_speed", "wheel_accel", "steer_rate",
                 "body_accel", "yaw_accel")
@@ -206,7 +206,7 @@ def _ratio_check(name: str, ratio: np.ndarray, what: str, tol: float, t: np.ndar
 def limit_checks(log: RunLog, params: RobotParams, tol: float) -> list[CheckResult]:
     """The commands against every limit (:data:`LIMIT_CHECKS`, in that order)."""
     lim = params.limits
-    dt = float(log.t[1] - log.t[0]) if len(log) > 1 else 0.01
+    dt = float(log.t[1] - log.t[0]) if len(log) > 1 else DEFAULT_DT
     cmd = np.asarray(log.cmd_twist, dtype=float)
     v_set = np.asarray(log.set_speed, dtype=float)
     d_set = np.asarray(log.set_angle, dtype=float)
@@ -287,7 +287,7 @@ def check_run(log: RunLog, params: RobotParams, *, reference_steps: int,
     checks += [step, _replay(log, replays)]
     cmd = np.asarray(log.cmd_twist[:, :2], dtype=float)
     body_inc = np.abs(increments(cmd, log.true_twist[0, :2])) / (
-        params.limits.max_body_accel * (float(t[1] - t[0]) if k > 1 else 0.01))
+        params.limits.max_body_accel * (float(t[1] - t[0]) if k > 1 else DEFAULT_DT))
     return RunVerdict(
         checks=tuple(checks), lateral_max_m=float(np.max(lateral)),
         deviation_max_m=float(np.max(dev)), start_deviation_m=float(dev[0]),

@@ -32,7 +32,7 @@ from triswerve.reference.heading import HeadingProfile
 from triswerve.reference.parametrise import trajectory_from_path
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
-from triswerve.types import FloatArray
+from triswerve.types import DEFAULT_DT, FloatArray
 
 HEADING_PROFILES = ("tangent", "fixed", "spin", "stop-and-turn")
 """Heading profiles of stress references (see the module docstring)."""
@@ -137,7 +137,7 @@ def generation_limits(params: RobotParams) -> RobotParams:
 
 
 def random_reference(rng: np.random.Generator, params: RobotParams, space: CaseSpace,
-                     heading: str, speed_cap: float, dt: float = 0.01
+                     heading: str, speed_cap: float, dt: float = DEFAULT_DT
                      ) -> tuple[FloatArray, FloatArray]:
     """Time-stamped poses of a random reference with the given heading profile.
 

@@ -32,7 +32,7 @@ from triswerve.sim.faults.types import (
     StuckModule,
 )
 from triswerve.sim.safety import SafetyWatchdog
-from triswerve.types import ControlCommand, ModuleStates, Pose
+from triswerve.types import DEFAULT_DT, ControlCommand, ModuleStates, Pose
 
 FAULTY_PLANTS = ("actuated", "mujoco")
 """Plants faults can be injected into (the kinematic plant has no modules to break)."""
@@ -216,7 +216,7 @@ class FaultyPlant:
 
 
 def make_faulty_plant(name: str, params: RobotParams, config: PlantConfig | None,
-                      faults: FaultConfig, *, dt: float = 0.01) -> Plant:
+                      faults: FaultConfig, *, dt: float = DEFAULT_DT) -> Plant:
     """The named plant with ``faults``; without faults, exactly ``make_plant``'s plant.
 
     Raises
