@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from triswerve.errors import ConfigError
+
 FloatArray = NDArray[np.float64]
 
 DEFAULT_DT = 0.01
@@ -75,7 +77,7 @@ class ModuleStates:
         speeds = np.asarray(self.speeds, dtype=float).reshape(-1)
         angles = np.asarray(self.angles, dtype=float).reshape(-1)
         if speeds.shape != angles.shape:
-            raise ValueError(
+            raise ConfigError(
                 f"ModuleStates: speeds has shape {speeds.shape}, angles {angles.shape}; "
                 "expected equal shapes (N,)"
             )

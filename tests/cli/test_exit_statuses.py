@@ -179,3 +179,10 @@ def test_domain_classes_name_their_own_fields_and_loaders_pass_the_path():
         CurvatureHorizon(HorizonLaw(b0=0.5, b1=1.0), 0, None)
     with pytest.raises(ConfigError, match=r"^run\.toml: tracker\.dmpc\.b0: expected"):
         DmpcConfig.from_dict({"b0": 0}, "run.toml: tracker.dmpc")
+
+
+def test_mismatched_module_states_are_a_config_error():
+    from triswerve.types import ModuleStates
+
+    with pytest.raises(ConfigError, match=r"ModuleStates: speeds has shape \(3,\), angles \(4,\)"):
+        ModuleStates(speeds=np.zeros(3), angles=np.zeros(4))

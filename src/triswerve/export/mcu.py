@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from triswerve.errors import ConfigError
 from triswerve.export.generator import ExportSpec
 from triswerve.export.native import BuildError, CTracker, run_tool
 from triswerve.reference.trajectory import Trajectory
@@ -307,7 +308,7 @@ def emulate(spec: ExportSpec, traj: Trajectory, work_dir: Path, *, steps: int | 
     (``warm_up``: both builds call ``tsw_warm_up`` at the start).  ``native``: an
     already built host library of ``spec`` to record with (its folder is cross-built)."""
     if native is not None and (native.spec != spec or native.warm_up != warm_up):
-        raise ValueError("native: built for another spec or warm-up setting")
+        raise ConfigError("native: built for another spec or warm-up setting")
     ctr = native if native is not None else CTracker(spec, work_dir / "export",
                                                      warm_up=warm_up)
     export_dir = ctr.folder

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from triswerve.errors import TrajectoryError
+from triswerve.errors import ConfigError, TrajectoryError
 from triswerve.io import write_csv
 from triswerve.reference.csv_io import load_trajectory_csv
 from triswerve.reference.trajectory import Trajectory
@@ -144,8 +144,9 @@ def generate_case(seed: int, index: int, params: RobotParams, *, robot: str = "p
 
     Raises
     ------
-    RuntimeError
-        No feasible reference within :data:`MAX_ATTEMPTS` draws.
+    ConfigError
+        No feasible reference for the robot (its limits, the case space) within
+        :data:`MAX_ATTEMPTS` draws.
     """
     space = space or CaseSpace()
     combos = combinations(plants, models, controllers)
@@ -179,8 +180,9 @@ def generate_case(seed: int, index: int, params: RobotParams, *, robot: str = "p
                           initial_offset=offset,
                           faults=fault, robot=robot, t=t, poses=poses, reference=reference,
                           usage=usage, attempts=attempt + 1)
-    raise RuntimeError(f"stress case {index} (seed {seed}, {heading}): no feasible reference "
-                       f"in {MAX_ATTEMPTS} draws; last: {'; '.join(problems)}")
+    raise ConfigError(f"stress case {index} (seed {seed}, {heading}): no feasible reference "
+                      f"for robot '{params.name}' in {MAX_ATTEMPTS} draws; last: "
+                      f"{'; '.join(problems)}")
 
 
 def _num(v: float) -> str:
