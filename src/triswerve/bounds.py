@@ -25,6 +25,8 @@ MAX_LATTICE_CELLS = 50_000_000
 occupancy flags, about a 60 m x 60 m map at 5 cm and 36 bins (more memory for costs)."""
 MAX_BOUNDARY_POINTS = 1_000_000
 """Boundary samples of the free-space triangulation (walls and obstacle outlines)."""
+MAX_SUBSTEPS = 10_000
+"""Internal steps of a simulated plant per control period (10 s at a 1 ms substep)."""
 MAX_COORDINATE = 1e7
 """Largest coordinate of a path point or pose [m] (UTM northings are below 1e7 m;
 beyond it a micrometre is below the resolution of a double)."""

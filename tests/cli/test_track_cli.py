@@ -60,6 +60,9 @@ def test_track_mpc_options(tmp_path, capsys):
     (["--trajectory", "straight", "--config", "/nonexistent.toml"], "no such config file"),
     (["--trajectory", "straight", "--dt", "0"], "--dt: expected a positive number [s]"),
     (["--trajectory", "straight", "--dt", "nan"], "--dt: expected a positive number [s]"),
+    (["--trajectory", "straight", "--dt", "1e300"], "--dt: expected a control period <= 1 s"),
+    (["--trajectory", "straight", "--dt", "0.0125"], "plant.substep: the control period "
+                                                     "0.0125 s is not a whole multiple"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, match):
     cfg = tmp_path / "bad.toml"

@@ -67,3 +67,13 @@ def test_defaults_name_the_one_constant():
                     literal.add(rel)  # a dataclass field (ExportSpec.dt)
     assert literal <= PENDING, sorted(literal - PENDING)
     assert DEFAULT_DT == 0.01
+
+
+def test_a_period_of_too_many_substeps_is_refused_not_simulated():
+    """A period in ms given as s would make every step run 10^7 substeps."""
+    from triswerve.sim.actuated import ActuatedPlant
+
+    with pytest.raises(ConfigError, match=r"plant\.substep: steps of 0\.001 s in the control "
+                                          r"period 10000 s: 1e\+07 is more than the limit"):
+        ActuatedPlant(PAPER, dt=1e4)
+    assert ActuatedPlant(PAPER, dt=10.0).n_substeps == 10_000  # the limit itself is allowed

@@ -79,6 +79,11 @@ PLANT_NAMES = plant_names()
 """Simulated plants the commands accept: the plant registry's names at import."""
 
 
+MAX_CONTROL_PERIOD_S = 1.0
+"""Longest ``--dt`` of a tracking run [s]: a tracker that steps less often than 1 Hz is
+not tracking (and a period in ms given as s is caught)."""
+
+
 def add_tracking_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of one tracking run that ``track`` and ``navigate`` share:
     ``--controller``, ``--horizon``, ``--model``, ``--plant``, ``--seed``, ``--config``,
@@ -100,7 +105,8 @@ def add_tracking_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dt", type=float, default=DEFAULT_DT, metavar="S",
                         help="control period [s]: the reference is sampled at it (a "
                              "time-stamped CSV is resampled) and the plant and tracker step "
-                             f"at it (default {DEFAULT_DT:g})")
+                             f"at it (default {DEFAULT_DT:g}, at most "
+                             f"{MAX_CONTROL_PERIOD_S:g})")
     parser.add_argument("--max-deviation", type=float, default=DEFAULT_MAX_DEVIATION_M,
                         metavar="M",
                         help="divergence threshold [m]: the run fails (exit 4) when the robot "
@@ -121,6 +127,9 @@ def check_tracking_arguments(args: argparse.Namespace) -> None:
         raise ConfigError(f"--horizon: expected an integer >= 1, got {args.horizon}")
     check_positive(args.speed, "--speed", "m/s")
     check_positive(args.dt, "--dt", "s")
+    if args.dt > MAX_CONTROL_PERIOD_S:
+        raise ConfigError(f"--dt: expected a control period <= {MAX_CONTROL_PERIOD_S:g} s, "
+                          f"got {args.dt:g} (is it in seconds?)")
     check_positive(args.max_deviation, "--max-deviation", "m")
     check_seed(args.seed)
 

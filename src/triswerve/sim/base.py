@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from triswerve.bounds import MAX_SUBSTEPS, check_size
 from triswerve.errors import ConfigError
 from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
 
@@ -18,9 +19,13 @@ def substep_count(period: float, step: float, field_name: str) -> int:
     """How many internal steps of ``step`` [s] make one control ``period`` [s].
 
     Raises ConfigError naming ``field_name`` unless the period is a whole multiple of
-    the step (to 1e-9 relative).
+    the step (to 1e-9 relative) and at most :data:`~triswerve.bounds.MAX_SUBSTEPS` of
+    them (a period in ms read as s would otherwise stall every step).
     """
-    n = max(1, round(period / step))
+    ratio = period / step
+    check_size(ratio, MAX_SUBSTEPS, f"{field_name}: steps of {step:g} s in the control "
+               f"period {period:g} s", ConfigError, "is the period in seconds?")
+    n = max(1, round(ratio))
     if abs(n * step - period) > 1e-9 * period:
         raise ConfigError(f"{field_name}: the control period {period:g} s is not a whole "
                           f"multiple of {step:g} s")
