@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 
 import triswerve
+from triswerve.control.config import TrackerConfig
+from triswerve.control.factory import make_tracker
 from triswerve.errors import ConfigError
 from triswerve.reference.builtin import builtin_trajectory
 from triswerve.robot.params import load_robot
@@ -38,12 +40,15 @@ def test_a_plant_instance_is_checked_against_the_period_asked_for():
         make_plant(KinematicPlant(PAPER, dt=0.01), PAPER, dt=0.02)
 
 
-def test_a_named_plant_runs_at_the_trajectory_s_period():
-    traj = builtin_trajectory("straight", PAPER, dt=0.02)
-    result = track(PAPER, traj, controller="mpc", plant="kinematic")
+def test_plant_and_tracker_run_at_the_trajectory_s_period():
+    traj = builtin_trajectory("circle", PAPER, dt=0.02)
+    tracker = make_tracker(PAPER, TrackerConfig(), "dmpc")
+    assert tracker.dt == DEFAULT_DT  # type: ignore[attr-defined]  # until reset
+    result = track(PAPER, traj, tracker=tracker, plant="kinematic")
     assert result.healthy
     assert np.allclose(np.diff(result.log.t), 0.02, rtol=0, atol=1e-12)
     assert result.summary["dt_s"] == 0.02
+    assert tracker.dt == 0.02  # type: ignore[attr-defined]  # the tracker took the period
     assert result.metrics.lateral_error_max_m < 1e-6  # ideal plant, exact reference
 
 
