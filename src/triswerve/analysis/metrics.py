@@ -83,7 +83,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from triswerve.analysis.history import PoseHistory, SolverHistory
-from triswerve.errors import TrajectoryError
+from triswerve.errors import ConfigError, LogError, TrajectoryError
 from triswerve.geometry import wrap_angle
 from triswerve.reference.trajectory import Trajectory
 from triswerve.types import FloatArray, JsonObject, JsonValue
@@ -438,9 +438,9 @@ def path_errors(t: ArrayLike, poses: ArrayLike, reference: Trajectory, *,
     tt = np.asarray(t, dtype=float).reshape(-1)
     p = np.asarray(poses, dtype=float).reshape(-1, 3)
     if tt.shape[0] != p.shape[0]:
-        raise ValueError(f"t has {tt.shape[0]} samples, poses {p.shape[0]}")
+        raise LogError(f"t has {tt.shape[0]} samples, poses {p.shape[0]}")
     if window is not None and not window > 0:
-        raise ValueError(f"window: expected a positive number of metres or None, got {window}")
+        raise ConfigError(f"window: expected a positive number of metres or None, got {window}")
     path = _Path(reference)
     s_time = np.interp(tt, reference.t, path.s_samples)  # time-indexed reference arc length
     k = p.shape[0]
@@ -513,7 +513,7 @@ def compute_metrics(t: ArrayLike, poses: ArrayLike, reference: Trajectory, *,
     if errors is None:
         e = path_errors(tt, p, reference, window=window)
     elif errors.lateral.shape != tt.shape:
-        raise ValueError(f"errors has {errors.lateral.shape[0]} samples, t {tt.shape[0]}")
+        raise LogError(f"errors has {errors.lateral.shape[0]} samples, t {tt.shape[0]}")
     else:
         e = errors
     ct = None if compute_us is None else np.asarray(compute_us, dtype=float)

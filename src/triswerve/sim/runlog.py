@@ -108,12 +108,12 @@ class RunLog:
             if f.name == "status":
                 object.__setattr__(self, f.name, tuple(str(s) for s in v))
                 if len(self.status) != k:
-                    raise ValueError(f"RunLog.status: expected {k} entries, got {len(self.status)}")
+                    raise LogError(f"RunLog.status: expected {k} entries, got {len(self.status)}")
                 continue
             dtype = int if f.name in ("horizon", "control_horizon") else float
             a = np.array(v, dtype=dtype)
             if a.shape[0] != k:
-                raise ValueError(f"RunLog.{f.name}: expected {k} rows, got shape {a.shape}")
+                raise LogError(f"RunLog.{f.name}: expected {k} rows, got shape {a.shape}")
             a.setflags(write=False)
             object.__setattr__(self, f.name, a)
 

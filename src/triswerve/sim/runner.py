@@ -193,7 +193,7 @@ def run_closed_loop(plant: Plant, tracker: Tracker, trajectory: Trajectory, *,
         cmd, info = tracker.compute(k, est)
         call, cpu = time.perf_counter() - t0, time.thread_time() - c0
         if cmd.modules.n != n:
-            raise ValueError(f"tracker returned {cmd.modules.n} module setpoints; plant has {n}")
+            raise ConfigError(f"tracker returned {cmd.modules.n} module setpoints; plant has {n}")
         record.add(ps, est, valid, cmd, info, call, cpu)
         steps = k + 1
         if progress is not None and (steps % every == 0 or steps == total):
