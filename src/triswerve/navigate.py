@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from triswerve.config import RunConfig
+from triswerve.errors import LogError
 from triswerve.io import ProgressFn, save_figure, write_csv, write_json
 from triswerve.planning.collision import CollisionChecker, footprint_at
 from triswerve.planning.maps import Map, PolygonObstacle
@@ -41,7 +42,7 @@ from triswerve.robot.params import RobotParams
 from triswerve.sim.base import Plant
 from triswerve.sim.health import DEFAULT_MAX_DEVIATION_M, RunHealth
 from triswerve.tracking import TrackResult, track
-from triswerve.types import FloatArray, JsonObject, Pose
+from triswerve.types import DEFAULT_DT, FloatArray, JsonObject, Pose
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -63,7 +64,7 @@ def reference_speed(params: RobotParams) -> float:
 
 
 def trajectory_from_plan(params: RobotParams, path: PlannedPath, *, speed: float | None = None,
-                         dt: float = 0.01, name: str = "plan") -> Trajectory:
+                         dt: float = DEFAULT_DT, name: str = "plan") -> Trajectory:
     """The reference for a planned path: its points and headings, time-parametrised.
 
     The same as loading the plan's ``path.csv`` (``x, y, theta``) with
@@ -179,7 +180,7 @@ def check_execution(world_map: Map, footprint: ArrayLike, t: ArrayLike, poses: A
     tt = np.asarray(t, dtype=float).reshape(-1)
     p = np.asarray(poses, dtype=float).reshape(-1, 3)
     if len(tt) != len(p):
-        raise ValueError(f"check_execution: {len(tt)} times but {len(p)} poses")
+        raise LogError(f"check_execution: {len(tt)} times but {len(p)} poses")
     ok = np.all(np.isfinite(p), axis=1)
     clear = np.full(len(p), np.nan)
     hit = np.zeros(len(p), dtype=bool)
@@ -235,7 +236,7 @@ def navigate(world_map: Map, params: RobotParams, start: Pose | ArrayLike,
              plant: str | Plant = "actuated", config: RunConfig | None = None,
              seed: int | None = 0, max_deviation_m: float = DEFAULT_MAX_DEVIATION_M,
              speed: float | None = None, horizon: int | None = None,
-             resolution: float = 0.05, heading_bins: int = 36, dt: float = 0.01,
+             resolution: float = 0.05, heading_bins: int = 36, dt: float = DEFAULT_DT,
              progress: ProgressFn | None = None) -> NavigationResult:
     """Plan from ``start`` to ``goal`` for the robot's footprint, track the plan, check it.
 

@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING, ForwardRef, TypeAlias
 import numpy as np
 from numpy.typing import NDArray
 
+from triswerve.errors import ConfigError
+
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int_]
 BoolArray = NDArray[np.bool_]
@@ -27,6 +29,12 @@ else:  # the same, with its self-reference bound to this module for typing.get_t
 read-only containers, so that a ``dict[str, float]`` or a tuple is one too."""
 JsonObject: TypeAlias = dict[str, JsonValue]
 """A JSON object: what ``summary.json`` and the other reports hold."""
+
+DEFAULT_DT = 0.01
+"""The control period [s] when none is given: the default of every function that samples a
+reference or builds a plant.  A run's period is its trajectory's ``dt``; plants and
+trackers are built for it or checked against it
+(:func:`triswerve.sim.runner.run_closed_loop`)."""
 
 
 @dataclass(frozen=True)
@@ -84,7 +92,7 @@ class ModuleStates:
         speeds = np.asarray(self.speeds, dtype=float).reshape(-1)
         angles = np.asarray(self.angles, dtype=float).reshape(-1)
         if speeds.shape != angles.shape:
-            raise ValueError(
+            raise ConfigError(
                 f"ModuleStates: speeds has shape {speeds.shape}, angles {angles.shape}; "
                 "expected equal shapes (N,)"
             )

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from triswerve.analysis.robot_track import RobotTrack, frame_times
-from triswerve.errors import TriswerveError
+from triswerve.errors import VideoUnavailable
 from triswerve.io import ProgressFn, atomic_path, no_progress
 from triswerve.robot.params import RobotParams
 from triswerve.types import FloatArray
@@ -39,12 +39,6 @@ if TYPE_CHECKING:
     from mujoco import MjModel, Renderer
 
 VIDEO_SUFFIXES = (".gif", ".mp4")
-
-
-class VideoUnavailable(TriswerveError, RuntimeError):
-    """A video cannot be made here: no OpenGL backend, no MP4 encoder, or a bad suffix."""
-
-    exit_code = 2
 
 
 def check_video_suffix(out: str | Path) -> None:

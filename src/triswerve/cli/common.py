@@ -12,6 +12,7 @@ from triswerve.outputs import output_folder
 from triswerve.robot.params import BUILTIN_ROBOTS, RobotParams, load_robot
 from triswerve.sim.factory import plant_names
 from triswerve.sim.health import DEFAULT_MAX_DEVIATION_M
+from triswerve.types import DEFAULT_DT
 
 
 def add_robot_argument(parser: argparse.ArgumentParser) -> None:
@@ -45,10 +46,7 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
 
     from triswerve.planning.grid import parse_footprint
 
-    try:
-        fp = parse_footprint(text, "--footprint")
-    except ValueError as e:
-        raise ConfigError(str(e)) from None
+    fp = parse_footprint(text, "--footprint")
     try:
         return replace(robot, footprint=fp)
     except ConfigError as e:
@@ -79,15 +77,17 @@ CONTROLLERS = ("dmpc", "mpc")
 """Tracker names the commands accept."""
 PLANT_NAMES = plant_names()
 """Simulated plants the commands accept: the plant registry's names at import."""
-EXIT_UNHEALTHY = 4
-"""Exit status of a run that did not complete: safety stop, tip-over, divergence (and,
-for ``navigate``, an executed footprint that collided)."""
+
+
+MAX_CONTROL_PERIOD_S = 1.0
+"""Longest ``--dt`` of a tracking run [s]: a tracker that steps less often than 1 Hz is
+not tracking (and a period in ms given as s is caught)."""
 
 
 def add_tracking_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of one tracking run that ``track`` and ``navigate`` share:
     ``--controller``, ``--horizon``, ``--model``, ``--plant``, ``--seed``, ``--config``,
-    ``--max-deviation`` (checked by :func:`check_tracking_arguments`)."""
+    ``--dt``, ``--max-deviation`` (checked by :func:`check_tracking_arguments`)."""
     parser.add_argument("--controller", choices=CONTROLLERS, default="dmpc",
                         help="dmpc (curvature-adaptive horizon) or mpc (fixed horizon); "
                              "default dmpc")
@@ -102,6 +102,11 @@ def add_tracking_arguments(parser: argparse.ArgumentParser) -> None:
                         help="seed of the plant's noise generator (default 0)")
     parser.add_argument("--config", type=Path, default=None, metavar="FILE.toml",
                         help="run config with [tracker], [plant], [faults] tables (docs/config.md)")
+    parser.add_argument("--dt", type=float, default=DEFAULT_DT, metavar="S",
+                        help="control period [s]: the reference is sampled at it (a "
+                             "time-stamped CSV is resampled) and the plant and tracker step "
+                             f"at it (default {DEFAULT_DT:g}, at most "
+                             f"{MAX_CONTROL_PERIOD_S:g})")
     parser.add_argument("--max-deviation", type=float, default=DEFAULT_MAX_DEVIATION_M,
                         metavar="M",
                         help="divergence threshold [m]: the run fails (exit 4) when the robot "
@@ -121,6 +126,10 @@ def check_tracking_arguments(args: argparse.Namespace) -> None:
     if args.horizon is not None and args.horizon < 1:
         raise ConfigError(f"--horizon: expected an integer >= 1, got {args.horizon}")
     check_positive(args.speed, "--speed", "m/s")
+    check_positive(args.dt, "--dt", "s")
+    if args.dt > MAX_CONTROL_PERIOD_S:
+        raise ConfigError(f"--dt: expected a control period <= {MAX_CONTROL_PERIOD_S:g} s, "
+                          f"got {args.dt:g} (is it in seconds?)")
     check_positive(args.max_deviation, "--max-deviation", "m")
     check_seed(args.seed)
 

@@ -7,7 +7,6 @@ import sys
 from typing import Any
 
 from triswerve.cli.common import (
-    EXIT_UNHEALTHY,
     add_footprint_argument,
     add_out_argument,
     add_robot_argument,
@@ -18,6 +17,7 @@ from triswerve.cli.common import (
     parse_floats,
     robot_from_args,
 )
+from triswerve.cli.exits import EXIT_UNHEALTHY
 from triswerve.cli.exports import add_export_arguments, check_export_arguments, write_run_exports
 from triswerve.cli.progress import progress_printer
 from triswerve.errors import ConfigError
@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
                           controller=args.controller, model=args.model, plant=args.plant,
                           config=cfg, seed=args.seed, max_deviation_m=args.max_deviation,
                           speed=args.speed, horizon=args.horizon, resolution=args.resolution,
-                          heading_bins=args.heading_bins,
+                          heading_bins=args.heading_bins, dt=args.dt,
                           progress=progress_printer(f"navigate {world_map.name}"))
         written = save_navigation(tmp, result, world_map, params)
         written += write_run_exports(args, result.tracking.log, result.trajectory, params,

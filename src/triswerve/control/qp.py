@@ -245,7 +245,7 @@ def register_solver(name: str, factory: SolverFactory, *, replace: bool = False)
 
     Raises
     ------
-    ValueError
+    ConfigError
         ``name`` is empty, or already registered and ``replace`` is False.
     """
     register(SOLVERS, "solver", name, factory, replace=replace)
@@ -269,5 +269,5 @@ def make_solver(solver: str | QpSolver) -> QpSolver:
         return solver
     factory = SOLVERS.get(solver)
     if factory is None:
-        raise ConfigError(f"tracker.solver: expected one of {list(SOLVERS)}, got {solver!r}")
+        raise ConfigError(f"solver: expected one of {list(SOLVERS)}, got {solver!r}")
     return factory()

@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike
 from triswerve.errors import ConfigError
 from triswerve.robot.kinematics import inverse_kinematics_many
 from triswerve.robot.params import RobotParams
-from triswerve.types import BodyTwist, ControlCommand, FloatArray, ModuleStates
+from triswerve.types import DEFAULT_DT, BodyTwist, ControlCommand, FloatArray, ModuleStates
 
 _TWO_PI = 2.0 * math.pi
 _HALF_PI = 0.5 * math.pi
@@ -91,7 +91,8 @@ class ModuleCommandConfig:
     def __post_init__(self) -> None:
         if not (self.rest_speed >= 0.0 and np.isfinite(self.rest_speed)):
             raise ConfigError(
-                f"modules.rest_speed: expected a finite number >= 0, got {self.rest_speed!r}"
+                f"ModuleCommandConfig.rest_speed: expected a finite number >= 0, got "
+                f"{self.rest_speed!r}"
             )
 
 
@@ -99,7 +100,7 @@ class ModuleCommander:
     """Stateful module logic: remembers the last steering setpoints between periods."""
 
     def __init__(
-        self, params: RobotParams, config: ModuleCommandConfig | None = None, dt: float = 0.01
+        self, params: RobotParams, config: ModuleCommandConfig | None = None, dt: float = DEFAULT_DT
     ) -> None:
         self.params = params
         self.config = config or ModuleCommandConfig()
@@ -129,10 +130,10 @@ class ModuleCommander:
         n = self.params.n_modules
         self._angles = np.zeros(n) if angles is None else np.asarray(angles, dtype=float).copy()
         if self._angles.shape != (n,):
-            raise ValueError(f"angles: expected shape ({n},), got {self._angles.shape}")
+            raise ConfigError(f"angles: expected shape ({n},), got {self._angles.shape}")
         sp = np.zeros(n) if speeds is None else np.asarray(speeds, dtype=float).reshape(-1)
         if sp.shape != (n,):
-            raise ValueError(f"speeds: expected shape ({n},), got {sp.shape}")
+            raise ConfigError(f"speeds: expected shape ({n},), got {sp.shape}")
         self._speeds = sp.tolist()
         self.last_scale = 1.0
         self.limited = False

@@ -23,7 +23,7 @@ from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep, substep_count
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.sensors import SensorSuite
-from triswerve.types import BodyTwist, ControlCommand, ModuleStates, Pose
+from triswerve.types import DEFAULT_DT, BodyTwist, ControlCommand, ModuleStates, Pose
 
 
 def lag_step(value: np.ndarray, target: np.ndarray, alpha: float, max_step: float) -> np.ndarray:
@@ -59,7 +59,7 @@ class ActuatedPlant:
     name = "actuated"
 
     def __init__(self, params: RobotParams, config: PlantConfig | None = None, *,
-                 dt: float = 0.01) -> None:
+                 dt: float = DEFAULT_DT) -> None:
         cfg = config or PlantConfig()
         self.params = params
         self.config = cfg
@@ -114,8 +114,8 @@ class ActuatedPlant:
     def step(self, command: ControlCommand) -> PlantStep:
         """Send ``command``; advance one period with the setpoint due now."""
         if command.modules.n != self.params.n_modules:
-            raise ValueError(f"command has {command.modules.n} modules; the robot has "
-                             f"{self.params.n_modules}")
+            raise ConfigError(f"command has {command.modules.n} modules; the robot has "
+                              f"{self.params.n_modules}")
         self._pending.append((command.modules.speeds.copy(), command.modules.angles.copy()))
         set_speed, set_angle = self._pending.popleft()
         set_speed = np.clip(set_speed, -self.max_wheel_speed, self.max_wheel_speed)

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from triswerve.errors import TrajectoryError
+from triswerve.errors import ConfigError, TrajectoryError
 from triswerve.io import write_csv
 from triswerve.reference.csv_io import load_trajectory_csv
 from triswerve.reference.trajectory import Trajectory
@@ -37,7 +37,7 @@ from triswerve.robot.params import RobotParams
 from triswerve.sim.faults import FAULTY_PLANTS
 from triswerve.stress.feasibility import DEFAULT_TOLERANCE, ratio_violations, reference_ratios
 from triswerve.stress.references import CaseSpace, random_reference
-from triswerve.types import FloatArray
+from triswerve.types import DEFAULT_DT, FloatArray
 
 CASE_FILE = "case.csv"
 """Name of a case's reference file, as its command refers to it."""
@@ -118,7 +118,7 @@ def write_reference_csv(path: str | Path, t: FloatArray, poses: FloatArray) -> N
     write_csv(path, ("t", "x", "y", "theta"), np.column_stack([t, poses]), fmt="%.17g")
 
 
-def read_back(t: FloatArray, poses: FloatArray, params: RobotParams, dt: float = 0.01
+def read_back(t: FloatArray, poses: FloatArray, params: RobotParams, dt: float = DEFAULT_DT
               ) -> Trajectory:
     """The trajectory ``track`` builds from these poses' CSV (named ``case.csv``)."""
     with tempfile.TemporaryDirectory(prefix="triswerve-stress-") as tmp:
@@ -139,13 +139,14 @@ def generate_case(seed: int, index: int, params: RobotParams, *, robot: str = "p
                   models: Sequence[str] = ("body", "module"),
                   controllers: Sequence[str] = ("dmpc", "mpc"), faults: bool = False,
                   space: CaseSpace | None = None, tolerance: float = DEFAULT_TOLERANCE,
-                  dt: float = 0.01) -> StressCase:
+                  dt: float = DEFAULT_DT) -> StressCase:
     """The stress case ``index`` of the campaign seeded ``seed`` (see the module doc).
 
     Raises
     ------
-    RuntimeError
-        No feasible reference within :data:`MAX_ATTEMPTS` draws.
+    ConfigError
+        No feasible reference for the robot (its limits, the case space) within
+        :data:`MAX_ATTEMPTS` draws.
     """
     space = space or CaseSpace()
     combos = combinations(plants, models, controllers)
@@ -179,8 +180,9 @@ def generate_case(seed: int, index: int, params: RobotParams, *, robot: str = "p
                           initial_offset=offset,
                           faults=fault, robot=robot, t=t, poses=poses, reference=reference,
                           usage=usage, attempts=attempt + 1)
-    raise RuntimeError(f"stress case {index} (seed {seed}, {heading}): no feasible reference "
-                       f"in {MAX_ATTEMPTS} draws; last: {'; '.join(problems)}")
+    raise ConfigError(f"stress case {index} (seed {seed}, {heading}): no feasible reference "
+                      f"for robot '{params.name}' in {MAX_ATTEMPTS} draws; last: "
+                      f"{'; '.join(problems)}")
 
 
 def _num(v: float) -> str:
