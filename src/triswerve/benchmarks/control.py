@@ -260,6 +260,7 @@ def run_benchmark(*, quick: bool, progress: ProgressFn) -> JsonObject:
         "loop": "kinematic (se2_exp_step), 20 ms twist lag, pose noise 0.5 mm / 1 mrad, "
                 "start offset 2 cm / 3 deg",
         "solver": "daqp (dual warm start)",
+        "kernels": _kernels(),
         "targets_body_us": {"median_nc_le_5": 50, "median_np_nc_15": 80, "p99": 300},
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
                     "numpy": np.__version__, "piqp": piqp.__version__,
@@ -267,6 +268,17 @@ def run_benchmark(*, quick: bool, progress: ProgressFn) -> JsonObject:
         "rows": rows,
         "native_c": native,
     }
+
+
+def _kernels() -> str:
+    """Which form of the step's loop kernels ran (triswerve.control.jit)."""
+    from triswerve.control import jit
+
+    if not jit.enabled():
+        return "numpy (numba not installed or TRISWERVE_JIT=0; pip install 'triswerve[fast]')"
+    import numba
+
+    return f"compiled (numba {numba.__version__})"
 
 
 def _num(v: Any, fmt: str) -> str:
@@ -282,7 +294,8 @@ def format_table(result: JsonObject) -> str:
     load = ", ".join(f"{v:.2f}" for v in doc.get("load_average", []))
     lines = [f"control step time [us] on '{doc['trajectory']}' "
              f"({doc['trajectory_steps']} steps x {doc['repeats']}; {doc['loop']})",
-             f"machine: {doc['machine']['cpus']} CPUs, load average {load} at the end",
+             f"machine: {doc['machine']['cpus']} CPUs, load average {load} at the end; "
+             f"kernels: {doc.get('kernels', 'numpy')}",
              head, "-" * len(head)]
     for r in doc["rows"]:
         lines.append(
