@@ -201,6 +201,23 @@ def test_compiled_module_controls_equal_the_numpy_ones(robot: str) -> None:
             np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
 
 
+def test_compiled_increment_shift_equals_the_numpy_one() -> None:
+    from triswerve.control import jit, kernels
+    from triswerve.control.models import BodyModel
+
+    model = BodyModel(load_robot("paper"))
+    candidates = [kernels.body_increment_shift]
+    compiled = jit.body_increment_shift()
+    if compiled is not None:
+        candidates.append(compiled)
+    rng = np.random.default_rng(23)
+    for nc in (1, 5, 8):
+        prev, turns = rng.normal(0.0, 1.0, (nc, 3)), rng.normal(0.0, 0.3, nc)
+        ref = model.increment_shift_numpy(prev, turns)
+        for fn in candidates:
+            np.testing.assert_allclose(fn(prev, turns), ref, rtol=0, atol=1e-15)
+
+
 def test_the_numpy_paths_are_used_when_the_jit_is_switched_off(monkeypatch) -> None:
     from triswerve.control import jit
     from triswerve.control.models import ModuleModel

@@ -21,7 +21,7 @@ from triswerve.types import FloatArray
 JIT_ENV = "TRISWERVE_JIT"
 """Set to ``0`` to use the numpy paths even where numba is installed."""
 
-KERNELS = ("body_rows", "module_controls")
+KERNELS = ("body_rows", "module_controls", "body_increment_shift")
 """The functions of :mod:`.kernels` that :func:`kernel` compiles."""
 
 
@@ -69,3 +69,8 @@ def clear() -> None:
     """Forget the compiled kernels and the environment check (for tests)."""
     _numba.cache_clear()
     kernel.cache_clear()
+
+
+def body_increment_shift() -> Callable[..., FloatArray] | None:
+    """:func:`triswerve.control.kernels.body_increment_shift` compiled, or None."""
+    return cast("Callable[..., FloatArray] | None", kernel("body_increment_shift"))

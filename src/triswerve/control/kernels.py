@@ -150,3 +150,15 @@ def module_controls(twists: FloatArray, angles0: FloatArray, px: FloatArray,
             out[k, n + i] = cont
             held = val
     return out
+
+
+def body_increment_shift(prev: FloatArray, turns: FloatArray) -> FloatArray:
+    """:meth:`~triswerve.control.models.BodyModel.increment_shift`:
+    (I - Rot_j) u(j-1) for the previous controls ``prev`` (Nc, 3) and frame turns (Nc,)."""
+    out = np.zeros_like(prev)
+    for j in range(prev.shape[0]):
+        c, s = math.cos(turns[j]), math.sin(turns[j])
+        x, y = prev[j, 0], prev[j, 1]
+        out[j, 0] = x - (c * x + s * y)
+        out[j, 1] = y - (c * y - s * x)
+    return out

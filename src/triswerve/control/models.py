@@ -113,6 +113,7 @@ class BodyModel:
         self._fast: dict[tuple[int, float], BodyLimitRows] = {}
         self._yaw_rows: dict[int, FloatArray] = {}  # per Nc
         self._commander: ModuleCommander | None = None
+        self._shift_kernel = jit.body_increment_shift()
 
     heading_frame = True
     """Twists may be written in the reference's frame (see ``LtvMpc``)."""
@@ -266,7 +267,13 @@ class BodyModel:
     def increment_shift(self, prev: FloatArray, turns: FloatArray) -> FloatArray:
         """What the frame's rotation adds to the plain increment u(j) - u(j-1) for the
         previous controls ``prev`` (Nc, 3) and frame turns (Nc,) (see :meth:`increment`):
-        (I - Rot_j) u(j-1)."""
+        (I - Rot_j) u(j-1) (compiled where numba is installed, :mod:`.kernels`)."""
+        if self._shift_kernel is not None:
+            return self._shift_kernel(prev, np.ascontiguousarray(turns, dtype=float))
+        return self.increment_shift_numpy(prev, turns)
+
+    def increment_shift_numpy(self, prev: FloatArray, turns: FloatArray) -> FloatArray:
+        """:meth:`increment_shift` in numpy (without numba; the kernel's reference)."""
         c, s_ = np.cos(turns), np.sin(turns)
         x, y = prev[:, 0], prev[:, 1]
         out = np.zeros_like(prev)
