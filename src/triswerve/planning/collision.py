@@ -22,9 +22,12 @@ vertices.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
+from triswerve.planning.broadphase import ClearanceBound
 from triswerve.planning.maps import EllipseObstacle, Map, PolygonObstacle
 from triswerve.types import FloatArray
 
@@ -242,6 +245,7 @@ class CollisionChecker:
         ei = iter(range(self.n_poly, self.n_poly + self.n_ell))
         self._order = np.array([next(pi) if k else next(ei) for k in kinds], dtype=int)
         self.grid = world_map.grid
+        self._bound: ClearanceBound | None = None
 
     def describe(self, column: int) -> str:
         """What column ``column`` of :meth:`distances` is (``"obstacle 3 (polygon)"``,
@@ -362,18 +366,46 @@ class CollisionChecker:
         extra = [] if self.grid is None else [self.grid.signed_distance(x)[:, None]]
         return np.concatenate([d, *extra, wall_clearance(self.map, x)[:, None]], axis=1)
 
-    def clearance(self, poses: ArrayLike) -> FloatArray:
+    @property
+    def bound(self) -> ClearanceBound:
+        """The broad phase (:class:`~triswerve.planning.broadphase.ClearanceBound`),
+        built on first use."""
+        if self._bound is None:
+            self._bound = ClearanceBound(self.map, self.footprint)
+        return self._bound
+
+    def clearance(self, poses: ArrayLike, cap: float = math.inf) -> FloatArray:
         """Minimum signed distance from the footprint to any obstacle or wall (K,) [m].
 
-        Exact wherever it is >= 0.  An obstacle's exact distance is only computed for the
-        poses it could be the nearest for: lower bounds first (the distance from the pose to
-        the obstacle's bounding box minus the footprint's circumradius; for polygons also
-        the separating-axis gap), then each pose's obstacle of the smallest bound, then the
-        others whose bound is below the best so far.  So a negative value says "in
-        collision" but may understate the deepest overlap; use :meth:`distances` for every
-        obstacle's signed distance.
+        Exact wherever it is >= 0 and below ``cap`` [m] (> 0); where the clearance is at
+        least ``cap`` the value may be a lower bound >= ``cap`` instead (the broad phase
+        of :attr:`bound` settles those poses without exact distances).  An obstacle's
+        exact distance is only computed for the poses it could be the nearest for: lower
+        bounds first (the distance from the pose to the obstacle's bounding box minus the
+        footprint's circumradius; for polygons also the separating-axis gap), then each
+        pose's obstacle of the smallest bound, then the others whose bound is below the
+        best so far.  So a negative value says "in collision" but may understate the
+        deepest overlap; use :meth:`distances` for every obstacle's signed distance.
         """
+        if not cap > 0:
+            raise ValueError(f"cap: expected a positive number [m], got {cap!r}")
         p = np.atleast_2d(np.asarray(poses, dtype=float))
+        if math.isfinite(cap) and len(p):
+            lb = self.bound.lower_bound(p, cap)
+            far = lb >= cap
+            if far.any():
+                out = lb.copy()
+                near = ~far
+                if near.any():
+                    out[near] = self._clearance(p[near])
+                if self.grid is not None:
+                    out[far] = np.minimum(out[far], self.grid.signed_distance(
+                        footprint_at(self.footprint, p[far]), cap=cap + 1e-9))
+                return out
+        return self._clearance(p)
+
+    def _clearance(self, p: FloatArray) -> FloatArray:
+        """Exact :meth:`clearance` of poses (K, 3)."""
         x = footprint_at(self.footprint, p)
         best = wall_clearance(self.map, x)
         if self.grid is not None:
@@ -426,8 +458,26 @@ class CollisionChecker:
         (boolean (K,)).  With ``margin = 0`` this is the exact overlap test (touching is
         free); with a margin, polygons use the separating-axis gap (conservative; only for
         the polygons whose bounding box is within the margin plus the circumradius of the
-        pose), ellipses and grid cells the exact distance."""
+        pose), ellipses and grid cells the exact distance.  Poses the broad phase
+        (:attr:`bound`) proves farther than ``margin`` from every obstacle and wall skip
+        the exact tests (the grid's cells are still tested)."""
         p = np.atleast_2d(np.asarray(poses, dtype=float))
+        if margin < 0 or len(p) == 0:
+            return self._collides(p, margin)
+        near = self.bound.lower_bound(p, margin) <= margin
+        if near.all():
+            return self._collides(p, margin)
+        hit = np.zeros(len(p), dtype=bool)
+        if near.any():
+            hit[near] = self._collides(p[near], margin)
+        if self.grid is not None:
+            far = np.flatnonzero(~near)
+            hit[far] = self.grid.signed_distance(footprint_at(self.footprint, p[far]),
+                                                 cap=margin + 1e-9) < margin
+        return hit
+
+    def _collides(self, p: FloatArray, margin: float) -> np.ndarray:
+        """:meth:`collides` without the broad phase, for poses (K, 3)."""
         x = footprint_at(self.footprint, p)
         hit = wall_clearance(self.map, x) < margin
         if self.n_poly:
@@ -437,7 +487,7 @@ class CollisionChecker:
             # Only "closer than the margin?" is asked: the search stops at the margin.
             hit[free] = self.grid.signed_distance(x[free], cap=margin + 1e-9) < margin
         if self.n_ell:
-            near = (np.linalg.norm(np.atleast_2d(poses)[:, None, :2] - self.ec[None], axis=-1)
+            near = (np.linalg.norm(p[:, None, :2] - self.ec[None], axis=-1)
                     < self.radius + self.emax[None] + margin).any(axis=1)
             near &= ~hit  # poses already hitting need no ellipse test
             if near.any():

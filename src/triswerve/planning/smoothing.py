@@ -33,6 +33,10 @@ DENSE_STEP_RAD = math.radians(1.0)
 CLEARANCE_STEP_M = 0.005
 """Spacing at which the straight SE(2) segments between output poses are checked [m]
 (together with :data:`DENSE_STEP_RAD`): what ``min_clearance`` is the minimum over."""
+EXACT_BELOW_M = 0.05
+"""Pose clearances below this are computed exactly [m]; larger ones may be lower bounds
+(:meth:`~triswerve.planning.collision.CollisionChecker.clearance`'s ``cap``): the
+smoother only compares clearances with margins of a few millimetres."""
 
 
 def segment_clearance(checker: CollisionChecker, poses: FloatArray, clear: FloatArray,
@@ -44,8 +48,9 @@ def segment_clearance(checker: CollisionChecker, poses: FloatArray, clear: Float
     ``dp`` in position and ``dtheta`` in heading moves none of its points by more than
     ``|dp| + r |dtheta|`` (r its circumradius), and the distance to a set is 1-Lipschitz,
     so ``(c_a + c_b - |dp| - r |dtheta|) / 2`` bounds the segment's clearance from below;
-    segments whose bound is >= ``below`` get the bound instead (>= ``below``).
-    ``clear`` is the clearance at ``poses`` (M,).
+    segments whose bound is >= ``below`` get the bound instead (>= ``below``), and so do
+    sampled segments that keep at least ``below``.  ``clear`` is the clearance at ``poses``
+    (M,), or lower bounds of it.
     """
     p = np.asarray(poses, dtype=float)
     if len(p) < 2:
@@ -61,7 +66,8 @@ def segment_clearance(checker: CollisionChecker, poses: FloatArray, clear: Float
         which = np.repeat(np.arange(len(sel)), n - 1)
         frac = np.concatenate([np.arange(1, m) / m for m in n]) if np.any(n > 1) else np.zeros(0)
         inner = seg[which, 0] + frac[:, None] * (seg[which, 1] - seg[which, 0])
-        ci = checker.clearance(inner) if len(inner) else np.zeros(0)
+        # Only values below ``below`` matter (the others are reported as bounds >= it).
+        ci = checker.clearance(inner, max(below, 1e-9)) if len(inner) else np.zeros(0)
         lo = np.minimum(clear[sel], clear[sel + 1])
         np.minimum.at(lo, which, ci)
         out[sel] = lo
@@ -115,7 +121,8 @@ class SmoothedPath:
     kappa: FloatArray
     """Signed curvature of the (x, y) path [1/m], shape (M,) (0 where it does not move)."""
     clearance: FloatArray
-    """Exact signed clearance of the footprint at each pose [m], shape (M,)."""
+    """Signed clearance of the footprint at each pose [m], shape (M,): exact below
+    :data:`EXACT_BELOW_M` and at the smallest, elsewhere possibly a lower bound."""
     min_clearance: float
     """Smallest clearance over the whole path [m]: at the poses and along the straight
     SE(2) segments between them, sampled at <= 5 mm and <= 1 degree
@@ -154,17 +161,18 @@ def shortcut_with_margins(poses: FloatArray, checker: CollisionChecker, margin: 
     """Greedy shortcutting: from each kept pose jump to the farthest later pose whose
     straight SE(2) segment keeps ``margin`` (where the raw path is tighter, 0.8 of its
     clearance there).  The jump is found by an exponential search (jumps of 2, 4, 8, ...
-    poses; up to 32 first, longer ones only if those all pass) and then a 16-ary one
-    between the last good and the first failing jump; each round checks all its candidate
-    segments in one batched collision query.
+    poses: those up to 32 in one batched collision query, longer ones one at a time
+    while they pass) and then a binary search between the last good and the first
+    failing jump (one segment per query: the samples, not the queries, cost the time).
 
     Returns the kept poses (K, 3) and the margin each of their segments keeps (K - 1,)."""
     p = np.asarray(poses, dtype=float)
     n = len(p)
     if n < 2:
         return p.copy(), np.zeros(0)
-    # Where the raw path itself is tighter than the margin, ask only for what it keeps.
-    raw_clear = checker.clearance(p)
+    # Where the raw path itself is tighter than the margin, ask only for what it keeps
+    # (exact below margin / 0.8: larger values ask for the full margin anyway).
+    raw_clear = checker.clearance(p, max(margin / 0.8, 1e-9))
 
     def need_of(i: int, j: int) -> float:
         return max(min(margin, 0.8 * float(raw_clear[i:j + 1].min())), 0.0)
@@ -187,31 +195,33 @@ def shortcut_with_margins(poses: FloatArray, checker: CollisionChecker, margin: 
     while i < n - 1:
         cands = []
         step = 2
-        while i + step < n - 1:
+        while i + step < n - 1 and step <= 32:
             cands.append(i + step)
             step *= 2
-        cands.append(n - 1)
-        # Near jumps first: the far ones (long segments, many samples) only when all
-        # near ones keep the margin.
-        near = [j for j in cands if j - i <= 32] or cands[:1]
-        res = ok(i, near)
-        if res.all() and len(near) < len(cands):
-            res = np.concatenate([res, ok(i, cands[len(near):])])
+        if i + step >= n - 1:
+            cands.append(n - 1)
+        res = ok(i, cands)
         fail = np.flatnonzero(~res)
-        if len(fail) == 0:
-            i = n - 1
-            keep.append(i)
-            continue
-        lo = i + 1 if fail[0] == 0 else cands[fail[0] - 1]
-        hi = cands[fail[0]]
+        if len(fail):
+            lo = i + 1 if fail[0] == 0 else cands[fail[0] - 1]
+            hi = cands[fail[0]]
+        else:
+            lo, hi = cands[-1], -1
+            while lo < n - 1:  # all near jumps pass: double while the far ones do too
+                j = min(i + 2 * (lo - i), n - 1)
+                if not ok(i, [j])[0]:
+                    hi = j
+                    break
+                lo = j
+            if hi < 0:
+                keep.append(n - 1)
+                break
         while hi - lo > 1:
-            mids = sorted(set(np.linspace(lo, hi, 17).round().astype(int).tolist()) - {lo, hi})
-            res = ok(i, mids)
-            fail = np.flatnonzero(~res)
-            if len(fail):
-                hi, lo = mids[fail[0]], (lo if fail[0] == 0 else mids[fail[0] - 1])
+            mid = (lo + hi) // 2
+            if ok(i, [mid])[0]:
+                lo = mid
             else:
-                lo = mids[-1]
+                hi = mid
         i = lo
         keep.append(i)
     return p[keep], np.array([need_of(a, b) for a, b in pairwise(keep)])
@@ -399,7 +409,7 @@ def _tangent_headings(f: _Fine, checker: CollisionChecker, min_clear: float
         th = base + alpha * diff
         idx = _select(f, th)
         poses = np.column_stack([f.x[idx], f.y[idx], th[idx]])
-        bad = checker.clearance(poses) < min_clear
+        bad = checker.clearance(poses, max(min_clear, 1e-9)) < min_clear
         if not bad.any():
             return th
         bad_s = np.sort(f.s[idx][bad])
@@ -439,7 +449,8 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
     cfg = cfg or SmoothingConfig()
     raw = np.asarray(raw, dtype=float).copy()
     raw[:, 2] = np.unwrap(raw[:, 2])
-    c_raw = float(checker.clearance(densify(raw, DENSE_STEP_M, DENSE_STEP_RAD)).min())
+    c_raw = float(checker.clearance(densify(raw, DENSE_STEP_M, DENSE_STEP_RAD),
+                                    max(2.0 * cfg.min_clearance, 1e-9)).min())
     need = max(min(cfg.min_clearance, 0.5 * c_raw), 0.0)
     short, margins = shortcut_with_margins(raw, checker, cfg.shortcut_margin)
     if cfg.tighten_sweeps:
@@ -525,7 +536,9 @@ def _smooth_piece(short: FloatArray, checker: CollisionChecker, cfg: SmoothingCo
             # Exact piece end positions, so that pieces join without a gap (headings
             # agree modulo 2 pi; the caller aligns the turns).
             poses[0, :2], poses[-1, :2] = short[0, :2], short[-1, :2]
-            clear = checker.clearance(poses)
+            clear = checker.clearance(poses, EXACT_BELOW_M)
+            if clear.min() >= EXACT_BELOW_M:  # far from everything: the exact minimum
+                clear = checker.clearance(poses)
             # Segments that could dip below need or below the poses' minimum are sampled:
             # the others' bounds exceed both, so the minimum below is the path's.
             seg = segment_clearance(checker, poses, clear, max(need, float(clear.min())))
