@@ -246,6 +246,18 @@ class CollisionChecker:
         self._order = np.array([next(pi) if k else next(ei) for k in kinds], dtype=int)
         self.grid = world_map.grid
         self._bound: ClearanceBound | None = None
+        # Circles have a closed-form test (:meth:`_circle_hits`); the other ellipses go
+        # through a checker of their own.
+        self._circ = self.er[:, 0] == self.er[:, 1] if self.n_ell else np.zeros(0, dtype=bool)
+        true_ell = tuple(e for e, c in zip(ells, self._circ, strict=True) if not c)
+        self._ellipses_only: CollisionChecker | None = None
+        if true_ell:
+            self._ellipses_only = self if len(true_ell) == self.n_ell else CollisionChecker(
+                Map(world_map.name, world_map.bounds, true_ell, source=world_map.source),
+                self.footprint)
+        # The footprint's outward unit normals and supports along them, in {B}.
+        self._fn = _edge_normals(self.footprint)
+        self._fb = np.einsum("mi,mi->m", self._fn, self.footprint)
 
     def describe(self, column: int) -> str:
         """What column ``column`` of :meth:`distances` is (``"obstacle 3 (polygon)"``,
@@ -284,13 +296,23 @@ class CollisionChecker:
         hit = np.zeros(len(p), dtype=bool)
         if len(k) == 0:
             return hit
-        xs, pn, pv = x[k], self.pn[o], self.pv[o]
-        sep_q = (np.einsum("nmi,nvi->nmv", xs, pn).min(axis=1) - self.pb[o]).max(axis=1)
-        n = _edge_normals(xs)
-        bp = np.einsum("nmi,nmi->nm", n, xs)
-        sep_p = (np.einsum("nmi,nvi->nmv", n, pv).min(axis=2) - bp).max(axis=1)
-        hit[k[np.maximum(sep_q, sep_p) < margin]] = True
+        hit[k[self._pair_sep(p[k], x[k], o) < margin]] = True
         return hit
+
+    def _pair_sep(self, p: FloatArray, xs: FloatArray, o: np.ndarray) -> FloatArray:
+        """SAT separation (n,) of footprints ``xs`` (n, M, 2) at poses ``p`` (n, 3) from
+        polygons ``o`` (n,), pair by pair (component-wise: einsum is slow at these sizes;
+        the footprint's normals and supports are its body-frame ones rotated)."""
+        pn, pv = self.pn[o], self.pv[o]
+        xx, xy = xs[:, :, None, 0], xs[:, :, None, 1]
+        sep_q = (xx * pn[:, None, :, 0] + xy * pn[:, None, :, 1]).min(axis=1) - self.pb[o]
+        c, s = np.cos(p[:, 2])[:, None, None], np.sin(p[:, 2])[:, None, None]
+        nx, ny = self._fn[None, :, None, 0], self._fn[None, :, None, 1]
+        wx, wy = c * nx - s * ny, s * nx + c * ny  # (n, M, 1)
+        qx = pv[:, None, :, 0] - p[:, None, None, 0]
+        qy = pv[:, None, :, 1] - p[:, None, None, 1]
+        sep_p = (wx * qx + wy * qy).min(axis=2) - self._fb[None, :]
+        return np.asarray(np.maximum(sep_q.max(axis=1), sep_p.max(axis=1)))
 
     def _poly_dist(self, x: FloatArray) -> FloatArray:
         """Signed distance (K, P) of footprints x (K, M, 2) to every polygon."""
@@ -486,23 +508,47 @@ class CollisionChecker:
             free = ~hit
             # Only "closer than the margin?" is asked: the search stops at the margin.
             hit[free] = self.grid.signed_distance(x[free], cap=margin + 1e-9) < margin
-        if self.n_ell:
-            near = (np.linalg.norm(p[:, None, :2] - self.ec[None], axis=-1)
-                    < self.radius + self.emax[None] + margin).any(axis=1)
+        if self._circ.any():
+            rest = np.flatnonzero(~hit)
+            hit[rest] = self._circle_hits(p[rest], margin)
+        ell = self._ellipses_only
+        if ell is not None:
+            near = (np.linalg.norm(p[:, None, :2] - ell.ec[None], axis=-1)
+                    < self.radius + ell.emax[None] + margin).any(axis=1)
             near &= ~hit  # poses already hitting need no ellipse test
             if near.any():
                 xs = x[near]
                 if margin <= 0:
-                    sub = self._ell_overlap(xs).any(axis=1)
+                    sub = ell._ell_overlap(xs).any(axis=1)
                 else:
                     # E + disc(margin) lies inside E scaled by (1 + margin / b) (E holds the
                     # disc of its smaller semi-axis b): footprints clear of the scaled
                     # ellipses keep the margin; only the others need the exact distance.
-                    sub = np.asarray(self._ell_overlap(xs, 1.0 + margin / self.er.min(axis=1))
+                    sub = np.asarray(ell._ell_overlap(xs, 1.0 + margin / ell.er.min(axis=1))
                                      .any(axis=1))
                     if sub.any():
-                        sub[sub] = (self._ell_dist(xs[sub]) < margin).any(axis=1)
+                        sub[sub] = (ell._ell_dist(xs[sub]) < margin).any(axis=1)
                 hit[near] |= sub
+        return hit
+
+    def _circle_hits(self, p: FloatArray, margin: float) -> np.ndarray:
+        """Whether the footprint at poses p (K, 3) comes closer than ``margin`` to a circle
+        (exact: the footprint's distance to a circle is its centre's distance to the
+        footprint minus the radius; computed in {B}, where the footprint is fixed)."""
+        hit = np.zeros(len(p), dtype=bool)
+        ec, rad = self.ec[self._circ], self.er[self._circ, 0]
+        d = np.hypot(ec[None, :, 0] - p[:, None, 0], ec[None, :, 1] - p[:, None, 1])
+        k, o = np.nonzero(d - rad[None] - self.radius < margin)
+        if len(k) == 0:
+            return hit
+        c, s = np.cos(p[k, 2]), np.sin(p[k, 2])
+        dx, dy = ec[o, 0] - p[k, 0], ec[o, 1] - p[k, 1]
+        ux, uy = (c * dx + s * dy)[:, None], (-s * dx + c * dy)[:, None]  # centre in {B}
+        inside = np.all(ux * self._fn[:, 0] + uy * self._fn[:, 1] <= self._fb, axis=1)
+        a, b = self.footprint, np.roll(self.footprint, -1, axis=0)
+        gap = np.sqrt(_point_segment_sqdist(ux, uy, a[:, 0], a[:, 1], b[:, 0], b[:, 1])
+                      .min(axis=1)) - rad[o]
+        hit[k[inside | (gap < margin)]] = True
         return hit
 
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from itertools import pairwise
 
 import numpy as np
-from scipy.interpolate import splev, splprep
+from scipy.interpolate import BSpline, splprep
 
 from triswerve.errors import NoValidPathCouldBeFound
 from triswerve.planning.collision import CollisionChecker
@@ -161,9 +161,9 @@ def shortcut_with_margins(poses: FloatArray, checker: CollisionChecker, margin: 
     """Greedy shortcutting: from each kept pose jump to the farthest later pose whose
     straight SE(2) segment keeps ``margin`` (where the raw path is tighter, 0.8 of its
     clearance there).  The jump is found by an exponential search (jumps of 2, 4, 8, ...
-    poses: those up to 32 in one batched collision query, longer ones one at a time
-    while they pass) and then a binary search between the last good and the first
-    failing jump (one segment per query: the samples, not the queries, cost the time).
+    poses while they pass) and then a binary search between the last good and the first
+    failing jump: one segment per query, every 8th of its samples first (the samples,
+    not the queries, cost the time, and a failing segment mostly fails there).
 
     Returns the kept poses (K, 3) and the margin each of their segments keeps (K - 1,)."""
     p = np.asarray(poses, dtype=float)
@@ -184,18 +184,29 @@ def shortcut_with_margins(poses: FloatArray, checker: CollisionChecker, margin: 
         need = np.array([need_of(i, j) for j in js])
         samples, which = _fan_pairs(p[i], p[js])
         good = np.ones(len(js), dtype=bool)
-        for m in np.unique(need):  # collides takes one margin: one query per margin
-            sel = np.flatnonzero(need[which] == m)
-            hit = checker.collides(samples[sel], float(m))
-            good[np.unique(which[sel][hit])] = False
+        # Long queries: every 8th sample first (a failing segment mostly shows there, and
+        # then its other samples need no test); short ones in one go (a query's fixed
+        # cost is that of a few hundred samples).
+        coarse = np.zeros(len(samples), dtype=bool)
+        coarse[::8] = True
+        for stage in (coarse, ~coarse) if len(samples) > 400 else (~coarse | coarse,):
+            for m in np.unique(need):  # collides takes one margin: one query per margin
+                sel = np.flatnonzero(stage & (need[which] == m) & good[which])
+                if len(sel):
+                    hit = checker.collides(samples[sel], float(m))
+                    good[np.unique(which[sel][hit])] = False
         return good
 
     keep = [0]
     i = 0
     while i < n - 1:
+        # Jumps of 2, 4, 8, ... poses while they pass, then a binary search between the
+        # last good and the first failing one.
         cands = []
         step = 2
-        while i + step < n - 1 and step <= 32:
+        # The near jumps (up to 32 poses and 1.6 m) in one query, farther ones one by one.
+        while i + step < n - 1 and step <= 32 and (
+                step == 2 or float(np.hypot(*(p[i + step, :2] - p[i, :2]))) <= 1.6):
             cands.append(i + step)
             step *= 2
         if i + step >= n - 1:
@@ -328,12 +339,29 @@ class _Fine:
     u: FloatArray
 
 
-def _fine(tck: object, u_start: float, u_end: float, r: float) -> _Fine:
+@dataclass(frozen=True)
+class _Curve:
+    """A fitted (x, y, r theta) spline and its first two derivatives (``BSpline``: one
+    call evaluates all three coordinates, an order of magnitude faster than ``splev``
+    coordinate by coordinate, with the same values)."""
+
+    b0: BSpline
+    b1: BSpline
+    b2: BSpline
+
+    @classmethod
+    def of(cls, tck: tuple[FloatArray, list[FloatArray], int]) -> _Curve:
+        t, c, k = tck
+        b = BSpline(t, np.column_stack(c), k)
+        return cls(b, b.derivative(1), b.derivative(2))
+
+
+def _fine(curve: _Curve, u_start: float, u_end: float, r: float) -> _Fine:
     n = max(math.ceil((u_end - u_start) / (0.25 * DENSE_STEP_M)), 16)
     uu = np.linspace(u_start, u_end, n + 1)
-    x, y, rt = (np.asarray(a) for a in splev(uu, tck))
-    dx, dy, _ = (np.asarray(a) for a in splev(uu, tck, der=1))
-    ddx, ddy, _ = (np.asarray(a) for a in splev(uu, tck, der=2))
+    x, y, rt = curve.b0(uu).T
+    dx, dy, _ = curve.b1(uu).T
+    ddx, ddy, _ = curve.b2(uu).T
     s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
     sp = np.hypot(dx, dy)
     moving = sp > 1e-3 * max(float(sp.max()), 1e-12)
@@ -361,7 +389,7 @@ def _select(f: _Fine, th: FloatArray) -> np.ndarray:
     return np.array(out)
 
 
-def _fill(cols: FloatArray, tck: object) -> FloatArray:
+def _fill(cols: FloatArray, curve: _Curve) -> FloatArray:
     """Insert rows (x, y, theta, s, kappa, u) where neighbours are more than 0.9 cm or
     0.9 degree apart -- only where one fine step is itself that large (fast heading
     blends).  Positions and curvature of the inserted rows are evaluated on the spline
@@ -375,9 +403,9 @@ def _fill(cols: FloatArray, tck: object) -> FloatArray:
     frac = np.concatenate([np.arange(m) / m for m in n])
     out = np.vstack([cols[seg] + frac[:, None] * d[seg], cols[-1:]])
     new = np.append(frac > 0, False)
-    x, y, _ = (np.asarray(a) for a in splev(out[new, 5], tck))
-    dx, dy, _ = (np.asarray(a) for a in splev(out[new, 5], tck, der=1))
-    ddx, ddy, _ = (np.asarray(a) for a in splev(out[new, 5], tck, der=2))
+    x, y, _ = curve.b0(out[new, 5]).T
+    dx, dy, _ = curve.b1(out[new, 5]).T
+    ddx, ddy, _ = curve.b2(out[new, 5]).T
     sp = np.maximum(np.hypot(dx, dy), 1e-12)
     out[new, 0], out[new, 1] = x, y
     out[new, 4] = (dx * ddy - dy * ddx) / sp**3
@@ -405,11 +433,19 @@ def _tangent_headings(f: _Fine, checker: CollisionChecker, min_clear: float
     base = (tan + d0 * _smoothstep(1.0 - f.s / lb) + d1 * _smoothstep(1.0 - (length - f.s) / lb))
     diff = np.unwrap(np.remainder(f.th_plan - base + math.pi, 2.0 * math.pi) - math.pi)
     alpha = np.where(f.moving, 0.0, 1.0)
+    # Clearance of the fine samples at the heading they were last checked with: a round
+    # re-checks only the samples whose heading changed (the blend is local).
+    seen_th = np.full(len(f.s), np.nan)
+    seen_c = np.zeros(len(f.s))
     for it in range(6):
         th = base + alpha * diff
         idx = _select(f, th)
-        poses = np.column_stack([f.x[idx], f.y[idx], th[idx]])
-        bad = checker.clearance(poses, max(min_clear, 1e-9)) < min_clear
+        new = idx[~(seen_th[idx] == th[idx])]
+        if len(new):
+            seen_c[new] = checker.clearance(np.column_stack([f.x[new], f.y[new], th[new]]),
+                                            max(min_clear, 1e-9))
+            seen_th[new] = th[new]
+        bad = seen_c[idx] < min_clear
         if not bad.any():
             return th
         bad_s = np.sort(f.s[idx][bad])
@@ -525,13 +561,14 @@ def _smooth_piece(short: FloatArray, checker: CollisionChecker, cfg: SmoothingCo
         for _relax in range(cfg.max_relax + 1):
             # splprep's s bounds sum((w * residual)^2): with unit weights, n * tol^2.
             tck, _ = splprep(data, u=u, w=wl, s=len(u) * tol * tol, k=k)
-            f = _fine(tck, u0, u1, r)
+            curve = _Curve.of(tck)
+            f = _fine(curve, u0, u1, r)
             th = _tangent_headings(f, checker, need) if heading == "tangent" else None
             if th is None:
                 th = f.th_plan
             idx = _select(f, th)
             cols = _fill(np.column_stack([f.x[idx], f.y[idx], th[idx], f.s[idx], f.kappa[idx],
-                                          f.u[idx]]), tck)
+                                          f.u[idx]]), curve)
             poses = cols[:, :3]
             # Exact piece end positions, so that pieces join without a gap (headings
             # agree modulo 2 pi; the caller aligns the turns).
