@@ -111,8 +111,11 @@ class ClearanceBound:
 
     def _at(self, x: FloatArray, y: FloatArray) -> FloatArray:
         """Lower bound of the distance field at points (broadcast arrays)."""
-        i = np.clip(((x - self.x0) * self._inv_h + 0.5).astype(np.intp), 0, self.nx - 1)
-        j = np.clip(((y - self.y0) * self._inv_h + 0.5).astype(np.intp), 0, self.ny - 1)
+        # ufuncs rather than np.clip: this runs on every query, mostly small ones.
+        i = ((x - self.x0) * self._inv_h + 0.5).astype(np.intp)
+        j = ((y - self.y0) * self._inv_h + 0.5).astype(np.intp)
+        np.minimum(np.maximum(i, 0, out=i), self.nx - 1, out=i)
+        np.minimum(np.maximum(j, 0, out=j), self.ny - 1, out=j)
         off = np.hypot(x - (self.x0 + self.h * i), y - (self.y0 + self.h * j))
         out: FloatArray = self._flat[j * self.nx + i] - off
         return out

@@ -151,6 +151,25 @@ def _fan_pairs(starts: FloatArray, ends: FloatArray) -> tuple[FloatArray, np.nda
     return a + frac[:, None] * d[which], which
 
 
+def _failing(checker: CollisionChecker, samples: FloatArray, which: np.ndarray,
+             need: FloatArray) -> np.ndarray:
+    """Which sampled segments come closer than their margin (boolean (J,)): ``samples``
+    (S, 3) of segment ``which`` (S,) each, margins ``need`` (J,).  Long queries test every
+    8th sample first (a failing segment mostly shows there, and its other samples then
+    need no test); short ones go in one query (a query's fixed cost is that of a few
+    hundred samples).  One query per distinct margin (collides takes one)."""
+    bad = np.zeros(len(need), dtype=bool)
+    coarse = np.zeros(len(samples), dtype=bool)
+    coarse[::8] = True
+    stages = (coarse, ~coarse) if len(samples) > 400 else (np.ones(len(samples), dtype=bool),)
+    for stage in stages:
+        for m in np.unique(need):
+            sel = np.flatnonzero(stage & (need[which] == m) & ~bad[which])
+            if len(sel):
+                bad[np.unique(which[sel][checker.collides(samples[sel], float(m))])] = True
+    return bad
+
+
 def shortcut(poses: FloatArray, checker: CollisionChecker, margin: float) -> FloatArray:
     """Greedy shortcutting (:func:`shortcut_with_margins`); the kept poses only."""
     return shortcut_with_margins(poses, checker, margin)[0]
@@ -183,19 +202,7 @@ def shortcut_with_margins(poses: FloatArray, checker: CollisionChecker, margin: 
     def ok(i: int, js: list[int]) -> np.ndarray:
         need = np.array([need_of(i, j) for j in js])
         samples, which = _fan_pairs(p[i], p[js])
-        good = np.ones(len(js), dtype=bool)
-        # Long queries: every 8th sample first (a failing segment mostly shows there, and
-        # then its other samples need no test); short ones in one go (a query's fixed
-        # cost is that of a few hundred samples).
-        coarse = np.zeros(len(samples), dtype=bool)
-        coarse[::8] = True
-        for stage in (coarse, ~coarse) if len(samples) > 400 else (~coarse | coarse,):
-            for m in np.unique(need):  # collides takes one margin: one query per margin
-                sel = np.flatnonzero(stage & (need[which] == m) & good[which])
-                if len(sel):
-                    hit = checker.collides(samples[sel], float(m))
-                    good[np.unique(which[sel][hit])] = False
-        return good
+        return ~_failing(checker, samples, which, need)
 
     keep = [0]
     i = 0
@@ -291,10 +298,7 @@ def tighten(poses: FloatArray, checker: CollisionChecker, margins: FloatArray,
             ends = np.vstack([cand, np.repeat(p[ks + 1], nf, axis=0)])
             samples, which = _fan_pairs(starts, ends)
             need = np.concatenate([np.repeat(m_seg[ks - 1], nf), np.repeat(m_seg[ks], nf)])
-            bad = np.zeros(len(starts), dtype=bool)
-            for mg in np.unique(need):  # collides takes one margin: one query per margin
-                sel = np.flatnonzero(need[which] == mg)
-                bad[np.unique(which[sel][checker.collides(samples[sel], float(mg))])] = True
+            bad = _failing(checker, samples, which, need)
             good = ~(bad[:len(cand)] | bad[len(cand):]).reshape(len(ks), nf)
             has = good.any(axis=1)
             first = np.argmax(good, axis=1)
