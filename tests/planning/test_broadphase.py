@@ -66,3 +66,20 @@ def test_bound_below_exact_and_answers_unchanged(world_map, footprint):
 def test_clearance_cap_must_be_positive():
     with pytest.raises(ValueError, match="cap"):
         CollisionChecker(SMALL, TRIANGLE).clearance(np.zeros((1, 3)), 0.0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_disc_cover_holds_the_footprint(seed):
+    from scipy.spatial import ConvexHull
+    from shapely.geometry import Point, Polygon
+    from shapely.ops import unary_union
+
+    from triswerve.planning.broadphase import _disc_cover
+
+    pts = np.random.default_rng(seed).uniform(-0.3, 0.3, (8, 2))
+    fp = pts[ConvexHull(pts).vertices]  # CCW
+    centres, radii = _disc_cover(fp, 6)
+    discs = unary_union([Point(*c).buffer(r, 512) for c, r in zip(centres, radii, strict=True)])
+    # The 512-gon discs are inscribed (smaller than the discs) by < 2e-5 r.
+    assert discs.buffer(1e-5).contains(Polygon(fp))
+    assert radii.max() < 0.7 * float(np.max(np.linalg.norm(fp - fp.mean(axis=0), axis=1)))

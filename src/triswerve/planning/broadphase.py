@@ -16,8 +16,8 @@ already settles the question.  :class:`ClearanceBound` gives one:
   the clearance is at least ``min_i d(c_i) - r_i`` (and an overlapping footprint gets a
   bound <= 0).  Level 1 is one disc about the pose origin (radius: the farthest vertex),
   one lookup per pose; level 2, for the poses level 1 does not settle, a few smaller
-  discs (:data:`COVER_DISCS`, centres by k-means over samples of the footprint, radii
-  from those samples plus their spacing).
+  discs (:data:`COVER_DISCS`, centres by k-means over samples of the footprint, each
+  radius the farthest point of the footprint's part nearest that centre).
 
 Occupancy-grid cells are not part of the field: the grid has its own exact test.
 """
@@ -140,29 +140,44 @@ class ClearanceBound:
         return lb
 
 
-def _disc_cover(fp: FloatArray, k: int, step: float = 0.002) -> tuple[FloatArray, FloatArray]:
+def _clip(poly: FloatArray, a: FloatArray, b: float) -> FloatArray:
+    """The convex polygon ``poly`` (V, 2) cut to the half-plane ``a . x <= b``."""
+    out = []
+    f = poly @ a - b
+    for i in range(len(poly)):
+        j = (i + 1) % len(poly)
+        if f[i] <= 0.0:
+            out.append(poly[i])
+        if f[i] * f[j] < 0.0:
+            out.append(poly[i] + (poly[j] - poly[i]) * (f[i] / (f[i] - f[j])))
+    return np.array(out).reshape(-1, 2)
+
+
+def _disc_cover(fp: FloatArray, k: int) -> tuple[FloatArray, FloatArray]:
     """``k`` discs (centres (k, 2), radii (k,)) whose union holds the convex polygon
-    ``fp``: centres by k-means over samples of the polygon (a grid ``step`` apart and its
-    boundary at that spacing), each radius the farthest of its samples plus ``step``
-    (every point of the polygon is within ``step`` of a sample)."""
+    ``fp``: centres by k-means over samples of the polygon (a 40 x 40 grid), each
+    radius exact: the farthest vertex of the part of the polygon nearest that centre (the
+    polygon cut by the bisectors to the other centres; those parts cover it)."""
     lo, hi = fp.min(axis=0), fp.max(axis=0)
-    gx, gy = np.meshgrid(np.arange(lo[0], hi[0] + step, step), np.arange(lo[1], hi[1] + step, step))
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 40), np.linspace(lo[1], hi[1], 40))
     pts = np.column_stack([gx.ravel(), gy.ravel()])
     d = np.roll(fp, -1, axis=0) - fp
     inside = np.all(d[:, 0] * (pts[:, 1:2] - fp[:, 1]) - d[:, 1] * (pts[:, :1] - fp[:, 0])
                     >= 0.0, axis=1)
-    edges = [a + (np.arange(n) / n)[:, None] * (b - a) for a, b, n in
-             ((a, b, max(1, math.ceil(float(np.linalg.norm(b - a)) / step)))
-              for a, b in zip(fp, np.roll(fp, -1, axis=0), strict=True))]
-    pts = np.vstack([pts[inside], *edges])
+    pts = np.vstack([pts[inside], fp])
     # Deterministic start: the vertices and edge midpoints, then the centroid, in turn.
     seeds = np.vstack([fp, 0.5 * (fp + np.roll(fp, -1, axis=0)), fp.mean(axis=0)[None]])
     centres = seeds[np.linspace(0, len(seeds) - 1, min(k, len(seeds))).round().astype(int)]
-    for _ in range(30):
+    for _ in range(20):
         lab = np.argmin(np.linalg.norm(pts[:, None] - centres[None], axis=-1), axis=1)
         centres = np.array([pts[lab == i].mean(axis=0) if np.any(lab == i) else centres[i]
                             for i in range(len(centres))])
-    dist = np.linalg.norm(pts[:, None] - centres[None], axis=-1)
-    lab = np.argmin(dist, axis=1)
-    radii = np.array([dist[lab == i, i].max(initial=0.0) for i in range(len(centres))]) + step
+    radii = np.zeros(len(centres))
+    for i, c in enumerate(centres):
+        cell = fp
+        for j, o in enumerate(centres):
+            if j != i and len(cell):
+                cell = _clip(cell, 2.0 * (o - c), float(o @ o - c @ c))
+        if len(cell):
+            radii[i] = float(np.max(np.linalg.norm(cell - c, axis=1))) * (1.0 + 1e-12) + 1e-12
     return centres, radii
