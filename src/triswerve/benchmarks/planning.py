@@ -1,11 +1,14 @@
 """``triswerve benchmark planning``: planning time on ``paper`` and a cluttered random map.
 
-Times (min, median and p99 over repeats) of: both planners end to end as one-shot
-:func:`~triswerve.planning.planner.plan` calls and as a reused
+Times (min, median and p99 over repeats; for the side-by-side rows also this thread's
+CPU time, what a plan costs when other processes load the cores) of: both planners end
+to end as one-shot :func:`~triswerve.planning.planner.plan` calls (everything built
+inside: checker, lattice or triangulation) and as a reused
 :class:`~triswerve.planning.planner.FootprintPlanner` (lattice built once), timed
-interleaved so that load on the machine hits all alike (and the reused ``se2`` planner
-with :attr:`~triswerve.planning.smoothing.SmoothingConfig.tighten_sweeps` = 4, shorter
-and slower); the SE(2) planner at several
+interleaved so that load on the machine hits all alike (and two reused ``se2``
+variants that trade curvature or time for length:
+:attr:`~triswerve.planning.smoothing.SmoothingConfig.tighten_sweeps` = 4, and
+:attr:`~triswerve.planning.se2_astar.LatticeConfig.w_clear` = 0.3); the SE(2) planner at several
 resolutions; the lattice build and search alone; the triangulation route alone.  With
 OMPL installed (the ``bench`` extra), OMPL's BIT* (10 s budget) plans the same query with
 the same footprint checker (:mod:`triswerve.benchmarks.ompl_peer`) and each planner's
@@ -112,11 +115,14 @@ def _grid_rows(robot: RobotParams, reps: int) -> list[dict[str, Any]]:
     return rows
 
 
-def _stats(ts: list[float]) -> dict[str, float]:
+def _stats(ts: list[float], cpu: list[float] | None = None) -> dict[str, float]:
     a = np.array(ts)
-    return {"min_s": float(a.min()), "median_s": float(np.median(a)),
-            "p99_s": float(np.percentile(a, 99)), "max_s": float(a.max()),
-            "repeats": len(ts)}
+    out = {"min_s": float(a.min()), "median_s": float(np.median(a)),
+           "p99_s": float(np.percentile(a, 99)), "max_s": float(a.max()),
+           "repeats": len(ts)}
+    if cpu:  # this thread's CPU time: what the work costs when other processes load the cores
+        out |= {"cpu_min_s": float(min(cpu)), "cpu_median_s": float(np.median(cpu))}
+    return out
 
 
 def _time(fn: Callable[[], Any], repeats: int) -> dict[str, float]:
@@ -126,12 +132,14 @@ def _time(fn: Callable[[], Any], repeats: int) -> dict[str, float]:
 def _interleaved(fns: list[Callable[[], Any]], repeats: int) -> list[dict[str, float]]:
     """Time each function ``repeats`` times, round-robin (load hits all alike)."""
     ts: list[list[float]] = [[] for _ in fns]
+    cpu: list[list[float]] = [[] for _ in fns]
     for _ in range(repeats):
-        for f, t in zip(fns, ts, strict=True):
-            t0 = time.perf_counter()
+        for f, t, c in zip(fns, ts, cpu, strict=True):
+            c0, t0 = time.thread_time(), time.perf_counter()
             f()
             t.append(time.perf_counter() - t0)
-    return [_stats(t) for t in ts]
+            c.append(time.thread_time() - c0)
+    return [_stats(t, c) for t, c in zip(ts, cpu, strict=True)]
 
 
 def _path_row(m: Map, what: str, t: dict[str, float], path: PlannedPath) -> dict[str, Any]:
@@ -145,7 +153,8 @@ def _compare(m: Map, robot: RobotParams, start: np.ndarray, goal: np.ndarray, re
     """Both planners one-shot and reused, interleaved; then OMPL BIT* if installed."""
     reused = {k: FootprintPlanner(m, robot, method=k) for k in PLANNERS}
     taut = FootprintPlanner(m, robot, smoothing=SmoothingConfig(tighten_sweeps=4))
-    for p in (*reused.values(), taut):
+    hug = FootprintPlanner(m, robot, lattice=LatticeConfig(w_clear=0.3))
+    for p in (*reused.values(), taut, hug):
         p.plan(start, goal)  # builds (and caches) the lattice and triangulation
     fns: list[Callable[[], PlannedPath]] = []
     names = []
@@ -153,8 +162,8 @@ def _compare(m: Map, robot: RobotParams, start: np.ndarray, goal: np.ndarray, re
         fns += [partial(plan, m, robot, start, goal, planner=k),
                 partial(reused[k].plan, start, goal)]
         names += [f"{k} plan (one-shot)", f"{k} plan (reused planner)"]
-    fns.append(partial(taut.plan, start, goal))
-    names.append("se2 plan (reused, tightened)")
+    fns += [partial(taut.plan, start, goal), partial(hug.plan, start, goal)]
+    names += ["se2 plan (reused, tightened)", "se2 plan (reused, w_clear 0.3)"]
     paths = [f() for f in fns]
     rows = [_path_row(m, n, t, p)
             for n, t, p in zip(names, _interleaved(fns, reps), paths, strict=True)]
@@ -233,8 +242,8 @@ def run_benchmark(*, quick: bool = False, progress: ProgressFn = no_progress) ->
 def format_table(result: dict[str, Any]) -> str:
     """The benchmark result as a fixed-width text table."""
     head = (f"{'map':<12} {'what':<34} {'res [m]':>8} {'min [ms]':>9} {'median [ms]':>12} "
-            f"{'p99 [ms]':>10} {'length [m]':>10} {'vs BIT*':>8} {'max k [1/m]':>11} "
-            f"{'min clr [mm]':>12}")
+            f"{'p99 [ms]':>10} {'cpu min [ms]':>12} {'length [m]':>10} {'vs BIT*':>8} "
+            f"{'max k [1/m]':>11} {'min clr [mm]':>12}")
     lines = [head, "-" * len(head)]
     for r in result["rows"]:
         res = "" if r.get("resolution_m") is None else f"{r['resolution_m']:.3f}"
@@ -242,8 +251,9 @@ def format_table(result: dict[str, Any]) -> str:
         ratio = "" if "length_vs_bitstar" not in r else f"{r['length_vs_bitstar']:.4f}"
         k = "" if "max_curvature_per_m" not in r else f"{r['max_curvature_per_m']:.2f}"
         c = "" if "min_clearance_m" not in r else f"{r['min_clearance_m'] * 1000:.1f}"
+        cpu = "" if "cpu_min_s" not in r else f"{r['cpu_min_s'] * 1e3:.1f}"
         lines.append(f"{r['map']:<12.12} {r['what']:<34} {res:>8} {r['min_s'] * 1e3:>9.1f} "
-                     f"{r['median_s'] * 1e3:>12.1f} {r['p99_s'] * 1e3:>10.1f} {ln:>10} "
+                     f"{r['median_s'] * 1e3:>12.1f} {r['p99_s'] * 1e3:>10.1f} {cpu:>12} {ln:>10} "
                      f"{ratio:>8} {k:>11} {c:>12}")
     lines += result.get("notes", [])
     lines.append("targets: " + "; ".join(f"{k} {v}" for k, v in result["targets"].items()))

@@ -18,6 +18,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
+from array import array
 from dataclasses import dataclass, field
 from typing import Literal, overload
 
@@ -102,10 +103,12 @@ class Lattice:
 
 @dataclass(frozen=True)
 class _SearchTables:
-    """Per-lattice tables of the search (flat lists: the A* loop is pure Python)."""
+    """Per-lattice tables of the search, flat, in containers the pure-Python A* loop
+    indexes fast (bytes and ``array('d')``: built by copying memory, where ``tolist`` of
+    the ~900 000 nodes of ``paper`` took ~25 ms)."""
 
-    free: list[bool]
-    pen: list[float]
+    free: bytes
+    pen: array
     graph: csr_matrix
     """The heuristic's 2-D graph (reversed moves, penalised by the smallest penalty over
     headings)."""
@@ -314,8 +317,10 @@ def _tables(lat: Lattice, cfg: LatticeConfig) -> _SearchTables:
         pen_k = cfg.w_clear * np.clip(1.0 - lat.dist / cfg.clear_ref, 0.0, None)
         minpen = np.where(lat.free, pen_k, np.inf).min(axis=0)
         graph = _heuristic_graph(lat, np.where(np.isfinite(minpen), minpen, 0.0))
-        lat.cache[key] = _SearchTables(lat.free.reshape(-1).tolist(),
-                                       pen_k.reshape(-1).tolist(), graph)
+        pen = array("d")
+        pen.frombytes(np.ascontiguousarray(pen_k, dtype=np.float64).tobytes())
+        lat.cache[key] = _SearchTables(np.ascontiguousarray(lat.free, dtype=np.uint8).tobytes(),
+                                       pen, graph)
     return lat.cache[key]
 
 
