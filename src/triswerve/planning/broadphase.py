@@ -25,6 +25,7 @@ Occupancy-grid cells are not part of the field: the grid has its own exact test.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -40,23 +41,32 @@ COVER_DISCS = 6
 _ELLIPSE_SIDES = 48
 
 
-def _polygon_signed_distance(px: FloatArray, py: FloatArray, poly: FloatArray) -> FloatArray:
-    """Signed distance of points (broadcast arrays) to a CCW convex polygon (negative
-    inside: minus the distance to the boundary)."""
-    a = poly
-    b = np.roll(poly, -1, axis=0)
-    shape = np.broadcast_shapes(np.shape(px), np.shape(py))
-    best = np.full(shape, np.inf)
-    inside = np.ones(shape, dtype=bool)
-    for (ax, ay), (bx, by) in zip(a, b, strict=True):
-        ex, ey = bx - ax, by - ay
-        apx, apy = px - ax, py - ay
-        t = np.clip((apx * ex + apy * ey) / (ex * ex + ey * ey), 0.0, 1.0)
-        dx, dy = apx - t * ex, apy - t * ey
-        np.minimum(best, dx * dx + dy * dy, out=best)
-        inside &= ex * apy - ey * apx >= 0.0
-    d = np.sqrt(best)
-    return np.where(inside, -d, d)
+def _polygon_signed_distance(px: FloatArray, py: FloatArray, poly: FloatArray,
+                             below: FloatArray) -> FloatArray:
+    """Signed distance of grid points (``px`` (1, nx), ``py`` (ny, 1)) to a CCW convex
+    polygon (negative inside: minus the distance to the boundary), exact where it is
+    below ``below`` (ny, nx), elsewhere a lower bound >= ``below``.
+
+    The largest half-plane value ``h`` is exact inside and a lower bound outside (exact
+    beside the edges, short of the truth off the corners); only points with ``0 < h <
+    below`` need the distances to the edges."""
+    d = np.roll(poly, -1, axis=0) - poly
+    nrm = np.stack([d[:, 1], -d[:, 0]], axis=1) / np.hypot(d[:, 0], d[:, 1])[:, None]
+    off = np.einsum("ij,ij->i", nrm, poly)
+    h = np.full(np.broadcast_shapes(np.shape(px), np.shape(py)), -np.inf)
+    for (nx_, ny_), o in zip(nrm, off, strict=True):
+        np.maximum(h, px * nx_ + py * ny_ - o, out=h)
+    jj, ii = np.nonzero((h > 0.0) & (h < below))
+    if len(jj):
+        qx, qy = px[0, ii], py[jj, 0]
+        best = np.full(len(jj), np.inf)
+        for (ax, ay), (ex, ey) in zip(poly, d, strict=True):
+            apx, apy = qx - ax, qy - ay
+            t = np.clip((apx * ex + apy * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+            dx, dy = apx - t * ex, apy - t * ey
+            np.minimum(best, dx * dx + dy * dy, out=best)
+        h[jj, ii] = np.sqrt(best)
+    return h
 
 
 class ClearanceBound:
@@ -99,7 +109,7 @@ class ClearanceBound:
                     assert isinstance(ob, EllipseObstacle)
                     d = np.hypot(px - ob.center[0], py - ob.center[1]) - float(ob.radii[0])
                 else:
-                    d = _polygon_signed_distance(px, py, poly)
+                    d = _polygon_signed_distance(px, py, poly, field[j0:j1, i0:i1])
                 np.minimum(field[j0:j1, i0:i1], d, out=field[j0:j1, i0:i1])
         self.field = field
         self._flat = field.reshape(-1)
@@ -107,7 +117,8 @@ class ClearanceBound:
         self._inv_h = 1.0 / h
         self.nx, self.ny = nx, ny
         self.radius = float(np.max(np.linalg.norm(fp, axis=1)))
-        self.centres, self.radii = _disc_cover(fp, COVER_DISCS)
+        fpc = np.ascontiguousarray(fp, dtype=np.float64)
+        self.centres, self.radii = _cached_cover(fpc.tobytes(), len(fpc), COVER_DISCS)
 
     def _at(self, x: FloatArray, y: FloatArray) -> FloatArray:
         """Lower bound of the distance field at points (broadcast arrays)."""
@@ -151,6 +162,16 @@ def _clip(poly: FloatArray, a: FloatArray, b: float) -> FloatArray:
         if f[i] * f[j] < 0.0:
             out.append(poly[i] + (poly[j] - poly[i]) * (f[i] / (f[i] - f[j])))
     return np.array(out).reshape(-1, 2)
+
+
+@lru_cache(maxsize=64)
+def _cached_cover(fp_bytes: bytes, n: int, k: int) -> tuple[FloatArray, FloatArray]:
+    """:func:`_disc_cover` of a footprint given as its bytes (a pure function of the
+    footprint, ~5 ms: computed once per footprint, not per planner)."""
+    centres, radii = _disc_cover(np.frombuffer(fp_bytes, dtype=np.float64).reshape(n, 2), k)
+    centres.setflags(write=False)
+    radii.setflags(write=False)
+    return centres, radii
 
 
 def _disc_cover(fp: FloatArray, k: int) -> tuple[FloatArray, FloatArray]:

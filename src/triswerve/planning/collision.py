@@ -548,7 +548,8 @@ class CollisionChecker:
         a, b = self.footprint, np.roll(self.footprint, -1, axis=0)
         gap = np.sqrt(_point_segment_sqdist(ux, uy, a[:, 0], a[:, 1], b[:, 0], b[:, 1])
                       .min(axis=1)) - rad[o]
-        hit[k[inside | (gap < margin)]] = True
+        # (a negative margin asks for overlap, as the ellipse test answers it)
+        hit[k[inside | (gap < max(margin, 0.0))]] = True
         return hit
 
 

@@ -109,8 +109,13 @@ def triangulate_free_space(world_map: Map, spacing: float = 0.15) -> FreeSpaceTr
     nbr[flip] = nbr[flip][:, [0, 2, 1]]
     v = pts[simp]
     bad = np.abs(cross) < 1e-12
+    tlo, thi = v.min(axis=1), v.max(axis=1)
     for p in polys:
-        bad |= convex_polygons_overlap(v, p, tol=1e-9)
+        # Only triangles whose bounding box meets the obstacle's can overlap it.
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        cand = np.flatnonzero(np.all((thi > lo) & (tlo < hi), axis=1) & ~bad)
+        if len(cand):
+            bad[cand] |= convex_polygons_overlap(v[cand], p, tol=1e-9)
     if world_map.grid is not None:  # triangles overlapping occupied cells (exact)
         bad[~bad] = world_map.grid.signed_distance(v[~bad]) < -1e-9
     keep = ~bad
