@@ -169,17 +169,20 @@ def build_lattice(world_map: Map, footprint: FloatArray, cfg: LatticeConfig,
             j0, j1 = np.searchsorted(ys, [by0, by1])
             if i0 >= i1 or j0 >= j1:
                 continue
-            px, py = np.meshgrid(xs[i0:i1], ys[j0:j1])
-            p = np.stack([px, py], -1)
+            # Separable in x and y: the window's rows and columns broadcast, no meshgrid.
+            px, py = xs[i0:i1][None, :], ys[j0:j1][:, None]
             d = np.roll(cob, -1, axis=0) - cob
             nrm = np.stack([d[:, 1], -d[:, 0]], 1) / np.linalg.norm(d, axis=1)[:, None]
-            h = (p @ nrm.T - np.einsum("ij,ij->i", nrm, cob)).max(axis=-1)
+            off = np.einsum("ij,ij->i", nrm, cob)
+            h = np.full((j1 - j0, i1 - i0), -np.inf)
+            for (nx_, ny_), o in zip(nrm, off, strict=True):
+                np.maximum(h, px * nx_ + py * ny_ - o, out=h)
             blocked = h < m  # h is a lower bound on the distance outside, <= 0 inside
-            near = blocked & (h > 0)
-            if near.any():
-                q = p[near]
+            jj, ii = np.nonzero(blocked & (h > 0))
+            if len(jj):
+                q = np.column_stack([px[0, ii], py[jj, 0]])
                 dd = point_segment_distance(q[:, None, :], cob[None], np.roll(cob, -1, 0)[None])
-                blocked[near] = dd.min(axis=1) < m
+                blocked[jj, ii] = dd.min(axis=1) < m
             sl[j0:j1, i0:i1] &= ~blocked
         for e in world_map.ellipses:
             bx = e.bbox()
