@@ -17,7 +17,10 @@ is the minimum over footprint vertices of the exact point-ellipse distance (Eber
 bisection on the quartic's root) and over footprint edges of the distance to the
 ellipse's support point along the edge normal (when it projects inside the edge).
 Walls: the footprint is a convex polygon, so its extreme points along x and y are
-vertices.
+vertices.  Circles in closed form: the footprint's distance to a circle is the centre's
+distance to the footprint minus the radius.  :class:`CollisionChecker` first asks a
+conservative broad phase (:mod:`triswerve.planning.broadphase`) and runs these exact
+tests only on the poses it does not settle.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from triswerve.errors import ConfigError
 from triswerve.planning.broadphase import ClearanceBound
 from triswerve.planning.maps import EllipseObstacle, Map, PolygonObstacle
 from triswerve.types import FloatArray
@@ -410,7 +414,7 @@ class CollisionChecker:
         deepest overlap; use :meth:`distances` for every obstacle's signed distance.
         """
         if not cap > 0:
-            raise ValueError(f"cap: expected a positive number [m], got {cap!r}")
+            raise ConfigError(f"cap: expected a positive number [m], got {cap!r}")
         p = np.atleast_2d(np.asarray(poses, dtype=float))
         if math.isfinite(cap) and len(p):
             lb = self.bound.lower_bound(p, cap)

@@ -91,9 +91,9 @@ class SmoothingConfig:
     less (a tight door), half of the raw path's smallest clearance is required instead."""
     tighten_sweeps: int = 0
     """Sweeps of vertex tightening after shortcutting (:func:`tighten`; 0: none).  Off by
-    default: on ``paper`` 4 sweeps shorten the ``se2`` path by about 1.5 % (1.028 to
-    1.014 times OMPL BIT*'s length) for about 0.1 s more (the spline then has less room
-    and needs more relaxation rounds); see ``triswerve benchmark planning``."""
+    default: on ``paper`` 4 sweeps shorten the ``se2`` path by about 1.5 % (20.13 m to
+    19.84 m) for about 45 ms more (the spline then has less room and needs more
+    relaxation rounds); see ``triswerve benchmark planning``."""
     tighten_margin: float = 0.02
     """Clearance the tightened segments keep [m] (less where the shortcut kept less)."""
     max_relax: int = 12
