@@ -17,14 +17,21 @@ is the minimum over footprint vertices of the exact point-ellipse distance (Eber
 bisection on the quartic's root) and over footprint edges of the distance to the
 ellipse's support point along the edge normal (when it projects inside the edge).
 Walls: the footprint is a convex polygon, so its extreme points along x and y are
-vertices.
+vertices.  Circles in closed form: the footprint's distance to a circle is the centre's
+distance to the footprint minus the radius.  :class:`CollisionChecker` first asks a
+conservative broad phase (:mod:`triswerve.planning.broadphase`) and runs these exact
+tests only on the poses it does not settle.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
+from triswerve.errors import ConfigError
+from triswerve.planning.broadphase import ClearanceBound
 from triswerve.planning.maps import EllipseObstacle, Map, PolygonObstacle
 from triswerve.types import FloatArray
 
@@ -242,6 +249,19 @@ class CollisionChecker:
         ei = iter(range(self.n_poly, self.n_poly + self.n_ell))
         self._order = np.array([next(pi) if k else next(ei) for k in kinds], dtype=int)
         self.grid = world_map.grid
+        self._bound: ClearanceBound | None = None
+        # Circles have a closed-form test (:meth:`_circle_hits`); the other ellipses go
+        # through a checker of their own.
+        self._circ = self.er[:, 0] == self.er[:, 1] if self.n_ell else np.zeros(0, dtype=bool)
+        true_ell = tuple(e for e, c in zip(ells, self._circ, strict=True) if not c)
+        self._ellipses_only: CollisionChecker | None = None
+        if true_ell:
+            self._ellipses_only = self if len(true_ell) == self.n_ell else CollisionChecker(
+                Map(world_map.name, world_map.bounds, true_ell, source=world_map.source),
+                self.footprint)
+        # The footprint's outward unit normals and supports along them, in {B}.
+        self._fn = _edge_normals(self.footprint)
+        self._fb = np.einsum("mi,mi->m", self._fn, self.footprint)
 
     def describe(self, column: int) -> str:
         """What column ``column`` of :meth:`distances` is (``"obstacle 3 (polygon)"``,
@@ -280,13 +300,23 @@ class CollisionChecker:
         hit = np.zeros(len(p), dtype=bool)
         if len(k) == 0:
             return hit
-        xs, pn, pv = x[k], self.pn[o], self.pv[o]
-        sep_q = (np.einsum("nmi,nvi->nmv", xs, pn).min(axis=1) - self.pb[o]).max(axis=1)
-        n = _edge_normals(xs)
-        bp = np.einsum("nmi,nmi->nm", n, xs)
-        sep_p = (np.einsum("nmi,nvi->nmv", n, pv).min(axis=2) - bp).max(axis=1)
-        hit[k[np.maximum(sep_q, sep_p) < margin]] = True
+        hit[k[self._pair_sep(p[k], x[k], o) < margin]] = True
         return hit
+
+    def _pair_sep(self, p: FloatArray, xs: FloatArray, o: np.ndarray) -> FloatArray:
+        """SAT separation (n,) of footprints ``xs`` (n, M, 2) at poses ``p`` (n, 3) from
+        polygons ``o`` (n,), pair by pair (component-wise: einsum is slow at these sizes;
+        the footprint's normals and supports are its body-frame ones rotated)."""
+        pn, pv = self.pn[o], self.pv[o]
+        xx, xy = xs[:, :, None, 0], xs[:, :, None, 1]
+        sep_q = (xx * pn[:, None, :, 0] + xy * pn[:, None, :, 1]).min(axis=1) - self.pb[o]
+        c, s = np.cos(p[:, 2])[:, None, None], np.sin(p[:, 2])[:, None, None]
+        nx, ny = self._fn[None, :, None, 0], self._fn[None, :, None, 1]
+        wx, wy = c * nx - s * ny, s * nx + c * ny  # (n, M, 1)
+        qx = pv[:, None, :, 0] - p[:, None, None, 0]
+        qy = pv[:, None, :, 1] - p[:, None, None, 1]
+        sep_p = (wx * qx + wy * qy).min(axis=2) - self._fb[None, :]
+        return np.asarray(np.maximum(sep_q.max(axis=1), sep_p.max(axis=1)))
 
     def _poly_dist(self, x: FloatArray) -> FloatArray:
         """Signed distance (K, P) of footprints x (K, M, 2) to every polygon."""
@@ -362,18 +392,46 @@ class CollisionChecker:
         extra = [] if self.grid is None else [self.grid.signed_distance(x)[:, None]]
         return np.concatenate([d, *extra, wall_clearance(self.map, x)[:, None]], axis=1)
 
-    def clearance(self, poses: ArrayLike) -> FloatArray:
+    @property
+    def bound(self) -> ClearanceBound:
+        """The broad phase (:class:`~triswerve.planning.broadphase.ClearanceBound`),
+        built on first use."""
+        if self._bound is None:
+            self._bound = ClearanceBound(self.map, self.footprint)
+        return self._bound
+
+    def clearance(self, poses: ArrayLike, cap: float = math.inf) -> FloatArray:
         """Minimum signed distance from the footprint to any obstacle or wall (K,) [m].
 
-        Exact wherever it is >= 0.  An obstacle's exact distance is only computed for the
-        poses it could be the nearest for: lower bounds first (the distance from the pose to
-        the obstacle's bounding box minus the footprint's circumradius; for polygons also
-        the separating-axis gap), then each pose's obstacle of the smallest bound, then the
-        others whose bound is below the best so far.  So a negative value says "in
-        collision" but may understate the deepest overlap; use :meth:`distances` for every
-        obstacle's signed distance.
+        Exact wherever it is >= 0 and below ``cap`` [m] (> 0); where the clearance is at
+        least ``cap`` the value may be a lower bound >= ``cap`` instead (the broad phase
+        of :attr:`bound` settles those poses without exact distances).  An obstacle's
+        exact distance is only computed for the poses it could be the nearest for: lower
+        bounds first (the distance from the pose to the obstacle's bounding box minus the
+        footprint's circumradius; for polygons also the separating-axis gap), then each
+        pose's obstacle of the smallest bound, then the others whose bound is below the
+        best so far.  So a negative value says "in collision" but may understate the
+        deepest overlap; use :meth:`distances` for every obstacle's signed distance.
         """
+        if not cap > 0:
+            raise ConfigError(f"cap: expected a positive number [m], got {cap!r}")
         p = np.atleast_2d(np.asarray(poses, dtype=float))
+        if math.isfinite(cap) and len(p):
+            lb = self.bound.lower_bound(p, cap)
+            far = lb >= cap
+            if far.any():
+                out = lb.copy()
+                near = ~far
+                if near.any():
+                    out[near] = self._clearance(p[near])
+                if self.grid is not None:
+                    out[far] = np.minimum(out[far], self.grid.signed_distance(
+                        footprint_at(self.footprint, p[far]), cap=cap + 1e-9))
+                return out
+        return self._clearance(p)
+
+    def _clearance(self, p: FloatArray) -> FloatArray:
+        """Exact :meth:`clearance` of poses (K, 3)."""
         x = footprint_at(self.footprint, p)
         best = wall_clearance(self.map, x)
         if self.grid is not None:
@@ -426,8 +484,26 @@ class CollisionChecker:
         (boolean (K,)).  With ``margin = 0`` this is the exact overlap test (touching is
         free); with a margin, polygons use the separating-axis gap (conservative; only for
         the polygons whose bounding box is within the margin plus the circumradius of the
-        pose), ellipses and grid cells the exact distance."""
+        pose), ellipses and grid cells the exact distance.  Poses the broad phase
+        (:attr:`bound`) proves farther than ``margin`` from every obstacle and wall skip
+        the exact tests (the grid's cells are still tested)."""
         p = np.atleast_2d(np.asarray(poses, dtype=float))
+        if margin < 0 or len(p) == 0:
+            return self._collides(p, margin)
+        near = self.bound.lower_bound(p, margin) <= margin
+        if near.all():
+            return self._collides(p, margin)
+        hit = np.zeros(len(p), dtype=bool)
+        if near.any():
+            hit[near] = self._collides(p[near], margin)
+        if self.grid is not None:
+            far = np.flatnonzero(~near)
+            hit[far] = self.grid.signed_distance(footprint_at(self.footprint, p[far]),
+                                                 cap=margin + 1e-9) < margin
+        return hit
+
+    def _collides(self, p: FloatArray, margin: float) -> np.ndarray:
+        """:meth:`collides` without the broad phase, for poses (K, 3)."""
         x = footprint_at(self.footprint, p)
         hit = wall_clearance(self.map, x) < margin
         if self.n_poly:
@@ -436,23 +512,48 @@ class CollisionChecker:
             free = ~hit
             # Only "closer than the margin?" is asked: the search stops at the margin.
             hit[free] = self.grid.signed_distance(x[free], cap=margin + 1e-9) < margin
-        if self.n_ell:
-            near = (np.linalg.norm(np.atleast_2d(poses)[:, None, :2] - self.ec[None], axis=-1)
-                    < self.radius + self.emax[None] + margin).any(axis=1)
+        if self._circ.any():
+            rest = np.flatnonzero(~hit)
+            hit[rest] = self._circle_hits(p[rest], margin)
+        ell = self._ellipses_only
+        if ell is not None:
+            near = (np.linalg.norm(p[:, None, :2] - ell.ec[None], axis=-1)
+                    < self.radius + ell.emax[None] + margin).any(axis=1)
             near &= ~hit  # poses already hitting need no ellipse test
             if near.any():
                 xs = x[near]
                 if margin <= 0:
-                    sub = self._ell_overlap(xs).any(axis=1)
+                    sub = ell._ell_overlap(xs).any(axis=1)
                 else:
                     # E + disc(margin) lies inside E scaled by (1 + margin / b) (E holds the
                     # disc of its smaller semi-axis b): footprints clear of the scaled
                     # ellipses keep the margin; only the others need the exact distance.
-                    sub = np.asarray(self._ell_overlap(xs, 1.0 + margin / self.er.min(axis=1))
+                    sub = np.asarray(ell._ell_overlap(xs, 1.0 + margin / ell.er.min(axis=1))
                                      .any(axis=1))
                     if sub.any():
-                        sub[sub] = (self._ell_dist(xs[sub]) < margin).any(axis=1)
+                        sub[sub] = (ell._ell_dist(xs[sub]) < margin).any(axis=1)
                 hit[near] |= sub
+        return hit
+
+    def _circle_hits(self, p: FloatArray, margin: float) -> np.ndarray:
+        """Whether the footprint at poses p (K, 3) comes closer than ``margin`` to a circle
+        (exact: the footprint's distance to a circle is its centre's distance to the
+        footprint minus the radius; computed in {B}, where the footprint is fixed)."""
+        hit = np.zeros(len(p), dtype=bool)
+        ec, rad = self.ec[self._circ], self.er[self._circ, 0]
+        d = np.hypot(ec[None, :, 0] - p[:, None, 0], ec[None, :, 1] - p[:, None, 1])
+        k, o = np.nonzero(d - rad[None] - self.radius < margin)
+        if len(k) == 0:
+            return hit
+        c, s = np.cos(p[k, 2]), np.sin(p[k, 2])
+        dx, dy = ec[o, 0] - p[k, 0], ec[o, 1] - p[k, 1]
+        ux, uy = (c * dx + s * dy)[:, None], (-s * dx + c * dy)[:, None]  # centre in {B}
+        inside = np.all(ux * self._fn[:, 0] + uy * self._fn[:, 1] <= self._fb, axis=1)
+        a, b = self.footprint, np.roll(self.footprint, -1, axis=0)
+        gap = np.sqrt(_point_segment_sqdist(ux, uy, a[:, 0], a[:, 1], b[:, 0], b[:, 1])
+                      .min(axis=1)) - rad[o]
+        # (a negative margin asks for overlap, as the ellipse test answers it)
+        hit[k[inside | (gap < max(margin, 0.0))]] = True
         return hit
 
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
+from array import array
 from dataclasses import dataclass, field
 from typing import Literal, overload
 
@@ -102,10 +103,12 @@ class Lattice:
 
 @dataclass(frozen=True)
 class _SearchTables:
-    """Per-lattice tables of the search (flat lists: the A* loop is pure Python)."""
+    """Per-lattice tables of the search, flat, in containers the pure-Python A* loop
+    indexes fast (bytes and ``array('d')``: built by copying memory, where ``tolist`` of
+    the ~900 000 nodes of ``paper`` took ~25 ms)."""
 
-    free: list[bool]
-    pen: list[float]
+    free: bytes
+    pen: array
     graph: csr_matrix
     """The heuristic's 2-D graph (reversed moves, penalised by the smallest penalty over
     headings)."""
@@ -182,17 +185,20 @@ def _block_polygon(sl: BoolArray, xs: FloatArray, ys: FloatArray, cob: FloatArra
     j0, j1 = np.searchsorted(ys, [by0, by1])
     if i0 >= i1 or j0 >= j1:
         return
-    px, py = np.meshgrid(xs[i0:i1], ys[j0:j1])
-    p = np.stack([px, py], -1)
+    # Separable in x and y: the window's rows and columns broadcast, no meshgrid.
+    px, py = xs[i0:i1][None, :], ys[j0:j1][:, None]
     d = np.roll(cob, -1, axis=0) - cob
     nrm = np.stack([d[:, 1], -d[:, 0]], 1) / np.linalg.norm(d, axis=1)[:, None]
-    h = (p @ nrm.T - np.einsum("ij,ij->i", nrm, cob)).max(axis=-1)
+    off = np.einsum("ij,ij->i", nrm, cob)
+    h = np.full((j1 - j0, i1 - i0), -np.inf)
+    for (nx_, ny_), o in zip(nrm, off, strict=True):
+        np.maximum(h, px * nx_ + py * ny_ - o, out=h)
     blocked = h < m  # h is a lower bound on the distance outside, <= 0 inside
-    near = blocked & (h > 0)
-    if near.any():
-        q = p[near]
+    jj, ii = np.nonzero(blocked & (h > 0))
+    if len(jj):
+        q = np.column_stack([px[0, ii], py[jj, 0]])
         dd = point_segment_distance(q[:, None, :], cob[None], np.roll(cob, -1, 0)[None])
-        blocked[near] = dd.min(axis=1) < m
+        blocked[jj, ii] = dd.min(axis=1) < m
     sl[j0:j1, i0:i1] &= ~blocked
 
 
@@ -335,8 +341,10 @@ def _tables(lat: Lattice, cfg: LatticeConfig) -> _SearchTables:
         pen_k = cfg.w_clear * np.clip(1.0 - lat.dist / cfg.clear_ref, 0.0, None)
         minpen = np.where(lat.free, pen_k, np.inf).min(axis=0)
         graph = _heuristic_graph(lat, np.where(np.isfinite(minpen), minpen, 0.0))
-        lat.cache[key] = _SearchTables(lat.free.reshape(-1).tolist(),
-                                       pen_k.reshape(-1).tolist(), graph)
+        pen = array("d")
+        pen.frombytes(np.ascontiguousarray(pen_k, dtype=np.float64).tobytes())
+        lat.cache[key] = _SearchTables(np.ascontiguousarray(lat.free, dtype=np.uint8).tobytes(),
+                                       pen, graph)
     return lat.cache[key]
 
 

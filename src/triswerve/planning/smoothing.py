@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from itertools import pairwise
 
 import numpy as np
-from scipy.interpolate import splev, splprep
+from scipy.interpolate import BSpline, splprep
 
 from triswerve.errors import ConfigError, NoValidPathCouldBeFound
 from triswerve.planning.collision import CollisionChecker
@@ -33,6 +33,10 @@ DENSE_STEP_RAD = math.radians(1.0)
 CLEARANCE_STEP_M = 0.005
 """Spacing at which the straight SE(2) segments between output poses are checked [m]
 (together with :data:`DENSE_STEP_RAD`): what ``min_clearance`` is the minimum over."""
+EXACT_BELOW_M = 0.05
+"""Pose clearances below this are computed exactly [m]; larger ones may be lower bounds
+(:meth:`~triswerve.planning.collision.CollisionChecker.clearance`'s ``cap``): the
+smoother only compares clearances with margins of a few millimetres."""
 
 
 def segment_clearance(checker: CollisionChecker, poses: FloatArray, clear: FloatArray,
@@ -44,8 +48,9 @@ def segment_clearance(checker: CollisionChecker, poses: FloatArray, clear: Float
     ``dp`` in position and ``dtheta`` in heading moves none of its points by more than
     ``|dp| + r |dtheta|`` (r its circumradius), and the distance to a set is 1-Lipschitz,
     so ``(c_a + c_b - |dp| - r |dtheta|) / 2`` bounds the segment's clearance from below;
-    segments whose bound is >= ``below`` get the bound instead (>= ``below``).
-    ``clear`` is the clearance at ``poses`` (M,).
+    segments whose bound is >= ``below`` get the bound instead (>= ``below``), and so do
+    sampled segments that keep at least ``below``.  ``clear`` is the clearance at ``poses``
+    (M,), or lower bounds of it.
     """
     p = np.asarray(poses, dtype=float)
     if len(p) < 2:
@@ -61,7 +66,8 @@ def segment_clearance(checker: CollisionChecker, poses: FloatArray, clear: Float
         which = np.repeat(np.arange(len(sel)), n - 1)
         frac = np.concatenate([np.arange(1, m) / m for m in n]) if np.any(n > 1) else np.zeros(0)
         inner = seg[which, 0] + frac[:, None] * (seg[which, 1] - seg[which, 0])
-        ci = checker.clearance(inner) if len(inner) else np.zeros(0)
+        # Only values below ``below`` matter (the others are reported as bounds >= it).
+        ci = checker.clearance(inner, max(below, 1e-9)) if len(inner) else np.zeros(0)
         lo = np.minimum(clear[sel], clear[sel + 1])
         np.minimum.at(lo, which, ci)
         out[sel] = lo
@@ -85,9 +91,9 @@ class SmoothingConfig:
     less (a tight door), half of the raw path's smallest clearance is required instead."""
     tighten_sweeps: int = 0
     """Sweeps of vertex tightening after shortcutting (:func:`tighten`; 0: none).  Off by
-    default: on ``paper`` 4 sweeps shorten the ``se2`` path by about 1.5 % (1.028 to
-    1.014 times OMPL BIT*'s length) for about 0.1 s more (the spline then has less room
-    and needs more relaxation rounds); see ``triswerve benchmark planning``."""
+    default: on ``paper`` 4 sweeps shorten the ``se2`` path by about 1.5 % (20.13 m to
+    19.84 m) for about 45 ms more (the spline then has less room and needs more
+    relaxation rounds); see ``triswerve benchmark planning``."""
     tighten_margin: float = 0.02
     """Clearance the tightened segments keep [m] (less where the shortcut kept less)."""
     max_relax: int = 12
@@ -116,7 +122,8 @@ class SmoothedPath:
     kappa: FloatArray
     """Signed curvature of the (x, y) path [1/m], shape (M,) (0 where it does not move)."""
     clearance: FloatArray
-    """Exact signed clearance of the footprint at each pose [m], shape (M,)."""
+    """Signed clearance of the footprint at each pose [m], shape (M,): exact below
+    :data:`EXACT_BELOW_M` and at the smallest, elsewhere possibly a lower bound."""
     min_clearance: float
     """Smallest clearance over the whole path [m]: at the poses and along the straight
     SE(2) segments between them, sampled at <= 5 mm and <= 1 degree
@@ -145,6 +152,25 @@ def _fan_pairs(starts: FloatArray, ends: FloatArray) -> tuple[FloatArray, np.nda
     return a + frac[:, None] * d[which], which
 
 
+def _failing(checker: CollisionChecker, samples: FloatArray, which: np.ndarray,
+             need: FloatArray) -> np.ndarray:
+    """Which sampled segments come closer than their margin (boolean (J,)): ``samples``
+    (S, 3) of segment ``which`` (S,) each, margins ``need`` (J,).  Long queries test every
+    8th sample first (a failing segment mostly shows there, and its other samples then
+    need no test); short ones go in one query (a query's fixed cost is that of a few
+    hundred samples).  One query per distinct margin (collides takes one)."""
+    bad = np.zeros(len(need), dtype=bool)
+    coarse = np.zeros(len(samples), dtype=bool)
+    coarse[::8] = True
+    stages = (coarse, ~coarse) if len(samples) > 400 else (np.ones(len(samples), dtype=bool),)
+    for stage in stages:
+        for m in np.unique(need):
+            sel = np.flatnonzero(stage & (need[which] == m) & ~bad[which])
+            if len(sel):
+                bad[np.unique(which[sel][checker.collides(samples[sel], float(m))])] = True
+    return bad
+
+
 def shortcut(poses: FloatArray, checker: CollisionChecker, margin: float) -> FloatArray:
     """Greedy shortcutting (:func:`shortcut_with_margins`); the kept poses only."""
     return shortcut_with_margins(poses, checker, margin)[0]
@@ -155,17 +181,18 @@ def shortcut_with_margins(poses: FloatArray, checker: CollisionChecker, margin: 
     """Greedy shortcutting: from each kept pose jump to the farthest later pose whose
     straight SE(2) segment keeps ``margin`` (where the raw path is tighter, 0.8 of its
     clearance there).  The jump is found by an exponential search (jumps of 2, 4, 8, ...
-    poses; up to 32 first, longer ones only if those all pass) and then a 16-ary one
-    between the last good and the first failing jump; each round checks all its candidate
-    segments in one batched collision query.
+    poses while they pass) and then a binary search between the last good and the first
+    failing jump: one segment per query, every 8th of its samples first (the samples,
+    not the queries, cost the time, and a failing segment mostly fails there).
 
     Returns the kept poses (K, 3) and the margin each of their segments keeps (K - 1,)."""
     p = np.asarray(poses, dtype=float)
     n = len(p)
     if n < 2:
         return p.copy(), np.zeros(0)
-    # Where the raw path itself is tighter than the margin, ask only for what it keeps.
-    raw_clear = checker.clearance(p)
+    # Where the raw path itself is tighter than the margin, ask only for what it keeps
+    # (exact below margin / 0.8: larger values ask for the full margin anyway).
+    raw_clear = checker.clearance(p, max(margin / 0.8, 1e-9))
 
     def need_of(i: int, j: int) -> float:
         return max(min(margin, 0.8 * float(raw_clear[i:j + 1].min())), 0.0)
@@ -176,43 +203,44 @@ def shortcut_with_margins(poses: FloatArray, checker: CollisionChecker, margin: 
     def ok(i: int, js: list[int]) -> np.ndarray:
         need = np.array([need_of(i, j) for j in js])
         samples, which = _fan_pairs(p[i], p[js])
-        good = np.ones(len(js), dtype=bool)
-        for m in np.unique(need):  # collides takes one margin: one query per margin
-            sel = np.flatnonzero(need[which] == m)
-            hit = checker.collides(samples[sel], float(m))
-            good[np.unique(which[sel][hit])] = False
-        return good
+        return ~_failing(checker, samples, which, need)
 
     keep = [0]
     i = 0
     while i < n - 1:
+        # Jumps of 2, 4, 8, ... poses while they pass, then a binary search between the
+        # last good and the first failing one.
         cands = []
         step = 2
-        while i + step < n - 1:
+        # The near jumps (up to 32 poses and 1.6 m) in one query, farther ones one by one.
+        while i + step < n - 1 and step <= 32 and (
+                step == 2 or float(np.hypot(*(p[i + step, :2] - p[i, :2]))) <= 1.6):
             cands.append(i + step)
             step *= 2
-        cands.append(n - 1)
-        # Near jumps first: the far ones (long segments, many samples) only when all
-        # near ones keep the margin.
-        near = [j for j in cands if j - i <= 32] or cands[:1]
-        res = ok(i, near)
-        if res.all() and len(near) < len(cands):
-            res = np.concatenate([res, ok(i, cands[len(near):])])
+        if i + step >= n - 1:
+            cands.append(n - 1)
+        res = ok(i, cands)
         fail = np.flatnonzero(~res)
-        if len(fail) == 0:
-            i = n - 1
-            keep.append(i)
-            continue
-        lo = i + 1 if fail[0] == 0 else cands[fail[0] - 1]
-        hi = cands[fail[0]]
+        if len(fail):
+            lo = i + 1 if fail[0] == 0 else cands[fail[0] - 1]
+            hi = cands[fail[0]]
+        else:
+            lo, hi = cands[-1], -1
+            while lo < n - 1:  # all near jumps pass: double while the far ones do too
+                j = min(i + 2 * (lo - i), n - 1)
+                if not ok(i, [j])[0]:
+                    hi = j
+                    break
+                lo = j
+            if hi < 0:
+                keep.append(n - 1)
+                break
         while hi - lo > 1:
-            mids = sorted(set(np.linspace(lo, hi, 17).round().astype(int).tolist()) - {lo, hi})
-            res = ok(i, mids)
-            fail = np.flatnonzero(~res)
-            if len(fail):
-                hi, lo = mids[fail[0]], (lo if fail[0] == 0 else mids[fail[0] - 1])
+            mid = (lo + hi) // 2
+            if ok(i, [mid])[0]:
+                lo = mid
             else:
-                lo = mids[-1]
+                hi = mid
         i = lo
         keep.append(i)
     return p[keep], np.array([need_of(a, b) for a, b in pairwise(keep)])
@@ -271,10 +299,7 @@ def tighten(poses: FloatArray, checker: CollisionChecker, margins: FloatArray,
             ends = np.vstack([cand, np.repeat(p[ks + 1], nf, axis=0)])
             samples, which = _fan_pairs(starts, ends)
             need = np.concatenate([np.repeat(m_seg[ks - 1], nf), np.repeat(m_seg[ks], nf)])
-            bad = np.zeros(len(starts), dtype=bool)
-            for mg in np.unique(need):  # collides takes one margin: one query per margin
-                sel = np.flatnonzero(need[which] == mg)
-                bad[np.unique(which[sel][checker.collides(samples[sel], float(mg))])] = True
+            bad = _failing(checker, samples, which, need)
             good = ~(bad[:len(cand)] | bad[len(cand):]).reshape(len(ks), nf)
             has = good.any(axis=1)
             first = np.argmax(good, axis=1)
@@ -319,12 +344,29 @@ class _Fine:
     u: FloatArray
 
 
-def _fine(tck: object, u_start: float, u_end: float, r: float) -> _Fine:
+@dataclass(frozen=True)
+class _Curve:
+    """A fitted (x, y, r theta) spline and its first two derivatives (``BSpline``: one
+    call evaluates all three coordinates, an order of magnitude faster than ``splev``
+    coordinate by coordinate, with the same values)."""
+
+    b0: BSpline
+    b1: BSpline
+    b2: BSpline
+
+    @classmethod
+    def of(cls, tck: tuple[FloatArray, list[FloatArray], int]) -> _Curve:
+        t, c, k = tck
+        b = BSpline(t, np.column_stack(c), k)
+        return cls(b, b.derivative(1), b.derivative(2))
+
+
+def _fine(curve: _Curve, u_start: float, u_end: float, r: float) -> _Fine:
     n = max(math.ceil((u_end - u_start) / (0.25 * DENSE_STEP_M)), 16)
     uu = np.linspace(u_start, u_end, n + 1)
-    x, y, rt = (np.asarray(a) for a in splev(uu, tck))
-    dx, dy, _ = (np.asarray(a) for a in splev(uu, tck, der=1))
-    ddx, ddy, _ = (np.asarray(a) for a in splev(uu, tck, der=2))
+    x, y, rt = curve.b0(uu).T
+    dx, dy, _ = curve.b1(uu).T
+    ddx, ddy, _ = curve.b2(uu).T
     s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
     sp = np.hypot(dx, dy)
     moving = sp > 1e-3 * max(float(sp.max()), 1e-12)
@@ -352,7 +394,7 @@ def _select(f: _Fine, th: FloatArray) -> np.ndarray:
     return np.array(out)
 
 
-def _fill(cols: FloatArray, tck: object) -> FloatArray:
+def _fill(cols: FloatArray, curve: _Curve) -> FloatArray:
     """Insert rows (x, y, theta, s, kappa, u) where neighbours are more than 0.9 cm or
     0.9 degree apart -- only where one fine step is itself that large (fast heading
     blends).  Positions and curvature of the inserted rows are evaluated on the spline
@@ -366,9 +408,9 @@ def _fill(cols: FloatArray, tck: object) -> FloatArray:
     frac = np.concatenate([np.arange(m) / m for m in n])
     out = np.vstack([cols[seg] + frac[:, None] * d[seg], cols[-1:]])
     new = np.append(frac > 0, False)
-    x, y, _ = (np.asarray(a) for a in splev(out[new, 5], tck))
-    dx, dy, _ = (np.asarray(a) for a in splev(out[new, 5], tck, der=1))
-    ddx, ddy, _ = (np.asarray(a) for a in splev(out[new, 5], tck, der=2))
+    x, y, _ = curve.b0(out[new, 5]).T
+    dx, dy, _ = curve.b1(out[new, 5]).T
+    ddx, ddy, _ = curve.b2(out[new, 5]).T
     sp = np.maximum(np.hypot(dx, dy), 1e-12)
     out[new, 0], out[new, 1] = x, y
     out[new, 4] = (dx * ddy - dy * ddx) / sp**3
@@ -396,11 +438,19 @@ def _tangent_headings(f: _Fine, checker: CollisionChecker, min_clear: float
     base = (tan + d0 * _smoothstep(1.0 - f.s / lb) + d1 * _smoothstep(1.0 - (length - f.s) / lb))
     diff = np.unwrap(np.remainder(f.th_plan - base + math.pi, 2.0 * math.pi) - math.pi)
     alpha = np.where(f.moving, 0.0, 1.0)
+    # Clearance of the fine samples at the heading they were last checked with: a round
+    # re-checks only the samples whose heading changed (the blend is local).
+    seen_th = np.full(len(f.s), np.nan)
+    seen_c = np.zeros(len(f.s))
     for it in range(6):
         th = base + alpha * diff
         idx = _select(f, th)
-        poses = np.column_stack([f.x[idx], f.y[idx], th[idx]])
-        bad = checker.clearance(poses) < min_clear
+        new = idx[~(seen_th[idx] == th[idx])]
+        if len(new):
+            seen_c[new] = checker.clearance(np.column_stack([f.x[new], f.y[new], th[new]]),
+                                            max(min_clear, 1e-9))
+            seen_th[new] = th[new]
+        bad = seen_c[idx] < min_clear
         if not bad.any():
             return th
         bad_s = np.sort(f.s[idx][bad])
@@ -440,7 +490,8 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
     cfg = cfg or SmoothingConfig()
     raw = np.asarray(raw, dtype=float).copy()
     raw[:, 2] = np.unwrap(raw[:, 2])
-    c_raw = float(checker.clearance(densify(raw, DENSE_STEP_M, DENSE_STEP_RAD)).min())
+    c_raw = float(checker.clearance(densify(raw, DENSE_STEP_M, DENSE_STEP_RAD),
+                                    max(2.0 * cfg.min_clearance, 1e-9)).min())
     need = max(min(cfg.min_clearance, 0.5 * c_raw), 0.0)
     short, margins = shortcut_with_margins(raw, checker, cfg.shortcut_margin)
     if cfg.tighten_sweeps:
@@ -515,18 +566,21 @@ def _smooth_piece(short: FloatArray, checker: CollisionChecker, cfg: SmoothingCo
         for _relax in range(cfg.max_relax + 1):
             # splprep's s bounds sum((w * residual)^2): with unit weights, n * tol^2.
             tck, _ = splprep(data, u=u, w=wl, s=len(u) * tol * tol, k=k)
-            f = _fine(tck, u0, u1, r)
+            curve = _Curve.of(tck)
+            f = _fine(curve, u0, u1, r)
             th = _tangent_headings(f, checker, need) if heading == "tangent" else None
             if th is None:
                 th = f.th_plan
             idx = _select(f, th)
             cols = _fill(np.column_stack([f.x[idx], f.y[idx], th[idx], f.s[idx], f.kappa[idx],
-                                          f.u[idx]]), tck)
+                                          f.u[idx]]), curve)
             poses = cols[:, :3]
             # Exact piece end positions, so that pieces join without a gap (headings
             # agree modulo 2 pi; the caller aligns the turns).
             poses[0, :2], poses[-1, :2] = short[0, :2], short[-1, :2]
-            clear = checker.clearance(poses)
+            clear = checker.clearance(poses, EXACT_BELOW_M)
+            if clear.min() >= EXACT_BELOW_M:  # far from everything: the exact minimum
+                clear = checker.clearance(poses)
             # Segments that could dip below need or below the poses' minimum are sampled:
             # the others' bounds exceed both, so the minimum below is the path's.
             seg = segment_clearance(checker, poses, clear, max(need, float(clear.min())))
