@@ -149,9 +149,10 @@ def plot_table1(rows: Sequence[Table1Row], sweep: np.ndarray, fits: Mapping[str,
     grid = np.full((len(nps), len(kap)), np.nan)
     for k, n, lat in sweep[:, :3]:
         grid[int(np.searchsorted(nps, n)), int(np.searchsorted(kap, k))] = lat
-    mm = 1e3 * np.maximum(grid, 1e-5)
+    # Cells the Table-1 search did not run (above its stop) stay blank.
+    mm = np.ma.masked_invalid(1e3 * np.maximum(grid, 1e-5))
     im = a0.pcolormesh(np.arange(len(kap) + 1) - 0.5, np.arange(len(nps) + 1) - 0.5,
-                       np.log10(mm), cmap="viridis", shading="flat")
+                       np.ma.log10(mm), cmap="viridis", shading="flat")
     cb = fig.colorbar(im, ax=a0)
     cb.set_label("log10 max |lateral error| [mm]")
     a0.set_xticks(range(len(kap)), [f"{k:g}" for k in kap], fontsize=7)
@@ -165,7 +166,8 @@ def plot_table1(rows: Sequence[Table1Row], sweep: np.ndarray, fits: Mapping[str,
             a0.plot(j, int(np.searchsorted(nps, r.np_star)), "w*", ms=8)
     a0.set_xlabel("arc curvature κ [1/m]")
     a0.set_ylabel("fixed Np (Nc = Np)")
-    a0.set_title(f"arc runs; white: {1e3 * settings.threshold_m:g} mm threshold, ★ Np*",
+    a0.set_title(f"arc runs (blank: not run, above the search's stop); white: "
+                 f"{1e3 * settings.threshold_m:g} mm threshold, ★ Np*",
                  fontsize=9)
 
     k_all = np.array([r.kappa_per_m for r in rows])

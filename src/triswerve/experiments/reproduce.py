@@ -33,6 +33,7 @@ import numpy as np
 
 from triswerve.errors import ConfigError
 from triswerve.experiments import figures, table1, table2, tradeoff
+from triswerve.experiments.cache import RunCache
 from triswerve.experiments.executor import Executor, SerialExecutor
 from triswerve.experiments.fits import fitted_law, horizon_fits
 from triswerve.experiments.runs import (
@@ -51,7 +52,6 @@ from triswerve.experiments.tasks import (
     ControllerSpec,
     RunResult,
     RunTask,
-    run_task,
     run_task_log,
 )
 from triswerve.experiments.timing import TimingStats, timing_pass
@@ -267,15 +267,6 @@ def _staged(progress: ProgressFn, stage: str) -> ProgressFn:
     return report
 
 
-def _run(executor: Executor, tasks: list[RunTask], progress: ProgressFn, stage: str
-         ) -> dict[str, RunResult]:
-    keys = [t.key for t in tasks]
-    if len(set(keys)) != len(keys):
-        raise RuntimeError("duplicate task keys")  # a programming error, not user input
-    results = executor.map(run_task, tasks, _staged(progress, stage))
-    return {t.key: r for t, r in zip(tasks, results, strict=True)}
-
-
 def _table2_rows(runs: dict[str, RunResult], timings: dict[str, dict[str, TimingStats]],
                  specs: list[ControllerSpec]) -> list[table2.Table2Row]:
     rows = table2.paper_rows()
@@ -363,16 +354,21 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     trajs = experiment_trajectories(params, cfg)
+    cache = RunCache()
+
+    def run(tasks: list[RunTask], stage: str, searches: list[table1.ArcSearch] | None = None
+            ) -> dict[str, RunResult]:
+        return cache.run(ex, tasks, _staged(progress, stage), searches or [])
 
     # 1. Everything that does not need our Table 1.
     base_specs = [baseline_spec(cfg), long_spec(cfg), dmpc_spec(cfg), preview_spec(cfg)]
     trade_specs = tradeoff.sweep(tradeoff.tradeoff_controllers(cfg, None), cfg)
-    tasks = (table1.table1_tasks(params, choice.name, cfg)
-             + _experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed)
+    tasks = (_experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed)
              + _tradeoff_tasks(params, choice.name, trajs["complex"], trade_specs, cfg)
              + _seed_tasks(params, choice.name, trajs["complex"],
                            [baseline_spec(cfg), dmpc_spec(cfg)], cfg.extra_seeds))
-    runs = _run(ex, tasks, progress, "table 1, experiments, trade-off")
+    runs = run(tasks, "table 1, experiments, trade-off",
+               table1.table1_searches(params, choice.name, cfg))
 
     # 2. Table 1, the fits, and DMPC with the law fitted to our Table 1.
     t1 = table1.build_table1(runs, cfg)
@@ -389,30 +385,35 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
         trade_specs = trade_specs + own_trade
         tasks2 = (_experiment_tasks(params, choice.name, trajs, [own_spec], cfg.seed)
                   + _tradeoff_tasks(params, choice.name, trajs["complex"], own_trade, cfg))
-        runs.update(_run(ex, tasks2, progress, "DMPC with our law"))
+        runs.update(run(tasks2, "DMPC with our law"))
 
     # 3. The tuned controllers (R chosen on the sweep's seed) on the reported seed.
     tuned = tradeoff.tuned_specs(trade_specs, runs)
     tuned_tasks = _tradeoff_tasks(params, choice.name, trajs["complex"], list(tuned.values()),
                                   cfg, tuned=True)
     if len(cfg.r_scales) > 1:
-        runs.update(_run(ex, tuned_tasks, progress, "tuned controllers"))
+        runs.update(run(tuned_tasks, "tuned controllers"))
     else:  # one R: nothing was tuned, the sweep ran on the reported seed already
         runs.update({t.key: replace(runs[tradeoff.tradeoff_key(t.controller)], key=t.key)
                      for t in tuned_tasks})
 
     # 4. Compute times: replayed serially here, after the parallel work, under both
-    # accountings; 'total' semantics only (the QP's shape, not the bound's semantics,
-    # sets the compute; timing both would double the pass).
-    exp_tasks = [t for t in _experiment_tasks(params, choice.name, trajs, specs, cfg.seed)
+    # accountings, for the runs whose compute a finding compares (Table 2's controllers
+    # on the timed experiments, every tuned trade-off controller); 'total' semantics only
+    # (the QP's shape, not the bound's semantics, sets the compute; timing both would
+    # double the pass).  A run asked for under two names is replayed once.
+    exp_tasks = [t for t in _experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed)
                  if t.controller.increments == TIMED_SEMANTICS
                  and t.key.split("/")[1] in cfg.timed_experiments]
-    timings = timing_pass(exp_tasks, runs, cfg.timing_repeats,
-                          _staged(progress, "timing, Table 2"))
-    timings.update(timing_pass([t for t in tuned_tasks
-                                if t.controller.increments == TIMED_SEMANTICS], runs,
-                               cfg.tradeoff_timing_repeats,
-                               _staged(progress, "timing, trade-off")))
+    trade_timed = [t for t in tuned_tasks if t.controller.increments == TIMED_SEMANTICS]
+    if cfg.timing_repeats == cfg.tradeoff_timing_repeats:
+        timings = timing_pass(exp_tasks + trade_timed, runs, cfg.timing_repeats,
+                              _staged(progress, "timing"))
+    else:
+        timings = timing_pass(exp_tasks, runs, cfg.timing_repeats,
+                              _staged(progress, "timing, Table 2"))
+        timings.update(timing_pass(trade_timed, runs, cfg.tradeoff_timing_repeats,
+                                   _staged(progress, "timing, trade-off")))
 
     t2 = _table2_rows(runs, timings, specs)
     seeds = plant_seeds(cfg)
@@ -439,7 +440,9 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     if figures_on:
         _write_figures(out, runs, trajs, t1, sweep, fits, trows, cfg, wrote)
     if bags:
-        files += write_task_bags(exp_tasks, out / "bags", _staged(progress, "bags"))
+        bag_tasks = [t for t in _experiment_tasks(params, choice.name, trajs, specs, cfg.seed)
+                     if t.controller.increments == TIMED_SEMANTICS]
+        files += write_task_bags(bag_tasks, out / "bags", _staged(progress, "bags"))
     wall = time.perf_counter() - t_start
     result = ReproductionResult(out_dir=out, plant=choice, settings=cfg, executor=ex.name,
                                 table1=t1, fits=fits, table2=t2, tradeoff=trows, runs=runs,

@@ -78,8 +78,9 @@ class ReproductionSettings:
     is the least disturbed one's, :mod:`~triswerve.experiments.timing`)."""
     tradeoff_timing_repeats: int = 5
     """Interleaved serial replays of each tuned trade-off controller, per accounting."""
-    timed_experiments: tuple[str, ...] = ("straight", "complex", "complex_tangent")
-    """Table-2 experiments whose runs are timed ('total' semantics)."""
+    timed_experiments: tuple[str, ...] = ("complex",)
+    """Table-2 experiments whose runs are timed ('total' semantics): those whose compute
+    a finding compares (the trade-off's tuned controllers are timed as well)."""
     complex_steps: int | None = None
     """Truncate the complex curve to this many samples (None: the whole curve)."""
     straight_length: float | None = None

@@ -5,6 +5,11 @@ The arcs are :func:`triswerve.experiments.arcs.arc_trajectory` (straight lead-in
 curvature step): the entry transient is where the horizon matters.  Every (kappa, Np)
 pair is one task; all runs of one curvature share one noise seed (common random
 numbers), so horizons are compared on the same disturbance.
+
+The paper's procedure is a search: Np rises until the error is below the threshold.
+:class:`ArcSearch` does that per curvature, up to the first Np that meets the tightest
+threshold (then it meets every looser one too, so each threshold's smallest Np is among
+the runs made), and runs the largest Np as well (the table reports its error).
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ import numpy as np
 
 from triswerve.experiments.arcs import arc_trajectory
 from triswerve.experiments.settings import ReproductionSettings
-from triswerve.experiments.tasks import ControllerSpec, RunResult, RunTask
+from triswerve.experiments.tasks import ControllerSpec, RunResult, RunTask, run_task
 from triswerve.robot.params import RobotParams
 
 
@@ -83,6 +88,39 @@ def table1_key(kappa: float, np_: int) -> str:
     return f"table1/k{kappa:g}/np{np_}"
 
 
+@dataclass(frozen=True)
+class ArcSearch:
+    """The arc runs of one curvature: Np upward until one meets ``threshold_m``, then the
+    largest Np (:func:`run_arc_search`)."""
+
+    tasks: tuple[RunTask, ...]
+    """One run per Np tried, in ascending Np (the last one, the largest, always runs)."""
+    threshold_m: float
+    """The tightest threshold [m]: the search stops at the first Np below it."""
+
+
+def run_arc_search(search: ArcSearch) -> list[RunResult]:
+    """The runs of ``search`` (module-level so that worker processes can import it)."""
+    *lower, top = search.tasks
+    out = []
+    for task in lower:
+        out.append(run_task(task))
+        if out[-1].metrics.lateral_error_max_m < search.threshold_m:
+            break
+    out.append(run_task(top))
+    return out
+
+
+def table1_searches(params: RobotParams, plant: str, settings: ReproductionSettings
+                    ) -> list[ArcSearch]:
+    """One :class:`ArcSearch` per curvature, over :func:`table1_tasks`."""
+    tasks = table1_tasks(params, plant, settings)
+    n = len(settings.table1_horizons)
+    order = sorted(range(n), key=lambda j: settings.table1_horizons[j])
+    return [ArcSearch(tuple(tasks[i * n + j] for j in order), min(settings.thresholds_m))
+            for i in range(len(settings.kappas))]
+
+
 def table1_tasks(params: RobotParams, plant: str, settings: ReproductionSettings
                  ) -> list[RunTask]:
     """One fixed-Np MPC run (Nc = Np, total-increment bounds) per (kappa, Np)."""
@@ -99,11 +137,13 @@ def table1_tasks(params: RobotParams, plant: str, settings: ReproductionSettings
 
 def build_table1(results: dict[str, RunResult], settings: ReproductionSettings
                  ) -> list[Table1Row]:
-    """Table 1 from the finished arc runs."""
+    """Table 1 from the finished arc runs (every Np of the grid, or those an
+    :class:`ArcSearch` ran: the same table)."""
     paper = paper_table1()
-    horizons = sorted(settings.table1_horizons)
     rows = []
     for kappa in settings.kappas:
+        horizons = [n for n in sorted(settings.table1_horizons)
+                    if table1_key(kappa, n) in results]
         errs = [results[table1_key(kappa, n)].metrics.lateral_error_max_m for n in horizons]
         star = smallest_horizon(horizons, errs, settings.threshold_m)
         extra = tuple(smallest_horizon(horizons, errs, t) for t in settings.extra_thresholds_m)
@@ -135,6 +175,8 @@ def sweep_array(results: dict[str, RunResult], settings: ReproductionSettings) -
     out = []
     for kappa in settings.kappas:
         for n in sorted(settings.table1_horizons):
+            if table1_key(kappa, n) not in results:  # above the search's stop
+                continue
             m = results[table1_key(kappa, n)].metrics
             out.append([kappa, n, m.lateral_error_max_m, m.lateral_error_rmse_m,
                         m.heading_error_max_deg])

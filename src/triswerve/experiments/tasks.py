@@ -9,8 +9,10 @@ fields depend on the machine's load: :func:`accuracy_view` leaves them out.
 
 from __future__ import annotations
 
+import hashlib
 import math
-from dataclasses import asdict, dataclass, field
+import pickle
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -170,6 +172,23 @@ class RunResult:
     replay must reproduce)."""
     trace: RunTrace | None = None
     """Per-step record when the task asked for it."""
+
+
+def run_record(task: RunTask) -> str:
+    """What determines a task's result, as a digest: the robot, reference, plant, plant
+    settings, seed and controller, not the key, the controller's label nor whether a
+    trace is kept.  Two tasks with the same record give the same result (each run is
+    deterministic in its task), so a reproduction runs and times such a run once."""
+    h = hashlib.sha256()
+    traj = task.trajectory
+    for a in (traj.t, traj.states, traj.controls, traj.kappa, traj.s):
+        arr = np.ascontiguousarray(a, dtype=float)
+        h.update(repr(arr.shape).encode())
+        h.update(arr.tobytes())
+    h.update(repr(float(traj.dt)).encode())
+    h.update(pickle.dumps((task.params, task.plant, task.plant_config, task.seed,
+                           replace(task.controller, label="")), protocol=4))
+    return h.hexdigest()
 
 
 def run_task_log(task: RunTask) -> RunLog:

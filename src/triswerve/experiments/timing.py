@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from triswerve.experiments.tasks import RunResult, RunTask
+from triswerve.experiments.tasks import RunResult, RunTask, run_record
 from triswerve.io import ProgressFn, no_progress
 from triswerve.types import FloatArray, Pose
 
@@ -164,20 +164,27 @@ def timing_pass(tasks: Sequence[RunTask], results: dict[str, RunResult], repeats
                 accountings: Sequence[str] = ACCOUNTINGS
                 ) -> dict[str, dict[str, TimingStats]]:
     """Replay every task's controller ``repeats`` times per accounting, interleaved;
-    key -> accounting -> stats."""
+    key -> accounting -> stats.  Tasks with the same run record
+    (:func:`~triswerve.experiments.tasks.run_record`: the same run under other names)
+    are replayed once and share the stats."""
+    record = {t.key: run_record(t) for t in tasks}
+    unique: dict[str, RunTask] = {}
+    for t in tasks:
+        unique.setdefault(record[t.key], t)
     samples: dict[tuple[str, str], list[FloatArray]] = {}
     resets: dict[tuple[str, str], list[float]] = {}
-    total, done = len(tasks) * repeats * len(accountings), 0
+    total, done = len(unique) * repeats * len(accountings), 0
     for _ in range(repeats):
         for acc in accountings:
-            for t in tasks:
+            for rec, t in unique.items():
                 r = results[t.key]
                 if r.meas_pose is not None and len(r.meas_pose):
                     us, rs = replay_timing(t, r.meas_pose, r.cmd_twist, acc)
-                    samples.setdefault((t.key, acc), []).append(us)
-                    resets.setdefault((t.key, acc), []).append(rs)
+                    samples.setdefault((rec, acc), []).append(us)
+                    resets.setdefault((rec, acc), []).append(rs)
                 done += 1
                 progress(done, total, "timing replays")
-    return {t.key: {acc: TimingStats.from_samples(samples.get((t.key, acc), []),
-                                                  resets.get((t.key, acc), [0.0]))
-                    for acc in accountings} for t in tasks}
+    stats = {rec: {acc: TimingStats.from_samples(samples.get((rec, acc), []),
+                                                 resets.get((rec, acc), [0.0]))
+                   for acc in accountings} for rec in unique}
+    return {t.key: stats[record[t.key]] for t in tasks}
