@@ -145,10 +145,7 @@ def _strip_compute(rows: list) -> list:  # type: ignore[type-arg]
     out = []
     for r in rows:
         d = dict(r.__dict__)
-        for k in list(d):
-            if "compute" in k or k.startswith("online") or k in ("amortised_us",
-                                                                  "prebuild_amortised_us"):
-                d.pop(k)
+        d.pop("compute")
         out.append(d)
     return out
 
@@ -175,22 +172,23 @@ def _with_timing(res, rng: np.random.Generator, noise: float):  # type: ignore[n
 
     t2 = []
     for r in res.table2:
-        if not math.isfinite(r.compute_median_us):
+        if not math.isfinite(r.compute.median_us):
             t2.append(r)
             continue
         hz = float(r.horizon.split("mean ")[1].rstrip(")")) if "mean" in r.horizon else \
             float(r.horizon.split()[0].split("=")[1])
         pre, onl = cost(hz, False), cost(hz, True)
-        t2.append(replace(r, compute_median_us=pre, compute_spread_us=spread(pre),
-                          prebuild_amortised_us=0.01 * pre, online_median_us=onl))
+        t2.append(replace(r, compute=replace(r.compute, median_us=pre, spread_us=spread(pre),
+                                             amortised_us=0.01 * pre, online_median_us=onl)))
     tr = []
     for r in res.tradeoff:
         if not r.tuned:
             tr.append(r)
             continue
         pre, onl = cost(r.horizon_mean, False), cost(r.horizon_mean, True)
-        tr.append(replace(r, compute_us=pre, compute_spread_us=spread(pre), amortised_us=0.0,
-                          online_us=onl, online_spread_us=spread(onl)))
+        tr.append(replace(r, compute=replace(r.compute, median_us=pre, spread_us=spread(pre),
+                                             amortised_us=0.0, online_median_us=onl,
+                                             online_spread_us=spread(onl))))
     return replace(res, table2=t2, tradeoff=tr)
 
 

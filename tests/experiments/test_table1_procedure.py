@@ -85,7 +85,7 @@ def test_procedure_on_a_perfect_plant_picks_np_min() -> None:
     smallest horizon tried is Np*."""
     params = load_robot("paper")
     s = tiny_settings()
-    tasks = [t for t in table1_tasks(params, "kinematic", s) if t.key.startswith("table1/k0/")]
+    tasks = [t for t in table1_tasks(params, "kinematic", s) if str(t.key).startswith("table1/k0/")]
     assert [t.controller.np for t in tasks] == [5, 15]
     results = dict(zip([t.key for t in tasks], SerialExecutor().map(run_task, tasks),
                        strict=True))

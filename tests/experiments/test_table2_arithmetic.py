@@ -43,8 +43,7 @@ def test_paper_table2_does_not_give_its_claimed_improvements() -> None:
 
 
 def _row(exp: str, source: str, method: str, sem: str, v: tuple[float, ...]) -> Table2Row:
-    return Table2Row(exp, source, method, sem, "", v[0], v[1], v[2], v[3], 1.0, 2.0,
-                     (math.nan,) * 4)
+    return Table2Row(exp, source, method, sem, "", v[0], v[1], v[2], v[3])
 
 
 def test_improvements_are_against_the_mpc_row_of_the_same_group() -> None:
@@ -55,14 +54,15 @@ def test_improvements_are_against_the_mpc_row_of_the_same_group() -> None:
         _row("complex", "ours", "DMPC", "error", (0.5, 0.5, 0.5, 0.5)),
         _row("straight", "ours", "DMPC", "total", (1.0, 1.0, 1.0, 1.0)),  # no MPC row
     ])
-    assert rows[1].improvement_pct == pytest.approx((50.0, -50.0, 0.0, 50.0))
-    assert rows[3].improvement_pct == pytest.approx((50.0,) * 4)
-    assert all(math.isnan(v) for v in rows[0].improvement_pct)
-    assert all(math.isnan(v) for v in rows[4].improvement_pct)
+    assert rows[1].improvement_pct.values() == pytest.approx((50.0, -50.0, 0.0, 50.0))
+    assert rows[1].improvement_pct.lateral_rmse_m == pytest.approx(-50.0)
+    assert rows[3].improvement_pct.values() == pytest.approx((50.0,) * 4)
+    assert all(math.isnan(v) for v in rows[0].improvement_pct.values())
+    assert all(math.isnan(v) for v in rows[4].improvement_pct.values())
     # The paper's own rows: DMPC's improvements come from its Table 2.
     p = paper_rows()
     assert [r.method for r in p] == ["MPC", "DMPC"]
-    assert p[1].improvement_pct[0] == pytest.approx(50.0)
+    assert p[1].improvement_pct.lateral_max_m == pytest.approx(50.0)
     assert p[0].lateral_rmse_m == 0.0261 and p[1].heading_max_deg == 0.2212
     md = markdown(rows + p)
     assert md.count("\n") == 2 + len(rows) + len(p)

@@ -127,7 +127,7 @@ def test_reproduce_table2_bags(tmp_path: Path) -> None:
     params, cfg = RobotParams.paper(), tiny_settings()
     trajs = experiment_trajectories(params, cfg)
     tasks = [t for t in _experiment_tasks(params, "kinematic", trajs, [baseline_spec(cfg)],
-                                          cfg.seed) if "/straight/total/" in t.key]
+                                          cfg.seed) if "/straight/total/" in str(t.key)]
     (bag,) = write_task_bags(tasks, tmp_path)
     assert bag.name == bag_name(tasks[0].key) and bag.name.startswith("straight-total-MPC")
     want = run_task(tasks[0]).metrics

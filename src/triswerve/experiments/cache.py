@@ -15,7 +15,7 @@ from dataclasses import replace
 
 from triswerve.experiments.executor import Executor
 from triswerve.experiments.table1 import ArcSearch, run_arc_search
-from triswerve.experiments.tasks import RunResult, RunTask, run_record, run_task
+from triswerve.experiments.tasks import RunResult, RunTask, TaskKey, run_record, run_task
 from triswerve.io import ProgressFn, no_progress
 
 
@@ -36,7 +36,7 @@ class RunCache:
 
     def run(self, executor: Executor, tasks: Sequence[RunTask],
             progress: ProgressFn = no_progress, searches: Sequence[ArcSearch] = ()
-            ) -> dict[str, RunResult]:
+            ) -> dict[TaskKey, RunResult]:
         """key -> result for every task, running only the records not yet known (a
         record known without a trace runs again when a task asks for one), and for the
         runs each of ``searches`` makes (in the same executor pass)."""

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from triswerve.experiments import table2 as t2mod
+from triswerve.experiments.tasks import RunKey
 from triswerve.experiments.timing import compare
 from triswerve.io import atomic_open
 
@@ -87,13 +88,14 @@ def _tuned_md(rows: list[TradeoffRow]) -> str:
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted((r for r in rows if r.tuned), key=lambda r: (r.increments != "total",
                                                                  r.kind, r.np, r.nc)):
+        c = r.compute
         lines.append(f"| {r.increments} | {r.controller} | {r.r_scale:g} | "
                      f"{1e3 * r.lateral_rmse_m:.3f} | {1e3 * r.lateral_max_m:.2f} | "
                      f"{r.heading_rmse_deg:.3f} | {r.horizon_mean:.1f} | "
-                     f"{_f(r.compute_us, '.0f')}{_half(r.compute_spread_us)} | "
-                     f"{_f(r.amortised_us, '.1f')} | {_f(r.compute_p999_us, '.0f')} | "
-                     f"{_f(r.online_us, '.0f')}{_half(r.online_spread_us)} | "
-                     f"{_f(r.online_p999_us, '.0f')} |")
+                     f"{_f(c.median_us, '.0f')}{_half(c.spread_us)} | "
+                     f"{_f(c.amortised_us, '.1f')} | {_f(c.p999_us, '.0f')} | "
+                     f"{_f(c.online_median_us, '.0f')}{_half(c.online_spread_us)} | "
+                     f"{_f(c.online_p999_us, '.0f')} |")
     return "\n".join(lines) + "\n"
 
 
@@ -173,7 +175,8 @@ def findings(res: ReproductionResult) -> list[str]:
     text = t2mod.paper_claims()
     mpc_c, dmpc_c = _row(rows, "complex", "total", "MPC"), _row(rows, "complex", "total", "DMPC")
     if mpc_c and dmpc_c:
-        il, ih = dmpc_c.improvement_pct[1], dmpc_c.improvement_pct[3]
+        il = dmpc_c.improvement_pct.lateral_rmse_m
+        ih = dmpc_c.improvement_pct.heading_rmse_deg
         verdict = ("agrees in direction" if il > 0 else "does NOT agree") + \
             " with the paper"
         out.append(
@@ -189,9 +192,10 @@ def findings(res: ReproductionResult) -> list[str]:
     if mpc_e and dmpc_e:
         out.append(
             f"**Complex curve, the paper's error-increment bounds:** DMPC changes lateral "
-            f"RMSE by {_pct(dmpc_e.improvement_pct[1])} and heading RMSE by "
-            f"{_pct(dmpc_e.improvement_pct[3])}. Under these bounds the feedforward passes "
-            f"unbounded (SPEC §5) and only the plant's own rate limits slow the command."
+            f"RMSE by {_pct(dmpc_e.improvement_pct.lateral_rmse_m)} and heading RMSE by "
+            f"{_pct(dmpc_e.improvement_pct.heading_rmse_deg)}. Under these bounds the "
+            f"feedforward passes unbounded (SPEC §5) and only the plant's own rate limits "
+            f"slow the command."
             + _preview_gain(res))
     if mpc_c and dmpc_c:
         out.append(
@@ -256,7 +260,7 @@ def _policy_findings(res: ReproductionResult) -> list[str]:
             me = _row(rows, exp, "total", name)
             if me is None or base is None:
                 continue
-            vs = f"{_pct(me.improvement_pct[1])} vs MPC"
+            vs = f"{_pct(me.improvement_pct.lateral_rmse_m)} vs MPC"
             if long_ is not None:
                 gain = t2mod.relative_improvement(long_.lateral_rmse_m, me.lateral_rmse_m)
                 vs += f", {_pct(gain)} vs {long_name} Nc={cfg.small_nc}"
@@ -327,17 +331,18 @@ def _compute_findings(res: ReproductionResult) -> list[str]:
     rows = res.table2
     out: list[str] = []
     mpc = _row(rows, "complex", "total", "MPC")
-    if mpc is None or not math.isfinite(mpc.compute_median_us):
+    if mpc is None or not math.isfinite(mpc.compute.median_us):
         return out
     parts = []
     for name in ("DMPC", "Preview", f"MPC Np={res.settings.np_max}"):
         r = _row(rows, "complex", "total", name)
-        if r is None or not math.isfinite(r.compute_median_us):
+        if r is None or not math.isfinite(r.compute.median_us):
             continue
-        pre = compare(r.compute_median_us + r.prebuild_amortised_us, r.compute_spread_us,
-                      mpc.compute_median_us + mpc.prebuild_amortised_us, mpc.compute_spread_us)
-        onl = compare(r.online_median_us, r.compute_spread_us,
-                      mpc.online_median_us, mpc.compute_spread_us)
+        c, b = r.compute, mpc.compute
+        pre = compare(*c.cost("prebuilt"), *b.cost("prebuilt"))
+        # The online medians against the prebuilt spreads, as this finding has always
+        # compared them.
+        onl = compare(c.online_median_us, c.spread_us, b.online_median_us, b.spread_us)
         parts.append(f"{name} is {COMPUTE_WORDS[pre]} MPC with prebuilt costs and "
                      f"{COMPUTE_WORDS[onl]} it condensing online")
     if parts:
@@ -466,7 +471,8 @@ def _r_sweep_findings(rows: list[TradeoffRow], scales: list[float]) -> list[str]
 def _complex_kappa_max(res: ReproductionResult) -> float:
     """Largest |kappa| of the complex curve as run [1/m]."""
     for key, r in res.runs.items():
-        if key.startswith("exp/complex/") and r.trace is not None:
+        if isinstance(key, RunKey) and key.group == "exp" and key.experiment == "complex" \
+                and r.trace is not None:
             return float(np.max(np.abs(r.trace.kappa)))
     return math.nan
 

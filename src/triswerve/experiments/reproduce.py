@@ -50,11 +50,13 @@ from triswerve.experiments.settings import (
 )
 from triswerve.experiments.tasks import (
     ControllerSpec,
+    RunKey,
     RunResult,
     RunTask,
+    TaskKey,
     run_task_log,
 )
-from triswerve.experiments.timing import TimingStats, timing_pass
+from triswerve.experiments.timing import ComputeSummary, TimingStats, timing_pass
 from triswerve.io import ProgressFn, atomic_open, no_progress, write_csv, write_json
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams, load_robot
@@ -96,9 +98,9 @@ class ReproductionResult:
     """Table 2 rows (paper and ours)."""
     tradeoff: list[tradeoff.TradeoffRow]
     """Trade-off rows."""
-    runs: dict[str, RunResult]
+    runs: dict[TaskKey, RunResult]
     """Every run by task key."""
-    timings: dict[str, dict[str, TimingStats]]
+    timings: dict[TaskKey, dict[str, TimingStats]]
     """Serial-pass compute times by task key and accounting."""
     files: list[Path] = field(default_factory=list)
     """Files written."""
@@ -228,10 +230,14 @@ def dmpc_spec(settings: ReproductionSettings, law: tuple[float, float] | None = 
 
 
 def _experiment_tasks(params: RobotParams, plant: str, trajs: dict[str, Trajectory],
-                      specs: list[ControllerSpec], seed: int) -> list[RunTask]:
+                      specs: list[ControllerSpec], seed: int,
+                      experiments: tuple[str, ...] = EXPERIMENTS,
+                      semantics: tuple[str, ...] = tradeoff.SEMANTICS) -> list[RunTask]:
     tasks = []
     for i, exp in enumerate(EXPERIMENTS):
-        for sem in tradeoff.SEMANTICS:
+        if exp not in experiments:
+            continue
+        for sem in semantics:
             for spec in specs:
                 s = replace(spec, increments=sem)
                 tasks.append(RunTask(key=experiment_key(exp, sem, s.name), params=params,
@@ -267,10 +273,9 @@ def _staged(progress: ProgressFn, stage: str) -> ProgressFn:
     return report
 
 
-def _table2_rows(runs: dict[str, RunResult], timings: dict[str, dict[str, TimingStats]],
+def _table2_rows(runs: dict[TaskKey, RunResult], timings: dict[TaskKey, dict[str, TimingStats]],
                  specs: list[ControllerSpec]) -> list[table2.Table2Row]:
     rows = table2.paper_rows()
-    nan = math.nan
     for exp in ("complex", "complex_tangent", "straight"):
         for sem in tradeoff.SEMANTICS:
             for spec in specs:
@@ -278,8 +283,6 @@ def _table2_rows(runs: dict[str, RunResult], timings: dict[str, dict[str, Timing
                 if key not in runs:
                     continue
                 m = runs[key].metrics
-                tk = timings.get(key, {})
-                ts, to = tk.get("prebuilt"), tk.get("online")
                 if spec.kind == "mpc":
                     hz = f"Np={spec.np} Nc={spec.nc if spec.nc is not None else spec.np}"
                 else:
@@ -287,14 +290,7 @@ def _table2_rows(runs: dict[str, RunResult], timings: dict[str, dict[str, Timing
                 rows.append(table2.Table2Row(
                     exp, "ours", spec.name, sem, hz, m.lateral_error_max_m,
                     m.lateral_error_rmse_m, m.heading_error_max_deg, m.heading_error_rmse_deg,
-                    ts.median_us if ts else nan, ts.p99_us if ts else nan, (nan,) * 4,
-                    compute_spread_us=ts.spread_us if ts else nan,
-                    compute_p999_us=ts.p999_us if ts else nan,
-                    compute_max_us=ts.max_us if ts else nan,
-                    prebuild_amortised_us=ts.amortised_us if ts else nan,
-                    online_median_us=to.median_us if to else nan,
-                    online_p999_us=to.p999_us if to else nan,
-                    online_max_us=to.max_us if to else nan))
+                    compute=ComputeSummary.from_stats(timings.get(key))))
     return table2.with_improvements(rows)
 
 
@@ -357,7 +353,7 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     cache = RunCache()
 
     def run(tasks: list[RunTask], stage: str, searches: list[table1.ArcSearch] | None = None
-            ) -> dict[str, RunResult]:
+            ) -> dict[TaskKey, RunResult]:
         return cache.run(ex, tasks, _staged(progress, stage), searches or [])
 
     # 1. Everything that does not need our Table 1.
@@ -402,9 +398,8 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     # on the timed experiments, every tuned trade-off controller); 'total' semantics only
     # (the QP's shape, not the bound's semantics, sets the compute; timing both would
     # double the pass).  A run asked for under two names is replayed once.
-    exp_tasks = [t for t in _experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed)
-                 if t.controller.increments == TIMED_SEMANTICS
-                 and t.key.split("/")[1] in cfg.timed_experiments]
+    exp_tasks = _experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed,
+                                  cfg.timed_experiments, (TIMED_SEMANTICS,))
     trade_timed = [t for t in tuned_tasks if t.controller.increments == TIMED_SEMANTICS]
     if cfg.timing_repeats == cfg.tradeoff_timing_repeats:
         timings = timing_pass(exp_tasks + trade_timed, runs, cfg.timing_repeats,
@@ -435,13 +430,13 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     with atomic_open(wrote(out / "table2.md")) as f:
         f.write(table2.markdown(t2))
     _write_text_csv(wrote(out / "tradeoff.csv"), tradeoff.COLUMNS,
-                    [[_fmt_cell(getattr(r, c)) for c in tradeoff.COLUMNS] for r in trows])
+                    [[_fmt_cell(v) for v in tradeoff.csv_values(r)] for r in trows])
     wrote(_write_traces(out, runs))
     if figures_on:
         _write_figures(out, runs, trajs, t1, sweep, fits, trows, cfg, wrote)
     if bags:
-        bag_tasks = [t for t in _experiment_tasks(params, choice.name, trajs, specs, cfg.seed)
-                     if t.controller.increments == TIMED_SEMANTICS]
+        bag_tasks = _experiment_tasks(params, choice.name, trajs, specs, cfg.seed,
+                                      semantics=(TIMED_SEMANTICS,))
         files += write_task_bags(bag_tasks, out / "bags", _staged(progress, "bags"))
     wall = time.perf_counter() - t_start
     result = ReproductionResult(out_dir=out, plant=choice, settings=cfg, executor=ex.name,
@@ -454,10 +449,10 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     return replace(result, files=files, wall_s=time.perf_counter() - t_start)
 
 
-def bag_name(key: str) -> str:
+def bag_name(key: TaskKey) -> str:
     """A file name for a run key (``exp/straight/total/MPC Np=10 Nc=Np`` ->
     ``straight-total-MPC-Np=10-Nc=Np.mcap``)."""
-    return re.sub(r"[^\w.=]+", "-", key.removeprefix("exp/")).strip("-") + ".mcap"
+    return re.sub(r"[^\w.=]+", "-", str(key).removeprefix("exp/")).strip("-") + ".mcap"
 
 
 def write_task_bags(tasks: list[RunTask], folder: Path, progress: ProgressFn = no_progress
@@ -481,15 +476,15 @@ TRACE_COLUMNS = ["experiment", "increments", "controller", "k", "t", "x", "y", "
 """Header of ``traces.csv``: every step of every Table-2 run."""
 
 
-def _write_traces(out: Path, runs: dict[str, RunResult]) -> Path:
+def _write_traces(out: Path, runs: dict[TaskKey, RunResult]) -> Path:
     path = out / "traces.csv"
     with atomic_open(path, newline="") as f:
         w = csv.writer(f)
         w.writerow(TRACE_COLUMNS)
         for key, r in runs.items():
-            if not key.startswith("exp/") or r.trace is None:
+            if not isinstance(key, RunKey) or key.group != "exp" or r.trace is None:
                 continue
-            _, exp, sem, name = key.split("/", 3)
+            exp, sem, name = key.experiment, key.semantics, key.controller
             tr = r.trace
             for k in range(len(tr.t)):
                 w.writerow([exp, sem, name, k, f"{tr.t[k]:.2f}",
@@ -499,7 +494,7 @@ def _write_traces(out: Path, runs: dict[str, RunResult]) -> Path:
     return path
 
 
-def _write_figures(out: Path, runs: dict[str, RunResult], trajs: dict[str, Trajectory],
+def _write_figures(out: Path, runs: dict[TaskKey, RunResult], trajs: dict[str, Trajectory],
                    t1: list[table1.Table1Row], sweep: np.ndarray, fits: dict[str, Any],
                    trows: list[tradeoff.TradeoffRow], cfg: ReproductionSettings,
                    wrote: Any) -> None:
@@ -557,12 +552,12 @@ def _results_json(r: ReproductionResult) -> dict[str, Any]:
         d = {k: nan_none(v) for k, v in asdict(res.metrics).items()}
         d["compute_mean_us_in_worker"] = nan_none(res.compute_mean_us)
         d["controller"] = asdict(res.controller)
-        runs[key] = d
+        runs[str(key)] = d
     return {
         "settings": {k: nan_none(v) for k, v in asdict(r.settings).items()},
         "plant": asdict(r.plant), "executor": r.executor,
         "paper_claim_check": table2.paper_claim_check(),
-        "timings_serial_us": {k: {acc: {kk: nan_none(vv) for kk, vv in asdict(v).items()}
+        "timings_serial_us": {str(k): {acc: {kk: nan_none(vv) for kk, vv in asdict(v).items()}
                                   for acc, v in d.items()}
                               for k, d in r.timings.items()},
         "plant_seeds": plant_seeds(r.settings),

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from triswerve.experiments import table2, tradeoff
 from triswerve.experiments.settings import ReproductionSettings
-from triswerve.experiments.tasks import RunResult
+from triswerve.experiments.tasks import RunKey, RunResult, TaskKey
 
 EXPERIMENTS = ("straight", "complex", "complex_tangent")
 """The paper's two tracking experiments (§4.2, §4.3), and the complex curve's path with a
@@ -20,17 +20,17 @@ controller is then run again on the complex experiment's own seed, which is repo
 never chosen on the runs it is reported on)."""
 
 
-def experiment_key(exp: str, sem: str, name: str) -> str:
+def experiment_key(exp: str, sem: str, name: str) -> RunKey:
     """Task key of one Table-2 run."""
-    return f"exp/{exp}/{sem}/{name}"
+    return RunKey("exp", experiment=exp, semantics=sem, controller=name)
 
 
-def seed_key(sem: str, name: str, seed: int) -> str:
+def seed_key(sem: str, name: str, seed: int) -> RunKey:
     """Task key of one extra-seed complex-curve run."""
-    return f"seed/complex/{sem}/{name}/s{seed}"
+    return RunKey("seed", experiment="complex", semantics=sem, controller=name, seed=seed)
 
 
-def seed_spread(runs: dict[str, RunResult], settings: ReproductionSettings
+def seed_spread(runs: dict[TaskKey, RunResult], settings: ReproductionSettings
                 ) -> dict[str, list[float]]:
     """Semantics -> DMPC's lateral-RMSE improvement over the MPC baseline [%] for the
     main seed and every extra seed (complex curve, default weights)."""

@@ -24,7 +24,14 @@ import numpy as np
 
 from triswerve.experiments.arcs import arc_trajectory
 from triswerve.experiments.settings import ReproductionSettings
-from triswerve.experiments.tasks import ControllerSpec, RunResult, RunTask, run_task
+from triswerve.experiments.tasks import (
+    ControllerSpec,
+    RunKey,
+    RunResult,
+    RunTask,
+    TaskKey,
+    run_task,
+)
 from triswerve.robot.params import RobotParams
 
 
@@ -83,9 +90,9 @@ def paper_table1() -> dict[float, float]:
     return {float(r["kappa_per_m"]): float(r["np_star"]) for r in rows}
 
 
-def table1_key(kappa: float, np_: int) -> str:
+def table1_key(kappa: float, np_: int) -> RunKey:
     """Task key of one arc run."""
-    return f"table1/k{kappa:g}/np{np_}"
+    return RunKey("table1", kappa=float(kappa), np=int(np_))
 
 
 @dataclass(frozen=True)
@@ -135,7 +142,7 @@ def table1_tasks(params: RobotParams, plant: str, settings: ReproductionSettings
     return tasks
 
 
-def build_table1(results: dict[str, RunResult], settings: ReproductionSettings
+def build_table1(results: dict[TaskKey, RunResult], settings: ReproductionSettings
                  ) -> list[Table1Row]:
     """Table 1 from the finished arc runs (every Np of the grid, or those an
     :class:`ArcSearch` ran: the same table)."""
@@ -170,7 +177,7 @@ def table1_array(rows: Sequence[Table1Row]) -> np.ndarray:
                      for r in rows], dtype=float)
 
 
-def sweep_array(results: dict[str, RunResult], settings: ReproductionSettings) -> np.ndarray:
+def sweep_array(results: dict[TaskKey, RunResult], settings: ReproductionSettings) -> np.ndarray:
     """Every arc run: kappa, Np, lateral max / RMSE [m], heading max [deg]."""
     out = []
     for kappa in settings.kappas:

@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from typing import Any
+
+from triswerve.experiments.timing import ComputeSummary
 
 METRICS = ("lateral_max_m", "lateral_rmse_m", "heading_max_deg", "heading_rmse_deg")
 """The paper's four Table-2 columns."""
@@ -58,6 +60,26 @@ def paper_claim_check() -> dict[str, Any]:
 
 
 @dataclass(frozen=True)
+class Improvement:
+    """(MPC - method) / MPC of each Table-2 metric [%], positive = the method better
+    (NaN on MPC rows and where there is no MPC row)."""
+
+    lateral_max_m: float = math.nan
+    """Of max |lateral error|."""
+    lateral_rmse_m: float = math.nan
+    """Of the RMS lateral error."""
+    heading_max_deg: float = math.nan
+    """Of max |heading error|."""
+    heading_rmse_deg: float = math.nan
+    """Of the RMS heading error."""
+
+    def values(self) -> tuple[float, float, float, float]:
+        """The four values in :data:`METRICS` order."""
+        return (self.lateral_max_m, self.lateral_rmse_m, self.heading_max_deg,
+                self.heading_rmse_deg)
+
+
+@dataclass(frozen=True)
 class Table2Row:
     """One controller on one experiment."""
 
@@ -79,56 +101,34 @@ class Table2Row:
     """max |heading error| [deg]."""
     heading_rmse_deg: float
     """RMS heading error [deg]."""
-    compute_median_us: float
-    """Median compute time per step [µs], prebuilt costs, from the serial timing pass
-    (min over repetitions, :class:`~triswerve.experiments.timing.TimingStats`; NaN: not
-    measured)."""
-    compute_p99_us: float
-    """99th percentile of the compute time per step [µs] (prebuilt costs)."""
-    improvement_pct: tuple[float, float, float, float]
-    """(MPC - this) / MPC for the four metrics [%], against the MPC row of the same
-    experiment, source and semantics (NaN on MPC rows)."""
-    compute_spread_us: float = math.nan
-    """Range of the repetitions' medians [µs] (prebuilt costs)."""
-    compute_p999_us: float = math.nan
-    """99.9th percentile per step [µs] (prebuilt costs)."""
-    compute_max_us: float = math.nan
-    """Largest step [µs] (prebuilt costs)."""
-    prebuild_amortised_us: float = math.nan
-    """The reset's prebuild spread over the run's steps [µs/step]."""
-    online_median_us: float = math.nan
-    """Median per step [µs] with the cost condensed every step (paper, MCU)."""
-    online_p999_us: float = math.nan
-    """99.9th percentile per step [µs], condensed every step."""
-    online_max_us: float = math.nan
-    """Largest step [µs], condensed every step."""
+    improvement_pct: Improvement = field(default_factory=Improvement)
+    """Against the MPC row of the same experiment, source and semantics."""
+    compute: ComputeSummary = field(default_factory=ComputeSummary)
+    """Compute per step from the serial timing pass, both accountings (NaN: not timed)."""
 
 
-COMPUTE_EXTRA = ("compute_spread_us", "compute_p999_us", "compute_max_us",
-                 "prebuild_amortised_us", "online_median_us", "online_p999_us",
-                 "online_max_us")
+COMPUTE_COLUMNS = {"compute_median_us": "median_us", "compute_p99_us": "p99_us"}
+"""The compute columns before the improvements -> :class:`ComputeSummary` fields."""
+COMPUTE_EXTRA = {"compute_spread_us": "spread_us", "compute_p999_us": "p999_us",
+                 "compute_max_us": "max_us", "prebuild_amortised_us": "amortised_us",
+                 "online_median_us": "online_median_us", "online_p999_us": "online_p999_us",
+                 "online_max_us": "online_max_us"}
 """The compute columns after the improvements: spread, worst case, the prebuild's share,
-and the online-condensing accounting."""
+and the online-condensing accounting (-> :class:`ComputeSummary` fields)."""
 COLUMNS = ["experiment", "source", "method", "increments", "horizon", *METRICS,
-           "compute_median_us", "compute_p99_us",
-           *(f"{m}_improvement_pct" for m in METRICS), *COMPUTE_EXTRA]
+           *COMPUTE_COLUMNS, *(f"{m}_improvement_pct" for m in METRICS), *COMPUTE_EXTRA]
 """Header of ``table2.csv``."""
 
 
 def paper_rows() -> list[Table2Row]:
     """The paper's Table 2 (complex curve) as rows, improvements computed from it."""
     t = paper_table2()
-    imp = _four([relative_improvement(t["MPC"][m], t["DMPC"][m]) for m in METRICS])
-    nan4 = (math.nan,) * 4
+    imp = Improvement(**{m: relative_improvement(t["MPC"][m], t["DMPC"][m]) for m in METRICS})
     return [Table2Row("complex", "paper", name, "", "not given" if name == "MPC" else "5..15",
                       t[name]["lateral_max_m"], t[name]["lateral_rmse_m"],
                       t[name]["heading_max_deg"], t[name]["heading_rmse_deg"],
-                      math.nan, math.nan, nan4 if name == "MPC" else imp)
+                      Improvement() if name == "MPC" else imp)
             for name in ("MPC", "DMPC")]
-
-
-def _four(v: list[float]) -> tuple[float, float, float, float]:
-    return (v[0], v[1], v[2], v[3])
 
 
 def with_improvements(rows: list[Table2Row]) -> list[Table2Row]:
@@ -138,18 +138,20 @@ def with_improvements(rows: list[Table2Row]) -> list[Table2Row]:
     for r in rows:
         b = base.get((r.experiment, r.source, r.increments))
         if r.method == "MPC" or b is None:
-            imp: tuple[float, float, float, float] = (math.nan,) * 4
+            imp = Improvement()
         else:
-            imp = _four([relative_improvement(getattr(b, m), getattr(r, m)) for m in METRICS])
-        out.append(Table2Row(**{**r.__dict__, "improvement_pct": imp}))
+            imp = Improvement(**{m: relative_improvement(getattr(b, m), getattr(r, m))
+                                 for m in METRICS})
+        out.append(replace(r, improvement_pct=imp))
     return out
 
 
 def row_values(r: Table2Row) -> list[Any]:
     """The CSV cells of a row."""
+    c = r.compute
     return [r.experiment, r.source, r.method, r.increments, r.horizon,
-            *(getattr(r, m) for m in METRICS), r.compute_median_us, r.compute_p99_us,
-            *r.improvement_pct, *(getattr(r, c) for c in COMPUTE_EXTRA)]
+            *(getattr(r, m) for m in METRICS), *(getattr(c, f) for f in COMPUTE_COLUMNS.values()),
+            *r.improvement_pct.values(), *(getattr(c, f) for f in COMPUTE_EXTRA.values())]
 
 
 def _fmt(v: Any, spec: str) -> str:
@@ -171,15 +173,17 @@ def markdown(rows: list[Table2Row]) -> str:
             "Δ head. RMSE |")
     lines = [head, "|" + "---|" * 18]
     for r in rows:
-        imp = [_fmt(v, "+.1f") + (" %" if math.isfinite(v) else "") for v in r.improvement_pct]
+        imp = [_fmt(v, "+.1f") + (" %" if math.isfinite(v) else "")
+               for v in r.improvement_pct.values()]
+        c = r.compute
         lines.append(
             f"| {r.experiment} | {r.source} | {r.method} | {r.increments or '–'} | {r.horizon} "
             f"| {_fmt(1e3 * r.lateral_max_m, '.2f')} | {_fmt(1e3 * r.lateral_rmse_m, '.2f')} "
             f"| {_fmt(r.heading_max_deg, '.3f')} | {_fmt(r.heading_rmse_deg, '.3f')} "
-            f"| {_fmt(r.compute_median_us, '.0f')}{_pm(r.compute_spread_us)} "
-            f"| {_fmt(r.compute_p999_us, '.0f')} / {_fmt(r.compute_max_us, '.0f')} "
-            f"| {_fmt(r.prebuild_amortised_us, '.1f')} | {_fmt(r.online_median_us, '.0f')} "
-            f"| {_fmt(r.online_p999_us, '.0f')} / {_fmt(r.online_max_us, '.0f')} | "
+            f"| {_fmt(c.median_us, '.0f')}{_pm(c.spread_us)} "
+            f"| {_fmt(c.p999_us, '.0f')} / {_fmt(c.max_us, '.0f')} "
+            f"| {_fmt(c.amortised_us, '.1f')} | {_fmt(c.online_median_us, '.0f')} "
+            f"| {_fmt(c.online_p999_us, '.0f')} / {_fmt(c.online_max_us, '.0f')} | "
             + " | ".join(imp) + " |")
     return "\n".join(lines) + "\n"
 

@@ -104,11 +104,57 @@ class ControllerSpec:
                              increments=self.increments, body=body)
 
 
+RUN_GROUPS = ("exp", "seed", "table1", "tradeoff", "tuned")
+"""The reproduction's run groups (:class:`RunKey`)."""
+
+
+@dataclass(frozen=True)
+class RunKey:
+    """The name of one run of the reproduction, as a record: code reads its fields, never
+    parses its text; ``str(key)`` is the name written into ``results.json``."""
+
+    group: str
+    """One of :data:`RUN_GROUPS`: ``exp`` (Table 2), ``seed`` (extra plant-noise seeds),
+    ``table1`` (an arc run), ``tradeoff`` (the R sweep) or ``tuned`` (a tuned controller
+    on the reported seed)."""
+    experiment: str = ""
+    """Experiment (``straight``, ``complex``, ``complex_tangent``); ``exp``, ``seed``."""
+    semantics: str = ""
+    """Increment-bound semantics (``total`` / ``error``); all groups but ``table1``."""
+    controller: str = ""
+    """Controller name; all groups but ``table1``."""
+    seed: int | None = None
+    """The extra seed (``seed``)."""
+    kappa: float | None = None
+    """Arc curvature [1/m] (``table1``)."""
+    np: int | None = None
+    """Fixed Np [steps] (``table1``)."""
+    r_scale: float | None = None
+    """Factor on R (``tradeoff``, ``tuned``)."""
+
+    def __post_init__(self) -> None:
+        if self.group not in RUN_GROUPS:
+            raise ValueError(f"RunKey.group: expected one of {RUN_GROUPS}, got {self.group!r}")
+
+    def __str__(self) -> str:
+        if self.group == "exp":
+            return f"exp/{self.experiment}/{self.semantics}/{self.controller}"
+        if self.group == "seed":
+            return f"seed/{self.experiment}/{self.semantics}/{self.controller}/s{self.seed}"
+        if self.group == "table1":
+            return f"table1/k{self.kappa:g}/np{self.np}"
+        return f"{self.group}/{self.controller}/{self.semantics}/r{self.r_scale:g}"
+
+
+TaskKey = RunKey | str
+"""A task's key: a :class:`RunKey` in the reproduction, any string for a run of its own."""
+
+
 @dataclass(frozen=True)
 class RunTask:
     """One closed-loop run: a robot on a plant tracking a reference with a controller."""
 
-    key: str
+    key: TaskKey
     """Unique name of the run within the reproduction."""
     params: RobotParams
     """The robot."""
@@ -155,7 +201,7 @@ class RunTrace:
 class RunResult:
     """What a task returns."""
 
-    key: str
+    key: TaskKey
     """The task's key."""
     controller: ControllerSpec
     """The task's controller."""
@@ -228,7 +274,7 @@ def accuracy_view(result: RunResult) -> dict[str, Any]:
     d = asdict(result.metrics)
     for name in TIMING_FIELDS:
         d.pop(name)
-    out: dict[str, Any] = {"key": result.key, "controller": asdict(result.controller), **d}
+    out: dict[str, Any] = {"key": str(result.key), "controller": asdict(result.controller), **d}
     if result.cmd_twist is not None:
         out["cmd_twist"] = np.asarray(result.cmd_twist).tolist()
     if result.trace is not None:

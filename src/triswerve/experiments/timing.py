@@ -32,11 +32,11 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from triswerve.experiments.tasks import RunResult, RunTask, run_record
+from triswerve.experiments.tasks import RunResult, RunTask, TaskKey, run_record
 from triswerve.io import ProgressFn, no_progress
 from triswerve.types import FloatArray, Pose
 
@@ -96,6 +96,55 @@ class TimingStats:
                    p999_us=float(np.percentile(low, 99.9)), max_us=float(low.max()),
                    mean_us=float(low.mean()), reset_us=float(min(resets)),
                    steps=int(a.shape[1]), repeats=int(a.shape[0]))
+
+
+@dataclass(frozen=True)
+class ComputeSummary:
+    """The compute columns of one timed run (Table 2 and the trade-off share them): both
+    accountings' :class:`TimingStats` reduced to what the tables show [µs]; NaN where the
+    run was not timed."""
+
+    median_us: float = math.nan
+    """Prebuilt costs: median per step (min over repetitions)."""
+    spread_us: float = math.nan
+    """Prebuilt costs: range of the repetitions' medians."""
+    p99_us: float = math.nan
+    """Prebuilt costs: 99th percentile per step."""
+    p999_us: float = math.nan
+    """Prebuilt costs: 99.9th percentile per step."""
+    max_us: float = math.nan
+    """Prebuilt costs: largest step."""
+    amortised_us: float = math.nan
+    """The reset's prebuild spread over the run's steps [µs/step]."""
+    online_median_us: float = math.nan
+    """Cost condensed every step: median per step."""
+    online_spread_us: float = math.nan
+    """Cost condensed every step: range of the repetitions' medians."""
+    online_p999_us: float = math.nan
+    """Cost condensed every step: 99.9th percentile per step."""
+    online_max_us: float = math.nan
+    """Cost condensed every step: largest step."""
+
+    @classmethod
+    def from_stats(cls, stats: dict[str, TimingStats] | None) -> ComputeSummary:
+        """From a timing pass's accounting -> stats of one run (None: not timed)."""
+        pb, on = (stats or {}).get("prebuilt"), (stats or {}).get("online")
+        out = cls()
+        if pb is not None:
+            out = replace(out, median_us=pb.median_us, spread_us=pb.spread_us,
+                          p99_us=pb.p99_us, p999_us=pb.p999_us, max_us=pb.max_us,
+                          amortised_us=pb.amortised_us)
+        if on is not None:
+            out = replace(out, online_median_us=on.median_us, online_spread_us=on.spread_us,
+                          online_p999_us=on.p999_us, online_max_us=on.max_us)
+        return out
+
+    def cost(self, accounting: str) -> tuple[float, float]:
+        """(compute [µs/step], spread [µs]) under ``accounting``: ``prebuilt`` is the
+        per-step median plus the amortised prebuild, ``online`` the online median."""
+        if accounting == "online":
+            return self.online_median_us, self.online_spread_us
+        return self.median_us + self.amortised_us, self.spread_us
 
 
 def compare(a: float, spread_a: float, b: float, spread_b: float) -> int:
@@ -159,10 +208,10 @@ def replay_timing(task: RunTask, meas_pose: FloatArray, commands: FloatArray | N
     return out, reset_us
 
 
-def timing_pass(tasks: Sequence[RunTask], results: dict[str, RunResult], repeats: int,
+def timing_pass(tasks: Sequence[RunTask], results: dict[TaskKey, RunResult], repeats: int,
                 progress: ProgressFn = no_progress,
                 accountings: Sequence[str] = ACCOUNTINGS
-                ) -> dict[str, dict[str, TimingStats]]:
+                ) -> dict[TaskKey, dict[str, TimingStats]]:
     """Replay every task's controller ``repeats`` times per accounting, interleaved;
     key -> accounting -> stats.  Tasks with the same run record
     (:func:`~triswerve.experiments.tasks.run_record`: the same run under other names)

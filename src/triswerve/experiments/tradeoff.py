@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from triswerve.experiments.settings import ReproductionSettings
-from triswerve.experiments.tasks import ControllerSpec, RunResult
-from triswerve.experiments.timing import TimingStats
+from triswerve.experiments.tasks import ControllerSpec, RunKey, RunResult, TaskKey
+from triswerve.experiments.timing import ComputeSummary, TimingStats
 
 SEMANTICS = ("total", "error")
 """Increment-bound semantics: the physical default and the paper's."""
@@ -70,14 +70,16 @@ def sweep(controllers: Sequence[ControllerSpec], settings: ReproductionSettings
             for r in settings.r_scales]
 
 
-def tradeoff_key(spec: ControllerSpec) -> str:
+def tradeoff_key(spec: ControllerSpec) -> RunKey:
     """Task key of one run of the R sweep."""
-    return f"tradeoff/{spec.name}/{spec.increments}/r{spec.r_scale:g}"
+    return RunKey("tradeoff", semantics=spec.increments, controller=spec.name,
+                  r_scale=spec.r_scale)
 
 
-def tuned_key(spec: ControllerSpec) -> str:
+def tuned_key(spec: ControllerSpec) -> RunKey:
     """Task key of a tuned controller's run on the reported seed."""
-    return f"tuned/{spec.name}/{spec.increments}/r{spec.r_scale:g}"
+    return RunKey("tuned", semantics=spec.increments, controller=spec.name,
+                  r_scale=spec.r_scale)
 
 
 @dataclass(frozen=True)
@@ -111,37 +113,33 @@ class TradeoffRow:
     a run of the R sweep (tuning seed)."""
     seed: int
     """Plant-noise seed of the run."""
-    compute_us: float = math.nan
-    """Median compute per step [µs], prebuilt costs (min over repetitions; tuned rows)."""
-    compute_spread_us: float = math.nan
-    """Range of the repetitions' medians [µs] (prebuilt)."""
-    compute_p999_us: float = math.nan
-    """99.9th percentile per step [µs] (prebuilt)."""
-    amortised_us: float = math.nan
-    """The reset's prebuild spread over the run's steps [µs/step]."""
-    online_us: float = math.nan
-    """Median compute per step [µs], cost condensed every step."""
-    online_spread_us: float = math.nan
-    """Range of the repetitions' medians [µs] (online)."""
-    online_p999_us: float = math.nan
-    """99.9th percentile per step [µs] (online)."""
+    compute: ComputeSummary = field(default_factory=ComputeSummary)
+    """Compute per step under both accountings (tuned rows; NaN on the sweep's)."""
 
     def cost(self, accounting: str) -> tuple[float, float]:
-        """(compute [µs/step], spread [µs]) under ``accounting``: ``prebuilt`` is the
-        per-step median plus the amortised prebuild, ``online`` the online median."""
-        if accounting == "online":
-            return self.online_us, self.online_spread_us
-        return self.compute_us + self.amortised_us, self.compute_spread_us
+        """(compute [µs/step], spread [µs]) under ``accounting``
+        (:meth:`~triswerve.experiments.timing.ComputeSummary.cost`)."""
+        return self.compute.cost(accounting)
 
 
+COMPUTE_COLUMNS = {"compute_us": "median_us", "compute_spread_us": "spread_us",
+                   "compute_p999_us": "p999_us", "amortised_us": "amortised_us",
+                   "online_us": "online_median_us", "online_spread_us": "online_spread_us",
+                   "online_p999_us": "online_p999_us"}
+"""``tradeoff.csv``'s compute columns -> the :class:`ComputeSummary` field each holds."""
 COLUMNS = ["controller", "kind", "np", "nc", "increments", "r_scale", "lateral_rmse_m",
            "lateral_max_m", "heading_rmse_deg", "heading_max_deg", "horizon_mean", "tuned",
-           "seed", "compute_us", "compute_spread_us", "compute_p999_us", "amortised_us",
-           "online_us", "online_spread_us", "online_p999_us"]
+           "seed", *COMPUTE_COLUMNS]
 """Header of ``tradeoff.csv``."""
 
 
-def tuned_specs(specs: Sequence[ControllerSpec], results: dict[str, RunResult]
+def csv_values(row: TradeoffRow) -> list[Any]:
+    """The cells of ``row`` in :data:`COLUMNS` order."""
+    return [getattr(row.compute, COMPUTE_COLUMNS[c]) if c in COMPUTE_COLUMNS
+            else getattr(row, c) for c in COLUMNS]
+
+
+def tuned_specs(specs: Sequence[ControllerSpec], results: dict[TaskKey, RunResult]
                 ) -> dict[tuple[str, str], ControllerSpec]:
     """(controller name, semantics) -> the spec with the best lateral RMSE over R (ties:
     the smaller R factor, so the choice is deterministic)."""
@@ -163,7 +161,6 @@ def _row(s: ControllerSpec, r: RunResult, tuned: bool, seed: int,
          ts: dict[str, TimingStats] | None) -> TradeoffRow:
     m = r.metrics
     nan = math.nan
-    pb, on = (ts or {}).get("prebuilt"), (ts or {}).get("online")
     return TradeoffRow(
         controller=s.name, kind=s.kind, np=float(s.np) if s.np is not None else nan,
         nc=float(s.nc) if s.nc is not None else nan, increments=s.increments,
@@ -171,16 +168,11 @@ def _row(s: ControllerSpec, r: RunResult, tuned: bool, seed: int,
         lateral_max_m=m.lateral_error_max_m, heading_rmse_deg=m.heading_error_rmse_deg,
         heading_max_deg=m.heading_error_max_deg,
         horizon_mean=m.horizon_mean if m.horizon_mean is not None else nan, tuned=tuned,
-        seed=seed, compute_us=pb.median_us if pb else nan,
-        compute_spread_us=pb.spread_us if pb else nan,
-        compute_p999_us=pb.p999_us if pb else nan,
-        amortised_us=pb.amortised_us if pb else nan,
-        online_us=on.median_us if on else nan, online_spread_us=on.spread_us if on else nan,
-        online_p999_us=on.p999_us if on else nan)
+        seed=seed, compute=ComputeSummary.from_stats(ts))
 
 
-def tradeoff_rows(specs: Sequence[ControllerSpec], results: dict[str, RunResult],
-                  timings: dict[str, dict[str, TimingStats]], sweep_seed: int,
+def tradeoff_rows(specs: Sequence[ControllerSpec], results: dict[TaskKey, RunResult],
+                  timings: dict[TaskKey, dict[str, TimingStats]], sweep_seed: int,
                   report_seed: int) -> list[TradeoffRow]:
     """Rows of ``tradeoff.csv``: the whole R sweep, then each tuned controller's run on
     the reported seed (with its compute from ``timings``, keyed by :func:`tuned_key`)."""
