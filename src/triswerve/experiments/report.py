@@ -8,6 +8,7 @@ from __future__ import annotations
 import datetime as _dt
 import itertools
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -167,84 +168,117 @@ def findings(res: ReproductionResult) -> list[str]:
     """The Findings section's bullets.  Accuracy comes from seeded runs (identical on
     every machine); compute enters only as comparisons beyond the measured spread, so two
     runs that differ only by timing noise give the same text."""
-    rows, cfg = res.table2, res.settings
     out: list[str] = []
+    for step in (_headline_finding, _policy_findings, _error_semantics_finding,
+                 _magnitude_finding, _straight_finding, _compute_findings, _front_findings,
+                 _seed_finding, _tradeoff_findings, _table1_finding):
+        out.extend(step(res))
+    return out
+
+
+def _headline_finding(res: ReproductionResult) -> list[str]:
+    """DMPC against the MPC baseline on the complex curve, against the paper's claim."""
+    mpc, dmpc = _row(res.table2, "complex", "total", "MPC"), \
+        _row(res.table2, "complex", "total", "DMPC")
+    if not (mpc and dmpc):
+        return []
+    cfg = res.settings
     check = t2mod.paper_claim_check()
     imp, claimed = check["implied_by_table2_pct"], check["claimed_pct"]
-    paper = t2mod.paper_table2()
-    text = t2mod.paper_claims()
-    mpc_c, dmpc_c = _row(rows, "complex", "total", "MPC"), _row(rows, "complex", "total", "DMPC")
-    if mpc_c and dmpc_c:
-        il = dmpc_c.improvement_pct.lateral_rmse_m
-        ih = dmpc_c.improvement_pct.heading_rmse_deg
-        verdict = ("agrees in direction" if il > 0 else "does NOT agree") + \
-            " with the paper"
-        out.append(
-            f"**Complex curve, total-increment bounds (default):** DMPC changes the lateral "
-            f"RMSE by {_pct(il)} and the heading RMSE by {_pct(ih)} against the MPC baseline "
-            f"(Np={cfg.baseline_np}, Nc={cfg.baseline_nc}); positive = DMPC better. This "
-            f"{verdict} (claimed {claimed['lateral']:+.2f} % lateral, "
-            f"{claimed['heading']:+.2f} % heading; its Table 2 implies "
-            f"{imp['lateral_rmse_m']:+.1f} % / {imp['heading_rmse_deg']:+.1f} % on RMSE, "
-            f"{imp['lateral_max_m']:+.1f} % / {imp['heading_max_deg']:+.1f} % on max).")
-    out.extend(_policy_findings(res))
-    mpc_e, dmpc_e = _row(rows, "complex", "error", "MPC"), _row(rows, "complex", "error", "DMPC")
-    if mpc_e and dmpc_e:
-        out.append(
-            f"**Complex curve, the paper's error-increment bounds:** DMPC changes lateral "
-            f"RMSE by {_pct(dmpc_e.improvement_pct.lateral_rmse_m)} and heading RMSE by "
-            f"{_pct(dmpc_e.improvement_pct.heading_rmse_deg)}. Under these bounds the "
-            f"feedforward passes unbounded (SPEC §5) and only the plant's own rate limits "
-            f"slow the command."
-            + _preview_gain(res))
-    if mpc_c and dmpc_c:
-        out.append(
-            f"**Magnitude:** our complex-curve lateral errors are "
-            f"{1e3 * mpc_c.lateral_max_m:.1f} mm (MPC) and {1e3 * dmpc_c.lateral_max_m:.1f} mm "
-            f"(DMPC) at most, against the paper's {1e3 * paper['MPC']['lateral_max_m']:g} mm "
-            f"and {1e3 * paper['DMPC']['lateral_max_m']:g} mm. Our curve, speed profile, "
-            f"plant and tuning are not the paper's robot, so only the comparison between "
-            f"controllers, not the absolute numbers, can be expected to carry over.")
-    mpc_s, dmpc_s = _row(rows, "straight", "total", "MPC"), _row(rows, "straight", "total", "DMPC")
-    if mpc_s and dmpc_s:
-        pm, pd = text["straight_heading_max_mpc_deg"], text["straight_heading_max_dmpc_deg"]
-        same = abs(dmpc_s.heading_max_deg - mpc_s.heading_max_deg) <= \
-            0.2 * max(mpc_s.heading_max_deg, 1e-12)
-        out.append(
-            f"**Straight line:** heading max {mpc_s.heading_max_deg:.3f}° (MPC) vs "
-            f"{dmpc_s.heading_max_deg:.3f}° (DMPC), lateral RMSE "
-            f"{1e3 * mpc_s.lateral_rmse_m:.3f} mm vs {1e3 * dmpc_s.lateral_rmse_m:.3f} mm. The "
-            f"paper calls the two nearly identical ({pm:g}° vs {pd:g}° heading max): ours "
-            + ("agree (heading max within 20 %)." if same
-               else "differ by more than 20 % in heading max.")
-            + " On a straight DMPC runs at Np_min, so it is a shorter-horizon MPC there.")
-    out.extend(_compute_findings(res))
-    out.extend(_front_findings(res))
-    if res.settings.extra_seeds:
-        from triswerve.experiments.runs import plant_seeds, seed_spread
+    il = dmpc.improvement_pct.lateral_rmse_m
+    ih = dmpc.improvement_pct.heading_rmse_deg
+    verdict = ("agrees in direction" if il > 0 else "does NOT agree") + " with the paper"
+    return [
+        f"**Complex curve, total-increment bounds (default):** DMPC changes the lateral "
+        f"RMSE by {_pct(il)} and the heading RMSE by {_pct(ih)} against the MPC baseline "
+        f"(Np={cfg.baseline_np}, Nc={cfg.baseline_nc}); positive = DMPC better. This "
+        f"{verdict} (claimed {claimed['lateral']:+.2f} % lateral, "
+        f"{claimed['heading']:+.2f} % heading; its Table 2 implies "
+        f"{imp['lateral_rmse_m']:+.1f} % / {imp['heading_rmse_deg']:+.1f} % on RMSE, "
+        f"{imp['lateral_max_m']:+.1f} % / {imp['heading_max_deg']:+.1f} % on max)."]
 
-        spread = seed_spread(res.runs, res.settings)
-        ps = plant_seeds(res.settings)
-        seeds = ", ".join(str(v) for v in (ps["complex"], *(ps[f"extra_{s}"]
-                                                            for s in res.settings.extra_seeds)))
-        parts = [f"'{sem}' {min(v):+.1f} % to {max(v):+.1f} %" for sem, v in spread.items() if v]
-        out.append(f"**Plant-noise seeds {seeds}:** DMPC's lateral-RMSE change against the "
-                   f"MPC baseline on the complex curve ranges " + "; ".join(parts) + ".")
-    out.extend(_tradeoff_findings(res))
+
+def _error_semantics_finding(res: ReproductionResult) -> list[str]:
+    """The same comparison under the paper's error-increment bounds."""
+    mpc, dmpc = _row(res.table2, "complex", "error", "MPC"), \
+        _row(res.table2, "complex", "error", "DMPC")
+    if not (mpc and dmpc):
+        return []
+    return [
+        f"**Complex curve, the paper's error-increment bounds:** DMPC changes lateral "
+        f"RMSE by {_pct(dmpc.improvement_pct.lateral_rmse_m)} and heading RMSE by "
+        f"{_pct(dmpc.improvement_pct.heading_rmse_deg)}. Under these bounds the "
+        f"feedforward passes unbounded (SPEC §5) and only the plant's own rate limits "
+        f"slow the command." + _preview_gain(res)]
+
+
+def _magnitude_finding(res: ReproductionResult) -> list[str]:
+    """Our absolute errors beside the paper's."""
+    mpc, dmpc = _row(res.table2, "complex", "total", "MPC"), \
+        _row(res.table2, "complex", "total", "DMPC")
+    if not (mpc and dmpc):
+        return []
+    paper = t2mod.paper_table2()
+    return [
+        f"**Magnitude:** our complex-curve lateral errors are "
+        f"{1e3 * mpc.lateral_max_m:.1f} mm (MPC) and {1e3 * dmpc.lateral_max_m:.1f} mm "
+        f"(DMPC) at most, against the paper's {1e3 * paper['MPC']['lateral_max_m']:g} mm "
+        f"and {1e3 * paper['DMPC']['lateral_max_m']:g} mm. Our curve, speed profile, "
+        f"plant and tuning are not the paper's robot, so only the comparison between "
+        f"controllers, not the absolute numbers, can be expected to carry over."]
+
+
+def _straight_finding(res: ReproductionResult) -> list[str]:
+    """The straight line: the paper's 'nearly identical' on heading max."""
+    mpc, dmpc = _row(res.table2, "straight", "total", "MPC"), \
+        _row(res.table2, "straight", "total", "DMPC")
+    if not (mpc and dmpc):
+        return []
+    text = t2mod.paper_claims()
+    pm, pd = text["straight_heading_max_mpc_deg"], text["straight_heading_max_dmpc_deg"]
+    same = abs(dmpc.heading_max_deg - mpc.heading_max_deg) <= \
+        0.2 * max(mpc.heading_max_deg, 1e-12)
+    return [
+        f"**Straight line:** heading max {mpc.heading_max_deg:.3f}° (MPC) vs "
+        f"{dmpc.heading_max_deg:.3f}° (DMPC), lateral RMSE "
+        f"{1e3 * mpc.lateral_rmse_m:.3f} mm vs {1e3 * dmpc.lateral_rmse_m:.3f} mm. The "
+        f"paper calls the two nearly identical ({pm:g}° vs {pd:g}° heading max): ours "
+        + ("agree (heading max within 20 %)." if same
+           else "differ by more than 20 % in heading max.")
+        + " On a straight DMPC runs at Np_min, so it is a shorter-horizon MPC there."]
+
+
+def _seed_finding(res: ReproductionResult) -> list[str]:
+    """How much of DMPC's difference is plant noise (the extra seeds)."""
+    if not res.settings.extra_seeds:
+        return []
+    from triswerve.experiments.runs import plant_seeds, seed_spread
+
+    spread = seed_spread(res.runs, res.settings)
+    ps = plant_seeds(res.settings)
+    seeds = ", ".join(str(v) for v in (ps["complex"], *(ps[f"extra_{s}"]
+                                                        for s in res.settings.extra_seeds)))
+    parts = [f"'{sem}' {min(v):+.1f} % to {max(v):+.1f} %" for sem, v in spread.items() if v]
+    return [f"**Plant-noise seeds {seeds}:** DMPC's lateral-RMSE change against the MPC "
+            f"baseline on the complex curve ranges " + "; ".join(parts) + "."]
+
+
+def _table1_finding(res: ReproductionResult) -> list[str]:
+    """Our Table 1 against the paper's."""
     t1 = [r for r in res.table1 if math.isfinite(r.np_star_paper)]
-    if t1:
-        both = [r for r in t1 if math.isfinite(r.np_star)]
-        equal = sum(1 for r in both if r.np_star == r.np_star_paper)
-        rising = all(b.np_star >= a.np_star for a, b in itertools.pairwise(both))
-        mad = float(np.mean([abs(r.np_star - r.np_star_paper) for r in both])) if both \
-            else math.nan
-        out.append(
-            f"**Table 1:** our Np* equals the paper's at {equal} of {len(t1)} curvatures "
-            f"(mean |difference| {mad:.1f} steps over the {len(both)} where ours is defined); "
-            f"ours {'rises monotonically' if rising else 'does not rise monotonically'} with "
-            f"κ. Np* depends on the threshold, the speed on the arc and the entry transient, "
-            f"none of which the paper states beyond the 0.01 m threshold.")
-    return out
+    if not t1:
+        return []
+    both = [r for r in t1 if math.isfinite(r.np_star)]
+    equal = sum(1 for r in both if r.np_star == r.np_star_paper)
+    rising = all(b.np_star >= a.np_star for a, b in itertools.pairwise(both))
+    mad = float(np.mean([abs(r.np_star - r.np_star_paper) for r in both])) if both \
+        else math.nan
+    return [
+        f"**Table 1:** our Np* equals the paper's at {equal} of {len(t1)} curvatures "
+        f"(mean |difference| {mad:.1f} steps over the {len(both)} where ours is defined); "
+        f"ours {'rises monotonically' if rising else 'does not rise monotonically'} with "
+        f"κ. Np* depends on the threshold, the speed on the arc and the entry transient, "
+        f"none of which the paper states beyond the 0.01 m threshold."]
 
 
 def _policy_findings(res: ReproductionResult) -> list[str]:
@@ -477,14 +511,11 @@ def _complex_kappa_max(res: ReproductionResult) -> float:
     return math.nan
 
 
-def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True) -> Path:
-    """Write ``REPORT.md`` for ``res``."""
+def _header_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """The title, what ran, the plant and the Findings."""
     cfg = res.settings
-    check = t2mod.paper_claim_check()
-    imp = check["implied_by_table2_pct"]
     date = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
-    fig = (lambda name, alt: f"![{alt}]({name})\n") if figures_on else \
-        (lambda name, alt: f"(figure {name} not written: figures were switched off)\n")
     s: list[str] = []
     s.append("# Reproduction of Xu et al. 2025 (DMPC for a 3WID3WIS robot)\n")
     s.append(f"Generated {date} by `triswerve reproduce` (settings **{cfg.name}**, plant "
@@ -493,6 +524,14 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
     s.append(f"Plant: **{res.plant.name}** — {res.plant.reason}.\n")
     s.append("## Findings\n")
     s.extend(f"- {line}\n" for line in findings(res))
+    return s
+
+
+def _table1_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """Table 1: how it was generated, the table and its figure."""
+    cfg = res.settings
+    s: list[str] = []
     s.append("\n## Table 1: horizon against curvature, generated the paper's way\n")
     s.append(
         f"Each curvature κ is an arc after a {cfg.arc_lead_in:g} m straight lead-in "
@@ -513,11 +552,28 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
     s.append(fig("table1.png", "Table 1 sweep and Np* against curvature"))
     s.append("Every run: [table1_sweep.csv](table1_sweep.csv); table: "
              "[table1.csv](table1.csv).\n")
+    return s
+
+
+def _fits_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """The horizon-law fits."""
+    cfg = res.settings
+    s: list[str] = []
     s.append("\n## Horizon-law fits ([horizon_fit.json](horizon_fit.json))\n")
     s.append(f"Law: `{res.fits['law']}`, Np_min = {cfg.np_min}, Np_max = {cfg.np_max}, "
              f"κ_max = {cfg.kappa_max:g} 1/m. Gradient descent is the paper's method; "
              f"least squares (scipy) is the cross-check.\n\n")
     s.append(_fits_md(res.fits))
+    return s
+
+
+def _table2_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """Table 2 (``table2.md``, written before the report) and the paper's own numbers."""
+    cfg = res.settings
+    imp = t2mod.paper_claim_check()["implied_by_table2_pct"]
+    s: list[str] = []
     s.append("\n## Table 2: MPC against DMPC\n")
     s.append(
         f"MPC baseline: **Np = {cfg.baseline_np}, Nc = {cfg.baseline_nc}** (the paper does "
@@ -554,6 +610,13 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         f"% (heading RMSE); none is the claimed 62.94 % (lateral) or 34.81 % (heading). Its "
         f"lateral RMSE (0.0261 / 0.0105 m) also exceeds its lateral max (0.004 / 0.002 m), "
         f"which no error sequence can do, so at least one of those columns is wrong.\n")
+    return s
+
+
+def _figures_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """The paper's Figs. 7-12 and ours."""
+    s: list[str] = []
     s.append("\n## Figures (paper Figs. 7–12)\n")
     for name, alt in (("straight_overlay.png", "Fig. 7: straight line, zoomed segment"),
                       ("straight_heading.png", "Fig. 8: straight-line heading error"),
@@ -570,6 +633,14 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         s.append(fig(name, alt))
         s.append("\n")
     s.append("Per-step data of these runs: [traces.csv](traces.csv).\n")
+    return s
+
+
+def _tradeoff_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """The trade-off: how it was run, its figure and the tuned controllers."""
+    cfg = res.settings
+    s: list[str] = []
     s.append("\n## Trade-off: accuracy against compute ([tradeoff.csv](tradeoff.csv))\n")
     s.append(
         f"Fixed Np in {', '.join(str(n) for n in cfg.tradeoff_horizons)} with "
@@ -583,6 +654,13 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         f"each; the bars are the spread of the replays' medians.\n\n")
     s.append(fig("tradeoff.png", "accuracy against compute"))
     s.append("\n" + _tuned_md(res.tradeoff))
+    return s
+
+
+def _differences_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """Why our results differ from the paper's."""
+    s: list[str] = []
     s.append("\n## Why results differ from the paper\n")
     s.append(
         "- Simulation, not the paper's robot: the plant's lags, latency, limits and noise "
@@ -599,6 +677,20 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         "increment, which lets the feedforward jump (SPEC §5). Both are reported.\n"
         "- The paper's Table 2 is internally inconsistent (above), so its improvement "
         "percentages cannot be checked against it.\n")
+    return s
+
+
+def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True) -> Path:
+    """Write ``REPORT.md`` for ``res``."""
+    def fig(name: str, alt: str) -> str:
+        if figures_on:
+            return f"![{alt}]({name})\n"
+        return f"(figure {name} not written: figures were switched off)\n"
+
+    s: list[str] = []
+    for section in (_header_section, _table1_section, _fits_section, _table2_section,
+                    _figures_section, _tradeoff_section, _differences_section):
+        s.extend(section(res, fig, path))
     # Every piece is its own Markdown block (headings, paragraphs, tables, images).
     text = "\n".join(b.strip("\n") + "\n" for b in s if b.strip())
     with atomic_open(path) as f:

@@ -25,6 +25,7 @@ import csv
 import math
 import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -344,109 +345,172 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     """
     t_start = time.perf_counter()
     cfg = settings or (quick_settings() if quick else default_settings())
-    ex = executor or SerialExecutor()
     params = robot if isinstance(robot, RobotParams) else load_robot(robot)
     choice = choose_plant(plant, params)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    trajs = experiment_trajectories(params, cfg)
-    cache = RunCache()
-
-    def run(tasks: list[RunTask], stage: str, searches: list[table1.ArcSearch] | None = None
-            ) -> dict[TaskKey, RunResult]:
-        return cache.run(ex, tasks, _staged(progress, stage), searches or [])
-
-    # 1. Everything that does not need our Table 1.
-    base_specs = [baseline_spec(cfg), long_spec(cfg), dmpc_spec(cfg), preview_spec(cfg)]
-    trade_specs = tradeoff.sweep(tradeoff.tradeoff_controllers(cfg, None), cfg)
-    tasks = (_experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed)
-             + _tradeoff_tasks(params, choice.name, trajs["complex"], trade_specs, cfg)
-             + _seed_tasks(params, choice.name, trajs["complex"],
-                           [baseline_spec(cfg), dmpc_spec(cfg)], cfg.extra_seeds))
-    runs = run(tasks, "table 1, experiments, trade-off",
-               table1.table1_searches(params, choice.name, cfg))
-
-    # 2. Table 1, the fits, and DMPC with the law fitted to our Table 1.
+    sn = _Session(params, choice.name, cfg, experiment_trajectories(params, cfg),
+                  executor or SerialExecutor(), progress)
+    runs, base_specs, trade_specs = _untuned_runs(sn)
     t1 = table1.build_table1(runs, cfg)
     fits = horizon_fits(t1, cfg)
-    own = fitted_law(fits, "ours")
-    own_preview = fitted_law(fits, "preview")
-    specs = list(base_specs)
-    if own is not None:
-        own_spec = dmpc_spec(cfg, own, "DMPC own law")
-        specs.append(own_spec)
-        own_trade = [s for s in tradeoff.sweep(tradeoff.tradeoff_controllers(
-                         cfg, own, own_preview), cfg)
-                     if s.label in ("DMPC own law", "Preview own law")]
-        trade_specs = trade_specs + own_trade
-        tasks2 = (_experiment_tasks(params, choice.name, trajs, [own_spec], cfg.seed)
-                  + _tradeoff_tasks(params, choice.name, trajs["complex"], own_trade, cfg))
-        runs.update(run(tasks2, "DMPC with our law"))
-
-    # 3. The tuned controllers (R chosen on the sweep's seed) on the reported seed.
-    tuned = tradeoff.tuned_specs(trade_specs, runs)
-    tuned_tasks = _tradeoff_tasks(params, choice.name, trajs["complex"], list(tuned.values()),
-                                  cfg, tuned=True)
-    if len(cfg.r_scales) > 1:
-        runs.update(run(tuned_tasks, "tuned controllers"))
-    else:  # one R: nothing was tuned, the sweep ran on the reported seed already
-        runs.update({t.key: replace(runs[tradeoff.tradeoff_key(t.controller)], key=t.key)
-                     for t in tuned_tasks})
-
-    # 4. Compute times: replayed serially here, after the parallel work, under both
-    # accountings, for the runs whose compute a finding compares (Table 2's controllers
-    # on the timed experiments, every tuned trade-off controller); 'total' semantics only
-    # (the QP's shape, not the bound's semantics, sets the compute; timing both would
-    # double the pass).  A run asked for under two names is replayed once.
-    exp_tasks = _experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed,
-                                  cfg.timed_experiments, (TIMED_SEMANTICS,))
-    trade_timed = [t for t in tuned_tasks if t.controller.increments == TIMED_SEMANTICS]
-    if cfg.timing_repeats == cfg.tradeoff_timing_repeats:
-        timings = timing_pass(exp_tasks + trade_timed, runs, cfg.timing_repeats,
-                              _staged(progress, "timing"))
-    else:
-        timings = timing_pass(exp_tasks, runs, cfg.timing_repeats,
-                              _staged(progress, "timing, Table 2"))
-        timings.update(timing_pass(trade_timed, runs, cfg.tradeoff_timing_repeats,
-                                   _staged(progress, "timing, trade-off")))
-
-    t2 = _table2_rows(runs, timings, specs)
+    own_specs, own_trade = _own_law_runs(sn, runs, fits)
+    specs, trade_specs = base_specs + own_specs, trade_specs + own_trade
+    tuned_tasks = _tuned_runs(sn, runs, trade_specs)
+    timings = _timings(sn, runs, base_specs, tuned_tasks)
     seeds = plant_seeds(cfg)
-    trows = tradeoff.tradeoff_rows(trade_specs, runs, timings, seeds["r_sweep"],
-                                   seeds["complex"])
+    parts = _Parts(t1=t1, fits=fits, t2=_table2_rows(runs, timings, specs),
+                   trows=tradeoff.tradeoff_rows(trade_specs, runs, timings, seeds["r_sweep"],
+                                                seeds["complex"]), runs=runs, specs=specs)
+    files = _write_tables(out, sn, parts)
 
-    # 5. Files.
-    files: list[Path] = []
+    def wrote(path: Path) -> Path:
+        files.append(path)
+        return path
 
-    def wrote(p: Path) -> Path:
-        files.append(p)
-        return p
-
-    write_csv(wrote(out / "table1.csv"), table1.table1_columns(cfg), table1.table1_array(t1))
-    sweep = table1.sweep_array(runs, cfg)
-    write_csv(wrote(out / "table1_sweep.csv"), table1.SWEEP_COLUMNS, sweep)
-    write_json(wrote(out / "horizon_fit.json"), fits)
-    _write_text_csv(wrote(out / "table2.csv"), table2.COLUMNS, table2.csv_rows(t2))
-    with atomic_open(wrote(out / "table2.md")) as f:
-        f.write(table2.markdown(t2))
-    _write_text_csv(wrote(out / "tradeoff.csv"), tradeoff.COLUMNS,
-                    [[_fmt_cell(v) for v in tradeoff.csv_values(r)] for r in trows])
-    wrote(_write_traces(out, runs))
     if figures_on:
-        _write_figures(out, runs, trajs, t1, sweep, fits, trows, cfg, wrote)
+        _write_figures(out, runs, sn.trajs, t1, table1.sweep_array(runs, cfg), fits,
+                       parts.trows, cfg, wrote)
     if bags:
-        bag_tasks = _experiment_tasks(params, choice.name, trajs, specs, cfg.seed,
-                                      semantics=(TIMED_SEMANTICS,))
-        files += write_task_bags(bag_tasks, out / "bags", _staged(progress, "bags"))
-    wall = time.perf_counter() - t_start
-    result = ReproductionResult(out_dir=out, plant=choice, settings=cfg, executor=ex.name,
-                                table1=t1, fits=fits, table2=t2, tradeoff=trows, runs=runs,
-                                timings=timings, files=files, wall_s=wall)
+        files += write_task_bags(sn.experiment_tasks(specs, semantics=(TIMED_SEMANTICS,)),
+                                 out / "bags", _staged(progress, "bags"))
+    result = ReproductionResult(out_dir=out, plant=choice, settings=cfg,
+                                executor=sn.executor.name, table1=t1, fits=fits,
+                                table2=parts.t2, tradeoff=parts.trows, runs=runs,
+                                timings=timings, files=files,
+                                wall_s=time.perf_counter() - t_start)
     write_json(wrote(out / "results.json"), _results_json(result))
     from triswerve.experiments.report import write_report
 
     wrote(write_report(result, out / "REPORT.md", figures_on=figures_on))
     return replace(result, files=files, wall_s=time.perf_counter() - t_start)
+
+
+@dataclass
+class _Session:
+    """What every step of one :func:`reproduce` shares: the robot, plant, settings and
+    references, and the runs so far (each distinct run once, :class:`RunCache`)."""
+
+    params: RobotParams
+    plant: str
+    cfg: ReproductionSettings
+    trajs: dict[str, Trajectory]
+    executor: Executor
+    progress: ProgressFn
+    cache: RunCache = field(default_factory=RunCache)
+
+    def run(self, tasks: list[RunTask], stage: str,
+            searches: list[table1.ArcSearch] | None = None) -> dict[TaskKey, RunResult]:
+        """Results of ``tasks`` (and ``searches``) through the executor."""
+        return self.cache.run(self.executor, tasks, _staged(self.progress, stage),
+                              searches or [])
+
+    def experiment_tasks(self, specs: list[ControllerSpec],
+                         experiments: tuple[str, ...] = EXPERIMENTS,
+                         semantics: tuple[str, ...] = tradeoff.SEMANTICS) -> list[RunTask]:
+        """Table 2's runs of ``specs``."""
+        return _experiment_tasks(self.params, self.plant, self.trajs, specs, self.cfg.seed,
+                                 experiments, semantics)
+
+    def tradeoff_tasks(self, specs: list[ControllerSpec], *, tuned: bool = False
+                       ) -> list[RunTask]:
+        """The trade-off's runs of ``specs`` on the complex curve."""
+        return _tradeoff_tasks(self.params, self.plant, self.trajs["complex"], specs,
+                               self.cfg, tuned=tuned)
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """The tables of one reproduction, before they are written."""
+
+    t1: list[table1.Table1Row]
+    fits: dict[str, Any]
+    t2: list[table2.Table2Row]
+    trows: list[tradeoff.TradeoffRow]
+    runs: dict[TaskKey, RunResult]
+    specs: list[ControllerSpec]
+
+
+def _untuned_runs(sn: _Session) -> tuple[dict[TaskKey, RunResult], list[ControllerSpec],
+                                         list[ControllerSpec]]:
+    """Step 1, everything that does not need our Table 1: the Table-1 searches, Table 2's
+    runs, the trade-off's R sweep and the extra seeds.  Returns the runs, Table 2's
+    controllers and the sweep's."""
+    cfg = sn.cfg
+    base_specs = [baseline_spec(cfg), long_spec(cfg), dmpc_spec(cfg), preview_spec(cfg)]
+    trade_specs = tradeoff.sweep(tradeoff.tradeoff_controllers(cfg, None), cfg)
+    tasks = (sn.experiment_tasks(base_specs) + sn.tradeoff_tasks(trade_specs)
+             + _seed_tasks(sn.params, sn.plant, sn.trajs["complex"],
+                           [baseline_spec(cfg), dmpc_spec(cfg)], cfg.extra_seeds))
+    runs = sn.run(tasks, "table 1, experiments, trade-off",
+                  table1.table1_searches(sn.params, sn.plant, cfg))
+    return runs, base_specs, trade_specs
+
+
+def _own_law_runs(sn: _Session, runs: dict[TaskKey, RunResult], fits: dict[str, Any]
+                  ) -> tuple[list[ControllerSpec], list[ControllerSpec]]:
+    """Step 2: DMPC with the law fitted to our Table 1 in Table 2, and the trade-off's
+    variants with our fitted laws (added to ``runs``).  Returns the added Table-2
+    controllers and sweep controllers (none when our table could not be fitted)."""
+    cfg = sn.cfg
+    own = fitted_law(fits, "ours")
+    if own is None:
+        return [], []
+    own_spec = dmpc_spec(cfg, own, "DMPC own law")
+    own_trade = [s for s in tradeoff.sweep(tradeoff.tradeoff_controllers(
+                     cfg, own, fitted_law(fits, "preview")), cfg)
+                 if s.label in ("DMPC own law", "Preview own law")]
+    runs.update(sn.run(sn.experiment_tasks([own_spec]) + sn.tradeoff_tasks(own_trade),
+                       "DMPC with our law"))
+    return [own_spec], own_trade
+
+
+def _tuned_runs(sn: _Session, runs: dict[TaskKey, RunResult],
+                trade_specs: list[ControllerSpec]) -> list[RunTask]:
+    """Step 3: every tuned controller (R chosen on the sweep's seed) on the reported seed
+    (added to ``runs``; with one R the sweep ran on the reported seed, and its runs are
+    these).  Returns their tasks."""
+    tuned = tradeoff.tuned_specs(trade_specs, runs)
+    tasks = sn.tradeoff_tasks(list(tuned.values()), tuned=True)
+    runs.update(sn.run(tasks, "tuned controllers"))
+    return tasks
+
+
+def _timings(sn: _Session, runs: dict[TaskKey, RunResult], base_specs: list[ControllerSpec],
+             tuned_tasks: list[RunTask]) -> dict[TaskKey, dict[str, TimingStats]]:
+    """Step 4, compute times: replayed serially here, after the parallel work, under both
+    accountings, for the runs whose compute a finding compares (Table 2's controllers on
+    the timed experiments, every tuned trade-off controller); 'total' semantics only (the
+    QP's shape, not the bound's semantics, sets the compute; timing both would double
+    the pass).  A run asked for under two names is replayed once."""
+    cfg = sn.cfg
+    exp_tasks = sn.experiment_tasks(base_specs, cfg.timed_experiments, (TIMED_SEMANTICS,))
+    trade_timed = [t for t in tuned_tasks if t.controller.increments == TIMED_SEMANTICS]
+    if cfg.timing_repeats == cfg.tradeoff_timing_repeats:
+        return timing_pass(exp_tasks + trade_timed, runs, cfg.timing_repeats,
+                           _staged(sn.progress, "timing"))
+    timings = timing_pass(exp_tasks, runs, cfg.timing_repeats,
+                          _staged(sn.progress, "timing, Table 2"))
+    timings.update(timing_pass(trade_timed, runs, cfg.tradeoff_timing_repeats,
+                               _staged(sn.progress, "timing, trade-off")))
+    return timings
+
+
+def _write_tables(out: Path, sn: _Session, parts: _Parts) -> list[Path]:
+    """Step 5: the CSV, Markdown and JSON tables and the traces; the files written."""
+    cfg = sn.cfg
+    write_csv(out / "table1.csv", table1.table1_columns(cfg), table1.table1_array(parts.t1))
+    write_csv(out / "table1_sweep.csv", table1.SWEEP_COLUMNS,
+              table1.sweep_array(parts.runs, cfg))
+    write_json(out / "horizon_fit.json", parts.fits)
+    _write_text_csv(out / "table2.csv", table2.COLUMNS, table2.csv_rows(parts.t2))
+    with atomic_open(out / "table2.md") as f:
+        f.write(table2.markdown(parts.t2))
+    _write_text_csv(out / "tradeoff.csv", tradeoff.COLUMNS,
+                    [[_fmt_cell(v) for v in tradeoff.csv_values(r)] for r in parts.trows])
+    traces = _write_traces(out, parts.runs)
+    return [out / n for n in ("table1.csv", "table1_sweep.csv", "horizon_fit.json",
+                              "table2.csv", "table2.md", "tradeoff.csv")] + [traces]
 
 
 def bag_name(key: TaskKey) -> str:
@@ -497,7 +561,7 @@ def _write_traces(out: Path, runs: dict[TaskKey, RunResult]) -> Path:
 def _write_figures(out: Path, runs: dict[TaskKey, RunResult], trajs: dict[str, Trajectory],
                    t1: list[table1.Table1Row], sweep: np.ndarray, fits: dict[str, Any],
                    trows: list[tradeoff.TradeoffRow], cfg: ReproductionSettings,
-                   wrote: Any) -> None:
+                   wrote: Callable[[Path], Path]) -> None:
     figures.plot_table1(t1, sweep, fits, cfg, wrote(out / "table1.png"))
     figures.plot_tradeoff(trows, wrote(out / "tradeoff.png"))
     sem = "total"
