@@ -1,5 +1,6 @@
 """Horizon policies as an extension point: the protocol, a user's policy in the trackers,
-and the preview-demand policy (curvature, yaw rate per metre, changes of the controls)."""
+and the preview-demand policy (its demand terms, the heading manoeuvre it reads by
+default, and the per-sample Np* its law is fitted to)."""
 
 from __future__ import annotations
 
@@ -114,3 +115,51 @@ def test_preview_horizon_grows_before_a_heading_turn_that_curvature_misses() -> 
         PreviewHorizon(law, lookahead=0)
     with pytest.raises(ConfigError, match="tau"):
         PreviewHorizon(law, tau=-1.0)
+
+
+def test_heading_demand_is_the_turn_beyond_the_paths_and_the_default_reads_it() -> None:
+    from triswerve.control.horizon import demand_terms
+
+    # A steady arc with a tangent heading: no heading manoeuvre, the default stays at
+    # Np_min, while curvature (and the old all-terms demand) sees 2 1/m.
+    n, v, kap = 200, 0.6, 2.0
+    t = np.arange(n) * 0.01
+    phi = v * kap * t
+    states = np.stack([np.sin(phi) / kap, (1 - np.cos(phi)) / kap, phi], axis=1)
+    arc = trajectory_from_poses(states, np.full(n, kap), "arc")
+    terms = demand_terms(arc)
+    assert np.all(terms["heading"][5:-5] < 1e-3 * kap)
+    assert np.allclose(terms["curvature"][5:-5], kap)
+    law = preview_law()
+    np_, _ = PreviewHorizon(law).tables(arc)
+    assert np.all(np_[5:-law.np_max] == law.np_min)
+    old, _ = PreviewHorizon(law, terms=("curvature", "yaw_rate", "yaw_rate_change",
+                                        "speed_change")).tables(arc)
+    assert np.all(old[5:-5] == law.np_max)
+    # On a straight whose heading turns, the heading demand is |omega| / v.
+    spin = spin_on_straight(speed=0.5, yaw_rate=1.0)
+    inside = (spin.t > 1.05) & (spin.t < 1.45)
+    assert np.allclose(demand_terms(spin)["heading"][inside], 2.0, rtol=1e-4)
+    assert np.array_equal(preview_demand(spin, terms=("heading",)),
+                          demand_terms(spin)["heading"])
+    with pytest.raises(ConfigError, match="terms"):
+        PreviewHorizon(law, terms=("curvature", "nonsense"))
+    with pytest.raises(ConfigError, match="terms"):
+        preview_demand(spin, terms=())
+
+
+def test_local_best_horizons_pick_the_run_with_least_error_ahead() -> None:
+    from triswerve.control.horizon_fit import local_best_horizons
+
+    k = 400
+    runs = {5: np.where(np.arange(k) < 200, 3e-3, 1e-3),   # good late
+            20: np.where(np.arange(k) < 200, 1e-3, 2e-3),  # good early
+            10: np.full(k + 7, 2.5e-3)}                    # never best; longer, cut
+    best = local_best_horizons(runs, window=50)
+    assert best.shape == (k,) and best.dtype.kind == "i"
+    assert np.all(best[:150] == 20) and np.all(best[200:] == 5)
+    # The window looks ahead: m samples before the switch, Np 5's squared error ahead is
+    # (9 m + (50 - m)) 1e-6 against Np 20's (m + 4 (50 - m)) 1e-6: Np 5 wins for m < 13.6.
+    assert best[190] == 5 and best[180] == 20
+    with pytest.raises(ConfigError, match="window"):
+        local_best_horizons(runs, window=0)

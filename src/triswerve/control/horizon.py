@@ -206,41 +206,64 @@ PREVIEW_V_FLOOR = 0.1
 the spot has |omega|/v unbounded; its demand is then set by this floor)."""
 
 
-def preview_demand(traj: Trajectory, tau: float = 0.1, v_floor: float = PREVIEW_V_FLOOR
-                   ) -> FloatArray:
-    """Per-sample demand for preview [1/m], shape (K,): the largest of
+DEMAND_TERMS = ("curvature", "yaw_rate", "yaw_rate_change", "speed_change", "heading")
+"""The preview-demand terms :func:`demand_terms` computes."""
+PREVIEW_TERMS = ("heading",)
+"""The terms :class:`PreviewHorizon` reads by default: the heading rate beyond the path's
+own turn (see :func:`preview_law` for how it was chosen)."""
 
-    * |kappa|, the path's curvature;
-    * |omega_r| / v, the reference yaw rate per metre travelled (a heading manoeuvre on a
-      gentle path, which curvature does not see);
-    * tau · |d omega_r / dt| / v, the change of the heading rate ahead;
-    * |dv_r / dt| / v², the change of the reference speed per metre.
 
-    Every term has units of 1/m and equals |kappa| on a steady arc with a tangent heading,
-    so the same law that maps curvature to Np on the paper's arcs (Table 1) maps demand to
-    Np.  ``v`` is the reference speed, at least ``v_floor``.
+def demand_terms(traj: Trajectory, tau: float = 0.1, v_floor: float = PREVIEW_V_FLOOR
+                 ) -> dict[str, FloatArray]:
+    """Per-sample preview-demand terms [1/m], each of shape (K,):
+
+    * ``curvature``: |kappa|, the path's curvature;
+    * ``yaw_rate``: |omega_r| / v, the reference yaw rate per metre travelled;
+    * ``yaw_rate_change``: tau · |d omega_r / dt| / v, the change of the heading rate;
+    * ``speed_change``: |dv_r / dt| / v², the change of the reference speed per metre;
+    * ``heading``: |omega_r - v kappa| / v, the heading rate beyond the path's own turn
+      per metre (0 with a tangent heading; a heading manoeuvre on any path).
+
+    ``v`` is the reference speed, at least ``v_floor`` in the divisions.  The first
+    three equal |kappa| on a steady arc with a tangent heading.
     """
     u = np.asarray(traj.controls, dtype=float)
-    v = np.maximum(np.hypot(u[:, 0], u[:, 1]), v_floor)
+    sp = np.hypot(u[:, 0], u[:, 1])
+    v = np.maximum(sp, v_floor)
     dt = float(traj.dt)
     w = u[:, 2]
+    kappa = np.asarray(traj.kappa, dtype=float)
     dw = np.abs(np.diff(w, append=w[-1:])) / dt if len(w) else np.zeros(0)
-    sp = np.hypot(u[:, 0], u[:, 1])
     dv = np.abs(np.diff(sp, append=sp[-1:])) / dt if len(sp) else np.zeros(0)
-    terms = (np.abs(np.asarray(traj.kappa, dtype=float)), np.abs(w) / v, tau * dw / v,
-             dv / v**2)
-    return np.maximum.reduce(terms)
+    return {"curvature": np.abs(kappa), "yaw_rate": np.abs(w) / v,
+            "yaw_rate_change": tau * dw / v, "speed_change": dv / v**2,
+            "heading": np.abs(w - sp * kappa) / v}
+
+
+def preview_demand(traj: Trajectory, tau: float = 0.1, v_floor: float = PREVIEW_V_FLOOR,
+                   terms: tuple[str, ...] = DEMAND_TERMS[:4]) -> FloatArray:
+    """Per-sample demand for preview [1/m], shape (K,): the largest of ``terms``
+    (:func:`demand_terms`; default the first four, which all equal |kappa| on a steady arc
+    with a tangent heading, so the law that maps curvature to Np on the paper's arcs maps
+    that demand to Np)."""
+    bad = set(terms) - set(DEMAND_TERMS)
+    if bad or not terms:
+        raise ConfigError(f"preview horizon terms: expected some of {DEMAND_TERMS}, got "
+                          f"{tuple(terms)}")
+    t = demand_terms(traj, tau, v_floor)
+    return np.maximum.reduce([t[name] for name in terms])
 
 
 class PreviewHorizon:
-    """Ours: Np from the largest *preview demand* (:func:`preview_demand`) in a look-ahead
-    window, through a :class:`HorizonLaw` (its ``kappa_max`` read as the demand scale).
+    """Ours: Np from the largest *preview demand* (:func:`preview_demand` of ``terms``) in
+    a look-ahead window, through a :class:`HorizonLaw` (its ``kappa_max`` read as the
+    demand scale).
 
     Curvature alone misses the main demand of a reference whose heading turns on a gentle
     path (the built-in ``complex`` curve turns its heading by ±0.5 rad at up to 1.6 rad/s
-    where kappa is 0.1 1/m).  The law is fitted the way the paper fits its b0, b1 (the
-    demand equals kappa on the paper's arcs), over a wider range (Np_max = 20 by default,
-    see :func:`preview_law`).
+    where kappa is 0.1 1/m).  By default the policy reads only that heading manoeuvre
+    (``heading``: the heading rate beyond the path's own turn) through a law fitted on
+    four reference families' fixed-horizon runs (:func:`preview_law`).
 
     Parameters
     ----------
@@ -252,10 +275,13 @@ class PreviewHorizon:
         Nc = min(this, Np); None for Nc = Np.
     tau : float
         Time scale of the heading-rate-change term [s].
+    terms : tuple of str
+        The demand terms read (:data:`DEMAND_TERMS`); default :data:`PREVIEW_TERMS`.
     """
 
     def __init__(self, law: HorizonLaw, lookahead: int | None = None,
-                 control_horizon: int | None = 5, tau: float = 0.1) -> None:
+                 control_horizon: int | None = 5, tau: float = 0.1,
+                 terms: tuple[str, ...] = PREVIEW_TERMS) -> None:
         look = law.np_max if lookahead is None else int(lookahead)
         if look < 1:
             raise ConfigError(f"preview horizon lookahead: expected >= 1, got {lookahead}")
@@ -264,28 +290,39 @@ class PreviewHorizon:
         if control_horizon is not None and control_horizon < 1:
             raise ConfigError(f"preview horizon control_horizon: expected >= 1 or None, got "
                               f"{control_horizon}")
+        if not terms or set(terms) - set(DEMAND_TERMS):
+            raise ConfigError(f"preview horizon terms: expected some of {DEMAND_TERMS}, got "
+                              f"{tuple(terms)}")
         self.law = law
         self.lookahead = look
         self.control_horizon = control_horizon
         self.tau = float(tau)
+        self.terms = tuple(terms)
         self.np_max = law.np_max
 
     def demand(self, traj: Trajectory) -> FloatArray:
         """max preview demand over the look-ahead window of every sample [1/m]."""
-        return lookahead_curvature(preview_demand(traj, self.tau), self.lookahead)
+        return lookahead_curvature(preview_demand(traj, self.tau, terms=self.terms),
+                                   self.lookahead)
 
     def tables(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
         np_ = self.law.horizon(self.demand(traj))
         return np_, _nc_table(np_, self.control_horizon)
 
 
-def preview_law(b0: float = 1.0, b1: float = 3.0, np_min: int = 5, np_max: int = 20,
+def preview_law(b0: float = 1.0556, b1: float = 50.0, np_min: int = 5, np_max: int = 20,
                 kappa_max: float = 4.0) -> HorizonLaw:
-    """The default law of :class:`PreviewHorizon`: the paper's law shape over Np 5..20
-    with a strong saturation (b1 = 3: 63 % of the range at a quarter of the demand scale
-    ``kappa_max`` = 4 1/m, 1/m demand -> Np 15).  Chosen from a sweep on the MuJoCo plant
-    (complex curve and straight, seed 10, default weights; kappa_max 0.5, 1, 2, 4 and
-    b1 1, 3 all within 1 % on the complex curve): lateral RMSE 0.544 mm on ``complex``
-    (mean Np 11.7) against 0.552 mm for fixed Np = 20, Nc = 5 and 0.575 mm for Np = 15,
-    Nc = 5, and 0.105 mm on the straight against 0.116 mm for Np = 10, Nc = 5."""
+    """The default law of :class:`PreviewHorizon` (Np 5..20), fitted the way the paper
+    fits b0, b1 to (kappa, Np*) pairs: ``scripts/preview_fronts.py --fit 210`` ran fixed
+    Np 5..20 (Nc = 5) on four reference families (straight, ``complex``, ``complex`` with
+    a tangent heading, an SE(2) lattice plan tracked as planned) on plant-noise seed 210,
+    took each sample's Np* as the Np with the least lateral error over the next second,
+    and least-squares fitted the law to the (look-ahead demand, Np*) pairs of every
+    candidate demand; the ``heading`` demand alone fitted best (residual 4.2 steps
+    against 5.4-6.1 for the others), at b1 = 50, the fit's bound: a step from Np 5 to 20
+    at a heading demand of about 0.1 1/m.  On seed 10 (not used by the fit) its lateral
+    RMSE is 0.0963 mm on the straight (fixed Np = 5: 0.0963), 0.493 mm on ``complex``
+    (best fixed, Np = 20 Nc = 5: 0.510), 0.282 mm with the tangent heading (best fixed,
+    Np = 10 Nc = 5: 0.284) and 2.254 mm on the lattice plan (best fixed, Np = 20
+    Nc = 5: 2.252)."""
     return HorizonLaw(b0=b0, b1=b1, np_min=np_min, np_max=np_max, kappa_max=kappa_max)

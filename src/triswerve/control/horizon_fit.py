@@ -208,3 +208,35 @@ def fit_least_squares(
     r = _residuals(sol.x, *args)
     return FitResult("least_squares", float(sol.x[0]), float(sol.x[1]),
                      float(np.sqrt(np.mean(r**2))), int(sol.nfev), bool(sol.success))
+
+
+def local_best_horizons(lateral_by_np: dict[int, ArrayLike], window: int) -> np.ndarray:
+    """Per-sample Np* from fixed-horizon runs of one reference: for each sample k, the Np
+    whose run has the least squared lateral error over samples k .. k + window - 1 (what
+    the horizon chosen at k influences).  The (demand, Np*) pairs this gives are what a
+    preview law is fitted to (:func:`fit_least_squares`), as the paper fits its (kappa,
+    Np*) pairs; ``scripts/preview_fronts.py --fit`` does it on four reference families.
+
+    Parameters
+    ----------
+    lateral_by_np : dict of int to array (K,)
+        |lateral error| [m] per step of the run with each fixed Np (runs of different
+        lengths are cut to the shortest).
+    window : int
+        Samples ahead [steps], >= 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        Np* per sample, integer, shape (K,) (ties: the smaller Np).
+    """
+    if window < 1:
+        raise ConfigError(f"window: expected >= 1, got {window}")
+    if not lateral_by_np:
+        raise ConfigError("lateral_by_np: expected at least one fixed-Np run")
+    nps = sorted(lateral_by_np)
+    k = min(len(np.asarray(v)) for v in lateral_by_np.values())
+    kernel = np.ones(window)
+    local = np.stack([np.convolve(np.asarray(lateral_by_np[n], dtype=float)[:k] ** 2,
+                                  kernel)[window - 1:][:k] for n in nps])
+    return np.asarray(nps)[np.argmin(local, axis=0)].astype(int)

@@ -314,8 +314,8 @@ def _policy_findings(res: ReproductionResult) -> list[str]:
         if hz is not None and hz[1] >= hz[0] + 3 and hz[3] < hz[2]:
             out.append(
                 f"**Where DMPC loses:** {where}: there the curvature law holds Np at "
-                f"{hz[0]:.1f} on average while our preview horizon, which reads the yaw rate "
-                f"per metre (|ω|/v) and the change of the controls ahead, runs at {hz[1]:.1f}, "
+                f"{hz[0]:.1f} on average while our preview horizon, which reads the heading "
+                f"rate beyond the path's own turn ahead (|ω − vκ|/v), runs at {hz[1]:.1f}, "
                 f"and its largest lateral error in that second is {1e3 * hz[3]:.2f} mm against "
                 f"DMPC's {1e3 * hz[2]:.2f} mm (complex_manoeuvre.png).")
         else:
@@ -583,12 +583,13 @@ def _table2_section(res: ReproductionResult, fig: Callable[[str, str], str], pat
         f"compute. DMPC: the library default (law fitted to the paper's Table 1, look-ahead "
         f"Np_max samples, Nc = {cfg.small_nc}); 'DMPC own law' uses the law fitted to our "
         f"Table 1; **Preview** is ours (Np {cfg.np_min}..{cfg.preview_np_max} from the "
-        f"largest preview demand ahead: |κ|, |ω_ref|/v and the change of the reference "
-        f"controls, `triswerve.control.PreviewHorizon`). Experiments: the straight line, the "
-        f"complex curve with the planner's headings, and the same path with a tangent "
-        f"heading (`complex_tangent`); plant-noise seeds {_seed_text(res)}. Δ columns: "
-        f"(MPC − method)/MPC as the paper computes its improvements, positive = better than "
-        f"the MPC row of the same experiment and semantics.\n\n"
+        f"heading manoeuvre ahead, |ω_ref − vκ|/v: the heading rate beyond the path's own "
+        f"turn, through a law fitted on four reference families' fixed-horizon runs on "
+        f"a seed of its own, `triswerve.control.PreviewHorizon`). Experiments: the "
+        f"straight line, the complex curve with the planner's headings, and the same path "
+        f"with a tangent heading (`complex_tangent`); plant-noise seeds {_seed_text(res)}. "
+        f"Δ columns: (MPC − method)/MPC as the paper computes its improvements, positive = "
+        f"better than the MPC row of the same experiment and semantics.\n\n"
         f"Compute: the controller's own time per step, measured in a serial pass in the main "
         f"process after the parallel sweeps, {cfg.timing_repeats} interleaved replays per "
         f"run and accounting (the 'total' runs of MPC, MPC Np = {cfg.np_max}, DMPC and "
