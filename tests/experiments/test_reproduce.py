@@ -70,14 +70,16 @@ def test_quick_writes_every_file_with_its_columns(quick_out: Path) -> None:
     header, rows = _read_csv(quick_out / "table2.csv")
     assert header == TABLE2_COLUMNS
     methods = {(r["source"], r["experiment"], r["method"], r["increments"]) for r in rows}
+    four = ("MPC", "MPC Np=15", "DMPC", "Preview")
     for exp in ("complex", "complex_tangent", "straight"):
-        for sem in ("total", "error"):
-            assert {("ours", exp, m, sem) for m in ("MPC", "MPC Np=15", "DMPC", "Preview")} \
-                <= methods
+        assert {("ours", exp, m, "total") for m in four} <= methods
+    # --quick runs the error-increment semantics on the complex curve only.
+    assert {("ours", "complex", m, "error") for m in four} <= methods
+    assert not any(m[1] != "complex" and m[3] == "error" for m in methods)
     assert ("paper", "complex", "DMPC", "") in methods
     for r in rows:
         if r["source"] == "ours" and r["increments"] == "total" \
-                and r["experiment"] == "complex":  # the timed runs of --quick
+                and r["experiment"] == "complex" and r["method"] in four:  # the timed runs
             med = float(r["compute_median_us"])
             assert med > 0 and float(r["compute_p99_us"]) >= med
             assert float(r["compute_max_us"]) >= float(r["compute_p999_us"]) >= \

@@ -587,7 +587,11 @@ def _table2_section(res: ReproductionResult, fig: Callable[[str, str], str], pat
         f"turn, through a law fitted on four reference families' fixed-horizon runs on "
         f"a seed of its own, `triswerve.control.PreviewHorizon`). Experiments: the "
         f"straight line, the complex curve with the planner's headings, and the same path "
-        f"with a tangent heading (`complex_tangent`); plant-noise seeds {_seed_text(res)}. "
+        f"with a tangent heading (`complex_tangent`)"
+        + ("" if set(cfg.error_experiments) == {"straight", "complex", "complex_tangent"}
+           else f" (under the error-increment semantics only {', '.join(cfg.error_experiments)}"
+                f": these settings leave the other 'error' runs out)")
+        + f"; plant-noise seeds {_seed_text(res)}. "
         f"Δ columns: (MPC − method)/MPC as the paper computes its improvements, positive = "
         f"better than the MPC row of the same experiment and semantics.\n\n"
         f"Compute: the controller's own time per step, measured in a serial pass in the main "

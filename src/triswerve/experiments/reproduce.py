@@ -408,9 +408,14 @@ class _Session:
     def experiment_tasks(self, specs: list[ControllerSpec],
                          experiments: tuple[str, ...] = EXPERIMENTS,
                          semantics: tuple[str, ...] = tradeoff.SEMANTICS) -> list[RunTask]:
-        """Table 2's runs of ``specs``."""
-        return _experiment_tasks(self.params, self.plant, self.trajs, specs, self.cfg.seed,
-                                 experiments, semantics)
+        """Table 2's runs of ``specs`` ('error' semantics on ``cfg.error_experiments``)."""
+        tasks = []
+        for exp in experiments:
+            sems = tuple(sem for sem in semantics
+                         if sem != "error" or exp in self.cfg.error_experiments)
+            tasks += _experiment_tasks(self.params, self.plant, self.trajs, specs,
+                                       self.cfg.seed, (exp,), sems)
+        return tasks
 
     def tradeoff_tasks(self, specs: list[ControllerSpec], *, tuned: bool = False
                        ) -> list[RunTask]:

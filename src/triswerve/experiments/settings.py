@@ -81,6 +81,9 @@ class ReproductionSettings:
     timed_experiments: tuple[str, ...] = ("complex",)
     """Table-2 experiments whose runs are timed ('total' semantics): those whose compute
     a finding compares (the trade-off's tuned controllers are timed as well)."""
+    error_experiments: tuple[str, ...] = ("straight", "complex", "complex_tangent")
+    """Table-2 experiments also run under the paper's error-increment semantics (every
+    one is run under 'total')."""
     complex_steps: int | None = None
     """Truncate the complex curve to this many samples (None: the whole curve)."""
     straight_length: float | None = None
@@ -101,10 +104,11 @@ class ReproductionSettings:
             raise ConfigError(f"r_scales: expected positive factors, got {self.r_scales}")
         if self.threshold_m <= 0:
             raise ConfigError(f"threshold_m: expected > 0, got {self.threshold_m}")
-        bad = set(self.timed_experiments) - {"straight", "complex", "complex_tangent"}
-        if bad:
-            raise ConfigError(f"timed_experiments: unknown {sorted(bad)}; expected straight, "
-                              f"complex or complex_tangent")
+        for name in ("timed_experiments", "error_experiments"):
+            bad = set(getattr(self, name)) - {"straight", "complex", "complex_tangent"}
+            if bad:
+                raise ConfigError(f"{name}: unknown {sorted(bad)}; expected straight, "
+                                  f"complex or complex_tangent")
         if min(self.timing_repeats, self.tradeoff_timing_repeats) < 1:
             raise ConfigError(f"timing_repeats: expected >= 1, got {self.timing_repeats}, "
                               f"{self.tradeoff_timing_repeats}")
@@ -122,13 +126,14 @@ def default_settings() -> ReproductionSettings:
 
 def quick_settings() -> ReproductionSettings:
     """``--quick``: 4 curvatures, 6 horizons, 4 trade-off horizons, one R (no tuning), two
-    timing replays per accounting, on the complex curve only (about a minute on 2 idle
-    cores)."""
+    timing replays per accounting, on the complex curve only, the error-increment
+    semantics on the complex curve only (what its findings use)."""
     return replace(ReproductionSettings(), name="quick", kappas=(0.0, 2.0, 4.0, 5.0),
                    table1_horizons=(5, 7, 9, 11, 13, 15), arc_length=1.0,
                    tradeoff_horizons=(5, 10, 15, 20), r_scales=(1.0,), timing_repeats=2,
                    tradeoff_timing_repeats=2, dmpc_variants=("DMPC", "Preview"),
-                   timed_experiments=("complex",), extra_seeds=())
+                   timed_experiments=("complex",), error_experiments=("complex",),
+                   extra_seeds=())
 
 
 def tiny_settings() -> ReproductionSettings:
