@@ -36,6 +36,13 @@ def spin_on_straight(speed: float = 0.5, yaw_rate: float = 1.0) -> Trajectory:
     return trajectory_from_poses(states, np.zeros(n), "spin")
 
 
+def steady_arc(kappa: float, speed: float = 0.6, n: int = 200) -> Trajectory:
+    """A steady arc of curvature ``kappa`` with a tangent heading."""
+    phi = speed * kappa * np.arange(n) * 0.01
+    states = np.stack([np.sin(phi) / kappa, (1 - np.cos(phi)) / kappa, phi], axis=1)
+    return trajectory_from_poses(states, np.full(n, kappa), "arc")
+
+
 class EveryOther:
     """A user's policy: Np alternates 4 / 8 every 10 samples, Nc = 3."""
 
@@ -82,11 +89,8 @@ def test_a_users_bad_tables_are_one_clear_error() -> None:
 
 def test_demand_is_curvature_on_a_steady_arc_and_sees_heading_manoeuvres() -> None:
     # Steady arc with a tangent heading: omega / v = kappa, no control changes.
-    n, v, kap = 200, 0.6, 2.0
-    t = np.arange(n) * 0.01
-    phi = v * kap * t
-    states = np.stack([np.sin(phi) / kap, (1 - np.cos(phi)) / kap, phi], axis=1)
-    arc = trajectory_from_poses(states, np.full(n, kap), "arc")
+    kap = 2.0
+    arc = steady_arc(kap)
     d = preview_demand(arc)
     assert np.allclose(d[5:-5], kap, rtol=1e-3)
     # A heading turn on a straight: kappa is 0, the demand is omega / v = 2 1/m there.
@@ -122,11 +126,8 @@ def test_heading_demand_is_the_turn_beyond_the_paths_and_the_default_reads_it() 
 
     # A steady arc with a tangent heading: no heading manoeuvre, the default stays at
     # Np_min, while curvature (and the old all-terms demand) sees 2 1/m.
-    n, v, kap = 200, 0.6, 2.0
-    t = np.arange(n) * 0.01
-    phi = v * kap * t
-    states = np.stack([np.sin(phi) / kap, (1 - np.cos(phi)) / kap, phi], axis=1)
-    arc = trajectory_from_poses(states, np.full(n, kap), "arc")
+    kap = 2.0
+    arc = steady_arc(kap)
     terms = demand_terms(arc)
     assert np.all(terms["heading"][5:-5] < 1e-3 * kap)
     assert np.allclose(terms["curvature"][5:-5], kap)

@@ -176,12 +176,19 @@ def findings(res: ReproductionResult) -> list[str]:
     return out
 
 
+def _mpc_dmpc(res: ReproductionResult, exp: str, sem: str
+              ) -> tuple[Table2Row, Table2Row] | None:
+    """Our MPC baseline and DMPC rows of Table 2 on ``exp`` under ``sem``, if both ran."""
+    mpc, dmpc = _row(res.table2, exp, sem, "MPC"), _row(res.table2, exp, sem, "DMPC")
+    return (mpc, dmpc) if mpc is not None and dmpc is not None else None
+
+
 def _headline_finding(res: ReproductionResult) -> list[str]:
     """DMPC against the MPC baseline on the complex curve, against the paper's claim."""
-    mpc, dmpc = _row(res.table2, "complex", "total", "MPC"), \
-        _row(res.table2, "complex", "total", "DMPC")
-    if not (mpc and dmpc):
+    pair = _mpc_dmpc(res, "complex", "total")
+    if pair is None:
         return []
+    _mpc, dmpc = pair
     cfg = res.settings
     check = t2mod.paper_claim_check()
     imp, claimed = check["implied_by_table2_pct"], check["claimed_pct"]
@@ -200,10 +207,10 @@ def _headline_finding(res: ReproductionResult) -> list[str]:
 
 def _error_semantics_finding(res: ReproductionResult) -> list[str]:
     """The same comparison under the paper's error-increment bounds."""
-    mpc, dmpc = _row(res.table2, "complex", "error", "MPC"), \
-        _row(res.table2, "complex", "error", "DMPC")
-    if not (mpc and dmpc):
+    pair = _mpc_dmpc(res, "complex", "error")
+    if pair is None:
         return []
+    _mpc, dmpc = pair
     return [
         f"**Complex curve, the paper's error-increment bounds:** DMPC changes lateral "
         f"RMSE by {_pct(dmpc.improvement_pct.lateral_rmse_m)} and heading RMSE by "
@@ -214,10 +221,10 @@ def _error_semantics_finding(res: ReproductionResult) -> list[str]:
 
 def _magnitude_finding(res: ReproductionResult) -> list[str]:
     """Our absolute errors beside the paper's."""
-    mpc, dmpc = _row(res.table2, "complex", "total", "MPC"), \
-        _row(res.table2, "complex", "total", "DMPC")
-    if not (mpc and dmpc):
+    pair = _mpc_dmpc(res, "complex", "total")
+    if pair is None:
         return []
+    mpc, dmpc = pair
     paper = t2mod.paper_table2()
     return [
         f"**Magnitude:** our complex-curve lateral errors are "
@@ -230,10 +237,10 @@ def _magnitude_finding(res: ReproductionResult) -> list[str]:
 
 def _straight_finding(res: ReproductionResult) -> list[str]:
     """The straight line: the paper's 'nearly identical' on heading max."""
-    mpc, dmpc = _row(res.table2, "straight", "total", "MPC"), \
-        _row(res.table2, "straight", "total", "DMPC")
-    if not (mpc and dmpc):
+    pair = _mpc_dmpc(res, "straight", "total")
+    if pair is None:
         return []
+    mpc, dmpc = pair
     text = t2mod.paper_claims()
     pm, pd = text["straight_heading_max_mpc_deg"], text["straight_heading_max_dmpc_deg"]
     same = abs(dmpc.heading_max_deg - mpc.heading_max_deg) <= \
