@@ -28,8 +28,9 @@ def register(parser: argparse.ArgumentParser) -> None:
              "actuated: module lags, rate limits, latency, noise). 'kinematic' integrates the "
              "command exactly: no lag, latency or noise")
     parser.add_argument("--quick", action="store_true",
-                        help="fewer curvatures, horizons and weights, shorter arcs "
-                             "(about a minute; same files and columns)")
+                        help="fewer curvatures, horizons and weights, shorter arcs, the "
+                             "error-increment runs on the complex curve only (about 40 s "
+                             "of CPU; same files and columns)")
     parser.add_argument("--jobs", type=int, default=None, metavar="N",
                         help="worker processes for the sweeps (default: one per core)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",

@@ -1,18 +1,21 @@
 """Reproduce the paper's experiments (Xu et al. 2025, §4): the Python API behind
 ``triswerve reproduce``.
 
-:func:`reproduce` runs, in order:
+:func:`reproduce` runs, in order (each distinct closed loop once,
+:class:`~triswerve.experiments.cache.RunCache`):
 
 1. through the executor (any number of workers, results in task order): the Table-1
-   arc sweep, the straight-line, complex-curve and tangent-heading complex-curve
-   experiments (MPC baseline, MPC Np = 15 Nc = 5, DMPC and our preview horizon, both
-   increment semantics) and the trade-off's R sweep (on its own seed);
+   searches (per curvature, Np upward to the tightest threshold, and the largest Np),
+   the straight-line, complex-curve and tangent-heading complex-curve experiments (MPC
+   baseline, MPC Np = 15 Nc = 5, DMPC and our preview horizon, both increment
+   semantics) and the trade-off's R sweep (on its own seed) — :func:`_untuned_runs`;
 2. the fits of the horizon law to the paper's Table 1 and to ours (and of our preview
    law, over Np 5..20, to ours), then (executor again) DMPC with the law fitted to our
-   table, and in the trade-off the preview horizon with its fitted law;
-3. (executor) every tuned trade-off controller on the reported seed;
-4. in this process, serially, the timing pass that fills the compute columns (both
-   accountings, :mod:`~triswerve.experiments.timing`);
+   table, and in the trade-off the preview horizon with its fitted law
+   (:func:`_own_law_runs`);
+3. (executor) every tuned trade-off controller on the reported seed (:func:`_tuned_runs`);
+4. in this process, serially, the timing pass of the runs whose compute a finding
+   compares, both accountings (:func:`_timings`, :mod:`~triswerve.experiments.timing`);
 5. the files: tables (CSV / Markdown / JSON), figures and ``REPORT.md``.
 
 Accuracy results depend only on the tasks (each seeded by itself), never on the
@@ -274,7 +277,8 @@ def _staged(progress: ProgressFn, stage: str) -> ProgressFn:
     return report
 
 
-def _table2_rows(runs: dict[TaskKey, RunResult], timings: dict[TaskKey, dict[str, TimingStats]],
+def _table2_rows(runs: dict[TaskKey, RunResult],
+                 timings: dict[TaskKey, dict[str, TimingStats]],
                  specs: list[ControllerSpec]) -> list[table2.Table2Row]:
     rows = table2.paper_rows()
     for exp in ("complex", "complex_tangent", "straight"):
