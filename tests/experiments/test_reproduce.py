@@ -70,14 +70,16 @@ def test_quick_writes_every_file_with_its_columns(quick_out: Path) -> None:
     header, rows = _read_csv(quick_out / "table2.csv")
     assert header == TABLE2_COLUMNS
     methods = {(r["source"], r["experiment"], r["method"], r["increments"]) for r in rows}
+    four = ("MPC", "MPC Np=15", "DMPC", "Preview")
     for exp in ("complex", "complex_tangent", "straight"):
-        for sem in ("total", "error"):
-            assert {("ours", exp, m, sem) for m in ("MPC", "MPC Np=15", "DMPC", "Preview")} \
-                <= methods
+        assert {("ours", exp, m, "total") for m in four} <= methods
+    # --quick runs the error-increment semantics on the complex curve only.
+    assert {("ours", "complex", m, "error") for m in four} <= methods
+    assert not any(m[1] != "complex" and m[3] == "error" for m in methods)
     assert ("paper", "complex", "DMPC", "") in methods
     for r in rows:
         if r["source"] == "ours" and r["increments"] == "total" \
-                and r["experiment"] == "complex":  # the timed runs of --quick
+                and r["experiment"] == "complex" and r["method"] in four:  # the timed runs
             med = float(r["compute_median_us"])
             assert med > 0 and float(r["compute_p99_us"]) >= med
             assert float(r["compute_max_us"]) >= float(r["compute_p999_us"]) >= \
@@ -145,10 +147,7 @@ def _strip_compute(rows: list) -> list:  # type: ignore[type-arg]
     out = []
     for r in rows:
         d = dict(r.__dict__)
-        for k in list(d):
-            if "compute" in k or k.startswith("online") or k in ("amortised_us",
-                                                                  "prebuild_amortised_us"):
-                d.pop(k)
+        d.pop("compute")
         out.append(d)
     return out
 
@@ -175,22 +174,23 @@ def _with_timing(res, rng: np.random.Generator, noise: float):  # type: ignore[n
 
     t2 = []
     for r in res.table2:
-        if not math.isfinite(r.compute_median_us):
+        if not math.isfinite(r.compute.median_us):
             t2.append(r)
             continue
         hz = float(r.horizon.split("mean ")[1].rstrip(")")) if "mean" in r.horizon else \
             float(r.horizon.split()[0].split("=")[1])
         pre, onl = cost(hz, False), cost(hz, True)
-        t2.append(replace(r, compute_median_us=pre, compute_spread_us=spread(pre),
-                          prebuild_amortised_us=0.01 * pre, online_median_us=onl))
+        t2.append(replace(r, compute=replace(r.compute, median_us=pre, spread_us=spread(pre),
+                                             amortised_us=0.01 * pre, online_median_us=onl)))
     tr = []
     for r in res.tradeoff:
         if not r.tuned:
             tr.append(r)
             continue
         pre, onl = cost(r.horizon_mean, False), cost(r.horizon_mean, True)
-        tr.append(replace(r, compute_us=pre, compute_spread_us=spread(pre), amortised_us=0.0,
-                          online_us=onl, online_spread_us=spread(onl)))
+        tr.append(replace(r, compute=replace(r.compute, median_us=pre, spread_us=spread(pre),
+                                             amortised_us=0.0, online_median_us=onl,
+                                             online_spread_us=spread(onl))))
     return replace(res, table2=t2, tradeoff=tr)
 
 

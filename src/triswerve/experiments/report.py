@@ -8,12 +8,14 @@ from __future__ import annotations
 import datetime as _dt
 import itertools
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from triswerve.experiments import table2 as t2mod
+from triswerve.experiments.tasks import RunKey
 from triswerve.experiments.timing import compare
 from triswerve.io import atomic_open
 
@@ -87,13 +89,14 @@ def _tuned_md(rows: list[TradeoffRow]) -> str:
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted((r for r in rows if r.tuned), key=lambda r: (r.increments != "total",
                                                                  r.kind, r.np, r.nc)):
+        c = r.compute
         lines.append(f"| {r.increments} | {r.controller} | {r.r_scale:g} | "
                      f"{1e3 * r.lateral_rmse_m:.3f} | {1e3 * r.lateral_max_m:.2f} | "
                      f"{r.heading_rmse_deg:.3f} | {r.horizon_mean:.1f} | "
-                     f"{_f(r.compute_us, '.0f')}{_half(r.compute_spread_us)} | "
-                     f"{_f(r.amortised_us, '.1f')} | {_f(r.compute_p999_us, '.0f')} | "
-                     f"{_f(r.online_us, '.0f')}{_half(r.online_spread_us)} | "
-                     f"{_f(r.online_p999_us, '.0f')} |")
+                     f"{_f(c.median_us, '.0f')}{_half(c.spread_us)} | "
+                     f"{_f(c.amortised_us, '.1f')} | {_f(c.p999_us, '.0f')} | "
+                     f"{_f(c.online_median_us, '.0f')}{_half(c.online_spread_us)} | "
+                     f"{_f(c.online_p999_us, '.0f')} |")
     return "\n".join(lines) + "\n"
 
 
@@ -165,82 +168,124 @@ def findings(res: ReproductionResult) -> list[str]:
     """The Findings section's bullets.  Accuracy comes from seeded runs (identical on
     every machine); compute enters only as comparisons beyond the measured spread, so two
     runs that differ only by timing noise give the same text."""
-    rows, cfg = res.table2, res.settings
     out: list[str] = []
+    for step in (_headline_finding, _policy_findings, _error_semantics_finding,
+                 _magnitude_finding, _straight_finding, _compute_findings, _front_findings,
+                 _seed_finding, _tradeoff_findings, _table1_finding):
+        out.extend(step(res))
+    return out
+
+
+def _mpc_dmpc(res: ReproductionResult, exp: str, sem: str
+              ) -> tuple[Table2Row, Table2Row] | None:
+    """Our MPC baseline and DMPC rows of Table 2 on ``exp`` under ``sem``, if both ran."""
+    mpc, dmpc = _row(res.table2, exp, sem, "MPC"), _row(res.table2, exp, sem, "DMPC")
+    return (mpc, dmpc) if mpc is not None and dmpc is not None else None
+
+
+def _headline_finding(res: ReproductionResult) -> list[str]:
+    """DMPC against the MPC baseline on the complex curve, against the paper's claim."""
+    pair = _mpc_dmpc(res, "complex", "total")
+    if pair is None:
+        return []
+    _mpc, dmpc = pair
+    cfg = res.settings
     check = t2mod.paper_claim_check()
     imp, claimed = check["implied_by_table2_pct"], check["claimed_pct"]
-    paper = t2mod.paper_table2()
-    text = t2mod.paper_claims()
-    mpc_c, dmpc_c = _row(rows, "complex", "total", "MPC"), _row(rows, "complex", "total", "DMPC")
-    if mpc_c and dmpc_c:
-        il, ih = dmpc_c.improvement_pct[1], dmpc_c.improvement_pct[3]
-        verdict = ("agrees in direction" if il > 0 else "does NOT agree") + \
-            " with the paper"
-        out.append(
-            f"**Complex curve, total-increment bounds (default):** DMPC changes the lateral "
-            f"RMSE by {_pct(il)} and the heading RMSE by {_pct(ih)} against the MPC baseline "
-            f"(Np={cfg.baseline_np}, Nc={cfg.baseline_nc}); positive = DMPC better. This "
-            f"{verdict} (claimed {claimed['lateral']:+.2f} % lateral, "
-            f"{claimed['heading']:+.2f} % heading; its Table 2 implies "
-            f"{imp['lateral_rmse_m']:+.1f} % / {imp['heading_rmse_deg']:+.1f} % on RMSE, "
-            f"{imp['lateral_max_m']:+.1f} % / {imp['heading_max_deg']:+.1f} % on max).")
-    out.extend(_policy_findings(res))
-    mpc_e, dmpc_e = _row(rows, "complex", "error", "MPC"), _row(rows, "complex", "error", "DMPC")
-    if mpc_e and dmpc_e:
-        out.append(
-            f"**Complex curve, the paper's error-increment bounds:** DMPC changes lateral "
-            f"RMSE by {_pct(dmpc_e.improvement_pct[1])} and heading RMSE by "
-            f"{_pct(dmpc_e.improvement_pct[3])}. Under these bounds the feedforward passes "
-            f"unbounded (SPEC §5) and only the plant's own rate limits slow the command."
-            + _preview_gain(res))
-    if mpc_c and dmpc_c:
-        out.append(
-            f"**Magnitude:** our complex-curve lateral errors are "
-            f"{1e3 * mpc_c.lateral_max_m:.1f} mm (MPC) and {1e3 * dmpc_c.lateral_max_m:.1f} mm "
-            f"(DMPC) at most, against the paper's {1e3 * paper['MPC']['lateral_max_m']:g} mm "
-            f"and {1e3 * paper['DMPC']['lateral_max_m']:g} mm. Our curve, speed profile, "
-            f"plant and tuning are not the paper's robot, so only the comparison between "
-            f"controllers, not the absolute numbers, can be expected to carry over.")
-    mpc_s, dmpc_s = _row(rows, "straight", "total", "MPC"), _row(rows, "straight", "total", "DMPC")
-    if mpc_s and dmpc_s:
-        pm, pd = text["straight_heading_max_mpc_deg"], text["straight_heading_max_dmpc_deg"]
-        same = abs(dmpc_s.heading_max_deg - mpc_s.heading_max_deg) <= \
-            0.2 * max(mpc_s.heading_max_deg, 1e-12)
-        out.append(
-            f"**Straight line:** heading max {mpc_s.heading_max_deg:.3f}° (MPC) vs "
-            f"{dmpc_s.heading_max_deg:.3f}° (DMPC), lateral RMSE "
-            f"{1e3 * mpc_s.lateral_rmse_m:.3f} mm vs {1e3 * dmpc_s.lateral_rmse_m:.3f} mm. The "
-            f"paper calls the two nearly identical ({pm:g}° vs {pd:g}° heading max): ours "
-            + ("agree (heading max within 20 %)." if same
-               else "differ by more than 20 % in heading max.")
-            + " On a straight DMPC runs at Np_min, so it is a shorter-horizon MPC there.")
-    out.extend(_compute_findings(res))
-    out.extend(_front_findings(res))
-    if res.settings.extra_seeds:
-        from triswerve.experiments.runs import plant_seeds, seed_spread
+    il = dmpc.improvement_pct.lateral_rmse_m
+    ih = dmpc.improvement_pct.heading_rmse_deg
+    verdict = ("agrees in direction" if il > 0 else "does NOT agree") + " with the paper"
+    return [
+        f"**Complex curve, total-increment bounds (default):** DMPC changes the lateral "
+        f"RMSE by {_pct(il)} and the heading RMSE by {_pct(ih)} against the MPC baseline "
+        f"(Np={cfg.baseline_np}, Nc={cfg.baseline_nc}); positive = DMPC better. This "
+        f"{verdict} (claimed {claimed['lateral']:+.2f} % lateral, "
+        f"{claimed['heading']:+.2f} % heading; its Table 2 implies "
+        f"{imp['lateral_rmse_m']:+.1f} % / {imp['heading_rmse_deg']:+.1f} % on RMSE, "
+        f"{imp['lateral_max_m']:+.1f} % / {imp['heading_max_deg']:+.1f} % on max)."]
 
-        spread = seed_spread(res.runs, res.settings)
-        ps = plant_seeds(res.settings)
-        seeds = ", ".join(str(v) for v in (ps["complex"], *(ps[f"extra_{s}"]
-                                                            for s in res.settings.extra_seeds)))
-        parts = [f"'{sem}' {min(v):+.1f} % to {max(v):+.1f} %" for sem, v in spread.items() if v]
-        out.append(f"**Plant-noise seeds {seeds}:** DMPC's lateral-RMSE change against the "
-                   f"MPC baseline on the complex curve ranges " + "; ".join(parts) + ".")
-    out.extend(_tradeoff_findings(res))
+
+def _error_semantics_finding(res: ReproductionResult) -> list[str]:
+    """The same comparison under the paper's error-increment bounds."""
+    pair = _mpc_dmpc(res, "complex", "error")
+    if pair is None:
+        return []
+    _mpc, dmpc = pair
+    return [
+        f"**Complex curve, the paper's error-increment bounds:** DMPC changes lateral "
+        f"RMSE by {_pct(dmpc.improvement_pct.lateral_rmse_m)} and heading RMSE by "
+        f"{_pct(dmpc.improvement_pct.heading_rmse_deg)}. Under these bounds the "
+        f"feedforward passes unbounded (SPEC §5) and only the plant's own rate limits "
+        f"slow the command." + _preview_gain(res)]
+
+
+def _magnitude_finding(res: ReproductionResult) -> list[str]:
+    """Our absolute errors beside the paper's."""
+    pair = _mpc_dmpc(res, "complex", "total")
+    if pair is None:
+        return []
+    mpc, dmpc = pair
+    paper = t2mod.paper_table2()
+    return [
+        f"**Magnitude:** our complex-curve lateral errors are "
+        f"{1e3 * mpc.lateral_max_m:.1f} mm (MPC) and {1e3 * dmpc.lateral_max_m:.1f} mm "
+        f"(DMPC) at most, against the paper's {1e3 * paper['MPC']['lateral_max_m']:g} mm "
+        f"and {1e3 * paper['DMPC']['lateral_max_m']:g} mm. Our curve, speed profile, "
+        f"plant and tuning are not the paper's robot, so only the comparison between "
+        f"controllers, not the absolute numbers, can be expected to carry over."]
+
+
+def _straight_finding(res: ReproductionResult) -> list[str]:
+    """The straight line: the paper's 'nearly identical' on heading max."""
+    pair = _mpc_dmpc(res, "straight", "total")
+    if pair is None:
+        return []
+    mpc, dmpc = pair
+    text = t2mod.paper_claims()
+    pm, pd = text["straight_heading_max_mpc_deg"], text["straight_heading_max_dmpc_deg"]
+    same = abs(dmpc.heading_max_deg - mpc.heading_max_deg) <= \
+        0.2 * max(mpc.heading_max_deg, 1e-12)
+    return [
+        f"**Straight line:** heading max {mpc.heading_max_deg:.3f}° (MPC) vs "
+        f"{dmpc.heading_max_deg:.3f}° (DMPC), lateral RMSE "
+        f"{1e3 * mpc.lateral_rmse_m:.3f} mm vs {1e3 * dmpc.lateral_rmse_m:.3f} mm. The "
+        f"paper calls the two nearly identical ({pm:g}° vs {pd:g}° heading max): ours "
+        + ("agree (heading max within 20 %)." if same
+           else "differ by more than 20 % in heading max.")
+        + " On a straight DMPC runs at Np_min, so it is a shorter-horizon MPC there."]
+
+
+def _seed_finding(res: ReproductionResult) -> list[str]:
+    """How much of DMPC's difference is plant noise (the extra seeds)."""
+    if not res.settings.extra_seeds:
+        return []
+    from triswerve.experiments.runs import plant_seeds, seed_spread
+
+    spread = seed_spread(res.runs, res.settings)
+    ps = plant_seeds(res.settings)
+    seeds = ", ".join(str(v) for v in (ps["complex"], *(ps[f"extra_{s}"]
+                                                        for s in res.settings.extra_seeds)))
+    parts = [f"'{sem}' {min(v):+.1f} % to {max(v):+.1f} %" for sem, v in spread.items() if v]
+    return [f"**Plant-noise seeds {seeds}:** DMPC's lateral-RMSE change against the MPC "
+            f"baseline on the complex curve ranges " + "; ".join(parts) + "."]
+
+
+def _table1_finding(res: ReproductionResult) -> list[str]:
+    """Our Table 1 against the paper's."""
     t1 = [r for r in res.table1 if math.isfinite(r.np_star_paper)]
-    if t1:
-        both = [r for r in t1 if math.isfinite(r.np_star)]
-        equal = sum(1 for r in both if r.np_star == r.np_star_paper)
-        rising = all(b.np_star >= a.np_star for a, b in itertools.pairwise(both))
-        mad = float(np.mean([abs(r.np_star - r.np_star_paper) for r in both])) if both \
-            else math.nan
-        out.append(
-            f"**Table 1:** our Np* equals the paper's at {equal} of {len(t1)} curvatures "
-            f"(mean |difference| {mad:.1f} steps over the {len(both)} where ours is defined); "
-            f"ours {'rises monotonically' if rising else 'does not rise monotonically'} with "
-            f"κ. Np* depends on the threshold, the speed on the arc and the entry transient, "
-            f"none of which the paper states beyond the 0.01 m threshold.")
-    return out
+    if not t1:
+        return []
+    both = [r for r in t1 if math.isfinite(r.np_star)]
+    equal = sum(1 for r in both if r.np_star == r.np_star_paper)
+    rising = all(b.np_star >= a.np_star for a, b in itertools.pairwise(both))
+    mad = float(np.mean([abs(r.np_star - r.np_star_paper) for r in both])) if both \
+        else math.nan
+    return [
+        f"**Table 1:** our Np* equals the paper's at {equal} of {len(t1)} curvatures "
+        f"(mean |difference| {mad:.1f} steps over the {len(both)} where ours is defined); "
+        f"ours {'rises monotonically' if rising else 'does not rise monotonically'} with "
+        f"κ. Np* depends on the threshold, the speed on the arc and the entry transient, "
+        f"none of which the paper states beyond the 0.01 m threshold."]
 
 
 def _policy_findings(res: ReproductionResult) -> list[str]:
@@ -256,7 +301,7 @@ def _policy_findings(res: ReproductionResult) -> list[str]:
             me = _row(rows, exp, "total", name)
             if me is None or base is None:
                 continue
-            vs = f"{_pct(me.improvement_pct[1])} vs MPC"
+            vs = f"{_pct(me.improvement_pct.lateral_rmse_m)} vs MPC"
             if long_ is not None:
                 gain = t2mod.relative_improvement(long_.lateral_rmse_m, me.lateral_rmse_m)
                 vs += f", {_pct(gain)} vs {long_name} Nc={cfg.small_nc}"
@@ -276,8 +321,8 @@ def _policy_findings(res: ReproductionResult) -> list[str]:
         if hz is not None and hz[1] >= hz[0] + 3 and hz[3] < hz[2]:
             out.append(
                 f"**Where DMPC loses:** {where}: there the curvature law holds Np at "
-                f"{hz[0]:.1f} on average while our preview horizon, which reads the yaw rate "
-                f"per metre (|ω|/v) and the change of the controls ahead, runs at {hz[1]:.1f}, "
+                f"{hz[0]:.1f} on average while our preview horizon, which reads the heading "
+                f"rate beyond the path's own turn ahead (|ω − vκ|/v), runs at {hz[1]:.1f}, "
                 f"and its largest lateral error in that second is {1e3 * hz[3]:.2f} mm against "
                 f"DMPC's {1e3 * hz[2]:.2f} mm (complex_manoeuvre.png).")
         else:
@@ -327,17 +372,18 @@ def _compute_findings(res: ReproductionResult) -> list[str]:
     rows = res.table2
     out: list[str] = []
     mpc = _row(rows, "complex", "total", "MPC")
-    if mpc is None or not math.isfinite(mpc.compute_median_us):
+    if mpc is None or not math.isfinite(mpc.compute.median_us):
         return out
     parts = []
     for name in ("DMPC", "Preview", f"MPC Np={res.settings.np_max}"):
         r = _row(rows, "complex", "total", name)
-        if r is None or not math.isfinite(r.compute_median_us):
+        if r is None or not math.isfinite(r.compute.median_us):
             continue
-        pre = compare(r.compute_median_us + r.prebuild_amortised_us, r.compute_spread_us,
-                      mpc.compute_median_us + mpc.prebuild_amortised_us, mpc.compute_spread_us)
-        onl = compare(r.online_median_us, r.compute_spread_us,
-                      mpc.online_median_us, mpc.compute_spread_us)
+        c, b = r.compute, mpc.compute
+        pre = compare(*c.cost("prebuilt"), *b.cost("prebuilt"))
+        # The online medians against the prebuilt spreads, as this finding has always
+        # compared them.
+        onl = compare(c.online_median_us, c.spread_us, b.online_median_us, b.spread_us)
         parts.append(f"{name} is {COMPUTE_WORDS[pre]} MPC with prebuilt costs and "
                      f"{COMPUTE_WORDS[onl]} it condensing online")
     if parts:
@@ -466,19 +512,17 @@ def _r_sweep_findings(rows: list[TradeoffRow], scales: list[float]) -> list[str]
 def _complex_kappa_max(res: ReproductionResult) -> float:
     """Largest |kappa| of the complex curve as run [1/m]."""
     for key, r in res.runs.items():
-        if key.startswith("exp/complex/") and r.trace is not None:
+        if isinstance(key, RunKey) and key.group == "exp" and key.experiment == "complex" \
+                and r.trace is not None:
             return float(np.max(np.abs(r.trace.kappa)))
     return math.nan
 
 
-def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True) -> Path:
-    """Write ``REPORT.md`` for ``res``."""
+def _header_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """The title, what ran, the plant and the Findings."""
     cfg = res.settings
-    check = t2mod.paper_claim_check()
-    imp = check["implied_by_table2_pct"]
     date = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
-    fig = (lambda name, alt: f"![{alt}]({name})\n") if figures_on else \
-        (lambda name, alt: f"(figure {name} not written: figures were switched off)\n")
     s: list[str] = []
     s.append("# Reproduction of Xu et al. 2025 (DMPC for a 3WID3WIS robot)\n")
     s.append(f"Generated {date} by `triswerve reproduce` (settings **{cfg.name}**, plant "
@@ -487,6 +531,14 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
     s.append(f"Plant: **{res.plant.name}** — {res.plant.reason}.\n")
     s.append("## Findings\n")
     s.extend(f"- {line}\n" for line in findings(res))
+    return s
+
+
+def _table1_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """Table 1: how it was generated, the table and its figure."""
+    cfg = res.settings
+    s: list[str] = []
     s.append("\n## Table 1: horizon against curvature, generated the paper's way\n")
     s.append(
         f"Each curvature κ is an arc after a {cfg.arc_lead_in:g} m straight lead-in "
@@ -494,7 +546,10 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         f"the {res.plant.name} plant. The curvature steps from 0 to κ at the arc: the entry "
         f"transient, limited by the yaw-acceleration bound, is what a longer horizon "
         f"shortens (with a perfect model every horizon tracks a steady arc exactly). Fixed-Np "
-        f"MPC (Nc = Np, total-increment bounds) for Np in {min(cfg.table1_horizons)}.."
+        f"MPC (Nc = Np, total-increment bounds), Np searched upward over "
+        f"{min(cfg.table1_horizons)}..{max(cfg.table1_horizons)} until the max |lateral "
+        f"error| is below the tightest threshold ({1e3 * min(cfg.thresholds_m):g} mm; every "
+        f"threshold's smallest Np is then among the runs), and Np = "
         f"{max(cfg.table1_horizons)}; Np* is the smallest Np whose max |lateral error| over "
         f"the run stays below **{1e3 * cfg.threshold_m:g} mm** (the paper's 0.01 m; the "
         f"other thresholds show how much Np* depends on that choice). "
@@ -504,11 +559,28 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
     s.append(fig("table1.png", "Table 1 sweep and Np* against curvature"))
     s.append("Every run: [table1_sweep.csv](table1_sweep.csv); table: "
              "[table1.csv](table1.csv).\n")
+    return s
+
+
+def _fits_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """The horizon-law fits."""
+    cfg = res.settings
+    s: list[str] = []
     s.append("\n## Horizon-law fits ([horizon_fit.json](horizon_fit.json))\n")
     s.append(f"Law: `{res.fits['law']}`, Np_min = {cfg.np_min}, Np_max = {cfg.np_max}, "
              f"κ_max = {cfg.kappa_max:g} 1/m. Gradient descent is the paper's method; "
              f"least squares (scipy) is the cross-check.\n\n")
     s.append(_fits_md(res.fits))
+    return s
+
+
+def _table2_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """Table 2 (``table2.md``, written before the report) and the paper's own numbers."""
+    cfg = res.settings
+    imp = t2mod.paper_claim_check()["implied_by_table2_pct"]
+    s: list[str] = []
     s.append("\n## Table 2: MPC against DMPC\n")
     s.append(
         f"MPC baseline: **Np = {cfg.baseline_np}, Nc = {cfg.baseline_nc}** (the paper does "
@@ -518,16 +590,23 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         f"compute. DMPC: the library default (law fitted to the paper's Table 1, look-ahead "
         f"Np_max samples, Nc = {cfg.small_nc}); 'DMPC own law' uses the law fitted to our "
         f"Table 1; **Preview** is ours (Np {cfg.np_min}..{cfg.preview_np_max} from the "
-        f"largest preview demand ahead: |κ|, |ω_ref|/v and the change of the reference "
-        f"controls, `triswerve.control.PreviewHorizon`). Experiments: the straight line, the "
-        f"complex curve with the planner's headings, and the same path with a tangent "
-        f"heading (`complex_tangent`); plant-noise seeds {_seed_text(res)}. Δ columns: "
-        f"(MPC − method)/MPC as the paper computes its improvements, positive = better than "
-        f"the MPC row of the same experiment and semantics.\n\n"
+        f"heading manoeuvre ahead, |ω_ref − vκ|/v: the heading rate beyond the path's own "
+        f"turn, through a law fitted on four reference families' fixed-horizon runs on "
+        f"a seed of its own, `triswerve.control.PreviewHorizon`). Experiments: the "
+        f"straight line, the complex curve with the planner's headings, and the same path "
+        f"with a tangent heading (`complex_tangent`)"
+        + ("" if set(cfg.error_experiments) == {"straight", "complex", "complex_tangent"}
+           else f" (under the error-increment semantics only {', '.join(cfg.error_experiments)}"
+                f": these settings leave the other 'error' runs out)")
+        + f"; plant-noise seeds {_seed_text(res)}. "
+        f"Δ columns: (MPC − method)/MPC as the paper computes its improvements, positive = "
+        f"better than the MPC row of the same experiment and semantics.\n\n"
         f"Compute: the controller's own time per step, measured in a serial pass in the main "
         f"process after the parallel sweeps, {cfg.timing_repeats} interleaved replays per "
-        f"run and accounting ('total' runs of "
-        f"{', '.join(cfg.timed_experiments)}): the median of the least disturbed replay, "
+        f"run and accounting (the 'total' runs of MPC, MPC Np = {cfg.np_max}, DMPC and "
+        f"Preview on {', '.join(cfg.timed_experiments)}, whose compute the findings "
+        f"compare; the other rows are not timed, '–'): the median of the least disturbed "
+        f"replay, "
         f"± half the range of the replays' medians; p99.9 and max of the per-step minimum "
         f"over replays. *Prebuilt* (the library): the condensed costs are built ahead, the "
         f"first two blocks at reset — shown amortised per step — and the rest one bounded "
@@ -543,6 +622,13 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         f"% (heading RMSE); none is the claimed 62.94 % (lateral) or 34.81 % (heading). Its "
         f"lateral RMSE (0.0261 / 0.0105 m) also exceeds its lateral max (0.004 / 0.002 m), "
         f"which no error sequence can do, so at least one of those columns is wrong.\n")
+    return s
+
+
+def _figures_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """The paper's Figs. 7-12 and ours."""
+    s: list[str] = []
     s.append("\n## Figures (paper Figs. 7–12)\n")
     for name, alt in (("straight_overlay.png", "Fig. 7: straight line, zoomed segment"),
                       ("straight_heading.png", "Fig. 8: straight-line heading error"),
@@ -559,6 +645,14 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         s.append(fig(name, alt))
         s.append("\n")
     s.append("Per-step data of these runs: [traces.csv](traces.csv).\n")
+    return s
+
+
+def _tradeoff_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """The trade-off: how it was run, its figure and the tuned controllers."""
+    cfg = res.settings
+    s: list[str] = []
     s.append("\n## Trade-off: accuracy against compute ([tradeoff.csv](tradeoff.csv))\n")
     s.append(
         f"Fixed Np in {', '.join(str(n) for n in cfg.tradeoff_horizons)} with "
@@ -572,6 +666,13 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         f"each; the bars are the spread of the replays' medians.\n\n")
     s.append(fig("tradeoff.png", "accuracy against compute"))
     s.append("\n" + _tuned_md(res.tradeoff))
+    return s
+
+
+def _differences_section(res: ReproductionResult, fig: Callable[[str, str], str], path: Path
+                 ) -> list[str]:
+    """Why our results differ from the paper's."""
+    s: list[str] = []
     s.append("\n## Why results differ from the paper\n")
     s.append(
         "- Simulation, not the paper's robot: the plant's lags, latency, limits and noise "
@@ -588,6 +689,20 @@ def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True
         "increment, which lets the feedforward jump (SPEC §5). Both are reported.\n"
         "- The paper's Table 2 is internally inconsistent (above), so its improvement "
         "percentages cannot be checked against it.\n")
+    return s
+
+
+def write_report(res: ReproductionResult, path: Path, *, figures_on: bool = True) -> Path:
+    """Write ``REPORT.md`` for ``res``."""
+    def fig(name: str, alt: str) -> str:
+        if figures_on:
+            return f"![{alt}]({name})\n"
+        return f"(figure {name} not written: figures were switched off)\n"
+
+    s: list[str] = []
+    for section in (_header_section, _table1_section, _fits_section, _table2_section,
+                    _figures_section, _tradeoff_section, _differences_section):
+        s.extend(section(res, fig, path))
     # Every piece is its own Markdown block (headings, paragraphs, tables, images).
     text = "\n".join(b.strip("\n") + "\n" for b in s if b.strip())
     with atomic_open(path) as f:

@@ -1,18 +1,21 @@
 """Reproduce the paper's experiments (Xu et al. 2025, §4): the Python API behind
 ``triswerve reproduce``.
 
-:func:`reproduce` runs, in order:
+:func:`reproduce` runs, in order (each distinct closed loop once,
+:class:`~triswerve.experiments.cache.RunCache`):
 
 1. through the executor (any number of workers, results in task order): the Table-1
-   arc sweep, the straight-line, complex-curve and tangent-heading complex-curve
-   experiments (MPC baseline, MPC Np = 15 Nc = 5, DMPC and our preview horizon, both
-   increment semantics) and the trade-off's R sweep (on its own seed);
+   searches (per curvature, Np upward to the tightest threshold, and the largest Np),
+   the straight-line, complex-curve and tangent-heading complex-curve experiments (MPC
+   baseline, MPC Np = 15 Nc = 5, DMPC and our preview horizon, both increment
+   semantics) and the trade-off's R sweep (on its own seed) — :func:`_untuned_runs`;
 2. the fits of the horizon law to the paper's Table 1 and to ours (and of our preview
    law, over Np 5..20, to ours), then (executor again) DMPC with the law fitted to our
-   table, and in the trade-off the preview horizon with its fitted law;
-3. (executor) every tuned trade-off controller on the reported seed;
-4. in this process, serially, the timing pass that fills the compute columns (both
-   accountings, :mod:`~triswerve.experiments.timing`);
+   table, and in the trade-off the preview horizon with its fitted law
+   (:func:`_own_law_runs`);
+3. (executor) every tuned trade-off controller on the reported seed (:func:`_tuned_runs`);
+4. in this process, serially, the timing pass of the runs whose compute a finding
+   compares, both accountings (:func:`_timings`, :mod:`~triswerve.experiments.timing`);
 5. the files: tables (CSV / Markdown / JSON), figures and ``REPORT.md``.
 
 Accuracy results depend only on the tasks (each seeded by itself), never on the
@@ -25,6 +28,7 @@ import csv
 import math
 import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -33,6 +37,7 @@ import numpy as np
 
 from triswerve.errors import ConfigError
 from triswerve.experiments import figures, table1, table2, tradeoff
+from triswerve.experiments.cache import RunCache
 from triswerve.experiments.executor import Executor, SerialExecutor
 from triswerve.experiments.fits import fitted_law, horizon_fits
 from triswerve.experiments.runs import (
@@ -49,12 +54,13 @@ from triswerve.experiments.settings import (
 )
 from triswerve.experiments.tasks import (
     ControllerSpec,
+    RunKey,
     RunResult,
     RunTask,
-    run_task,
+    TaskKey,
     run_task_log,
 )
-from triswerve.experiments.timing import TimingStats, timing_pass
+from triswerve.experiments.timing import ComputeSummary, TimingStats, timing_pass
 from triswerve.io import ProgressFn, atomic_open, no_progress, write_csv, write_json
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams, load_robot
@@ -96,9 +102,9 @@ class ReproductionResult:
     """Table 2 rows (paper and ours)."""
     tradeoff: list[tradeoff.TradeoffRow]
     """Trade-off rows."""
-    runs: dict[str, RunResult]
+    runs: dict[TaskKey, RunResult]
     """Every run by task key."""
-    timings: dict[str, dict[str, TimingStats]]
+    timings: dict[TaskKey, dict[str, TimingStats]]
     """Serial-pass compute times by task key and accounting."""
     files: list[Path] = field(default_factory=list)
     """Files written."""
@@ -228,10 +234,14 @@ def dmpc_spec(settings: ReproductionSettings, law: tuple[float, float] | None = 
 
 
 def _experiment_tasks(params: RobotParams, plant: str, trajs: dict[str, Trajectory],
-                      specs: list[ControllerSpec], seed: int) -> list[RunTask]:
+                      specs: list[ControllerSpec], seed: int,
+                      experiments: tuple[str, ...] = EXPERIMENTS,
+                      semantics: tuple[str, ...] = tradeoff.SEMANTICS) -> list[RunTask]:
     tasks = []
     for i, exp in enumerate(EXPERIMENTS):
-        for sem in tradeoff.SEMANTICS:
+        if exp not in experiments:
+            continue
+        for sem in semantics:
             for spec in specs:
                 s = replace(spec, increments=sem)
                 tasks.append(RunTask(key=experiment_key(exp, sem, s.name), params=params,
@@ -267,19 +277,10 @@ def _staged(progress: ProgressFn, stage: str) -> ProgressFn:
     return report
 
 
-def _run(executor: Executor, tasks: list[RunTask], progress: ProgressFn, stage: str
-         ) -> dict[str, RunResult]:
-    keys = [t.key for t in tasks]
-    if len(set(keys)) != len(keys):
-        raise RuntimeError("duplicate task keys")  # a programming error, not user input
-    results = executor.map(run_task, tasks, _staged(progress, stage))
-    return {t.key: r for t, r in zip(tasks, results, strict=True)}
-
-
-def _table2_rows(runs: dict[str, RunResult], timings: dict[str, dict[str, TimingStats]],
+def _table2_rows(runs: dict[TaskKey, RunResult],
+                 timings: dict[TaskKey, dict[str, TimingStats]],
                  specs: list[ControllerSpec]) -> list[table2.Table2Row]:
     rows = table2.paper_rows()
-    nan = math.nan
     for exp in ("complex", "complex_tangent", "straight"):
         for sem in tradeoff.SEMANTICS:
             for spec in specs:
@@ -287,8 +288,6 @@ def _table2_rows(runs: dict[str, RunResult], timings: dict[str, dict[str, Timing
                 if key not in runs:
                     continue
                 m = runs[key].metrics
-                tk = timings.get(key, {})
-                ts, to = tk.get("prebuilt"), tk.get("online")
                 if spec.kind == "mpc":
                     hz = f"Np={spec.np} Nc={spec.nc if spec.nc is not None else spec.np}"
                 else:
@@ -296,14 +295,7 @@ def _table2_rows(runs: dict[str, RunResult], timings: dict[str, dict[str, Timing
                 rows.append(table2.Table2Row(
                     exp, "ours", spec.name, sem, hz, m.lateral_error_max_m,
                     m.lateral_error_rmse_m, m.heading_error_max_deg, m.heading_error_rmse_deg,
-                    ts.median_us if ts else nan, ts.p99_us if ts else nan, (nan,) * 4,
-                    compute_spread_us=ts.spread_us if ts else nan,
-                    compute_p999_us=ts.p999_us if ts else nan,
-                    compute_max_us=ts.max_us if ts else nan,
-                    prebuild_amortised_us=ts.amortised_us if ts else nan,
-                    online_median_us=to.median_us if to else nan,
-                    online_p999_us=to.p999_us if to else nan,
-                    online_max_us=to.max_us if to else nan))
+                    compute=ComputeSummary.from_stats(timings.get(key))))
     return table2.with_improvements(rows)
 
 
@@ -357,93 +349,40 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     """
     t_start = time.perf_counter()
     cfg = settings or (quick_settings() if quick else default_settings())
-    ex = executor or SerialExecutor()
     params = robot if isinstance(robot, RobotParams) else load_robot(robot)
     choice = choose_plant(plant, params)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    trajs = experiment_trajectories(params, cfg)
-
-    # 1. Everything that does not need our Table 1.
-    base_specs = [baseline_spec(cfg), long_spec(cfg), dmpc_spec(cfg), preview_spec(cfg)]
-    trade_specs = tradeoff.sweep(tradeoff.tradeoff_controllers(cfg, None), cfg)
-    tasks = (table1.table1_tasks(params, choice.name, cfg)
-             + _experiment_tasks(params, choice.name, trajs, base_specs, cfg.seed)
-             + _tradeoff_tasks(params, choice.name, trajs["complex"], trade_specs, cfg)
-             + _seed_tasks(params, choice.name, trajs["complex"],
-                           [baseline_spec(cfg), dmpc_spec(cfg)], cfg.extra_seeds))
-    runs = _run(ex, tasks, progress, "table 1, experiments, trade-off")
-
-    # 2. Table 1, the fits, and DMPC with the law fitted to our Table 1.
+    sn = _Session(params, choice.name, cfg, experiment_trajectories(params, cfg),
+                  executor or SerialExecutor(), progress)
+    runs, base_specs, trade_specs = _untuned_runs(sn)
     t1 = table1.build_table1(runs, cfg)
     fits = horizon_fits(t1, cfg)
-    own = fitted_law(fits, "ours")
-    own_preview = fitted_law(fits, "preview")
-    specs = list(base_specs)
-    if own is not None:
-        own_spec = dmpc_spec(cfg, own, "DMPC own law")
-        specs.append(own_spec)
-        own_trade = [s for s in tradeoff.sweep(tradeoff.tradeoff_controllers(
-                         cfg, own, own_preview), cfg)
-                     if s.label in ("DMPC own law", "Preview own law")]
-        trade_specs = trade_specs + own_trade
-        tasks2 = (_experiment_tasks(params, choice.name, trajs, [own_spec], cfg.seed)
-                  + _tradeoff_tasks(params, choice.name, trajs["complex"], own_trade, cfg))
-        runs.update(_run(ex, tasks2, progress, "DMPC with our law"))
-
-    # 3. The tuned controllers (R chosen on the sweep's seed) on the reported seed.
-    tuned = tradeoff.tuned_specs(trade_specs, runs)
-    tuned_tasks = _tradeoff_tasks(params, choice.name, trajs["complex"], list(tuned.values()),
-                                  cfg, tuned=True)
-    if len(cfg.r_scales) > 1:
-        runs.update(_run(ex, tuned_tasks, progress, "tuned controllers"))
-    else:  # one R: nothing was tuned, the sweep ran on the reported seed already
-        runs.update({t.key: replace(runs[tradeoff.tradeoff_key(t.controller)], key=t.key)
-                     for t in tuned_tasks})
-
-    # 4. Compute times: replayed serially here, after the parallel work, under both
-    # accountings; 'total' semantics only (the QP's shape, not the bound's semantics,
-    # sets the compute; timing both would double the pass).
-    exp_tasks = [t for t in _experiment_tasks(params, choice.name, trajs, specs, cfg.seed)
-                 if t.controller.increments == TIMED_SEMANTICS
-                 and t.key.split("/")[1] in cfg.timed_experiments]
-    timings = timing_pass(exp_tasks, runs, cfg.timing_repeats,
-                          _staged(progress, "timing, Table 2"))
-    timings.update(timing_pass([t for t in tuned_tasks
-                                if t.controller.increments == TIMED_SEMANTICS], runs,
-                               cfg.tradeoff_timing_repeats,
-                               _staged(progress, "timing, trade-off")))
-
-    t2 = _table2_rows(runs, timings, specs)
+    own_specs, own_trade = _own_law_runs(sn, runs, fits)
+    specs, trade_specs = base_specs + own_specs, trade_specs + own_trade
+    tuned_tasks = _tuned_runs(sn, runs, trade_specs)
+    timings = _timings(sn, runs, base_specs, tuned_tasks)
     seeds = plant_seeds(cfg)
-    trows = tradeoff.tradeoff_rows(trade_specs, runs, timings, seeds["r_sweep"],
-                                   seeds["complex"])
+    parts = _Parts(t1=t1, fits=fits, t2=_table2_rows(runs, timings, specs),
+                   trows=tradeoff.tradeoff_rows(trade_specs, runs, timings, seeds["r_sweep"],
+                                                seeds["complex"]), runs=runs, specs=specs)
+    files = _write_tables(out, sn, parts)
 
-    # 5. Files.
-    files: list[Path] = []
+    def wrote(path: Path) -> Path:
+        files.append(path)
+        return path
 
-    def wrote(p: Path) -> Path:
-        files.append(p)
-        return p
-
-    write_csv(wrote(out / "table1.csv"), table1.table1_columns(cfg), table1.table1_array(t1))
-    sweep = table1.sweep_array(runs, cfg)
-    write_csv(wrote(out / "table1_sweep.csv"), table1.SWEEP_COLUMNS, sweep)
-    write_json(wrote(out / "horizon_fit.json"), fits)
-    _write_text_csv(wrote(out / "table2.csv"), table2.COLUMNS, table2.csv_rows(t2))
-    with atomic_open(wrote(out / "table2.md")) as f:
-        f.write(table2.markdown(t2))
-    _write_text_csv(wrote(out / "tradeoff.csv"), tradeoff.COLUMNS,
-                    [[_fmt_cell(getattr(r, c)) for c in tradeoff.COLUMNS] for r in trows])
-    wrote(_write_traces(out, runs))
     if figures_on:
-        _write_figures(out, runs, trajs, t1, sweep, fits, trows, cfg, wrote)
+        _write_figures(out, runs, sn.trajs, t1, table1.sweep_array(runs, cfg), fits,
+                       parts.trows, cfg, wrote)
     if bags:
-        files += write_task_bags(exp_tasks, out / "bags", _staged(progress, "bags"))
-    wall = time.perf_counter() - t_start
-    result = ReproductionResult(out_dir=out, plant=choice, settings=cfg, executor=ex.name,
-                                table1=t1, fits=fits, table2=t2, tradeoff=trows, runs=runs,
-                                timings=timings, files=files, wall_s=wall)
+        files += write_task_bags(sn.experiment_tasks(specs, semantics=(TIMED_SEMANTICS,)),
+                                 out / "bags", _staged(progress, "bags"))
+    result = ReproductionResult(out_dir=out, plant=choice, settings=cfg,
+                                executor=sn.executor.name, table1=t1, fits=fits,
+                                table2=parts.t2, tradeoff=parts.trows, runs=runs,
+                                timings=timings, files=files,
+                                wall_s=time.perf_counter() - t_start)
     write_json(wrote(out / "results.json"), _results_json(result))
     from triswerve.experiments.report import write_report
 
@@ -451,10 +390,142 @@ def reproduce(out_dir: str | Path, *, plant: str | None = None, quick: bool = Fa
     return replace(result, files=files, wall_s=time.perf_counter() - t_start)
 
 
-def bag_name(key: str) -> str:
+@dataclass
+class _Session:
+    """What every step of one :func:`reproduce` shares: the robot, plant, settings and
+    references, and the runs so far (each distinct run once, :class:`RunCache`)."""
+
+    params: RobotParams
+    plant: str
+    cfg: ReproductionSettings
+    trajs: dict[str, Trajectory]
+    executor: Executor
+    progress: ProgressFn
+    cache: RunCache = field(default_factory=RunCache)
+
+    def run(self, tasks: list[RunTask], stage: str,
+            searches: list[table1.ArcSearch] | None = None) -> dict[TaskKey, RunResult]:
+        """Results of ``tasks`` (and ``searches``) through the executor."""
+        return self.cache.run(self.executor, tasks, _staged(self.progress, stage),
+                              searches or [])
+
+    def experiment_tasks(self, specs: list[ControllerSpec],
+                         experiments: tuple[str, ...] = EXPERIMENTS,
+                         semantics: tuple[str, ...] = tradeoff.SEMANTICS) -> list[RunTask]:
+        """Table 2's runs of ``specs`` ('error' semantics on ``cfg.error_experiments``)."""
+        tasks = []
+        for exp in experiments:
+            sems = tuple(sem for sem in semantics
+                         if sem != "error" or exp in self.cfg.error_experiments)
+            tasks += _experiment_tasks(self.params, self.plant, self.trajs, specs,
+                                       self.cfg.seed, (exp,), sems)
+        return tasks
+
+    def tradeoff_tasks(self, specs: list[ControllerSpec], *, tuned: bool = False
+                       ) -> list[RunTask]:
+        """The trade-off's runs of ``specs`` on the complex curve."""
+        return _tradeoff_tasks(self.params, self.plant, self.trajs["complex"], specs,
+                               self.cfg, tuned=tuned)
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """The tables of one reproduction, before they are written."""
+
+    t1: list[table1.Table1Row]
+    fits: dict[str, Any]
+    t2: list[table2.Table2Row]
+    trows: list[tradeoff.TradeoffRow]
+    runs: dict[TaskKey, RunResult]
+    specs: list[ControllerSpec]
+
+
+def _untuned_runs(sn: _Session) -> tuple[dict[TaskKey, RunResult], list[ControllerSpec],
+                                         list[ControllerSpec]]:
+    """Step 1, everything that does not need our Table 1: the Table-1 searches, Table 2's
+    runs, the trade-off's R sweep and the extra seeds.  Returns the runs, Table 2's
+    controllers and the sweep's."""
+    cfg = sn.cfg
+    base_specs = [baseline_spec(cfg), long_spec(cfg), dmpc_spec(cfg), preview_spec(cfg)]
+    trade_specs = tradeoff.sweep(tradeoff.tradeoff_controllers(cfg, None), cfg)
+    tasks = (sn.experiment_tasks(base_specs) + sn.tradeoff_tasks(trade_specs)
+             + _seed_tasks(sn.params, sn.plant, sn.trajs["complex"],
+                           [baseline_spec(cfg), dmpc_spec(cfg)], cfg.extra_seeds))
+    runs = sn.run(tasks, "table 1, experiments, trade-off",
+                  table1.table1_searches(sn.params, sn.plant, cfg))
+    return runs, base_specs, trade_specs
+
+
+def _own_law_runs(sn: _Session, runs: dict[TaskKey, RunResult], fits: dict[str, Any]
+                  ) -> tuple[list[ControllerSpec], list[ControllerSpec]]:
+    """Step 2: DMPC with the law fitted to our Table 1 in Table 2, and the trade-off's
+    variants with our fitted laws (added to ``runs``).  Returns the added Table-2
+    controllers and sweep controllers (none when our table could not be fitted)."""
+    cfg = sn.cfg
+    own = fitted_law(fits, "ours")
+    if own is None:
+        return [], []
+    own_spec = dmpc_spec(cfg, own, "DMPC own law")
+    own_trade = [s for s in tradeoff.sweep(tradeoff.tradeoff_controllers(
+                     cfg, own, fitted_law(fits, "preview")), cfg)
+                 if s.label in ("DMPC own law", "Preview own law")]
+    runs.update(sn.run(sn.experiment_tasks([own_spec]) + sn.tradeoff_tasks(own_trade),
+                       "DMPC with our law"))
+    return [own_spec], own_trade
+
+
+def _tuned_runs(sn: _Session, runs: dict[TaskKey, RunResult],
+                trade_specs: list[ControllerSpec]) -> list[RunTask]:
+    """Step 3: every tuned controller (R chosen on the sweep's seed) on the reported seed
+    (added to ``runs``; with one R the sweep ran on the reported seed, and its runs are
+    these).  Returns their tasks."""
+    tuned = tradeoff.tuned_specs(trade_specs, runs)
+    tasks = sn.tradeoff_tasks(list(tuned.values()), tuned=True)
+    runs.update(sn.run(tasks, "tuned controllers"))
+    return tasks
+
+
+def _timings(sn: _Session, runs: dict[TaskKey, RunResult], base_specs: list[ControllerSpec],
+             tuned_tasks: list[RunTask]) -> dict[TaskKey, dict[str, TimingStats]]:
+    """Step 4, compute times: replayed serially here, after the parallel work, under both
+    accountings, for the runs whose compute a finding compares (Table 2's controllers on
+    the timed experiments, every tuned trade-off controller); 'total' semantics only (the
+    QP's shape, not the bound's semantics, sets the compute; timing both would double
+    the pass).  A run asked for under two names is replayed once."""
+    cfg = sn.cfg
+    exp_tasks = sn.experiment_tasks(base_specs, cfg.timed_experiments, (TIMED_SEMANTICS,))
+    trade_timed = [t for t in tuned_tasks if t.controller.increments == TIMED_SEMANTICS]
+    if cfg.timing_repeats == cfg.tradeoff_timing_repeats:
+        return timing_pass(exp_tasks + trade_timed, runs, cfg.timing_repeats,
+                           _staged(sn.progress, "timing"))
+    timings = timing_pass(exp_tasks, runs, cfg.timing_repeats,
+                          _staged(sn.progress, "timing, Table 2"))
+    timings.update(timing_pass(trade_timed, runs, cfg.tradeoff_timing_repeats,
+                               _staged(sn.progress, "timing, trade-off")))
+    return timings
+
+
+def _write_tables(out: Path, sn: _Session, parts: _Parts) -> list[Path]:
+    """Step 5: the CSV, Markdown and JSON tables and the traces; the files written."""
+    cfg = sn.cfg
+    write_csv(out / "table1.csv", table1.table1_columns(cfg), table1.table1_array(parts.t1))
+    write_csv(out / "table1_sweep.csv", table1.SWEEP_COLUMNS,
+              table1.sweep_array(parts.runs, cfg))
+    write_json(out / "horizon_fit.json", parts.fits)
+    _write_text_csv(out / "table2.csv", table2.COLUMNS, table2.csv_rows(parts.t2))
+    with atomic_open(out / "table2.md") as f:
+        f.write(table2.markdown(parts.t2))
+    _write_text_csv(out / "tradeoff.csv", tradeoff.COLUMNS,
+                    [[_fmt_cell(v) for v in tradeoff.csv_values(r)] for r in parts.trows])
+    traces = _write_traces(out, parts.runs)
+    return [out / n for n in ("table1.csv", "table1_sweep.csv", "horizon_fit.json",
+                              "table2.csv", "table2.md", "tradeoff.csv")] + [traces]
+
+
+def bag_name(key: TaskKey) -> str:
     """A file name for a run key (``exp/straight/total/MPC Np=10 Nc=Np`` ->
     ``straight-total-MPC-Np=10-Nc=Np.mcap``)."""
-    return re.sub(r"[^\w.=]+", "-", key.removeprefix("exp/")).strip("-") + ".mcap"
+    return re.sub(r"[^\w.=]+", "-", str(key).removeprefix("exp/")).strip("-") + ".mcap"
 
 
 def write_task_bags(tasks: list[RunTask], folder: Path, progress: ProgressFn = no_progress
@@ -478,15 +549,15 @@ TRACE_COLUMNS = ["experiment", "increments", "controller", "k", "t", "x", "y", "
 """Header of ``traces.csv``: every step of every Table-2 run."""
 
 
-def _write_traces(out: Path, runs: dict[str, RunResult]) -> Path:
+def _write_traces(out: Path, runs: dict[TaskKey, RunResult]) -> Path:
     path = out / "traces.csv"
     with atomic_open(path, newline="") as f:
         w = csv.writer(f)
         w.writerow(TRACE_COLUMNS)
         for key, r in runs.items():
-            if not key.startswith("exp/") or r.trace is None:
+            if not isinstance(key, RunKey) or key.group != "exp" or r.trace is None:
                 continue
-            _, exp, sem, name = key.split("/", 3)
+            exp, sem, name = key.experiment, key.semantics, key.controller
             tr = r.trace
             for k in range(len(tr.t)):
                 w.writerow([exp, sem, name, k, f"{tr.t[k]:.2f}",
@@ -496,10 +567,10 @@ def _write_traces(out: Path, runs: dict[str, RunResult]) -> Path:
     return path
 
 
-def _write_figures(out: Path, runs: dict[str, RunResult], trajs: dict[str, Trajectory],
+def _write_figures(out: Path, runs: dict[TaskKey, RunResult], trajs: dict[str, Trajectory],
                    t1: list[table1.Table1Row], sweep: np.ndarray, fits: dict[str, Any],
                    trows: list[tradeoff.TradeoffRow], cfg: ReproductionSettings,
-                   wrote: Any) -> None:
+                   wrote: Callable[[Path], Path]) -> None:
     figures.plot_table1(t1, sweep, fits, cfg, wrote(out / "table1.png"))
     figures.plot_tradeoff(trows, wrote(out / "tradeoff.png"))
     sem = "total"
@@ -554,12 +625,12 @@ def _results_json(r: ReproductionResult) -> dict[str, Any]:
         d = {k: nan_none(v) for k, v in asdict(res.metrics).items()}
         d["compute_mean_us_in_worker"] = nan_none(res.compute_mean_us)
         d["controller"] = asdict(res.controller)
-        runs[key] = d
+        runs[str(key)] = d
     return {
         "settings": {k: nan_none(v) for k, v in asdict(r.settings).items()},
         "plant": asdict(r.plant), "executor": r.executor,
         "paper_claim_check": table2.paper_claim_check(),
-        "timings_serial_us": {k: {acc: {kk: nan_none(vv) for kk, vv in asdict(v).items()}
+        "timings_serial_us": {str(k): {acc: {kk: nan_none(vv) for kk, vv in asdict(v).items()}
                                   for acc, v in d.items()}
                               for k, d in r.timings.items()},
         "plant_seeds": plant_seeds(r.settings),
