@@ -233,3 +233,51 @@ def test_the_numpy_paths_are_used_when_the_jit_is_switched_off(monkeypatch) -> N
         jit.clear()
     with pytest.raises(ValueError, match="kernel"):
         jit.kernel("nope")
+
+
+def test_the_body_models_one_call_bounds_equal_the_generic_path() -> None:
+    # BodyModel.period_bounds (one compiled call) against LtvMpc's step-by-step
+    # assembly: the same closed loop, from a start offset that enters heading recovery
+    # (where the generic path runs in both), gives the same commands.
+    from ctl_helpers import run_loop
+
+    from triswerve.control.factory import make_tracker
+    from triswerve.control.models import BodyModel
+
+    traj = builtin("figure-eight")
+    start = Pose.from_array(traj.states[0] + np.array([0.1, -0.05, 0.6]))
+    fused = make_tracker(RobotParams.paper(), TrackerConfig(), "dmpc")
+    generic = make_tracker(RobotParams.paper(), TrackerConfig(), "dmpc")
+    generic._period_bounds = None  # type: ignore[attr-defined]
+    _, tw1, _ = run_loop(fused, traj, start, steps=300, noise=5e-4)
+    _, tw0, _ = run_loop(generic, traj, start, steps=300, noise=5e-4)
+    np.testing.assert_allclose(tw1, tw0, rtol=0, atol=1e-12)
+    if BodyModel(RobotParams.paper())._bounds_kernel is None:
+        pytest.skip("numba not installed: the one-call form is off (the loop above ran "
+                    "the generic path twice)")
+
+
+def test_the_bounds_kernel_as_plain_python_equals_the_compiled_one() -> None:
+    from triswerve.control import jit, kernels
+    from triswerve.control.constraints import BodyLimitRows
+
+    compiled = jit.body_bounds()
+    if compiled is None:
+        pytest.skip("numba not installed")
+    params = RobotParams.paper()
+    rng = np.random.default_rng(29)
+    for nc in (1, 5, 8):
+        rows = BodyLimitRows(params.module_positions, params.limits, nc, 0.01)
+        args = (rng.normal(0.0, 0.1, 3 * nc) - 1.0, rng.normal(0.0, 0.1, 3 * nc) + 1.0,
+                rng.normal(0.0, 0.5, (nc + 3, 3)), rng.normal(0.0, 0.5, 3),
+                rng.normal(0.0, 0.5, 3), rng.normal(0.0, 0.5, 3),
+                rng.normal(0.0, 0.5, (nc + 3, 3)), rng.normal(0.0, 0.05, nc),
+                float(rng.uniform(-2.0, 2.0)), rng.uniform(-4.0, 4.0, params.n_modules),
+                rng.normal(0.0, 0.5, 3), rows._px, rows._py, rows._p2c, rows._caps,
+                rows._sin1, rows._reach1)
+        a0, a1 = rows._a.copy(), rows._a.copy()
+        lo0, hi0 = kernels.body_bounds(a0, *args)
+        lo1, hi1 = compiled(a1, *args)
+        np.testing.assert_allclose(a1, a0, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(lo1, lo0, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(hi1, hi0, rtol=0, atol=1e-14)

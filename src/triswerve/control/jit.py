@@ -21,7 +21,7 @@ from triswerve.types import FloatArray
 JIT_ENV = "TRISWERVE_JIT"
 """Set to ``0`` to use the numpy paths even where numba is installed."""
 
-KERNELS = ("body_rows", "module_controls", "body_increment_shift")
+KERNELS = ("body_rows", "module_controls", "body_increment_shift", "body_bounds")
 """The functions of :mod:`.kernels` that :func:`kernel` compiles."""
 
 
@@ -74,3 +74,8 @@ def clear() -> None:
 def body_increment_shift() -> Callable[..., FloatArray] | None:
     """:func:`triswerve.control.kernels.body_increment_shift` compiled, or None."""
     return cast("Callable[..., FloatArray] | None", kernel("body_increment_shift"))
+
+
+def body_bounds() -> Callable[..., tuple[FloatArray, FloatArray]] | None:
+    """:func:`triswerve.control.kernels.body_bounds` compiled, or None."""
+    return cast("Callable[..., tuple[FloatArray, FloatArray]] | None", kernel("body_bounds"))

@@ -8,12 +8,27 @@ the numpy code where numba is missing.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TypeVar
 
 import numpy as np
 
 from triswerve.types import FloatArray
 
+_F = TypeVar("_F", bound=Callable[..., object])
 
+
+def _inlinable(fn: _F) -> _F:
+    """Mark a kernel callable from another compiled kernel (numba's register_jitable);
+    without numba, the plain function."""
+    try:
+        from numba.extending import register_jitable
+    except ImportError:
+        return fn
+    return register_jitable(fn)
+
+
+@_inlinable
 def body_rows(a: FloatArray, base: FloatArray, prev: FloatArray, angles: FloatArray,
               turns: FloatArray, he: float, wheel_prev: FloatArray, px: FloatArray,
               py: FloatArray, normals: FloatArray, caps: FloatArray, sin_j: FloatArray,
@@ -152,6 +167,7 @@ def module_controls(twists: FloatArray, angles0: FloatArray, px: FloatArray,
     return out
 
 
+@_inlinable
 def body_increment_shift(prev: FloatArray, turns: FloatArray) -> FloatArray:
     """:meth:`~triswerve.control.models.BodyModel.increment_shift`:
     (I - Rot_j) u(j-1) for the previous controls ``prev`` (Nc, 3) and frame turns (Nc,)."""
@@ -162,3 +178,46 @@ def body_increment_shift(prev: FloatArray, turns: FloatArray) -> FloatArray:
         out[j, 0] = x - (c * x + s * y)
         out[j, 1] = y - (c * y - s * x)
     return out
+
+
+def body_bounds(a: FloatArray, box_lo: FloatArray, box_hi: FloatArray, urw: FloatArray,
+                ur_prev: FloatArray, ue_prev: FloatArray, u_prev: FloatArray,
+                ubar: FloatArray, turns: FloatArray, he: float, angles: FloatArray,
+                wheel_prev: FloatArray, px: FloatArray, py: FloatArray,
+                normals: FloatArray, caps: FloatArray, sin_j: FloatArray,
+                reach_j: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """One period's bounds of the body model's QP in DAQP's layout (the ΔU box, then the
+    limit rows of :func:`body_rows`, written into ``a``): what ``LtvMpc._bounds``
+    computes for the body model with total increments and no heading-recovery rows.
+
+    The box of step j is the increment box moved by what the reference and the frame's
+    turn add to the plain change of u: u_r(j) - u_r(j-1) + (I - Rot_j) u(j-1)."""
+    nc = box_lo.shape[0] // 3
+    base = np.empty((nc, 3))
+    prev = np.empty((nc, 3))  # u(j-1) with ΔU = 0 (step 0: the last applied control)
+    op_prev = np.empty((nc, 3))  # u(j-1) of the operating point
+    for j in range(nc):
+        for q in range(3):
+            base[j, q] = urw[j, q] + ue_prev[q]
+    for q in range(3):
+        prev[0, q] = u_prev[q]
+        op_prev[0, q] = u_prev[q]
+    for j in range(1, nc):
+        for q in range(3):
+            prev[j, q] = base[j - 1, q]
+            op_prev[j, q] = ubar[j - 1, q]
+    extra = body_increment_shift(prev, turns)
+    lo_rows, hi_rows = body_rows(a, base, op_prev, angles, turns, he, wheel_prev, px, py,
+                                 normals, caps, sin_j, reach_j)
+    nb = 3 * nc
+    lower = np.empty(nb + lo_rows.shape[0])
+    upper = np.empty(nb + hi_rows.shape[0])
+    for j in range(nc):
+        for q in range(3):
+            before = ur_prev[q] if j == 0 else urw[j - 1, q]
+            shift = (urw[j, q] - before) + extra[j, q]
+            lower[3 * j + q] = box_lo[3 * j + q] - shift
+            upper[3 * j + q] = box_hi[3 * j + q] - shift
+    lower[nb:] = lo_rows
+    upper[nb:] = hi_rows
+    return lower, upper

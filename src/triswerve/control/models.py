@@ -114,6 +114,7 @@ class BodyModel:
         self._yaw_rows: dict[int, FloatArray] = {}  # per Nc
         self._commander: ModuleCommander | None = None
         self._shift_kernel = jit.body_increment_shift()
+        self._bounds_kernel = jit.body_bounds()
 
     heading_frame = True
     """Twists may be written in the reference's frame (see ``LtvMpc``)."""
@@ -352,6 +353,28 @@ class BodyModel:
         acap = lim.max_body_accel * dt * face * one
         rows.append(StepRows("body_accel", pcoef, -acap, acap, prev_coef=pr))
         return rows
+
+    def period_bounds(self, box_lo: FloatArray, box_hi: FloatArray, urw: FloatArray,
+                      ur_prev: FloatArray, ue_prev: FloatArray, u_prev: FloatArray,
+                      ubar: FloatArray, turns: FloatArray, heading_error: float,
+                      angles: FloatArray, wheel_prev: FloatArray, nc: int, dt: float
+                      ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        """The whole bounds of one period's QP (increment box, then :meth:`limit_rows`)
+        in one compiled call, or None where numba is missing: the MPC then assembles
+        them step by step (its generic path; tested equal).  Total increments in the
+        reference's frame, no heading-recovery rows (the MPC's default period): the
+        dozen numpy calls of the generic path were a third of the body model's step."""
+        if self._bounds_kernel is None:
+            return None
+        key = (nc, dt)
+        fast = self._fast.get(key)
+        if fast is None:
+            fast = self._fast[key] = self.fast_rows(nc, dt)
+        lower, upper = self._bounds_kernel(
+            fast._a, box_lo, box_hi, urw, ur_prev, ue_prev, u_prev, ubar,
+            np.ascontiguousarray(turns[:nc], dtype=float), float(heading_error), angles,
+            wheel_prev, fast._px, fast._py, fast._p2c, fast._caps, fast._sin1, fast._reach1)
+        return lower, upper, fast._a
 
     def fast_rows(self, nc: int, dt: float) -> BodyLimitRows:
         """The preallocated builder of :meth:`rows` for one Nc."""

@@ -153,6 +153,9 @@ class LtvMpc:
         self.params = params
         self.config = cfg = config or TrackerConfig()
         self.model = make_model(model or cfg.model, params)
+        # A model may offer its whole period's bounds in one call (optional; see
+        # BodyModel.period_bounds): used for the default period when it answers.
+        self._period_bounds = getattr(self.model, "period_bounds", None)
         np_ = cfg.prediction_horizon
         self.policy = policy or FixedHorizon(np_, cfg.resolved_nc(np_))
         self.solver = solver if solver is not None else make_solver(cfg.solver)
@@ -512,6 +515,14 @@ class LtvMpc:
         """Bounds and rows of this period's QP with hard limit rows (DAQP layout: the ΔU
         box, then the rows of the returned matrix)."""
         nc = sh.nc
+        recovering = abs(self._eth) > HEADING_RECOVERY_RAD
+        fused = self._period_bounds
+        if fused is not None and self._total and self._virtual and not recovering:
+            # The model's one-call form of everything below (BodyModel with numba).
+            out = fused(sh.box_lo, sh.box_hi, urw, ur_prev, ue_prev, self._u_prev, ubar,
+                        self._turns, self._he, self._angles, self._wheel_prev(), nc, self.dt)
+            if out is not None:
+                return out
         base = urw[:nc] + ue_prev
         op_prev = np.concatenate((self._u_prev[None], ubar[: nc - 1]))
         turns = self._turns[:nc] if self._virtual else op_prev[:, 2] * self.dt
@@ -524,7 +535,7 @@ class LtvMpc:
         else:
             box_lo, box_hi = sh.box_lo, sh.box_hi
         band = None
-        if abs(self._eth) > HEADING_RECOVERY_RAD:
+        if recovering:
             nr = row_steps(nc)
             band = self._yaw_band(nr, self.reference.twists[kk : kk + nr, 2])
         A, lo, hi = self.model.limit_rows(PeriodRows(
