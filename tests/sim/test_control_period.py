@@ -23,9 +23,6 @@ from triswerve.types import DEFAULT_DT
 PAPER = load_robot("paper")
 SRC = Path(triswerve.__file__).parent
 
-PENDING = {"experiments/arcs.py"}
-"""Files another open change of issue 15 owns; they still spell the default out."""
-
 
 def test_a_trajectory_at_another_period_than_the_plant_s_is_refused():
     traj = builtin_trajectory("straight", PAPER, dt=0.02)
@@ -70,7 +67,7 @@ def test_defaults_name_the_one_constant():
             elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
                 if node.target.id == "dt" and isinstance(node.value, ast.Constant):
                     literal.add(rel)  # a dataclass field (ExportSpec.dt)
-    assert literal <= PENDING, sorted(literal - PENDING)
+    assert not literal, sorted(literal)
     assert DEFAULT_DT == 0.01
 
 

@@ -25,10 +25,12 @@ import numpy as np
 from triswerve.errors import ConfigError
 from triswerve.geometry import se2_log_step
 from triswerve.reference.trajectory import Trajectory
+from triswerve.types import DEFAULT_DT
 
 
 def arc_trajectory(kappa: float, *, speed: float = 0.6, lead_in: float = 1.0,
-                   arc_length: float = 1.5, accel: float = 1.0, dt: float = 0.01) -> Trajectory:
+                   arc_length: float = 1.5, accel: float = 1.0,
+                   dt: float = DEFAULT_DT) -> Trajectory:
     """A straight lead-in along +x from the origin, then an arc of curvature ``kappa``.
 
     Parameters
