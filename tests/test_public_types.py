@@ -24,12 +24,7 @@ import pytest
 import triswerve
 from triswerve.types import JsonObject
 
-SKIPPED = (
-    "triswerve.__main__",  # runs the CLI when imported
-    # Another engineer is reworking the reproduction (executor, fits, reports) in this
-    # session; its signatures still hold Any (Executor.map, the fit tables).
-    "triswerve.experiments",
-)
+SKIPPED = ("triswerve.__main__",)  # runs the CLI when imported
 
 _ARRAY_LIKE = frozenset(typing.get_args(npt.ArrayLike))
 
@@ -115,6 +110,6 @@ def test_no_any_in_public_signatures(name: str) -> None:
 def test_every_module_is_walked() -> None:
     names = _modules()
     for expected in ("triswerve.tracking", "triswerve.analysis.history",
-                     "triswerve.sim.runner", "triswerve.stress.campaign", "triswerve.cli.track"):
+                     "triswerve.sim.runner", "triswerve.stress.campaign", "triswerve.cli.track",
+                     "triswerve.experiments.executor", "triswerve.experiments.fits"):
         assert expected in names
-    assert all(not n.startswith("triswerve.experiments") for n in names)

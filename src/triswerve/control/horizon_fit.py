@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -46,6 +47,17 @@ class HorizonSamples:
     """Rows without a horizon (``nan``: none met the threshold), left out [1]."""
 
 
+class FitDict(TypedDict):
+    """:class:`FitResult` as JSON (:meth:`FitResult.as_dict`)."""
+
+    method: str
+    b0: float
+    b1: float
+    residual_rms: float
+    iterations: int
+    converged: bool
+
+
 @dataclass(frozen=True)
 class FitResult:
     """One fit of (b0, b1)."""
@@ -63,7 +75,7 @@ class FitResult:
     converged: bool
     """Stopping rule met (gradient below lambda / least_squares success)."""
 
-    def as_dict(self) -> dict[str, float | int | bool | str]:
+    def as_dict(self) -> FitDict:
         """JSON-ready fields."""
         return {"method": self.method, "b0": self.b0, "b1": self.b1,
                 "residual_rms": self.residual_rms, "iterations": self.iterations,

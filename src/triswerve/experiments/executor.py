@@ -15,10 +15,13 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Any, Protocol, TypeVar
+from typing import TYPE_CHECKING, Protocol, TypeVar
 
 from triswerve.errors import ConfigError
 from triswerve.io import ProgressFn, no_progress
+
+if TYPE_CHECKING:  # the [cluster] extra; imported where a DaskExecutor is built
+    from distributed import Client
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -31,8 +34,8 @@ class Executor(Protocol):
     """Short description for reports (e.g. ``"processes x2"``)."""
 
     def map(
-        self, fn: Callable[[Any], Any], tasks: Sequence[Any], progress: ProgressFn = no_progress
-    ) -> list[Any]:
+        self, fn: Callable[[T], R], tasks: Sequence[T], progress: ProgressFn = no_progress
+    ) -> list[R]:
         """``[fn(t) for t in tasks]``, possibly in parallel."""
         ...
 
@@ -43,9 +46,9 @@ class SerialExecutor:
     name = "serial"
 
     def map(
-        self, fn: Callable[[Any], Any], tasks: Sequence[Any], progress: ProgressFn = no_progress
-    ) -> list[Any]:
-        out = []
+        self, fn: Callable[[T], R], tasks: Sequence[T], progress: ProgressFn = no_progress
+    ) -> list[R]:
+        out: list[R] = []
         for i, t in enumerate(tasks):
             out.append(fn(t))
             progress(i + 1, len(tasks), "tasks")
@@ -62,15 +65,15 @@ class ProcessExecutor:
         self.name = f"processes x{jobs}"
 
     def map(
-        self, fn: Callable[[Any], Any], tasks: Sequence[Any], progress: ProgressFn = no_progress
-    ) -> list[Any]:
-        results: list[Any] = [None] * len(tasks)
+        self, fn: Callable[[T], R], tasks: Sequence[T], progress: ProgressFn = no_progress
+    ) -> list[R]:
+        results: dict[int, R] = {}
         with ProcessPoolExecutor(max_workers=self.jobs) as pool:
             futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
             for done, fut in enumerate(as_completed(futures), start=1):
                 results[futures[fut]] = fut.result()
                 progress(done, len(tasks), "tasks")
-        return results
+        return [results[i] for i in range(len(tasks))]
 
 
 class DaskExecutor:
@@ -80,9 +83,8 @@ class DaskExecutor:
     pass one connected to a ``LocalCluster``).
     """
 
-    def __init__(
-        self, address: str | None = None, client: Any = None, connect_timeout_s: float = 10.0
-    ) -> None:
+    def __init__(self, address: str | None = None, client: Client | None = None,
+                 connect_timeout_s: float = 10.0) -> None:
         try:
             from distributed import Client
         except ImportError:
@@ -96,22 +98,24 @@ class DaskExecutor:
                 client = Client(address, timeout=connect_timeout_s)
             except OSError as e:
                 raise ConfigError(f"--scheduler {address}: cannot connect: {e}") from None
+        if client.scheduler is None:
+            raise ConfigError("--scheduler: the Dask client given is not connected")
         self.client = client
         self.name = f"dask {address or client.scheduler.address}"
 
     def map(
-        self, fn: Callable[[Any], Any], tasks: Sequence[Any], progress: ProgressFn = no_progress
-    ) -> list[Any]:
+        self, fn: Callable[[T], R], tasks: Sequence[T], progress: ProgressFn = no_progress
+    ) -> list[R]:
         from distributed import as_completed as dask_completed
 
         # pure=False: identical tasks (same seed) still run; results are deterministic anyway.
         futures = self.client.map(fn, list(tasks), pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
-        results: list[Any] = [None] * len(futures)
+        results: dict[int, R] = {}
         for done, fut in enumerate(dask_completed(futures), start=1):
             results[index[fut.key]] = fut.result()
             progress(done, len(futures), "tasks")
-        return results
+        return [results[i] for i in range(len(futures))]
 
 
 def make_executor(

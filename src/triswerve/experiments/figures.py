@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from triswerve.control.horizon import HorizonLaw
+from triswerve.experiments.fits import HorizonFits, LawParams, Sample
 from triswerve.experiments.settings import ReproductionSettings
 from triswerve.experiments.table1 import Table1Row
 from triswerve.experiments.tasks import RunTrace
@@ -138,7 +139,7 @@ def plot_horizon(trace: RunTrace, path: Path, *, title: str) -> Path:
     return path
 
 
-def plot_table1(rows: Sequence[Table1Row], sweep: np.ndarray, fits: Mapping[str, Any],
+def plot_table1(rows: Sequence[Table1Row], sweep: np.ndarray, fits: HorizonFits,
                 settings: ReproductionSettings, path: Path) -> Path:
     """Left: max |lateral error| over (kappa, Np) with the threshold contour; right: Np*
     against kappa, ours and the paper's, with the fitted laws."""
@@ -172,9 +173,8 @@ def plot_table1(rows: Sequence[Table1Row], sweep: np.ndarray, fits: Mapping[str,
 
     k_all = np.array([r.kappa_per_m for r in rows])
     ours = np.array([r.np_star for r in rows])
-    paper_fit = fits.get("paper", {})
-    pk = np.array(paper_fit.get("kappa_per_m", []))
-    pn = np.array(paper_fit.get("np_star", []))
+    pk = np.array(fits["paper"]["kappa_per_m"])
+    pn = np.array(fits["paper"]["np_star"])
     a1.plot(pk, pn, "ks", mfc="none", label="paper Table 1")
     a1.plot(k_all, ours, "o", color="C0",
             label=f"ours, < {1e3 * settings.threshold_m:g} mm (main)")
@@ -188,10 +188,11 @@ def plot_table1(rows: Sequence[Table1Row], sweep: np.ndarray, fits: Mapping[str,
         a1.plot(miss, np.full(miss.size, top + 0.7), "x", color="C3",
                 label=f"ours: no Np ≤ {top} met it")
     kk = np.linspace(0.0, max(5.0, float(k_all.max())), 200)
-    law_kw: dict[str, Any] = {"np_min": settings.np_min, "np_max": settings.np_max,
-              "kappa_max": settings.kappa_max}
-    for which, col in (("paper", "k"), ("ours", "C0")):
-        ls = fits.get(which, {}).get("least_squares")
+    law_kw: LawParams = {"np_min": settings.np_min, "np_max": settings.np_max,
+                         "kappa_max": settings.kappa_max}
+    drawn: tuple[tuple[Sample, str], ...] = (("paper", "k"), ("ours", "C0"))
+    for which, col in drawn:
+        ls = fits[which].get("least_squares")
         if ls:
             law = HorizonLaw(b0=ls["b0"], b1=ls["b1"], **law_kw)
             a1.plot(kk, law.continuous(kk), color=col, lw=0.9, ls="--",

@@ -10,11 +10,12 @@ import itertools
 import math
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from triswerve.experiments import table2 as t2mod
+from triswerve.experiments.fits import SAMPLES, HorizonFits
 from triswerve.experiments.tasks import RunKey
 from triswerve.experiments.timing import compare
 from triswerve.io import atomic_open
@@ -63,15 +64,13 @@ def _table1_md(res: ReproductionResult) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _fits_md(fits: dict[str, Any]) -> str:
+def _fits_md(fits: HorizonFits) -> str:
     lines = ["| samples | method | b0 | b1 | residual RMS [steps] | iterations | converged |",
              "|---|---|---|---|---|---|---|"]
-    for which in ("paper", "ours", "preview"):
-        d = fits.get(which)
-        if d is None:
-            continue
-        for method in ("gradient_descent", "least_squares"):
-            f = d.get(method)
+    for which in SAMPLES:
+        d = fits[which]
+        for method, f in (("gradient_descent", d.get("gradient_descent")),
+                          ("least_squares", d.get("least_squares"))):
             if not f:
                 lines.append(f"| {d['source']} | {method} | – | – | – | – | "
                              f"{d.get('error', 'not fitted')} |")

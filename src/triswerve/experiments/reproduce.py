@@ -31,7 +31,6 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -39,7 +38,7 @@ from triswerve.errors import ConfigError
 from triswerve.experiments import figures, table1, table2, tradeoff
 from triswerve.experiments.cache import RunCache
 from triswerve.experiments.executor import Executor, SerialExecutor
-from triswerve.experiments.fits import fitted_law, horizon_fits
+from triswerve.experiments.fits import HorizonFits, fitted_law, horizon_fits
 from triswerve.experiments.runs import (
     EXPERIMENT_SEED_STEP,
     EXPERIMENTS,
@@ -96,7 +95,7 @@ class ReproductionResult:
     """Executor description (e.g. ``processes x2``)."""
     table1: list[table1.Table1Row]
     """Our Table 1."""
-    fits: dict[str, Any]
+    fits: HorizonFits
     """Content of ``horizon_fit.json``."""
     table2: list[table2.Table2Row]
     """Table 2 rows (paper and ours)."""
@@ -306,7 +305,7 @@ def _write_text_csv(path: Path, header: list[str], rows: list[list[str]]) -> Non
         w.writerows(rows)
 
 
-def _fmt_cell(v: Any) -> str:
+def _fmt_cell(v: table2.CsvCell) -> str:
     if isinstance(v, bool):
         return "1" if v else "0"
     if isinstance(v, float):
@@ -433,7 +432,7 @@ class _Parts:
     """The tables of one reproduction, before they are written."""
 
     t1: list[table1.Table1Row]
-    fits: dict[str, Any]
+    fits: HorizonFits
     t2: list[table2.Table2Row]
     trows: list[tradeoff.TradeoffRow]
     runs: dict[TaskKey, RunResult]
@@ -456,7 +455,7 @@ def _untuned_runs(sn: _Session) -> tuple[dict[TaskKey, RunResult], list[Controll
     return runs, base_specs, trade_specs
 
 
-def _own_law_runs(sn: _Session, runs: dict[TaskKey, RunResult], fits: dict[str, Any]
+def _own_law_runs(sn: _Session, runs: dict[TaskKey, RunResult], fits: HorizonFits
                   ) -> tuple[list[ControllerSpec], list[ControllerSpec]]:
     """Step 2: DMPC with the law fitted to our Table 1 in Table 2, and the trade-off's
     variants with our fitted laws (added to ``runs``).  Returns the added Table-2
@@ -568,7 +567,7 @@ def _write_traces(out: Path, runs: dict[TaskKey, RunResult]) -> Path:
 
 
 def _write_figures(out: Path, runs: dict[TaskKey, RunResult], trajs: dict[str, Trajectory],
-                   t1: list[table1.Table1Row], sweep: np.ndarray, fits: dict[str, Any],
+                   t1: list[table1.Table1Row], sweep: np.ndarray, fits: HorizonFits,
                    trows: list[tradeoff.TradeoffRow], cfg: ReproductionSettings,
                    wrote: Callable[[Path], Path]) -> None:
     figures.plot_table1(t1, sweep, fits, cfg, wrote(out / "table1.png"))
@@ -614,8 +613,8 @@ def _write_figures(out: Path, runs: dict[TaskKey, RunResult], trajs: dict[str, T
                                    title=f"{traj.name}: around DMPC's largest lateral error")
 
 
-def _results_json(r: ReproductionResult) -> dict[str, Any]:
-    def nan_none(v: Any) -> Any:
+def _results_json(r: ReproductionResult) -> dict[str, object]:
+    def nan_none(v: object) -> object:
         return None if isinstance(v, float) and not math.isfinite(v) else v
 
     from dataclasses import asdict

@@ -13,7 +13,7 @@ import csv
 import math
 from dataclasses import dataclass, field, replace
 from importlib import resources
-from typing import Any
+from typing import TypedDict
 
 from triswerve.experiments.timing import ComputeSummary
 
@@ -43,7 +43,22 @@ def paper_table2() -> dict[str, dict[str, float]]:
             for r in csv.DictReader(text.splitlines())}
 
 
-def paper_claim_check() -> dict[str, Any]:
+CsvCell = float | str | int
+"""One cell of a CSV row before it is formatted."""
+
+
+class ClaimCheck(TypedDict):
+    """The paper's Table 2 against its text (:func:`paper_claim_check`)."""
+
+    claimed_pct: dict[str, float]
+    """The improvements the text claims [%], ``lateral`` and ``heading``."""
+    implied_by_table2_pct: dict[str, float]
+    """:func:`relative_improvement` of each of :data:`METRICS` on the paper's Table 2 [%]."""
+    rmse_exceeds_max: dict[str, bool]
+    """Whether a row's RMSE is above its maximum, ``lateral`` and ``heading``."""
+
+
+def paper_claim_check() -> ClaimCheck:
     """What the paper's Table 2 implies against what the paper claims."""
     t = paper_table2()
     implied = {m: relative_improvement(t["MPC"][m], t["DMPC"][m]) for m in METRICS}
@@ -146,7 +161,7 @@ def with_improvements(rows: list[Table2Row]) -> list[Table2Row]:
     return out
 
 
-def row_values(r: Table2Row) -> list[Any]:
+def row_values(r: Table2Row) -> list[CsvCell]:
     """The CSV cells of a row."""
     c = r.compute
     return [r.experiment, r.source, r.method, r.increments, r.horizon,
@@ -154,7 +169,7 @@ def row_values(r: Table2Row) -> list[Any]:
             *r.improvement_pct.values(), *(getattr(c, f) for f in COMPUTE_EXTRA.values())]
 
 
-def _fmt(v: Any, spec: str) -> str:
+def _fmt(v: CsvCell, spec: str) -> str:
     if isinstance(v, float):
         return "–" if not math.isfinite(v) else format(v, spec)
     return str(v)

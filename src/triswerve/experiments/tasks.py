@@ -13,7 +13,6 @@ import hashlib
 import math
 import pickle
 from dataclasses import asdict, dataclass, field, replace
-from typing import Any
 
 import numpy as np
 
@@ -25,7 +24,7 @@ from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
 from triswerve.sim.config import PlantConfig
 from triswerve.sim.runlog import RunLog
-from triswerve.types import FloatArray
+from triswerve.types import FloatArray, JsonObject
 
 TIMING_FIELDS = ("solve_time_median_us", "solve_time_p99_us", "solve_time_max_us")
 """Metric fields that measure the machine, not the controller's accuracy."""
@@ -269,12 +268,12 @@ def run_task(task: RunTask) -> RunResult:
                      trace=trace)
 
 
-def accuracy_view(result: RunResult) -> dict[str, Any]:
+def accuracy_view(result: RunResult) -> JsonObject:
     """Everything in a result that must not depend on the executor (timings left out)."""
     d = asdict(result.metrics)
     for name in TIMING_FIELDS:
         d.pop(name)
-    out: dict[str, Any] = {"key": str(result.key), "controller": asdict(result.controller), **d}
+    out: JsonObject = {"key": str(result.key), "controller": asdict(result.controller), **d}
     if result.cmd_twist is not None:
         out["cmd_twist"] = np.asarray(result.cmd_twist).tolist()
     if result.trace is not None:

@@ -16,9 +16,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
 
+from triswerve.experiments.fits import LawParams
 from triswerve.experiments.settings import ReproductionSettings
+from triswerve.experiments.table2 import CsvCell
 from triswerve.experiments.tasks import ControllerSpec, RunKey, RunResult, TaskKey
 from triswerve.experiments.timing import ComputeSummary, TimingStats
 
@@ -39,8 +40,8 @@ def tradeoff_controllers(settings: ReproductionSettings,
     our preview-demand horizon (``Preview``: its default law; ``Preview own law``: the
     law fitted to our Table 1 over its range, ``preview_law``).
     """
-    lawkw: dict[str, Any] = {"np_min": settings.np_min, "np_max": settings.np_max,
-                             "kappa_max": settings.kappa_max}
+    lawkw: LawParams = {"np_min": settings.np_min, "np_max": settings.np_max,
+                        "kappa_max": settings.kappa_max}
     out = [ControllerSpec("mpc", np=n, nc=None) for n in settings.tradeoff_horizons]
     out += [ControllerSpec("mpc", np=n, nc=settings.small_nc)
             for n in settings.tradeoff_horizons if n > settings.small_nc]
@@ -133,7 +134,7 @@ COLUMNS = ["controller", "kind", "np", "nc", "increments", "r_scale", "lateral_r
 """Header of ``tradeoff.csv``."""
 
 
-def csv_values(row: TradeoffRow) -> list[Any]:
+def csv_values(row: TradeoffRow) -> list[CsvCell]:
     """The cells of ``row`` in :data:`COLUMNS` order."""
     return [getattr(row.compute, COMPUTE_COLUMNS[c]) if c in COMPUTE_COLUMNS
             else getattr(row, c) for c in COLUMNS]
