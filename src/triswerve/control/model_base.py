@@ -8,6 +8,13 @@ limit rows of the QP, the final guard's clip, a controlled stop, and the command
 the plant.  The built-in models are :class:`~triswerve.control.models.BodyModel`
 (u = body twist) and :class:`~triswerve.control.models.ModuleModel` (u = wheel speeds and
 steering angles); a user passes their own object as ``LtvMpc(..., model=obj)``.
+
+A model may also offer ``period_bounds(...)`` (see
+:meth:`~triswerve.control.models.BodyModel.period_bounds`): the whole period's bounds in
+one call, which the MPC uses for its default period when the method exists and does not
+return None.  It is an optimisation, not part of the protocol: without it the MPC
+assembles the same bounds from :meth:`ControlModel.increment_shift` and
+:meth:`ControlModel.limit_rows`.
 """
 
 from __future__ import annotations
