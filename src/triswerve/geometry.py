@@ -18,6 +18,14 @@ def wrap_angle(a: ArrayLike) -> FloatArray:
     return np.where(w == -np.pi, np.pi, w)
 
 
+def wrap_angle_scalar(a: float) -> float:
+    """:func:`wrap_angle` of one float in plain arithmetic, for per-period code where
+    numpy's per-call cost dominates (the same operations; a property test checks them
+    equal)."""
+    w = (a + math.pi) % (2.0 * math.pi) - math.pi
+    return math.pi if w == -math.pi else w
+
+
 def rotation(theta: ArrayLike) -> FloatArray:
     """Rotation matrices R(theta) mapping {B} to {W}, shape (..., 2, 2)."""
     th = np.asarray(theta, dtype=float)

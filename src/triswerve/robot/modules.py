@@ -18,11 +18,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from triswerve.errors import ConfigError
+from triswerve.geometry import wrap_angle_scalar
 from triswerve.robot.kinematics import inverse_kinematics_many
 from triswerve.robot.params import RobotParams
 from triswerve.types import DEFAULT_DT, BodyTwist, ControlCommand, FloatArray, ModuleStates
 
-_TWO_PI = 2.0 * math.pi
 _HALF_PI = 0.5 * math.pi
 
 
@@ -172,8 +172,8 @@ class ModuleCommander:
         out_a: list[float] = []
         for v, x, y, c, vp in zip(speeds, wx, wy, self._angles.tolist(), self._speeds,
                                   strict=True):
-            # Nearer of delta and delta + pi (optimize_modules): d wrapped to [-pi, pi).
-            d = (math.atan2(y, x) - c + math.pi) % _TWO_PI - math.pi
+            # Nearer of delta and delta + pi (optimize_modules).
+            d = wrap_angle_scalar(math.atan2(y, x) - c)
             if abs(d) > _HALF_PI:
                 v, a = -v, c + d - math.copysign(math.pi, d)
             else:

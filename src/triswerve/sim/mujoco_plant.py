@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from triswerve.errors import ConfigError
-from triswerve.geometry import yaw_from_unit_quaternion_scalar
+from triswerve.geometry import wrap_angle_scalar, yaw_from_unit_quaternion_scalar
 from triswerve.robot.kinematics import fk_residual_scalar
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep, substep_count
@@ -33,7 +33,6 @@ TIP_LIMIT = 0.6
 """Roll or pitch beyond which the run is ``terminated`` (the robot fell over) [rad]."""
 
 
-_TWO_PI = 2.0 * math.pi
 
 
 class MujocoPlant:
@@ -309,7 +308,7 @@ def _limit_set_points(speeds: list[float], angles: list[float], steer_prev: list
             v = 0.0
         # Clamps written as comparisons: cheaper than min(max(...)) calls, the same
         # numbers for finite values.
-        da = (a - a_prev + math.pi) % _TWO_PI - math.pi
+        da = wrap_angle_scalar(a - a_prev)
         dv = v - v_prev
         steer.append(a_prev + (da if -max_dsteer <= da <= max_dsteer
                                else (max_dsteer if da > 0.0 else -max_dsteer)))

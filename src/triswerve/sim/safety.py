@@ -14,6 +14,7 @@ from typing import ClassVar
 import numpy as np
 
 from triswerve.errors import ConfigError
+from triswerve.geometry import wrap_angle
 from triswerve.robot.params import RobotParams
 from triswerve.sim.base import PlantStep
 from triswerve.types import ControlCommand, FloatArray
@@ -112,7 +113,7 @@ class SafetyWatchdog:
         if self.stop_time is None:
             enc = ps.observation.modules
             measured = enc.angles
-            err = np.abs((command.modules.angles - measured + np.pi) % (2 * np.pi) - np.pi)
+            err = np.abs(wrap_angle(command.modules.angles - measured))
             self._err_steps = np.where(err > cfg.steer_error_limit, self._err_steps + 1, 0)
             w = np.empty(2 * enc.n)
             w[0::2] = enc.speeds * np.cos(measured)
