@@ -100,7 +100,7 @@ def run(job: tuple) -> dict:  # type: ignore[type-arg]
         np_ = int(name.split("=")[1].split()[0])
         tracker = make_tracker(PARAMS, TrackerConfig(prediction_horizon=np_, control_horizon=5,
                                                      body=body), "mpc", horizon=np_)
-    log = run_closed_loop(make_plant("mujoco", PARAMS, dt=traj.dt), tracker, traj, seed=seed,
+    log = run_closed_loop(make_plant(PARAMS, "mujoco", dt=traj.dt), tracker, traj, seed=seed,
                           params=PARAMS)
     m = metrics_from_log(log, traj)
     lateral = np.abs(path_errors(log.t, log.true_pose, traj).lateral)

@@ -79,7 +79,7 @@ def _mujoco_open_loop(params: object) -> np.ndarray:
     from triswerve.sim.factory import make_plant
     from triswerve.types import BodyTwist, ControlCommand, ModuleStates
 
-    plant = make_plant("mujoco", params)  # type: ignore[arg-type]
+    plant = make_plant(params, "mujoco")  # type: ignore[arg-type]
     n = plant.params.n_modules  # type: ignore[attr-defined]
     rows = []
     step = plant.reset(seed=3)

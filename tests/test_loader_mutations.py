@@ -107,9 +107,9 @@ def test_trajectory_csv_mutations(tmp_path, base, seed):
     if traj is None:
         return
     if base is TIMED_CSV:  # the user's times: within the limits themselves
-        assert max(float(np.max(v)) for v in sample_usage(traj, PAPER).values()) <= 1.011
+        assert max(float(np.max(v)) for v in sample_usage(PAPER, traj).values()) <= 1.011
     else:  # a path: within the headroom the profile promises
-        assert float(np.max(headroom_excess(traj, PAPER))) <= 1.011
+        assert float(np.max(headroom_excess(PAPER, traj))) <= 1.011
 
 
 @SETTINGS

@@ -131,7 +131,7 @@ def test_unknown_planner_is_a_config_error():
 
 def test_unknown_plant_is_a_config_error():
     with pytest.raises(ConfigError, match="plant 'MuJoCo': unknown"):
-        triswerve.make_plant("MuJoCo", triswerve.load_robot("paper"))
+        triswerve.make_plant(triswerve.load_robot("paper"), "MuJoCo")
 
 
 def test_lattice_and_smoothing_settings_are_config_errors():

@@ -66,7 +66,7 @@ class _Shadow:
 def test_commands_equal_python(paper, ctracker, plant_name, traj_name, offset) -> None:
     traj = builtin_trajectory(traj_name, paper)
     sh = _Shadow(make_tracker(paper, TrackerConfig(), "dmpc"), ctracker)
-    run_closed_loop(make_plant(plant_name, paper, dt=traj.dt), sh, traj, seed=0,
+    run_closed_loop(make_plant(paper, plant_name, dt=traj.dt), sh, traj, seed=0,
                     initial_offset=offset)
     assert len(sh.rows) == len(traj)
     np_py = [r[0] for r in sh.rows]
@@ -92,7 +92,7 @@ def test_tracking_accuracy_equals_python(paper, ctracker, plant_name) -> None:
     out = {}
     for name, tracker in (("py", make_tracker(paper, TrackerConfig(), "dmpc")),
                           ("c", ctracker)):
-        log = run_closed_loop(make_plant(plant_name, paper, dt=traj.dt), tracker, traj,
+        log = run_closed_loop(make_plant(paper, plant_name, dt=traj.dt), tracker, traj,
                               seed=0, initial_offset=(0.05, -0.05, 0.1))
         out[name] = (metrics_from_log(log, traj), log)
     mp, mc = out["py"][0], out["c"][0]
@@ -143,7 +143,7 @@ def test_non_finite_pose_takes_the_same_fallback(paper, ctracker) -> None:
         def reset(self, traj, pose) -> None:
             sh.reset(traj, pose)
 
-    run_closed_loop(make_plant("kinematic", paper, dt=traj.dt), _Drop(None, None), traj,
+    run_closed_loop(make_plant(paper, "kinematic", dt=traj.dt), _Drop(None, None), traj,
                     seed=0, initial_offset=(0.05, -0.05, 0.1))
     for k in (100, 101, 300):
         assert sh.rows[k][2] == "fallback_shifted"
@@ -159,7 +159,7 @@ def test_fixed_horizon_export_equals_python(paper, tmp_path: Path) -> None:
     ct = CTracker(ExportSpec(paper, cfg, controller="mpc"), tmp_path / "mpc")
     traj = builtin_trajectory("figure-eight", paper)
     sh = _Shadow(make_tracker(paper, cfg, "mpc"), ct)
-    run_closed_loop(make_plant("kinematic", paper, dt=traj.dt), sh, traj, seed=0,
+    run_closed_loop(make_plant(paper, "kinematic", dt=traj.dt), sh, traj, seed=0,
                     initial_offset=(0.05, -0.05, 0.1))
     assert {r[1] for r in sh.rows} == {10}
     assert [r[0] for r in sh.rows] == [r[1] for r in sh.rows]

@@ -18,7 +18,7 @@ def test_spin_while_translating_keeps_the_yaw_and_wheel_headroom(robot: RobotPar
                                                                  speed: float | None) -> None:
     xy = np.stack([np.linspace(0.0, 3.0, 61), np.zeros(61)], axis=1)
     heading = np.linspace(0.0, 8.0 * np.pi, 61)  # four turns over 3 m
-    use = limit_usage(trajectory_from_path(robot, xy, heading=heading, speed=speed), robot)
+    use = limit_usage(robot, trajectory_from_path(robot, xy, heading=heading, speed=speed))
     f = robot.limits.reference_fraction
     # Imposed on a 5 mm grid by an explicit scheme: within 15 % of the design cap (the
     # property test of test_speed_profile measured 11 % at worst); measured here

@@ -51,7 +51,7 @@ def test_reference_keeps_the_promised_headroom(path, robot, speed):
         # Only the documented refusal: a tangent heading cannot follow a cusp.
         assert "cusp" in str(e)
         return
-    use = limit_usage(traj, robot)
+    use = limit_usage(robot, traj)
     f = robot.limits.reference_fraction
     tol = 1.0 + HEADROOM_TOLERANCE
     for key in HEADROOM_KEYS:

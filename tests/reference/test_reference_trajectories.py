@@ -152,7 +152,7 @@ def test_cusp_stops_with_fixed_heading_and_is_rejected_with_tangent_heading():
     i = int(np.argmax(traj.states[:, 0]))
     assert traj.states[i, 0] == pytest.approx(1.0, abs=1e-3)
     assert traj.speed[i - 1] < 0.05 and traj.speed[i] < 0.05
-    assert limit_usage(traj, PAPER)["body_accel"] <= 1 + 1e-3
+    assert limit_usage(PAPER, traj)["body_accel"] <= 1 + 1e-3
     with pytest.raises(TrajectoryError, match="cusp"):
         trajectory_from_path(PAPER, xy)
 
@@ -191,7 +191,7 @@ def test_complex_from_planner():
     np.testing.assert_allclose(traj.states[0], poses[0], atol=1e-9)
     np.testing.assert_allclose(traj.states[-1, :2], poses[-1, :2], atol=1e-9)
     np.testing.assert_allclose(_replay(traj), traj.states, atol=1e-9, rtol=0)
-    use = limit_usage(traj, PAPER)
+    use = limit_usage(PAPER, traj)
     assert use["yaw_rate"] <= 1 + 1e-3 and use["wheel_speed"] <= 1 + 1e-3
     assert use["lateral_accel"] <= 1.01 and use["body_speed"] <= 1 + 1e-9
     # The planner's headings are kept: at each planner point's arc length (nearest

@@ -31,7 +31,7 @@ def test_trajectory_respects_limits(path, robot, speed):
     approximately (explicit scheme on a 5 mm grid): within 15 %, measured worst 11 %."""
     xy, heading = path
     traj = trajectory_from_path(robot, xy, heading=heading, speed=speed)
-    use = limit_usage(traj, robot)
+    use = limit_usage(robot, traj)
     # Caps hold at the grid nodes; the 10 ms resampling between them may pass one by
     # round-off (measured 1.1e-5 relative on a path whose heading jumps).
     assert use["body_speed"] <= 1.0 + 1e-4
@@ -129,7 +129,7 @@ def test_yaw_rate_limit_binds_when_spinning_while_driving():
         # Headings per point change by < pi (consecutive headings are unwrapped).
         traj = trajectory_from_path(PAPER, xy, heading=rate * x)
         v = traj.speed
-        use = limit_usage(traj, PAPER)
+        use = limit_usage(PAPER, traj)
         assert np.max(v) <= expect * (1 + 1e-3)
         assert use["yaw_rate"] <= f + 1e-3 and use["wheel_speed"] <= f + 1e-3
 
@@ -141,6 +141,6 @@ def test_wheel_speed_limit_binds():
     x = np.linspace(0.0, 4.0, 81)
     xy = np.column_stack([x, np.zeros_like(x)])
     traj = trajectory_from_path(robot, xy, heading=5.0 * x)
-    use = limit_usage(traj, robot)
+    use = limit_usage(robot, traj)
     assert use["wheel_speed"] == pytest.approx(robot.limits.reference_fraction, abs=1e-2)
     assert use["body_speed"] < 0.7

@@ -15,8 +15,8 @@ from triswerve.types import ModuleStates
 
 @pytest.mark.parametrize("name", ["kinematic", "actuated"])
 def test_every_builtin_plant_conforms(paper, name):
-    check_plant(make_plant(name, paper, PlantConfig()))
-    check_plant(make_plant(name, paper, PlantConfig(sensors=SensorConfig(pose_rate_hz=30.0,
+    check_plant(make_plant(paper, name, PlantConfig()))
+    check_plant(make_plant(paper, name, PlantConfig(sensors=SensorConfig(pose_rate_hz=30.0,
                                                                        pose_dropout_prob=0.2))))
 
 
@@ -59,4 +59,4 @@ def test_unknown_plant_name(paper):
     from triswerve.errors import ConfigError
 
     with pytest.raises(ConfigError, match="plant 'wobbly'"):
-        make_plant("wobbly", paper, PlantConfig())
+        make_plant(paper, "wobbly", PlantConfig())

@@ -34,7 +34,7 @@ def test_a_trajectory_at_another_period_than_the_plant_s_is_refused():
 def test_a_plant_instance_is_checked_against_the_period_asked_for():
     with pytest.raises(ConfigError, match=r"plant steps 0\.01 s but the control period is "
                                           r"0\.02 s"):
-        make_plant(KinematicPlant(PAPER, dt=0.01), PAPER, dt=0.02)
+        make_plant(PAPER, KinematicPlant(PAPER, dt=0.01), dt=0.02)
 
 
 def test_plant_and_tracker_run_at_the_trajectory_s_period():

@@ -86,8 +86,8 @@ def _drive(plant: FaultyPlant | object, n: int, seed: int = 3) -> list[PlantStep
 def test_a_user_fault_satisfies_the_protocol_and_acts_on_the_observation() -> None:
     fault = YawBias(bias=0.25, start=0.2)
     assert isinstance(fault, PlantFault)
-    plain = _drive(make_plant("actuated", PAPER), 50)
-    faulty_plant = FaultyPlant(make_plant("actuated", PAPER), FaultConfig((fault,)), PAPER)
+    plain = _drive(make_plant(PAPER, "actuated"), 50)
+    faulty_plant = FaultyPlant(make_plant(PAPER, "actuated"), FaultConfig((fault,)), PAPER)
     faulty = _drive(faulty_plant, 50)
     for a, b in zip(plain, faulty, strict=True):
         t = a.observation.time
@@ -99,7 +99,7 @@ def test_a_user_fault_satisfies_the_protocol_and_acts_on_the_observation() -> No
 
 
 def test_a_user_command_fault_reaches_the_plant_and_keeps_the_contract() -> None:
-    fp = FaultyPlant(make_plant("actuated", PAPER),
+    fp = FaultyPlant(make_plant(PAPER, "actuated"),
                      FaultConfig((YawBias(bias=0.0, start=0.2, brake=True, std_x=0.01),
                                   SafetyStop(enabled=False))), PAPER)
     steps = _drive(fp, 150)

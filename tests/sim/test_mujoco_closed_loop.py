@@ -32,7 +32,7 @@ PAPER = RobotParams.paper()
     ("straight", 0.005, 0), ("figure-eight", 0.010, 0), ("figure-eight", 0.010, 2)])
 def test_dmpc_on_mujoco_has_bounded_lateral_error(name: str, bound: float, seed: int) -> None:
     traj = load_trajectory(name, PAPER)
-    plant = make_plant("mujoco", PAPER)
+    plant = make_plant(PAPER, "mujoco")
     assert isinstance(plant, MujocoPlant)
     log = run_closed_loop(plant, make_tracker(PAPER, None, "dmpc"), traj, seed=seed)
     assert len(log) == len(traj)
@@ -47,7 +47,7 @@ def test_dmpc_on_mujoco_has_bounded_lateral_error(name: str, bound: float, seed:
 def test_four_module_robot_tracks_on_mujoco() -> None:
     p = RobotParams.swerve4()
     traj = load_trajectory("circle", p)
-    log = run_closed_loop(make_plant("mujoco", p), make_tracker(p, None, "dmpc"), traj, seed=0)
+    log = run_closed_loop(make_plant(p, "mujoco"), make_tracker(p, None, "dmpc"), traj, seed=0)
     assert len(log) == len(traj) and log.n_modules == 4
     assert metrics_from_log(log, traj).lateral_error_max_m < 0.03
 

@@ -35,36 +35,36 @@ def registered() -> Iterator[None]:
 
 
 def test_names_build_their_plants_at_the_default_period() -> None:
-    plant = make_plant("actuated", PAPER)
+    plant = make_plant(PAPER, "actuated")
     assert isinstance(plant, ActuatedPlant) and plant.dt == 0.01
-    assert make_plant("kinematic", PAPER, dt=0.02).dt == 0.02
+    assert make_plant(PAPER, "kinematic", dt=0.02).dt == 0.02
     assert plant_names()[:3] == ("kinematic", "actuated", "mujoco")
     with pytest.raises(ConfigError, match="plant 'MuJoCo': unknown; expected one of kinematic"):
-        make_plant("MuJoCo", PAPER)
+        make_plant(PAPER, "MuJoCo")
 
 
 def test_model_options_build_a_mujoco_plant_with_them() -> None:
     opt = ModelOptions(payload_mass=1.5)
-    plant = make_plant(opt, PAPER, PlantConfig(latency_steps=0))
+    plant = make_plant(PAPER, opt, PlantConfig(latency_steps=0))
     assert type(plant).__name__ == "MujocoPlant"
     assert plant.options is opt  # type: ignore[attr-defined]
 
 
 def test_an_instance_passes_through_and_its_period_is_checked() -> None:
     mine = KinematicPlant(PAPER, dt=0.02)
-    assert make_plant(mine, PAPER) is mine
-    assert make_plant(mine, PAPER, dt=0.02) is mine
+    assert make_plant(PAPER, mine) is mine
+    assert make_plant(PAPER, mine, dt=0.02) is mine
     with pytest.raises(ConfigError, match=r"plant dt: the plant steps 0\.02 s but the control "
                                           r"period is 0\.01 s"):
-        make_plant(mine, PAPER, dt=0.01)
+        make_plant(PAPER, mine, dt=0.01)
     with pytest.raises(ConfigError, match="already configured"):
-        make_plant(mine, PAPER, PlantConfig())
+        make_plant(PAPER, mine, PlantConfig())
     with pytest.raises(ConfigError, match="expected a name"):
-        make_plant(3.0, PAPER)  # type: ignore[arg-type]
+        make_plant(PAPER, 3.0)  # type: ignore[arg-type]
 
 
 def test_a_registered_plant_is_built_by_name_and_offered_by_the_cli(registered: None) -> None:
-    plant = make_plant("slow_kinematic", PAPER)
+    plant = make_plant(PAPER, "slow_kinematic")
     assert isinstance(plant, SlowKinematic)
     check_plant(plant)
     with pytest.raises(ValueError, match="already registered"):

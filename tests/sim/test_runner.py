@@ -128,7 +128,7 @@ def test_a_tracker_without_a_horizon_fills_only_what_it_has() -> None:
             cmd: ControlCommand = self.cmd.command(u)
             return cmd, SolveInfo(status="optimal")
 
-    log = run_closed_loop(make_plant("kinematic", params), Feedforward(), traj, seed=0)
+    log = run_closed_loop(make_plant(params, "kinematic"), Feedforward(), traj, seed=0)
     assert len(log) == len(traj) and np.all(log.horizon == 0)
     m = metrics_from_log(log, traj)
     assert m.horizon_min is None and m.horizon_mean is None

@@ -42,7 +42,7 @@ def test_generated_references_respect_the_limits(seed, index, heading, robot):
     case = generate_case(seed, index, params, robot=robot,
                          space=CaseSpace(headings=(heading,)))
     assert case.heading == heading
-    ratios = reference_ratios(case.reference, params)
+    ratios = reference_ratios(params, case.reference)
     assert ratios == case.usage
     for q, allowed in allowed_fractions(params).items():
         assert ratios[q] <= allowed * (1 + DEFAULT_TOLERANCE), q
@@ -119,7 +119,7 @@ def test_a_reference_beyond_the_limits_is_flagged():
     x = np.where(t < 2, 0.5 * t, 1.0)
     y = np.where(t < 2, 0.0, 0.5 * (t - 2))
     traj = trajectory_from_samples(t, np.column_stack([x, y, np.zeros_like(t)]))
-    problems = reference_violations(traj, PAPER)
+    problems = reference_violations(PAPER, traj)
     assert any(p.startswith("steer_rate") for p in problems)
     assert any(p.startswith("body_accel") for p in problems)
 
@@ -139,7 +139,7 @@ def test_an_infeasible_draw_is_drawn_again(monkeypatch):
     monkeypatch.setattr(cases_module, "random_reference", first_bad)
     case = generate_case(5, 0, PAPER)
     assert case.attempts == 2 and len(calls) == 2
-    assert not reference_violations(case.reference, PAPER)
+    assert not reference_violations(PAPER, case.reference)
 
 
 def test_stop_and_turn_rotates_in_place_and_spin_turns_while_moving():

@@ -143,7 +143,7 @@ def _kinematic(params: Any, repeats: int) -> dict[str, Any]:
     plant: list[tuple[float, float]] = []
     tracker: list[tuple[float, float]] = []
     for _ in range(repeats):
-        probe = _LoopProbe(make_plant("kinematic", params))
+        probe = _LoopProbe(make_plant(params, "kinematic"))
         log = run_closed_loop(probe, make_tracker(params, None, "dmpc"), traj, seed=0)
         st = np.array(probe.stamps)
         assert log.call_cpu_us is not None  # the runner records it
@@ -175,7 +175,7 @@ class _Run:
         self.mujoco = import_mujoco()
         self.traj = load_trajectory(name, params)
         self.start = initial_pose(self.traj)
-        plant = make_plant("mujoco", params)
+        plant = make_plant(params, "mujoco")
         assert isinstance(plant, MujocoPlant)
         self.plant = plant
         self.samples: dict[str, list[tuple[float, float]]] = {p: [] for p in PARTS}

@@ -119,10 +119,10 @@ def choose_plant(requested: str | None, params: RobotParams) -> PlantChoice:
         if requested not in PLANTS:
             raise ConfigError(f"plant '{requested}': unknown; expected one of "
                               f"{', '.join(PLANTS)}")
-        make_plant(requested, params)  # fail early with the plant's own error
+        make_plant(params, requested)  # fail early with the plant's own error
         return PlantChoice(requested, "requested with --plant")
     try:
-        make_plant("mujoco", params)
+        make_plant(params, "mujoco")
     except Exception as e:  # any failure to build the physics model: fall back
         return PlantChoice("actuated", f"default; MuJoCo plant unavailable ({e})")
     return PlantChoice("mujoco", "default: the MuJoCo physics plant builds, and a run costs "

@@ -243,7 +243,7 @@ def run_task_log(task: RunTask) -> RunLog:
 
     spec = task.controller
     tracker = spec.make(task.params)
-    plant = make_plant(task.plant, task.params, task.plant_config, dt=task.trajectory.dt)
+    plant = make_plant(task.params, task.plant, task.plant_config, dt=task.trajectory.dt)
     return run_closed_loop(plant, tracker, task.trajectory, seed=task.seed, params=task.params)
 
 

@@ -102,7 +102,7 @@ def record_segment(ctracker: CTracker, params: RobotParams, traj: Trajectory, *,
 
     n = len(traj) if steps is None else min(int(steps), len(traj))
     rec = _Recorder(ctracker, n)
-    run_closed_loop(make_plant(plant, params, dt=traj.dt), rec, traj, seed=seed,
+    run_closed_loop(make_plant(params, plant, dt=traj.dt), rec, traj, seed=seed,
                     initial_offset=initial_offset)
     rows = rec.rows[:n]
     st, ct = np.asarray(traj.states, float), np.asarray(traj.controls, float)

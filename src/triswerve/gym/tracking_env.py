@@ -126,7 +126,7 @@ class TrackingEnv(gym.Env[FloatArray, FloatArray]):
                               "action_cost >= 0 expected")
         self.params = params
         self.reference = reference
-        self.plant: Plant = make_plant(plant, params, plant_config, dt=reference.dt)
+        self.plant: Plant = make_plant(params, plant, plant_config, dt=reference.dt)
         self.action: ActionKind = action
         self.preview, self.stride = int(preview), int(stride)
         self.initial_offset = np.asarray(initial_offset, dtype=float)

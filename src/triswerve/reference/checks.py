@@ -15,7 +15,7 @@ HEADROOM_KEYS = ("yaw_rate", "wheel_speed", "body_accel", "yaw_accel", "wheel_ac
 ask for the full limit) and lateral acceleration within the full limit (traction)."""
 
 
-def sample_usage(traj: Trajectory, params: RobotParams) -> dict[str, FloatArray]:
+def sample_usage(params: RobotParams, traj: Trajectory) -> dict[str, FloatArray]:
     """Each limited quantity divided by its limit, per sample (shape (K,) each).
 
     Computed from the discrete controls (each held for ``dt``): speed, yaw rate and
@@ -49,7 +49,7 @@ def sample_usage(traj: Trajectory, params: RobotParams) -> dict[str, FloatArray]
     return out
 
 
-def limit_usage(traj: Trajectory, params: RobotParams) -> dict[str, float]:
+def limit_usage(params: RobotParams, traj: Trajectory) -> dict[str, float]:
     """Largest value of each limited quantity divided by its limit (<= 1 is within).
 
     The maxima of :func:`sample_usage`.
@@ -60,7 +60,7 @@ def limit_usage(traj: Trajectory, params: RobotParams) -> dict[str, float]:
         Keys ``body_speed``, ``lateral_accel``, ``yaw_rate``, ``wheel_speed``,
         ``body_accel``, ``yaw_accel``, ``wheel_accel`` [1].
     """
-    per = sample_usage(traj, params)
+    per = sample_usage(params, traj)
     out = {k: float(np.max(per[k])) for k in ("body_speed", "lateral_accel", "yaw_rate",
                                                "wheel_speed")}
     if len(traj) > 1:
@@ -69,10 +69,10 @@ def limit_usage(traj: Trajectory, params: RobotParams) -> dict[str, float]:
     return out
 
 
-def headroom_excess(traj: Trajectory, params: RobotParams) -> FloatArray:
+def headroom_excess(params: RobotParams, traj: Trajectory) -> FloatArray:
     """Per sample, the largest ratio of a quantity to what a path's reference promises:
     ``reference_fraction`` of the limit for :data:`HEADROOM_KEYS`, the full limit for
     lateral acceleration (> 1 breaks the promise), shape (K,)."""
-    per = sample_usage(traj, params)
+    per = sample_usage(params, traj)
     f = params.limits.reference_fraction
     return np.maximum.reduce([per[k] / f for k in HEADROOM_KEYS] + [per["lateral_accel"]])

@@ -110,7 +110,7 @@ def load_choreo(path: str | Path, params: RobotParams, *, dt: float = DEFAULT_DT
     """
     t, poses, rates = read_choreo(path)
     traj = trajectory_from_samples(t, poses, dt=dt, name=str(path), rates=rates)
-    usage = limit_usage(traj, params)
+    usage = limit_usage(params, traj)
     over = {k: v for k, v in usage.items() if v > 1.0 + LIMIT_TOLERANCE}
     if over:
         listing = ", ".join(f"{k} {v:.2f}x" for k, v in sorted(over.items(), key=lambda i: -i[1]))

@@ -316,7 +316,7 @@ def check_timed_limits(p: Path, traj: Trajectory, params: RobotParams, t: FloatA
     are the user's, so the whole limit applies, not the profile's headroom.  Measured on
     the resampled poses: speeds and wheel quantities as :func:`sample_usage`, the body's
     acceleration in {W} (tangential and centripetal) and its lateral part."""
-    per = sample_usage(traj, params)
+    per = sample_usage(params, traj)
     # Accelerations of the samples in {W}: v^2 kappa is unreliable where the robot stops
     # (a spline through nearly repeated points has huge curvature), so the body's
     # acceleration is the norm of the world velocity's change and the lateral part its

@@ -223,7 +223,7 @@ def trajectory_from_path(
     # the speed cap of the grid nodes it spans and build again.
     extra = np.full(len(s), np.inf)
     for _ in range(_REPAIRS):
-        excess = headroom_excess(traj, params)
+        excess = headroom_excess(params, traj)
         if float(np.max(excess)) <= 1.0 + HEADROOM_TOLERANCE:
             report(3, 3, "sampled")
             return traj
@@ -239,7 +239,7 @@ def trajectory_from_path(
         prof = speed_profile(*args, speed=speed, v_start=v_start, v_end=v_end,
                              extra_cap=extra)
         traj = trajectory_from_profile(geometry, profile_h, prof, dt, name)
-    worst = float(np.max(headroom_excess(traj, params)))
+    worst = float(np.max(headroom_excess(params, traj)))
     if worst > 1.0 + HEADROOM_TOLERANCE:
         raise TrajectoryError(
             f"{name}: the speed profile still exceeds the robot's limits with headroom by "

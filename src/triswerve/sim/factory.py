@@ -69,17 +69,17 @@ def _factory(name: str) -> PlantFactory:
     return cls
 
 
-def make_plant(plant: str | ModelOptions | Plant, params: RobotParams,
+def make_plant(params: RobotParams, plant: str | ModelOptions | Plant,
                config: PlantConfig | None = None, *, dt: float | None = None) -> Plant:
-    """A plant for ``params``.
+    """A plant for ``params`` (the robot first, as in ``make_tracker``).
 
     Parameters
     ----------
+    params : RobotParams
+        The robot.
     plant : str, ModelOptions or Plant
         A registered name (:data:`PLANTS`); MuJoCo model options (a ``mujoco`` plant
         built with them); or a plant, returned as it is.
-    params : RobotParams
-        The robot.
     config : PlantConfig, optional
         Settings of a built plant (default :class:`PlantConfig`); must be None with a
         plant instance (it is already configured).

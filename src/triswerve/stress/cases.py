@@ -163,7 +163,7 @@ def generate_case(seed: int, index: int, params: RobotParams, *, robot: str = "p
         except TrajectoryError as e:  # beyond the limits: refused, as track would refuse it
             problems = [str(e)]
             continue
-        usage = reference_ratios(reference, params)
+        usage = reference_ratios(params, reference)
         problems = ratio_violations(usage, params, tolerance)
         if problems:
             continue

@@ -53,7 +53,7 @@ def allowed_fractions(params: RobotParams) -> dict[str, float]:
     return {q: (1.0 if q == "body_speed" else f) for q in REFERENCE_QUANTITIES}
 
 
-def reference_ratios(traj: Trajectory, params: RobotParams) -> dict[str, float]:
+def reference_ratios(params: RobotParams, traj: Trajectory) -> dict[str, float]:
     """Largest value of each quantity divided by the robot's limit (1 = at the limit)."""
     lim = params.limits
     dt = traj.dt
@@ -75,10 +75,10 @@ def reference_ratios(traj: Trajectory, params: RobotParams) -> dict[str, float]:
     return {q: float(np.max(values[q])) for q in REFERENCE_QUANTITIES}
 
 
-def reference_violations(traj: Trajectory, params: RobotParams,
+def reference_violations(params: RobotParams, traj: Trajectory,
                          tolerance: float = DEFAULT_TOLERANCE) -> list[str]:
     """One line per quantity above its allowed fraction of the limit (empty: feasible)."""
-    return ratio_violations(reference_ratios(traj, params), params, tolerance)
+    return ratio_violations(reference_ratios(params, traj), params, tolerance)
 
 
 def ratio_violations(ratios: dict[str, float], params: RobotParams,

@@ -227,7 +227,7 @@ def make_faulty_plant(name: str, params: RobotParams, config: PlantConfig | None
     from triswerve.sim.factory import make_plant
 
     if not faults:
-        return make_plant(name, params, config, dt=dt)
+        return make_plant(params, name, config, dt=dt)
     if name not in FAULTY_PLANTS:
         raise ConfigError(f"faults: plant '{name}' cannot take faults; use one of "
                           f"{', '.join(FAULTY_PLANTS)}")
@@ -250,5 +250,5 @@ def make_faulty_plant(name: str, params: RobotParams, config: PlantConfig | None
             act = cfg.actuators(params)
             cfg = replace(cfg, max_wheel_accel=act.max_wheel_accel / ratio,
                           drive_time_constant=act.drive_time_constant * ratio)
-        plant = make_plant(name, params, cfg, dt=dt)
+        plant = make_plant(params, name, cfg, dt=dt)
     return FaultyPlant(plant, faults, params)
