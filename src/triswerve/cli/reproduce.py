@@ -29,7 +29,7 @@ def register(parser: argparse.ArgumentParser) -> None:
              "command exactly: no lag, latency or noise")
     parser.add_argument("--quick", action="store_true",
                         help="fewer curvatures, horizons and weights, shorter arcs, the "
-                             "error-increment runs on the complex curve only (about 40 s "
+                             "error-increment runs on the complex curve only (30-40 s "
                              "of CPU; same files and columns)")
     parser.add_argument("--jobs", type=int, default=None, metavar="N",
                         help="worker processes for the sweeps (default: one per core)")
