@@ -623,17 +623,21 @@ class ModuleModel:
             X_e(j+1) = X_e(j) + a_j theta_e(j) + B_j u_e(j) + c_j
             a_j = T R'(theta_bar_j) tw(u_bar_j),   B_j = T R(theta_bar_j) J(u_bar_j),
             c_j = T [R(theta_bar_j) (tw(u_bar_j) - J(u_bar_j)(u_bar_j - u_r,j))
-                     - R(theta_r,j) tw(u_r,j)] - a_j theta_bar_e(j)
+                     - R(theta_r,j) tw_r,j] - a_j theta_bar_e(j)
 
         with theta_bar = theta_r + theta_bar_e, theta_bar_e(0) = ``heading_error`` (the
-        measured one) advanced by T (omega(u_bar) - omega_r).  SPEC §10: linearised at u_r
-        the model's twist differs from the real one by metres per second once the wheels
-        turn far from the reference's angles; and linearised at theta_r, a heading error
+        measured one) advanced by T (omega(u_bar) - omega_r), and tw_r the reference's
+        own twist (``twists_r``; u_r is the reference's motion in the robot's heading,
+        :meth:`reference_window`).  SPEC §10: linearised at u_r the model's twist differs
+        from the real one by metres per second once the wheels turn far from the
+        reference's angles.  Linearised at theta_r instead of theta_bar, a heading error
         of 90 degrees turns the wheels' predicted world motion by about 57 degrees instead
-        of 90 and stretches it 1.9 times, so the position error grew while the heading
-        recovered (a stress case started 0.48 m and 90 degrees off ended 60 mm off).
-        The compatibility residual C w(u) is linearised at u_bar: M_j u_e(j) + r0_j.
-        ``twists_r`` are tw(u_r) if known (the reference's own twists).
+        of 90 and stretches it 1.9 times (first order in the heading error); with the
+        reference in the robot's heading that error no longer mattered much on the
+        stress cases measured (cases 262 / 914 of seed 1 ended 6.1 / 0.2 mm off either
+        way), but the expansion is only consistent at theta_bar.  The compatibility
+        residual C w(u) is linearised at u_bar: M_j u_e(j) + r0_j.  ``twists_r``
+        defaults to tw(u_r).
 
         Returns
         -------
