@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import shapely
 from conftest import assert_dense_collision_free
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 
@@ -107,6 +107,10 @@ def _ends(m: Map, fp: np.ndarray, alpha: float, rng: np.random.Generator
        thickness=st.floats(0.02, 0.25), alpha=st.floats(-0.6, 0.6),
        offset=st.floats(-0.2, 0.2), seed=st.integers(0, 2**31 - 1),
        method=st.sampled_from(["se2", "triangulation"]))
+# Found by this test in CI: the 4-module robot rotating in place by the jamb came 0.65 mm
+# into the wall between the lattice's 1-degree samples (the edge check is continuous now).
+@example(kind="swerve4", a=0.25, b=0.25, extra=0.0390625, thickness=0.154296875, alpha=0.0,
+         offset=-0.0625, seed=0, method="se2")
 def test_doors_passable_with_margin_and_5mm_are_found(kind, a, b, extra, thickness, alpha,
                                                       offset, seed, method):
     fp = _footprint(kind, a, b)

@@ -368,6 +368,10 @@ class FootprintPlanner:
                     raise
                 raw = self._lattice_raw(s, g, retries.pop(0))
                 name = "se2" if self.method == "se2" else "triangulation+se2"
+        if not sm.min_clearance >= 0.0:  # the smoother's verification says so; a net
+            raise NoValidPathCouldBeFound(
+                f"{name}: the smoothed path comes {-1e3 * sm.min_clearance:.2f} mm into an "
+                "obstacle (refused, not returned)")
         kabs = np.abs(sm.kappa)
         return PlannedPath(
             poses=sm.poses, s=sm.s, kappa=sm.kappa, length_m=float(sm.s[-1]),

@@ -465,6 +465,11 @@ def node_poses(lat: Lattice, nodes: list[int], unwrap: bool = True) -> FloatArra
     return np.column_stack([lat.xs[i], lat.ys[j], th])
 
 
+EDGE_STEP_M = 0.002
+"""Sampling step [m] (and margin) of the exact check between lattice nodes (see
+:func:`plan_lattice`)."""
+
+
 @overload
 def densify(poses: FloatArray, step: float = ..., dtheta: float = ...,
             return_segments: Literal[False] = ...) -> FloatArray: ...
@@ -539,11 +544,18 @@ def plan_lattice(world_map: Map, footprint: FloatArray, start: FloatArray, goal:
 
     s_node, g_node = snap(start), snap(goal)
     banned: set[tuple[int, int]] = set()
+    # Between nodes the check is continuous, not only at samples: samples at most
+    # EDGE_STEP_M apart in position and EDGE_STEP_M / radius in heading move no point of
+    # the footprint by more than 2 EDGE_STEP_M, so clearance >= EDGE_STEP_M at every
+    # sample keeps it >= 0 in between (the distance moves at most as fast as the points).
+    # Sampled at 1 cm / 1 degree with no margin, a rotation in place by a door jamb let
+    # the 4-module robot's corner (0.35 m out: 6 mm per degree) 0.65 mm into the wall.
+    edge_rad = EDGE_STEP_M / max(checker.radius, EDGE_STEP_M)
     for _ in range(max_repairs + 1):
         nodes = search(lat, s_node, g_node, cfg, banned)
         poses = node_poses(lat, nodes)
-        dense, seg_of = densify(poses, return_segments=True)
-        hit = checker.collides(dense)
+        dense, seg_of = densify(poses, EDGE_STEP_M, edge_rad, return_segments=True)
+        hit = checker.collides(dense, EDGE_STEP_M)
         bad = [(nodes[a], nodes[a + 1]) for a in np.unique(seg_of[hit])]
         if not bad:
             break

@@ -499,26 +499,16 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
                         cfg.tighten_sweeps)
     if checker.collides(densify(short, DENSE_STEP_M, DENSE_STEP_RAD), need).any():
         short = raw  # the margin-keeping shortcut failed: fall back on the raw path itself
-    # Split at rotations in place.
-    d = np.diff(short, axis=0)
-    spin = np.hypot(d[:, 0], d[:, 1]) < 1e-9
-    parts: list[SmoothedPath] = []
-    i = 0
-    n = len(short)
-    while i < n - 1:
-        j = i
-        if spin[i]:
-            while j < n - 1 and spin[j]:
-                j += 1
-            rot = densify(short[i:j + 1], DENSE_STEP_M, 0.9 * DENSE_STEP_RAD)
-            c_rot = checker.clearance(rot)
-            parts.append(SmoothedPath(rot, np.zeros(len(rot)), np.zeros(len(rot)), c_rot,
-                                      path_min_clearance(checker, rot, c_rot)))
-        else:
-            while j < n - 1 and not spin[j]:
-                j += 1
-            parts.append(_smooth_piece(short[i:j + 1], checker, cfg, heading, need))
-        i = j
+    parts = _pieces(short, checker, cfg, heading, need, raw_rotations=short is raw)
+    if parts is None and short is not raw:
+        # A rotation in place of the shortcut path, sampled as it is output, came closer
+        # than ``need``: the raw path's own rotations instead.
+        short = raw
+        parts = _pieces(short, checker, cfg, heading, need, raw_rotations=True)
+    if parts is None:
+        raise NoValidPathCouldBeFound(
+            "smoothing: a rotation in place of the path comes closer than "
+            f"{1e3 * need:.2f} mm to an obstacle between its sampled headings")
     if not parts:
         poses = short[:1]
         c_one = checker.clearance(poses)
@@ -540,6 +530,42 @@ def smooth_path(raw: FloatArray, checker: CollisionChecker,
         s0 += float(part.s[-1])
     return SmoothedPath(np.vstack(poses_l), np.concatenate(s_l), np.concatenate(k_l),
                         np.concatenate(c_l), min(p.min_clearance for p in parts))
+
+
+def _pieces(short: FloatArray, checker: CollisionChecker, cfg: SmoothingConfig,
+            heading: str, need: float, raw_rotations: bool = False
+            ) -> list[SmoothedPath] | None:
+    """``short`` split at its rotations in place: the rotations as they are (sampled at
+    0.9 of the verification's angular step), the moving pieces smoothed.  None when a
+    rotation's output samples come closer than ``need``: the whole path was verified at
+    other samples, and a footprint corner 0.35 m from the centre moves 6 mm per degree,
+    so a rotation next to an obstacle could pass that check and collide at the poses it
+    outputs (found by the narrow-door property test: -0.65 mm, the 4-module robot)."""
+    d = np.diff(short, axis=0)
+    spin = np.hypot(d[:, 0], d[:, 1]) < 1e-9
+    parts: list[SmoothedPath] = []
+    i = 0
+    n = len(short)
+    while i < n - 1:
+        j = i
+        if spin[i]:
+            while j < n - 1 and spin[j]:
+                j += 1
+            rot = densify(short[i:j + 1], DENSE_STEP_M, 0.9 * DENSE_STEP_RAD)
+            c_rot = checker.clearance(rot)
+            c_min = path_min_clearance(checker, rot, c_rot)
+            # The raw path's own rotations are checked continuously by the planner; a
+            # shortcut's must keep the smoother's margin.
+            if not c_min >= (0.0 if raw_rotations else need):
+                return None
+            parts.append(SmoothedPath(rot, np.zeros(len(rot)), np.zeros(len(rot)), c_rot,
+                                      c_min))
+        else:
+            while j < n - 1 and not spin[j]:
+                j += 1
+            parts.append(_smooth_piece(short[i:j + 1], checker, cfg, heading, need))
+        i = j
+    return parts
 
 
 def _smooth_piece(short: FloatArray, checker: CollisionChecker, cfg: SmoothingConfig,
