@@ -27,3 +27,18 @@ def test_a_registered_solver_may_be_named_in_the_config(monkeypatch) -> None:
     register_solver("daqp-again", DaqpSolver)
     assert TrackerConfig(solver="daqp-again").solver == "daqp-again"
     assert TrackerConfig.from_dict({"solver": "daqp-again"}).solver == "daqp-again"
+
+
+@pytest.mark.parametrize("kw,field", [
+    ({"b0": -1.0}, "tracker.dmpc.b0"), ({"b1": float("nan")}, "tracker.dmpc.b1"),
+    ({"np_min": 2.5}, "tracker.dmpc.np_min"), ({"kappa_max": 0.0}, "tracker.dmpc.kappa_max"),
+    ({"lookahead": 0}, "tracker.dmpc.lookahead"),
+    ({"control_horizon": "all"}, "tracker.dmpc.control_horizon"),
+    ({"np_min": 10, "np_max": 5}, "tracker.dmpc.np_max"),
+])
+def test_dmpc_config_is_valid_by_construction(kw: dict, field: str) -> None:
+    # Built in Python, not only read from TOML (from_dict only coerces and names the path).
+    from triswerve.control.config import DmpcConfig
+
+    with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
+        DmpcConfig(**kw)

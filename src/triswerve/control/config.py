@@ -214,9 +214,24 @@ class DmpcConfig:
     start survives horizon changes."""
 
     def __post_init__(self) -> None:
+        where = "tracker.dmpc"
+        object.__setattr__(self, "b0", _number(self.b0, f"{where}.b0", positive=True))
+        v = self.b1
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+            raise ConfigError(f"{where}.b1: expected a finite number, got {v!r}")
+        object.__setattr__(self, "b1", float(v))
+        for key in ("np_min", "np_max"):
+            object.__setattr__(self, key, _integer(getattr(self, key), f"{where}.{key}"))
+        object.__setattr__(self, "kappa_max",
+                           _number(self.kappa_max, f"{where}.kappa_max", positive=True))
+        if self.lookahead is not None:
+            object.__setattr__(self, "lookahead",
+                               _integer(self.lookahead, f"{where}.lookahead"))
+        object.__setattr__(self, "control_horizon",
+                           _control_horizon(self.control_horizon, f"{where}.control_horizon"))
         if self.np_max < self.np_min:
             raise ConfigError(
-                f"tracker.dmpc.np_max: expected >= np_min ({self.np_min}), got {self.np_max}"
+                f"{where}.np_max: expected >= np_min ({self.np_min}), got {self.np_max}"
             )
 
     @property
@@ -226,31 +241,16 @@ class DmpcConfig:
 
     @classmethod
     def from_dict(cls, d: object, where: str = "tracker.dmpc") -> DmpcConfig:
-        """Validate a ``[tracker.dmpc]`` table."""
-        d = _table(d, cls, where)
-        kw: dict[str, Any] = {}
-        if "b0" in d:
-            kw["b0"] = _number(d["b0"], f"{where}.b0", positive=True)
-        if "b1" in d:
-            v = d["b1"]
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
-                raise ConfigError(f"{where}.b1: expected a finite number, got {v!r}")
-            kw["b1"] = float(v)
-        for key in ("np_min", "np_max"):
-            if key in d:
-                kw[key] = _integer(d[key], f"{where}.{key}")
-        if "kappa_max" in d:
-            kw["kappa_max"] = _number(d["kappa_max"], f"{where}.kappa_max", positive=True)
-        if "lookahead" in d:
-            kw["lookahead"] = _integer(d["lookahead"], f"{where}.lookahead")
-        if "control_horizon" in d:
-            kw["control_horizon"] = _control_horizon(d["control_horizon"],
-                                                     f"{where}.control_horizon")
-        np_min = kw.get("np_min", cls.np_min)
-        np_max = kw.get("np_max", cls.np_max)
-        if np_max < np_min:
-            raise ConfigError(f"{where}.np_max: expected >= np_min ({np_min}), got {np_max}")
-        return cls(**kw)
+        """A ``[tracker.dmpc]`` table as a DmpcConfig (unknown fields rejected; the
+        values validated once, by the constructor, errors naming ``<where>.<field>``)."""
+        kw: dict[str, Any] = dict(_table(d, cls, where))
+        try:
+            return cls(**kw)
+        except ConfigError as e:
+            msg = str(e)
+            if where != "tracker.dmpc" and msg.startswith("tracker.dmpc."):
+                msg = where + msg[len("tracker.dmpc"):]
+            raise ConfigError(msg) from None
 
 
 @dataclass(frozen=True)
@@ -321,40 +321,22 @@ class TrackerConfig:
 
     @classmethod
     def from_dict(cls, d: object, where: str = "tracker") -> TrackerConfig:
-        """Validate a ``[tracker]`` table (unknown fields rejected, errors name
-        ``tracker.<field>``, the value and what was expected)."""
-        d = _table(d, cls, where)
-        kw: dict[str, Any] = {}
-        if "model" in d:
-            kw["model"] = _choice(d["model"], MODELS, f"{where}.model")
-        if "prediction_horizon" in d:
-            kw["prediction_horizon"] = _integer(d["prediction_horizon"],
-                                                f"{where}.prediction_horizon")
-        if "control_horizon" in d:
-            kw["control_horizon"] = _control_horizon(d["control_horizon"],
+        """A ``[tracker]`` table as a TrackerConfig: unknown fields rejected, the TOML
+        spellings coerced (``control_horizon = "np"`` is None, sub-tables become their
+        types); every value is validated once, by the constructor, and its errors name
+        ``<where>.<field>``, the value and what was expected."""
+        kw: dict[str, Any] = dict(_table(d, cls, where))
+        if "control_horizon" in kw:
+            kw["control_horizon"] = _control_horizon(kw["control_horizon"],
                                                      f"{where}.control_horizon")
-        if "increments" in d:
-            kw["increments"] = _choice(d["increments"], INCREMENTS, f"{where}.increments")
-        if "linearisation" in d:
-            kw["linearisation"] = _choice(d["linearisation"], LINEARISATIONS,
-                                          f"{where}.linearisation")
-        if "solver" in d:
-            kw["solver"] = _choice(d["solver"], solver_choices(), f"{where}.solver")
-        if "slack_weight" in d:
-            kw["slack_weight"] = _number(d["slack_weight"], f"{where}.slack_weight",
-                                         positive=True)
-        if "error_cap" in d:
-            kw["error_cap"] = _number(d["error_cap"], f"{where}.error_cap", positive=True)
-        if "body" in d:
-            kw["body"] = BodyWeights.from_dict(d["body"], f"{where}.body")
-        if "module" in d:
-            kw["module"] = ModuleWeights.from_dict(d["module"], f"{where}.module")
-        if "dmpc" in d:
-            kw["dmpc"] = DmpcConfig.from_dict(d["dmpc"], f"{where}.dmpc")
-        np_ = kw.get("prediction_horizon", cls.prediction_horizon)
-        nc = kw["control_horizon"] if "control_horizon" in kw else cls.control_horizon
-        if nc is not None and nc > np_:
-            raise ConfigError(
-                f"{where}.control_horizon: expected <= prediction_horizon ({np_}), got {nc}"
-            )
-        return cls(**kw)
+        for name, sub in (("body", BodyWeights), ("module", ModuleWeights),
+                          ("dmpc", DmpcConfig)):
+            if name in kw:
+                kw[name] = sub.from_dict(kw[name], f"{where}.{name}")
+        try:
+            return cls(**kw)
+        except ConfigError as e:  # the constructor names its fields tracker.<field>
+            msg = str(e)
+            if where != "tracker" and msg.startswith("tracker."):
+                msg = where + msg[len("tracker"):]
+            raise ConfigError(msg) from None
