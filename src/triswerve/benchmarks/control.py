@@ -35,7 +35,7 @@ import os
 import platform
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -88,11 +88,12 @@ class _Case:
 
     def __init__(self, params: Any, model: str, controller: str, np_: int | None,
                  nc: int | None) -> None:
-        from triswerve.control.config import TrackerConfig
+        from triswerve.control.config import ModelName, TrackerConfig
         from triswerve.control.factory import make_tracker
 
-        cfg = TrackerConfig(model=model, prediction_horizon=np_ or 10, control_horizon=nc) \
-            if controller == "mpc" else TrackerConfig(model=model)
+        name = cast(ModelName, model)  # one of MODELS (the benchmark's own rows)
+        cfg = TrackerConfig(model=name, prediction_horizon=np_ or 10, control_horizon=nc) \
+            if controller == "mpc" else TrackerConfig(model=name)
         self.tracker = make_tracker(params, cfg, controller, horizon=np_)
         self.model, self.controller, self.np, self.nc = model, controller, np_, nc
         self.samples: dict[str, list[float]] = {

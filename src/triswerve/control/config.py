@@ -35,14 +35,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
-from typing import Any
+from typing import Any, Literal, get_args
 
 from triswerve.errors import ConfigError
 from triswerve.validation import integer, known_keys, number
 
-MODELS = ("body", "module")
-INCREMENTS = ("total", "error")
-LINEARISATIONS = ("reference", "frozen")
+ModelName = Literal["body", "module"]
+"""The built-in control models (``TrackerConfig.model``)."""
+Increments = Literal["total", "error"]
+"""Increment-bound semantics (``TrackerConfig.increments``)."""
+Linearisation = Literal["reference", "frozen"]
+"""Where the model is linearised (``TrackerConfig.linearisation``)."""
+MODELS: tuple[str, ...] = get_args(ModelName)
+INCREMENTS: tuple[str, ...] = get_args(Increments)
+LINEARISATIONS: tuple[str, ...] = get_args(Linearisation)
 
 
 def solver_choices() -> tuple[str, ...]:
@@ -257,18 +263,18 @@ class DmpcConfig:
 class TrackerConfig:
     """Settings of the LTV-MPC / DMPC trackers (SPEC §4–§5)."""
 
-    model: str = "body"
+    model: ModelName = "body"
     """Control model: ``"body"`` (u = [vx, vy, omega]) or ``"module"`` (u = [v_i, delta_i],
     the paper's Eq. 20)."""
     prediction_horizon: int = 10
     """Np of the fixed-horizon MPC [steps of T]."""
     control_horizon: int | None = 5
     """Nc <= Np [steps]; None means Nc = Np."""
-    increments: str = "total"
+    increments: Increments = "total"
     """Increment-bound semantics: ``"total"`` bounds |u(k) - u(k-1)| by the robot's
     acceleration / steering-rate limits times T (physical; default), ``"error"`` bounds
     |Δu_e| by the same numbers (the paper's; the feedforward then passes unbounded)."""
-    linearisation: str = "reference"
+    linearisation: Linearisation = "reference"
     """``"reference"``: A_k, B_k at every reference point of the horizon (default: same
     cost, more accurate, and it is what lets a longer horizon start a turn early);
     ``"frozen"``: A, B of the current reference point over the whole horizon (paper)."""

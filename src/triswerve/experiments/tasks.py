@@ -13,12 +13,13 @@ import hashlib
 import math
 import pickle
 from dataclasses import asdict, dataclass, field, replace
+from typing import cast
 
 import numpy as np
 
 from triswerve.analysis.metrics import TrackingMetrics, metrics_from_log, path_errors
 from triswerve.control.base import Tracker
-from triswerve.control.config import BodyWeights, DmpcConfig, TrackerConfig
+from triswerve.control.config import BodyWeights, DmpcConfig, Increments, TrackerConfig
 from triswerve.control.horizon import HorizonLaw, PreviewHorizon, lookahead_curvature, preview_law
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.params import RobotParams
@@ -96,11 +97,15 @@ class ControllerSpec:
             dmpc = DmpcConfig(b0=b0, b1=b1, np_min=self.np_min, np_max=self.np_max,
                               kappa_max=self.kappa_max, lookahead=self.lookahead,
                               control_horizon=self.nc)
-            return TrackerConfig(increments=self.increments, body=body, dmpc=dmpc)
+            return TrackerConfig(increments=self._increments(), body=body, dmpc=dmpc)
         if self.np is None:
             raise ValueError("ControllerSpec: 'mpc' needs np")
         return TrackerConfig(prediction_horizon=self.np, control_horizon=self.nc,
-                             increments=self.increments, body=body)
+                             increments=self._increments(), body=body)
+
+    def _increments(self) -> Increments:
+        """``increments`` as the config's option (TrackerConfig checks the value)."""
+        return cast(Increments, self.increments)
 
 
 RUN_GROUPS = ("exp", "seed", "table1", "tradeoff", "tuned")
