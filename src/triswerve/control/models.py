@@ -37,7 +37,7 @@ from triswerve.control.constraints import (
     row_steps,
 )
 from triswerve.control.model_base import ControlModel, ModelWeights, PeriodRows
-from triswerve.geometry import turn_xy
+from triswerve.geometry import turn_xy, world_to_body
 from triswerve.reference.trajectory import Trajectory
 from triswerve.robot.kinematics import (
     compatibility_matrix,
@@ -139,8 +139,14 @@ class BodyModel:
     def prepare(self, control_horizons: Collection[int], dt: float) -> None:
         """The preallocated limit rows of every control horizon of the run."""
         for nc in control_horizons:
-            if (nc, dt) not in self._fast:
-                self._fast[(nc, dt)] = self.fast_rows(nc, dt)
+            self._rows_for(nc, dt)
+
+    def _rows_for(self, nc: int, dt: float) -> BodyLimitRows:
+        """The preallocated limit rows of one control horizon (built on first use)."""
+        fast = self._fast.get((nc, dt))
+        if fast is None:
+            fast = self._fast[(nc, dt)] = self.fast_rows(nc, dt)
+        return fast
 
     def reference_window(self, ref: LinearisedReference, k: int, length: int,
                          ur_prev: FloatArray, u_prev: FloatArray, heading_error: float = 0.0
@@ -161,12 +167,8 @@ class BodyModel:
         """:meth:`rows` through the preallocated :class:`BodyLimitRows` of this Nc, and
         the heading recovery's yaw-rate rows (omega is a control)."""
         p = period
-        key = (p.nc, p.dt)
-        fast = self._fast.get(key)
-        if fast is None:
-            fast = self._fast[key] = self.fast_rows(p.nc, p.dt)
-        A, lo, hi = fast.build(p.base, p.prev, p.angles, p.turns[: p.nc], p.heading_error,
-                               p.wheel_prev)
+        A, lo, hi = self._rows_for(p.nc, p.dt).build(
+            p.base, p.prev, p.angles, p.turns[: p.nc], p.heading_error, p.wheel_prev)
         if p.yaw_band is None:
             return A, lo, hi
         nr = row_steps(p.nc)
@@ -366,10 +368,7 @@ class BodyModel:
         dozen numpy calls of the generic path were a third of the body model's step."""
         if self._bounds_kernel is None:
             return None
-        key = (nc, dt)
-        fast = self._fast.get(key)
-        if fast is None:
-            fast = self._fast[key] = self.fast_rows(nc, dt)
+        fast = self._rows_for(nc, dt)
         lower, upper = self._bounds_kernel(
             fast._a, box_lo, box_hi, urw, ur_prev, ue_prev, u_prev, ubar,
             np.ascontiguousarray(turns[:nc], dtype=float), float(heading_error), angles,
@@ -468,9 +467,7 @@ class ModuleModel:
         if k == 0:  # u_r(-1) := u_r(0), as at reset
             tw = np.vstack([tw[:1], tw])
         if heading_error != 0.0:
-            c, s_ = math.cos(heading_error), math.sin(heading_error)
-            tw = tw.copy()
-            tw[:, 0], tw[:, 1] = c * tw[:, 0] + s_ * tw[:, 1], c * tw[:, 1] - s_ * tw[:, 0]
+            tw = world_to_body(heading_error, tw)
         u = self.controls_for_twists(tw, u_prev[self.n :])
         return u[0], u[1:]
 
