@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
-from typing import Any, Literal, get_args
+from typing import Any, Literal, TypeVar, get_args
 
 from triswerve.errors import ConfigError
 from triswerve.validation import integer, known_keys, number
@@ -87,6 +87,21 @@ def _control_horizon(value: Any, where: str) -> int | None:
     if isinstance(value, str):
         raise ConfigError(f"{where}: expected an integer >= 1 or \"np\", got {value!r}")
     return _integer(value, where)
+
+
+_C = TypeVar("_C")
+
+
+def _built(cls: type[_C], kw: dict[str, Any], where: str, own: str) -> _C:
+    """``cls(**kw)``, its errors renamed from the path its constructor names (``own``) to
+    ``where``, the table the values were read from."""
+    try:
+        return cls(**kw)
+    except ConfigError as e:
+        msg = str(e)
+        if where != own and msg.startswith(own + "."):
+            msg = where + msg[len(own):]
+        raise ConfigError(msg) from None
 
 
 def _table(d: Any, cls: type, where: str) -> dict[str, Any]:
@@ -250,13 +265,7 @@ class DmpcConfig:
         """A ``[tracker.dmpc]`` table as a DmpcConfig (unknown fields rejected; the
         values validated once, by the constructor, errors naming ``<where>.<field>``)."""
         kw: dict[str, Any] = dict(_table(d, cls, where))
-        try:
-            return cls(**kw)
-        except ConfigError as e:
-            msg = str(e)
-            if where != "tracker.dmpc" and msg.startswith("tracker.dmpc."):
-                msg = where + msg[len("tracker.dmpc"):]
-            raise ConfigError(msg) from None
+        return _built(cls, kw, where, "tracker.dmpc")
 
 
 @dataclass(frozen=True)
@@ -339,10 +348,4 @@ class TrackerConfig:
                           ("dmpc", DmpcConfig)):
             if name in kw:
                 kw[name] = sub.from_dict(kw[name], f"{where}.{name}")
-        try:
-            return cls(**kw)
-        except ConfigError as e:  # the constructor names its fields tracker.<field>
-            msg = str(e)
-            if where != "tracker" and msg.startswith("tracker."):
-                msg = where + msg[len("tracker"):]
-            raise ConfigError(msg) from None
+        return _built(cls, kw, where, "tracker")
