@@ -466,8 +466,28 @@ def node_poses(lat: Lattice, nodes: list[int], unwrap: bool = True) -> FloatArra
 
 
 EDGE_STEP_M = 0.002
-"""Sampling step [m] (and margin) of the exact check between lattice nodes (see
-:func:`plan_lattice`)."""
+"""Sampling step [m] (and margin) of :func:`segments_hit`'s continuous check."""
+
+
+def segments_hit(checker: CollisionChecker, poses: FloatArray, margin: float = 0.0
+                 ) -> np.ndarray:
+    """Per straight SE(2) segment of the pose polyline (M - 1,): whether the footprint
+    moving along it comes closer than ``margin`` to an obstacle or wall, anywhere on it.
+
+    Continuous, not only at samples: samples at most EDGE_STEP_M apart in position and
+    EDGE_STEP_M / radius in heading move no point of the footprint by more than
+    2 EDGE_STEP_M, so clearance >= margin + EDGE_STEP_M at every sample keeps it >=
+    ``margin`` in between (the distance moves at most as fast as the points).  Sampled
+    at 1 cm / 1 degree with no margin, a rotation in place by a door jamb let the
+    4-module robot's corner (0.35 m out: 6 mm per degree) 0.65 mm into the wall.
+    """
+    out = np.zeros(max(len(poses) - 1, 0), dtype=bool)
+    if len(poses) < 2:
+        return out
+    edge_rad = EDGE_STEP_M / max(checker.radius, EDGE_STEP_M)
+    dense, seg_of = densify(poses, EDGE_STEP_M, edge_rad, return_segments=True)
+    out[np.unique(seg_of[checker.collides(dense, margin + EDGE_STEP_M)])] = True
+    return out
 
 
 @overload
@@ -533,7 +553,7 @@ def plan_lattice(world_map: Map, footprint: FloatArray, start: FloatArray, goal:
         for cost, node in sorted(cands):
             q = np.array([lat.xs[node[0]], lat.ys[node[1]],
                           p[2] + math.remainder(lat.headings[node[2]] - p[2], 2 * math.pi)])
-            if not checker.collides(densify(np.vstack([p, q]))).any():
+            if not segments_hit(checker, np.vstack([p, q])).any():
                 best = (cost, node)
                 break
         if best is None:
@@ -544,19 +564,10 @@ def plan_lattice(world_map: Map, footprint: FloatArray, start: FloatArray, goal:
 
     s_node, g_node = snap(start), snap(goal)
     banned: set[tuple[int, int]] = set()
-    # Between nodes the check is continuous, not only at samples: samples at most
-    # EDGE_STEP_M apart in position and EDGE_STEP_M / radius in heading move no point of
-    # the footprint by more than 2 EDGE_STEP_M, so clearance >= EDGE_STEP_M at every
-    # sample keeps it >= 0 in between (the distance moves at most as fast as the points).
-    # Sampled at 1 cm / 1 degree with no margin, a rotation in place by a door jamb let
-    # the 4-module robot's corner (0.35 m out: 6 mm per degree) 0.65 mm into the wall.
-    edge_rad = EDGE_STEP_M / max(checker.radius, EDGE_STEP_M)
     for _ in range(max_repairs + 1):
         nodes = search(lat, s_node, g_node, cfg, banned)
         poses = node_poses(lat, nodes)
-        dense, seg_of = densify(poses, EDGE_STEP_M, edge_rad, return_segments=True)
-        hit = checker.collides(dense, EDGE_STEP_M)
-        bad = [(nodes[a], nodes[a + 1]) for a in np.unique(seg_of[hit])]
+        bad = [(nodes[a], nodes[a + 1]) for a in np.flatnonzero(segments_hit(checker, poses))]
         if not bad:
             break
         banned.update(bad)
