@@ -25,7 +25,7 @@ import numpy as np
 from triswerve.errors import NoValidPathCouldBeFound, PlanningError
 from triswerve.geometry import rotation
 from triswerve.planning.collision import CollisionChecker, footprint_width, max_width, min_width
-from triswerve.planning.se2_astar import LatticeConfig, densify
+from triswerve.planning.se2_astar import LatticeConfig, segments_hit
 from triswerve.planning.triangulation import FreeSpaceTriangulation, find_route
 from triswerve.types import FloatArray
 
@@ -75,7 +75,7 @@ def _crossings(footprint: FloatArray, checker: CollisionChecker, a: FloatArray,
         p_in = a + off * n - (float(pu.max()) + margin + 0.03) * u
         p_out = b + off * n - (float(pu.min()) - margin - 0.03) * u
         seg = np.array([[*p_in, th], [*p_out, th]])
-        if not checker.collides(densify(seg), margin).any():
+        if not segments_hit(checker, seg, margin).any():
             out.append(seg)
             if len(out) >= 3:
                 break

@@ -36,8 +36,8 @@ from triswerve.planning.se2_astar import (
     Lattice,
     LatticeConfig,
     build_lattice,
-    densify,
     plan_lattice,
+    segments_hit,
 )
 from triswerve.planning.smoothing import SmoothingConfig, smooth_path
 from triswerve.planning.triangulation import (
@@ -178,7 +178,7 @@ def _route_segment(footprint: FloatArray, checker: CollisionChecker, cur: FloatA
         for off in (0.0, -0.5 * float(proj.max() + proj.min())):
             for opt in _segment_options(cur, th, b, c, off, normal, goal, last=last):
                 seg = np.array(opt, dtype=float)
-                if not checker.collides(densify(seg)).any():
+                if not segments_hit(checker, seg).any():
                     return seg
     raise NoValidPathCouldBeFound("the triangulation route has a segment the footprint "
                                   "cannot follow at any heading")
@@ -220,9 +220,9 @@ def _arrival(checker: CollisionChecker, last: FloatArray, goal: FloatArray,
     end = goal.copy()
     end[2] = th + math.remainder(goal[2] - th, 2 * math.pi)
     back = np.array([last, end])  # turning to the goal heading while arriving
-    if checker.collides(densify(back)).any():
+    if segments_hit(checker, back).any():
         back = np.array([last, [end[0], end[1], th], end])
-        if checker.collides(densify(back)).any():
+        if segments_hit(checker, back).any():
             raise NoValidPathCouldBeFound("cannot reach the goal pose from the triangulation "
                                           "route")
     return back
